@@ -1,0 +1,50 @@
+# Two commands for a new user (see README):  `make demo`  and  `make test`.
+# Everything runs from the repository root with the project's own virtual environment
+# (.venv, ROS 2 Jazzy from PyPI); nothing needs sourcing by hand.
+
+SHELL := /bin/bash
+VENV ?= .venv
+PYTHON ?= python3
+PKG := sensorimotor_prediction
+ROS_DOMAIN_ID ?= $(shell echo $$(( 10 + $$$$ % 80 )))
+export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
+export ROS_DOMAIN_ID
+export AMENT_PREFIX_PATH := $(CURDIR)/$(VENV)
+export NUMBA_CACHE_DIR ?= $(CURDIR)/build/numba-cache
+export PYTHONUNBUFFERED := 1
+# Runs an installed executable the way `ros2 run` would, after sourcing the colcon install.
+RUN := source install/setup.bash && ./install/$(PKG)/lib/$(PKG)
+
+.PHONY: all venv build test lint demo bench nab clean
+
+all: build
+
+$(VENV)/.installed: requirements.txt
+	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
+	$(VENV)/bin/pip install --disable-pip-version-check -q -r requirements.txt
+	@touch $@
+
+venv: $(VENV)/.installed
+
+build: venv
+	$(VENV)/bin/colcon build --event-handlers console_cohesion- summary-
+
+# Build, run every test tier through `colcon test`, fail on any failing test, and end with
+# pytest's closing line.
+test: build
+	@mkdir -p log; set -o pipefail; rc=0; \
+	$(VENV)/bin/colcon test --event-handlers console_direct+ --return-code-on-test-failure \
+	    --pytest-args -ra --timeout=600 2>&1 | tee log/test-output.txt || rc=$$?; \
+	$(VENV)/bin/colcon test-result --verbose > log/test-result.txt 2>&1 || { rc=1; cat log/test-result.txt; }; \
+	grep -E '^=+ .*(passed|failed|error|skipped|no tests ran).* in [0-9.]+s' log/test-output.txt | tail -n 1; \
+	exit $$rc
+
+lint: venv
+	$(VENV)/bin/ruff check .
+
+# The main job on the embedded default, the pybullet simulator.
+demo: build
+	$(RUN)/corridor_demo
+
+clean:
+	rm -rf build install log

@@ -1,0 +1,1 @@
+"""Arm conditioning (seed 002): HTM online prediction, recall and classical conditioning."""

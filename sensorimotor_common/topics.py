@@ -1,0 +1,102 @@
+"""Every topic of the package: name, message type and QoS, in one table.
+
+Sensor streams use best-effort ``qos_profile_sensor_data`` (keep last 5), as drivers do;
+commands, predictions and events are reliable (keep last 10), so none is lost between
+processes.  Nodes never spell a topic name themselves: they take a :class:`Topic` from here.
+Message types are given as ``'pkg/msg/Type'`` strings so that this module imports without ROS;
+:func:`message_class` resolves them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import importlib
+
+SENSOR = 'sensor'
+RELIABLE = 'reliable'
+LATCHED = 'latched'
+
+
+@dataclass(frozen=True)
+class Topic:
+    """One topic: absolute ``name``, ``msg_type`` as ``'pkg/msg/Type'``, ``qos`` kind."""
+
+    name: str
+    msg_type: str
+    qos: str
+    description: str = ''
+
+    def message_class(self):
+        """The rclpy message class of this topic."""
+        return message_class(self.msg_type)
+
+    def qos_profile(self):
+        """The rclpy QoSProfile of this topic."""
+        return qos_profile(self.qos)
+
+
+def message_class(msg_type: str):
+    """Resolve ``'pkg/msg/Type'`` to its Python class (``get_message`` stand-in)."""
+    try:
+        pkg, kind, name = msg_type.split('/')
+    except ValueError:
+        raise ValueError(f"message type must look like 'pkg/msg/Type', got {msg_type!r}") from None
+    module = importlib.import_module(f'{pkg}.{kind}')
+    try:
+        return getattr(module, name)
+    except AttributeError:
+        raise ValueError(f'unknown message type {msg_type!r}') from None
+
+
+def qos_profile(kind: str):
+    """The QoSProfile for a kind: ``'sensor'``, ``'reliable'`` or ``'latched'``."""
+    from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
+                           qos_profile_sensor_data)
+    if kind == SENSOR:
+        return qos_profile_sensor_data
+    if kind == RELIABLE:
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+    if kind == LATCHED:
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                          reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    raise ValueError(f"QoS kind must be 'sensor', 'reliable' or 'latched', got {kind!r}")
+
+
+# --- time -------------------------------------------------------------------------------------
+CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', RELIABLE, 'sim time, owned by the sim bridge')
+
+# --- mobile base (TurtleBot 2 stand-in, REP 103 units: m/s, rad/s) ----------------------------
+CMD_VEL = Topic('/cmd_vel', 'geometry_msgs/msg/Twist', RELIABLE,
+                'velocity command to the base: linear.x m/s, angular.z rad/s')
+ODOM = Topic('/odom', 'nav_msgs/msg/Odometry', SENSOR, 'wheel odometry with noise, frame odom')
+IMU = Topic('/imu', 'sensor_msgs/msg/Imu', SENSOR, 'gyro (angular velocity, rad/s)')
+COLOR_IMAGE = Topic('/camera/color/image_raw', 'sensor_msgs/msg/Image', SENSOR,
+                    'RGB-D colour image, rgb8')
+COLOR_INFO = Topic('/camera/color/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR,
+                   'colour camera intrinsics')
+DEPTH_IMAGE = Topic('/camera/depth/image_raw', 'sensor_msgs/msg/Image', SENSOR,
+                    'RGB-D depth image, 32FC1 in metres, registered to the colour image')
+DEPTH_INFO = Topic('/camera/depth/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR,
+                   'depth camera intrinsics')
+
+# --- simulator ground truth (recorded in demonstrations, never used for control) ---------------
+GROUND_TRUTH_POSE = Topic('/sim/ground_truth/pose', 'geometry_msgs/msg/PoseStamped', RELIABLE,
+                          'true base pose in the world frame')
+GROUND_TRUTH_CATEGORY = Topic('/sim/ground_truth/image_category', 'std_msgs/msg/String',
+                              RELIABLE,
+                              'label of the object the camera sees (image category ground truth)')
+WORLD_INFO = Topic('/sim/world_info', 'std_msgs/msg/String', LATCHED,
+                   'JSON description of the loaded world (name, seed, objects)')
+
+ALL_TOPICS = tuple(v for v in list(globals().values()) if isinstance(v, Topic))
+
+
+def by_name(name: str) -> Topic:
+    """The Topic with this absolute name; ValueError lists the known names otherwise."""
+    for topic in ALL_TOPICS:
+        if topic.name == name:
+            return topic
+    known = ', '.join(sorted(t.name for t in ALL_TOPICS))
+    raise ValueError(f'unknown topic {name!r}; known topics: {known}')

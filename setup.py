@@ -1,0 +1,56 @@
+"""ament_python build of sensorimotor_prediction (the repository root is the package)."""
+from glob import glob
+import os
+
+from setuptools import setup
+
+PACKAGE = 'sensorimotor_prediction'
+PYTHON_PACKAGES = [
+    'sensorimotor_common',
+    'htm_core',
+    'nav_htm',
+    'docking_predictor',
+    'arm_conditioning',
+    'sim_bridge',
+    'sim_bridge.worlds',
+]
+
+
+def share(folder, pattern='*'):
+    """Install every file matching ``folder/pattern`` into ``share/<package>/<folder>``."""
+    files = [f for f in glob(os.path.join(folder, pattern)) if os.path.isfile(f)]
+    return (os.path.join('share', PACKAGE, folder), files)
+
+
+# Executables land in lib/<package>/ (setup.cfg), where `ros2 run` looks for them.
+CONSOLE_SCRIPTS = [
+    # sim bridge and the teleoperator stand-in
+    'sim_bridge = sim_bridge.bridge_node:main',
+    'corridor_demonstrator = sim_bridge.corridor_demonstrator_node:main',
+    'corridor_demo = sim_bridge.corridor_demo:main',
+    # MCAP rosbag2 record / replay / inspection
+    'bag_record = sensorimotor_common.record:main',
+    'bag_play = sensorimotor_common.play:main',
+    'bag_info = sensorimotor_common.bag_info:main',
+]
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=PYTHON_PACKAGES,
+    package_data={'sim_bridge': ['models/*.urdf']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        share('config', '*.yaml'),
+        share('launch', '*.launch.py'),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='sensorimotor_prediction maintainers',
+    maintainer_email='maintainers@sensorimotor-prediction.invalid',
+    description='Learning from demonstration to predict senses and actions (ROS 2 Jazzy).',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={'console_scripts': CONSOLE_SCRIPTS},
+)
