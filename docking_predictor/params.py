@@ -1,0 +1,194 @@
+"""Parameters of the docking predictor (seed 001, Zhong, Weber and Wermter 2013, Table 2).
+
+Two kinds of constants live here:
+
+* the **landmark geometry contract** (``LANDMARK_*``), shared with the pybullet NAO docking world
+  (``sim_bridge/worlds/docking.py``), which renders the same landmark the synthetic renderer
+  :mod:`docking_predictor.landmark_render` draws;
+* frozen dataclasses with the paper's network parameters, one per core.
+
+Landmark frame (metres, right-handed, used by the renderer, the tests and the docking world)
+--------------------------------------------------------------------------------------------
+Origin on the floor, directly below the centre of the landmark, in the shelf front plane.
+``x`` runs along the shelf to the right *as seen by a robot facing the shelf*, ``y`` points out of
+the shelf towards the approach area (the shelf normal), ``z`` is up.  A robot pose is
+``(x, y, psi)``: ``y > 0`` is the distance of the camera from the shelf plane, ``psi`` the heading
+(yaw, counter-clockwise seen from above, radians); ``psi = 0`` means the robot (and the optical
+axis of its head camera) faces the shelf, i.e. looks along ``-y``.  A robot at ``x > 0`` that faces
+the landmark centre therefore has ``psi = -atan2(x, y) < 0``.
+
+The landmark (paper section 3.1, Fig. 2): four circles on a white panel in the shelf front plane,
+centres at the corners of a square of side ``LANDMARK_SQUARE_SIDE`` whose centre is
+``LANDMARK_CENTRE_HEIGHT`` above the floor.  Each circle is a blue ring (outer radius
+``LANDMARK_RING_OUTER_RADIUS``, inner radius ``LANDMARK_RING_INNER_RADIUS``) with a yellow disc of
+radius ``LANDMARK_DISC_RADIUS`` at its centre; between the disc and the ring the white panel shows.
+
+Choice of the height: the NAO head camera is about 0.45 m above the floor, pitched down by
+``LANDMARK_DESIGN_CAMERA_PITCH`` (12 deg).  With the landmark centre at 0.40 m the whole landmark
+(outer ring edges included) stays inside the 47.6 deg vertical field of view from a camera-to-
+plane distance of ``LANDMARK_MIN_VIEW_DISTANCE`` (about 0.22 m, facing the landmark) out to well
+beyond 1.5 m (where the landmark is near the image centre, slightly above it).  At the near end the
+top ring limits (pitch larger than about 14 deg cuts it off), at the far end nothing does; the
+circles get small (outer radius ~6 px at 1.5 m), which bounds detection to about 1.6 m.  The
+docking world should therefore keep the camera at least ``LANDMARK_MIN_VIEW_DISTANCE`` from the
+shelf plane in the stopping area (e.g. the shelf board with the goblet protruding in front of the
+landmark panel, or the stopping area's near edge far enough out).
+
+Camera: QVGA 320 x 240, horizontal field of view 60.9 deg (NAO top camera), square pixels, the
+principal point at the image centre: ``(W/2, H/2)`` in continuous image coordinates in which pixel
+``(col, row)`` covers ``[col, col+1) x [row, row+1)``; that is ``(159.5, 119.5)`` in the
+pixel-index coordinates OpenCV reports.  The vertical field of view that follows (pybullet's
+``fov`` argument) is ``LANDMARK_CAMERA_VFOV_DEG`` = 47.64 deg.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+# ---- landmark geometry contract (shared with sim_bridge/worlds/docking.py) -------------------
+LANDMARK_SQUARE_SIDE = 0.12            # m, distance between neighbouring circle centres
+LANDMARK_CENTRE_HEIGHT = 0.40          # m, height of the square's centre above the floor
+LANDMARK_RING_OUTER_RADIUS = 0.035     # m, blue ring, outer edge
+LANDMARK_RING_INNER_RADIUS = 0.025     # m, blue ring, inner edge
+LANDMARK_DISC_RADIUS = 0.015           # m, yellow disc
+LANDMARK_PANEL_WIDTH = 0.26            # m, white background panel (centred on the square)
+LANDMARK_PANEL_HEIGHT = 0.26           # m
+# Circle centres in the shelf plane, (x, z) in metres in the landmark frame, in the order
+# top-left, top-right, bottom-left, bottom-right (as seen from the approach area).
+LANDMARK_CIRCLE_CENTRES = (
+    (-LANDMARK_SQUARE_SIDE / 2, LANDMARK_CENTRE_HEIGHT + LANDMARK_SQUARE_SIDE / 2),
+    (+LANDMARK_SQUARE_SIDE / 2, LANDMARK_CENTRE_HEIGHT + LANDMARK_SQUARE_SIDE / 2),
+    (-LANDMARK_SQUARE_SIDE / 2, LANDMARK_CENTRE_HEIGHT - LANDMARK_SQUARE_SIDE / 2),
+    (+LANDMARK_SQUARE_SIDE / 2, LANDMARK_CENTRE_HEIGHT - LANDMARK_SQUARE_SIDE / 2),
+)
+# Colours, RGB 0-255 (unlit albedo; the detector works on colour differences, so shading that
+# scales all channels together does not matter).
+LANDMARK_RING_RGB = (30, 60, 200)      # blue
+LANDMARK_DISC_RGB = (250, 210, 30)     # yellow
+LANDMARK_PANEL_RGB = (255, 255, 255)   # white
+# Head camera (NAO top camera at QVGA).
+LANDMARK_CAMERA_WIDTH = 320            # px
+LANDMARK_CAMERA_HEIGHT = 240           # px
+LANDMARK_CAMERA_HFOV_DEG = 60.9        # deg, horizontal field of view
+LANDMARK_CAMERA_FX = (LANDMARK_CAMERA_WIDTH / 2) / math.tan(math.radians(LANDMARK_CAMERA_HFOV_DEG)
+                                                            / 2)   # px (= fy), 272.2
+LANDMARK_CAMERA_VFOV_DEG = math.degrees(2 * math.atan((LANDMARK_CAMERA_HEIGHT / 2)
+                                                      / LANDMARK_CAMERA_FX))   # 47.64 deg
+LANDMARK_CAMERA_CX = LANDMARK_CAMERA_WIDTH / 2 - 0.5    # px, pixel-index coordinates (159.5)
+LANDMARK_CAMERA_CY = LANDMARK_CAMERA_HEIGHT / 2 - 0.5   # px (119.5)
+# Design pose of the head camera the height above was chosen for (the world may differ a little).
+LANDMARK_DESIGN_CAMERA_HEIGHT = 0.45           # m above the floor
+LANDMARK_DESIGN_CAMERA_PITCH = math.radians(12.0)   # rad, positive = looking down
+LANDMARK_MIN_VIEW_DISTANCE = 0.22              # m, camera to shelf plane, facing the landmark
+
+
+@dataclass(frozen=True)
+class LandmarkParams:
+    """Landmark detector settings (section 3.1: per-colour Gaussian filter, Hough circles).
+
+    Attributes
+    ----------
+    blur_sigma : Gaussian filter standard deviation on each colour map, px.
+    colour_threshold : minimum colour excess (0-255) of a blue / yellow pixel, see
+        :func:`docking_predictor.landmark.colour_maps`.
+    min_radius, max_radius : Hough search range of the outer ring radius, px.
+    hough_accumulator : accumulator threshold of ``cv2.HoughCircles`` (HOUGH_GRADIENT).
+    min_disc_fraction : share of yellow pixels required around a candidate centre.
+    max_radius_ratio : largest ratio between the radii of the four circles.
+    edge_radius_ratio : allowed range of (edge length) / (mean outer radius); the model value is
+        0.12 / 0.035 = 3.43.
+    max_edge_ratio : largest ratio between opposite edges of the quadrilateral (perspective).
+    border_margin : a circle whose outer ring comes closer than this to the image border is
+        treated as cut off (partial view), px.
+    """
+
+    blur_sigma: float = 1.0
+    colour_threshold: int = 50
+    min_radius: int = 4
+    max_radius: int = 60
+    hough_accumulator: int = 12
+    min_disc_fraction: float = 0.5
+    max_radius_ratio: float = 1.6
+    edge_radius_ratio: tuple[float, float] = (2.3, 4.8)
+    max_edge_ratio: float = 1.8
+    border_margin: float = 1.0
+
+
+@dataclass(frozen=True)
+class PopulationCodeParams:
+    """The 10 x 10 x 10 input cube of the sensory module (eq. 2-3, Table 2).
+
+    Attributes
+    ----------
+    shape : (N1, N2, N3), neurons per dimension (Table 2: 10 x 10 x 10).
+    delta_s : variance of the Gaussian activation blob, in cells squared (Table 2: 1.0).
+    ranges : ((I1min, I1max), (I2min, I2max), (I3min, I3max)) of eq. 2, the identities' units
+        (px, dimensionless, px).  Defaults cover the approach area of the docking world; fit them
+        to recorded data with :func:`docking_predictor.population_code.fit_ranges`.
+    truncate_radius : activations of cells farther than this from the blob centre (in cells) are
+        set to zero, which makes the cube sparse (about 120 of 1000 cells) and the Elman step
+        cheaper; ``None`` keeps the full Gaussian of eq. 3.  The default 3.0 drops values below
+        exp(-4.5) = 0.011.
+    """
+
+    shape: tuple[int, int, int] = (10, 10, 10)
+    delta_s: float = 1.0
+    ranges: tuple[tuple[float, float], ...] = ((20.0, 140.0), (-0.35, 0.35), (-560.0, 560.0))
+    truncate_radius: float | None = 3.0
+
+
+@dataclass(frozen=True)
+class ElmanParams:
+    """Three-layer Elman network of the sensory module (eq. 4-6, Table 2).
+
+    Attributes
+    ----------
+    n_input : size of the cube (N1 N2 N3 = 1000).
+    n_hidden : hidden logistic units N_h (Table 2: 1500).
+    eta : learning rate eta of back-propagation through time (Table 2: 0.1).
+    beta : slope of the logistic function, eq. 5 (Table 2: 1.0).
+    init_scale : weights start uniform in +-init_scale / sqrt(fan-in).
+    bptt_truncation : steps of back-propagation through time (None = whole sequence).
+    use_bias : add hidden and output biases (not in eq. 4 and 6; they only help).
+    """
+
+    n_input: int = 1000
+    n_hidden: int = 1500
+    eta: float = 0.1
+    beta: float = 1.0
+    init_scale: float = 1.0
+    bptt_truncation: int | None = None
+    use_bias: bool = True
+
+
+@dataclass(frozen=True)
+class CaclaParams:
+    """CACLA actor-critic of the motor action module (eq. 7-13, Table 2).
+
+    Attributes
+    ----------
+    n_input : size of the state (the cube, 1000).
+    eta_w : actor learning rate eta_w of eq. 10 (Table 2: 0.4).
+    epsilon : critic learning rate epsilon of eq. 11 (Table 2: 0.5; the table calls it the
+        "decay rate of reinforcement learning", but in eq. 11 it multiplies the TD error).
+    gamma : discount factor gamma of eq. 13 (Table 2: 0.8).
+    delta_m : variance of the Gaussian blob of the motor module's input cube (Table 2: 1.0; the
+        same 1.0 as delta_s, so the sensory cube is used unchanged).
+    exploration_std : Gaussian exploration (CACLA [32]) of (direction rad, torso rad, grasp
+        logit); not in the paper's table.
+    direction_limit : |walking direction| limit, rad (section 4.1: -pi .. pi).
+    torso_limit : |torso orientation change| limit, rad (section 4.1: -0.1 .. 0.1).
+    normalize_input : scale the state to unit L2 norm before eq. 7/9, so that eta_w and epsilon
+        are fractions of the error corrected per update (with the raw blob, ||s||^2 = 5.6 and the
+        paper's rates would overshoot: 0.4 * 5.6 > 2).
+    """
+
+    n_input: int = 1000
+    eta_w: float = 0.4
+    epsilon: float = 0.5
+    gamma: float = 0.8
+    delta_m: float = 1.0
+    exploration_std: tuple[float, float, float] = (0.3, 0.02, 1.0)
+    direction_limit: float = math.pi
+    torso_limit: float = 0.1
+    normalize_input: bool = True
