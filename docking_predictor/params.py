@@ -10,12 +10,13 @@ Two kinds of constants live here:
 Landmark frame (metres, right-handed, used by the renderer, the tests and the docking world)
 --------------------------------------------------------------------------------------------
 Origin on the floor, directly below the centre of the landmark, in the shelf front plane.
-``x`` runs along the shelf to the right *as seen by a robot facing the shelf*, ``y`` points out of
-the shelf towards the approach area (the shelf normal), ``z`` is up.  A robot pose is
-``(x, y, psi)``: ``y > 0`` is the distance of the camera from the shelf plane, ``psi`` the heading
-(yaw, counter-clockwise seen from above, radians); ``psi = 0`` means the robot (and the optical
-axis of its head camera) faces the shelf, i.e. looks along ``-y``.  A robot at ``x > 0`` that faces
-the landmark centre therefore has ``psi = -atan2(x, y) < 0``.
+``x`` points out of the shelf towards the approach area (the shelf normal), ``y`` runs along the
+shelf to the **right of a robot that faces the shelf**, ``z`` is up.  A robot (camera) pose is
+``(x, y, psi)``: ``x > 0`` is the distance of the camera from the shelf plane, ``y`` its lateral
+offset, ``psi`` the heading relative to facing the shelf (radians, counter-clockwise seen from
+above, i.e. positive = turned to the robot's left); ``psi = 0`` means the optical axis looks along
+``-x``, so the camera's forward axis is ``(-cos psi, -sin psi, 0)`` before the pitch.  A robot at
+``y > 0`` that faces the landmark centre has ``psi = atan2(y, x) > 0`` (the position angle).
 
 The landmark (paper section 3.1, Fig. 2): four circles on a white panel in the shelf front plane,
 centres at the corners of a square of side ``LANDMARK_SQUARE_SIDE`` whose centre is
@@ -53,8 +54,8 @@ LANDMARK_RING_INNER_RADIUS = 0.025     # m, blue ring, inner edge
 LANDMARK_DISC_RADIUS = 0.015           # m, yellow disc
 LANDMARK_PANEL_WIDTH = 0.26            # m, white background panel (centred on the square)
 LANDMARK_PANEL_HEIGHT = 0.26           # m
-# Circle centres in the shelf plane, (x, z) in metres in the landmark frame, in the order
-# top-left, top-right, bottom-left, bottom-right (as seen from the approach area).
+# Circle centres in the shelf plane, (y, z) in metres in the landmark frame, in the order
+# top-left, top-right, bottom-left, bottom-right as seen from the approach area (left = -y).
 LANDMARK_CIRCLE_CENTRES = (
     (-LANDMARK_SQUARE_SIDE / 2, LANDMARK_CENTRE_HEIGHT + LANDMARK_SQUARE_SIDE / 2),
     (+LANDMARK_SQUARE_SIDE / 2, LANDMARK_CENTRE_HEIGHT + LANDMARK_SQUARE_SIDE / 2),
