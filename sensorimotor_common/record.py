@@ -1,0 +1,286 @@
+"""``bag_record``: record topics into a rosbag2 MCAP bag (a ``ros2 bag record`` stand-in).
+
+    bag_record -o DIR /topic1 /topic2 ...      record these topics
+    bag_record -o DIR -a                       record every topic, also ones that appear later
+
+Subscriptions are raw (CDR bytes are stored untouched) with a QoS that matches the publishers:
+the topic table's QoS (:mod:`sensorimotor_common.topics`) when it is compatible with every
+publisher offer, else rosbag2's adaptation rule (reliable / transient-local only when all
+offers are).  The log time is the node clock at reception (sim time with ``use_sim_time``), or
+the message's ``header.stamp`` with ``--header-stamp``.  SIGINT / SIGTERM close the bag
+cleanly; after SIGKILL the flushed chunks stay recoverable (``bag_info BAG --recover OUT``).
+"""
+from __future__ import annotations
+
+import argparse
+import re
+import struct
+import sys
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
+
+from sensorimotor_common import topics as topic_table
+from sensorimotor_common.bags import BagError, BagWriter, message_definition, qos_to_dict
+
+DEFAULT_EXCLUDE = r'^/(rosout|parameter_events)$'
+SUBSCRIPTION_DEPTH = 100
+
+
+def recording_qos(name: str, offers: list) -> QoSProfile:
+    """The subscription QoS for recording ``name`` given the publishers' ``offers`` (v9 dicts).
+
+    The topic table's QoS when the topic is known and compatible with every offer; otherwise
+    reliable / transient-local only when every offer is (rosbag2 ``adapt_request_to_offers``).
+    Keep-last with a deep queue (at least ``SUBSCRIPTION_DEPTH``) so bursts are not dropped.
+    """
+    all_reliable = all(o['reliability'] == 'reliable' for o in offers)
+    all_latched = all(o['durability'] == 'transient_local' for o in offers)
+    try:
+        base = topic_table.by_name(name).qos_profile()
+        reliability, durability = base.reliability, base.durability
+        depth = base.depth
+    except ValueError:
+        reliability = (ReliabilityPolicy.RELIABLE if all_reliable
+                       else ReliabilityPolicy.BEST_EFFORT)
+        durability = (DurabilityPolicy.TRANSIENT_LOCAL if offers and all_latched
+                      else DurabilityPolicy.VOLATILE)
+        depth = 10
+    if reliability == ReliabilityPolicy.RELIABLE and not all_reliable:
+        reliability = ReliabilityPolicy.BEST_EFFORT
+    if durability == DurabilityPolicy.TRANSIENT_LOCAL and not all_latched:
+        durability = DurabilityPolicy.VOLATILE
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(depth, SUBSCRIPTION_DEPTH),
+                      reliability=reliability, durability=durability)
+
+
+def qos_compatible(sub: QoSProfile, offers: list) -> bool:
+    """True when a subscription with ``sub`` matches every offered profile."""
+    if sub.reliability == ReliabilityPolicy.RELIABLE and \
+            any(o['reliability'] != 'reliable' for o in offers):
+        return False
+    if sub.durability == DurabilityPolicy.TRANSIENT_LOCAL and \
+            any(o['durability'] != 'transient_local' for o in offers):
+        return False
+    return True
+
+
+def header_stamp_ns(cdr: bytes) -> int | None:
+    """``header.stamp`` in ns of a CDR message whose first field is a std_msgs/Header."""
+    if len(cdr) < 12:
+        return None
+    endian = '<' if cdr[1] & 1 else '>'
+    sec, nsec = struct.unpack_from(endian + 'iI', cdr, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+def _has_header(msg_type: str) -> bool:
+    try:
+        fields = topic_table.message_class(msg_type).get_fields_and_field_types()
+    except (ValueError, ImportError):
+        return False
+    first = next(iter(fields.items()), None)
+    return first is not None and first[0] == 'header' and first[1] == 'std_msgs/Header'
+
+
+class BagRecorder(Node):
+    """Subscribes to the requested topics (or all) and writes every message into a bag."""
+
+    def __init__(self, writer: BagWriter, topics: list, all_topics: bool = False,
+                 exclude: str = DEFAULT_EXCLUDE, include_hidden: bool = False,
+                 discovery_period: float = 0.5, header_stamp: bool = False,
+                 max_duration: float = 0.0, node_name: str = 'bag_recorder'):
+        super().__init__(node_name)
+        self._writer = writer
+        self._wanted = list(dict.fromkeys(topics))
+        self._all = all_topics
+        self._exclude = re.compile(exclude) if exclude else None
+        self._include_hidden = include_hidden
+        self._header_stamp = header_stamp
+        self._subs: dict[str, tuple] = {}   # name -> (subscription, qos, msg_type)
+        self._has_header: dict[str, bool] = {}
+        self._skipped: set = set()
+        self._waiting_logged: set = set()
+        self._errors = 0
+        self._started = time.monotonic()
+        self._max_duration = max_duration
+        self.done = False
+        self._discover()
+        self.create_timer(discovery_period, self._discover)
+        self.create_timer(0.2, self._tick)
+
+    def _offers(self, name: str) -> list:
+        return [qos_to_dict(info.qos_profile)
+                for info in self.get_publishers_info_by_topic(name)]
+
+    def _candidates(self) -> dict:
+        graph = {n: t for n, t in self.get_topic_names_and_types()}
+        out = {}
+        names = list(graph) if self._all else self._wanted
+        for name in names:
+            if self._all:
+                if self._exclude is not None and self._exclude.search(name):
+                    continue
+                if not self._include_hidden and '/_' in name:
+                    continue
+            types = graph.get(name)
+            if types:
+                if len(types) > 1 and name not in self._skipped:
+                    self.get_logger().warning(
+                        f'topic {name} has several types {types}; recording {types[0]}')
+                out[name] = types[0]
+            else:
+                try:
+                    out[name] = topic_table.by_name(name).msg_type
+                except ValueError:
+                    if name not in self._waiting_logged:
+                        self._waiting_logged.add(name)
+                        self.get_logger().info(f'waiting for a publisher on {name}')
+        return out
+
+    def _discover(self):
+        for name, msg_type in self._candidates().items():
+            if name in self._skipped:
+                continue
+            offers = self._offers(name)
+            current = self._subs.get(name)
+            if current is not None:
+                sub, qos, rec_type = current
+                if offers and rec_type == msg_type and not qos_compatible(qos, offers):
+                    self.destroy_subscription(sub)
+                    del self._subs[name]
+                    self.get_logger().info(f'resubscribing to {name} with a matching QoS')
+                    current = None
+                elif offers and self._writer.topics[name].message_count == 0:
+                    self._writer.add_topic(name, rec_type, offered_qos_profiles=offers)
+                    continue
+                else:
+                    continue
+            try:
+                topic_table.message_class(msg_type)
+                message_definition(msg_type)
+            except (ValueError, ImportError) as exc:
+                self._skipped.add(name)
+                self.get_logger().warning(f'not recording {name}: {exc}')
+                continue
+            qos = recording_qos(name, offers)
+            self._writer.add_topic(name, msg_type,
+                                   offered_qos_profiles=offers or [qos_to_dict(qos)])
+            self._has_header[name] = _has_header(msg_type)
+            sub = self.create_subscription(
+                topic_table.message_class(msg_type), name,
+                lambda data, n=name: self._on_message(n, data), qos, raw=True)
+            self._subs[name] = (sub, qos, msg_type)
+            self.get_logger().info(
+                f'recording {name} [{msg_type}] '
+                f'({qos.reliability.name.lower()}, {qos.durability.name.lower()})')
+
+    def _on_message(self, name: str, data: bytes):
+        t = self.get_clock().now().nanoseconds
+        if self._header_stamp and self._has_header.get(name):
+            stamp = header_stamp_ns(data)
+            if stamp is not None and stamp > 0:
+                t = stamp
+        try:
+            self._writer.write(name, t, data, publish_time_ns=t)
+        except (ValueError, OSError) as exc:
+            self._errors += 1
+            self.get_logger().warning(f'could not write a message of {name}: {exc}',
+                                      throttle_duration_sec=5.0)
+
+    def _tick(self):
+        try:
+            self._writer.maybe_flush()
+        except OSError as exc:
+            self.get_logger().error(f'flushing the bag failed: {exc}',
+                                    throttle_duration_sec=5.0)
+        if self._max_duration > 0 and time.monotonic() - self._started >= self._max_duration:
+            self.done = True
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog='bag_record', description='Record topics into a rosbag2 MCAP bag directory.')
+    p.add_argument('topics', nargs='*', help='topics to record')
+    p.add_argument('-a', '--all', action='store_true',
+                   help='record every topic, including ones that appear later')
+    p.add_argument('-o', '--output', default=None,
+                   help='bag directory to create (default rosbag2_YYYY_MM_DD-HH_MM_SS)')
+    p.add_argument('--overwrite', action='store_true', help='replace an existing bag')
+    p.add_argument('-e', '--exclude-regex', default=DEFAULT_EXCLUDE,
+                   help=f'with -a, skip topics matching this (default {DEFAULT_EXCLUDE!r})')
+    p.add_argument('--include-hidden-topics', action='store_true',
+                   help='with -a, also record hidden topics (a path part starting with _)')
+    p.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default='zstd',
+                   help='MCAP chunk compression (default zstd)')
+    p.add_argument('--flush-period', type=float, default=1.0,
+                   help='close a chunk at least this often, seconds (default 1)')
+    p.add_argument('--flush-bytes', type=int, default=1 << 20,
+                   help='close a chunk at this many bytes (default 1 MiB)')
+    p.add_argument('--flush-messages', type=int, default=1000,
+                   help='close a chunk at this many messages (default 1000)')
+    p.add_argument('--fsync', action='store_true', help='fsync on every flush')
+    p.add_argument('--discovery-period', type=float, default=0.5,
+                   help='seconds between graph polls for new topics (default 0.5)')
+    p.add_argument('--header-stamp', action='store_true',
+                   help='log time = header.stamp for stamped messages (else receive time)')
+    p.add_argument('--use-sim-time', action='store_true',
+                   help='receive times from /clock (same as -p use_sim_time:=true)')
+    p.add_argument('--max-duration', type=float, default=0.0,
+                   help='stop after this many seconds (0: until SIGINT/SIGTERM)')
+    return p
+
+
+def _error(msg: str) -> int:
+    print(f'bag_record: error: {msg}', file=sys.stderr)
+    return 2
+
+
+def main(args=None):
+    argv = remove_ros_args(args=sys.argv if args is None else ['bag_record'] + list(args))
+    opts = build_parser().parse_args(argv[1:])
+    if not opts.all and not opts.topics:
+        return _error('give topics to record, or -a for all')
+    bad = [t for t in opts.topics if not t.startswith('/')]
+    if bad:
+        return _error(f'topic names must be absolute: {bad}')
+    output = opts.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
+    try:
+        writer = BagWriter(output, overwrite=opts.overwrite, compression=opts.compression,
+                           flush_bytes=opts.flush_bytes, flush_messages=opts.flush_messages,
+                           flush_period=opts.flush_period, fsync=opts.fsync)
+    except (BagError, ValueError, OSError) as exc:
+        return _error(str(exc))
+    rclpy.init(args=sys.argv if args is None else ['bag_record'] + list(args))
+    node = None
+    try:
+        node = BagRecorder(writer, opts.topics, all_topics=opts.all,
+                           exclude=opts.exclude_regex,
+                           include_hidden=opts.include_hidden_topics,
+                           discovery_period=opts.discovery_period,
+                           header_stamp=opts.header_stamp, max_duration=opts.max_duration)
+        if opts.use_sim_time:
+            node.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
+        node.get_logger().info(f'recording into {writer.path}')
+        while rclpy.ok() and not node.done:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        writer.close()
+        count = writer.message_count
+        print(f'bag_record: wrote {count} messages on {len(writer.topics)} topics '
+              f'to {writer.path}', file=sys.stderr)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
