@@ -1,0 +1,259 @@
+"""A small stand-in for ``ros2 launch``: each node its own process, started and stopped in order.
+
+The PyPI install of ROS 2 has no launch system, so multi-node runs use this::
+
+    graph = ProcessGraph(log_dir)
+    graph.start(NodeProcess('sim_bridge', 'sim_bridge', params={'mode': 'lockstep'},
+                            ready=r'sim_bridge ready'))
+    ...
+    graph.wait_exit('corridor_demonstrator', timeout=300)
+    graph.stop()                      # reverse order: SIGINT, then SIGTERM, then SIGKILL
+
+Executables are found as ``ros2 run`` finds them (``<prefix>/lib/<package>/<exe>`` via
+ament_index).  Each process writes stdout and stderr to ``<log_dir>/<name>.log``.  Children get
+their own session (a terminal Ctrl-C reaches only the parent, which stops them in order) and,
+on Linux, ``PR_SET_PDEATHSIG`` so that they die with the parent even if it is killed.
+No ROS imports here except ament_index_python, looked up lazily.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import os
+from pathlib import Path
+import re
+import signal
+import subprocess
+import sys
+import time
+
+PACKAGE = 'sensorimotor_prediction'
+
+
+class ProcessGraphError(RuntimeError):
+    """A node that is missing, died early, or did not become ready in time."""
+
+
+def executable_path(executable: str, package: str = PACKAGE) -> str:
+    """``<prefix>/lib/<package>/<executable>`` the way ``ros2 run`` resolves it."""
+    from ament_index_python.packages import get_package_prefix, PackageNotFoundError
+    try:
+        prefix = get_package_prefix(package)
+    except (PackageNotFoundError, OSError, ValueError, KeyError) as exc:
+        raise ProcessGraphError(f'package {package!r} not found ({exc}); build it with colcon '
+                                'and source install/setup.bash') from None
+    path = os.path.join(prefix, 'lib', package, executable)
+    if not (os.path.isfile(path) and os.access(path, os.X_OK)):
+        raise ProcessGraphError(f"no executable '{executable}' in package '{package}' "
+                                f'(looked for {path})')
+    return path
+
+
+def _ros_value(value) -> str:
+    """A parameter value in ``-p name:=value`` form (YAML syntax)."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, float):
+        if value != value:
+            return '.nan'
+        if value in (float('inf'), float('-inf')):
+            return '.inf' if value > 0 else '-.inf'
+        text = repr(value)
+        if 'e' in text and '.' not in text:  # YAML needs the dot: 1e-05 -> 1.0e-05
+            mantissa, exponent = text.split('e')
+            text = f'{mantissa}.0e{exponent}'
+        return text
+    if isinstance(value, (list, tuple)):
+        return '[' + ', '.join(_ros_value(v) for v in value) + ']'
+    if isinstance(value, str):
+        return "'" + value.replace("'", "''") + "'"
+    return str(value)
+
+
+@dataclass
+class NodeProcess:
+    """How to start one node: executable, its node name, arguments, parameters, environment.
+
+    ``ready`` is a regular expression searched in the process log; the node counts as ready
+    when it appears (None: ready as soon as it started).  ``params_files`` and ``params`` go
+    after ``--ros-args`` (``--params-file`` first, so ``-p`` overrides them).
+    """
+
+    name: str
+    executable: str
+    package: str = PACKAGE
+    arguments: list = field(default_factory=list)
+    params: dict = field(default_factory=dict)
+    params_files: list = field(default_factory=list)
+    remappings: dict = field(default_factory=dict)
+    env: dict = field(default_factory=dict)
+    ready: str | None = None
+    ros_args: bool = True
+
+    def command(self, executable: str | None = None) -> list[str]:
+        """The argv of the process (the executable is resolved unless given)."""
+        argv = [executable or executable_path(self.executable, self.package)]
+        argv += [str(a) for a in self.arguments]
+        if self.ros_args:
+            ros = ['-r', f'__node:={self.name}']
+            for path in self.params_files:
+                ros += ['--params-file', str(path)]
+            for key, value in self.params.items():
+                ros += ['-p', f'{key}:={_ros_value(value)}']
+            for src, dst in self.remappings.items():
+                ros += ['-r', f'{src}:={dst}']
+            argv += ['--ros-args'] + ros
+        return argv
+
+
+def _set_pdeathsig():  # runs in the child between fork and exec
+    try:
+        import ctypes
+        libc = ctypes.CDLL('libc.so.6', use_errno=True)
+        libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+class Running:
+    """One started node: its spec, Popen and log file."""
+
+    def __init__(self, spec: NodeProcess, popen: subprocess.Popen, log_path: Path, log_file):
+        self.spec, self.popen, self.log_path, self._log_file = spec, popen, log_path, log_file
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def log_text(self) -> str:
+        try:
+            return self.log_path.read_text(errors='replace')
+        except OSError:
+            return ''
+
+    def log_tail(self, lines: int = 15) -> str:
+        return '\n'.join(self.log_text().splitlines()[-lines:])
+
+    def close_log(self):
+        if not self._log_file.closed:
+            self._log_file.close()
+
+
+class ProcessGraph:
+    """Start nodes in order, wait for readiness or exit, stop them in reverse order."""
+
+    def __init__(self, log_dir, env: dict | None = None, sigint_timeout: float = 10.0,
+                 sigterm_timeout: float = 5.0):
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.env = dict(os.environ if env is None else env)
+        self.env.setdefault('PYTHONUNBUFFERED', '1')
+        self.env.setdefault('RCUTILS_LOGGING_BUFFERED_STREAM', '1')
+        self.sigint_timeout = sigint_timeout
+        self.sigterm_timeout = sigterm_timeout
+        self.nodes: dict[str, Running] = {}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
+
+    def start(self, spec: NodeProcess, ready_timeout: float = 60.0,
+              executable: str | None = None) -> Running:
+        """Start ``spec`` and wait until its ``ready`` pattern appears in its log.
+
+        Raises ProcessGraphError (with the log tail) if the process exits first or the
+        pattern does not appear within ``ready_timeout`` wall seconds.
+        """
+        if spec.name in self.nodes:
+            raise ProcessGraphError(f'a node called {spec.name!r} is already running')
+        argv = spec.command(executable)
+        env = dict(self.env)
+        env.update({k: str(v) for k, v in spec.env.items()})
+        log_path = self.log_dir / f'{spec.name}.log'
+        log_file = open(log_path, 'wb')
+        log_file.write(('$ ' + ' '.join(argv) + '\n').encode())
+        log_file.flush()
+        popen = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log_file,
+                                 stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                                 preexec_fn=_set_pdeathsig if sys.platform == 'linux' else None)
+        running = Running(spec, popen, log_path, log_file)
+        self.nodes[spec.name] = running
+        if spec.ready is not None:
+            self.wait_log(spec.name, spec.ready, ready_timeout)
+        return running
+
+    def wait_log(self, name: str, pattern: str, timeout: float) -> re.Match:
+        """Wait until ``pattern`` appears in the log of ``name``; return the match."""
+        running = self.nodes[name]
+        regex = re.compile(pattern)
+        deadline = time.monotonic() + timeout
+        while True:
+            match = regex.search(running.log_text())
+            if match:
+                return match
+            if not running.alive():
+                raise ProcessGraphError(
+                    f'{name} exited with code {running.popen.returncode} before printing '
+                    f'{pattern!r}; log {running.log_path}:\n{running.log_tail()}')
+            if time.monotonic() > deadline:
+                raise ProcessGraphError(
+                    f'{name} did not print {pattern!r} within {timeout:g} s; log '
+                    f'{running.log_path}:\n{running.log_tail()}')
+            time.sleep(0.05)
+
+    def wait_exit(self, name: str, timeout: float, watch: tuple[str, ...] = ()) -> int:
+        """Wait for ``name`` to exit; its return code.
+
+        ProcessGraphError on timeout, or if one of the ``watch`` nodes dies first.
+        """
+        running = self.nodes[name]
+        deadline = time.monotonic() + timeout
+        while True:
+            rc = running.popen.poll()
+            if rc is not None:
+                return rc
+            for other in watch:
+                o = self.nodes[other]
+                if not o.alive():
+                    raise ProcessGraphError(
+                        f'{other} exited with code {o.popen.returncode} while waiting for '
+                        f'{name}; log {o.log_path}:\n{o.log_tail()}')
+            if time.monotonic() > deadline:
+                raise ProcessGraphError(f'{name} did not finish within {timeout:g} s; log '
+                                        f'{running.log_path}:\n{running.log_tail()}')
+            time.sleep(0.05)
+
+    def stop_node(self, name: str) -> int | None:
+        """SIGINT, then SIGTERM, then SIGKILL after the timeouts; the return code."""
+        running = self.nodes[name]
+        popen = running.popen
+        try:
+            for sig, timeout in ((signal.SIGINT, self.sigint_timeout),
+                                 (signal.SIGTERM, self.sigterm_timeout),
+                                 (signal.SIGKILL, 5.0)):
+                if popen.poll() is not None:
+                    break
+                try:
+                    popen.send_signal(sig)
+                except ProcessLookupError:
+                    break
+                try:
+                    popen.wait(timeout)
+                except subprocess.TimeoutExpired:
+                    continue
+            return popen.poll()
+        finally:
+            running.close_log()
+
+    def stop(self):
+        """Stop every node still running, the last started first."""
+        for name in reversed(list(self.nodes)):
+            self.stop_node(name)
+
+    def return_codes(self) -> dict[str, int | None]:
+        """Return code of each node (None while it runs)."""
+        return {name: r.popen.poll() for name, r in self.nodes.items()}

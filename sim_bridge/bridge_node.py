@@ -1,0 +1,315 @@
+"""sim_bridge: the rclpy node that runs a pybullet world behind robot topics and owns sim time.
+
+It loads a world by name (``sim_bridge.worlds``), publishes ``/clock`` and the world's sensors,
+and applies the commands it receives.  Two modes:
+
+``realtime``
+    A steady wall-clock timer advances physics at ``odom_rate``; the camera renders at
+    ``camera_rate``.  A command is kept at most ``command_timeout`` seconds, then the robot stops.
+``lockstep``
+    The observation of step k is published (clock first, then sensors); sim time advances one
+    control period only when a command arrives after that publication, or when
+    ``lockstep_timeout`` wall seconds pass (then the last command is kept, with a warning).
+    Same seed, same commands -> same run, as fast as the machine allows.
+
+Bad input never stops the node: a non-finite command stops the robot, an over-limit command is
+clamped by the world; both with a throttled warning.
+"""
+from __future__ import annotations
+
+import importlib
+import math
+import sys
+import time
+
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+from sim_bridge.node_parameters import declare, ParamSpec
+from sim_bridge.worlds import world_class, WORLDS
+
+NODE_NAME = 'sim_bridge'
+MODES = ('realtime', 'lockstep')
+# name of a world -> module turning its observations into messages and messages into commands
+WORLD_IO = {'corridor': 'sim_bridge.corridor_io'}
+WARN_PERIOD = 5.0  # s between repeats of a throttled warning
+# lockstep: wall seconds of quiet after discovery before the first observation goes out
+SETTLE_TIME = 0.3
+
+PARAMETERS = (
+    ParamSpec('world', 'corridor', 'name of the world to load: ' + ', '.join(sorted(WORLDS))),
+    ParamSpec('mode', 'realtime', 'realtime: wall-clock pacing; lockstep: one control period '
+              'per received command', choices=MODES),
+    ParamSpec('seed', 0, 'seed of the world (start pose, sensor noise)', 0, 2**31 - 1),
+    ParamSpec('gui', False, 'open the pybullet GUI (needs a display); false = headless DIRECT'),
+    ParamSpec('image_width', 160, 'camera image width, px', 8, 640),
+    ParamSpec('image_height', 120, 'camera image height, px', 8, 480),
+    ParamSpec('camera_rate', 10.0, 'realtime: camera frames per second, Hz', 0.1, 60.0),
+    ParamSpec('odom_rate', 30.0, 'realtime: physics ticks and odometry/imu/clock messages '
+              'per second, Hz', 1.0, 240.0),
+    ParamSpec('control_period', 0.0, 'lockstep: sim seconds per step; 0 = the world default',
+              0.0, 10.0),
+    ParamSpec('command_timeout', 1.5, 'realtime: keep the last command at most this long, '
+              's, then stop the robot', 0.01, 60.0, read_only=False),
+    ParamSpec('lockstep_timeout', 5.0, 'lockstep: wall seconds to wait for the command of a '
+              'step before keeping the last one', 0.01, 600.0, read_only=False),
+    ParamSpec('max_steps', 0, 'stop after this many steps (lockstep) or ticks (realtime); '
+              '0 = unlimited', 0, 10**9),
+    ParamSpec('duration', 0.0, 'stop after this much sim time, s; 0 = unlimited', 0.0, 1e7),
+    ParamSpec('wait_for_command_publishers', 0, 'lockstep: publish the first observation only '
+              'once this many command publishers are matched', 0, 100),
+    ParamSpec('wait_for_subscribers', 0, 'lockstep: and once the ground-truth pose topic has '
+              'this many matched subscribers', 0, 100),
+    ParamSpec('discovery_timeout', 30.0, 'lockstep: wall seconds to wait for those matches '
+              'before starting anyway', 0.0, 600.0),
+)
+
+
+class BridgeNode(Node):
+    """Runs one world; see the module docstring for the modes and the topics."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.finished = False
+        self._client = None
+        p = declare(self, PARAMETERS)
+        self.params = p
+        self._io = _world_io(p['world'])  # ValueError for an unknown world, before pybullet
+        cls = world_class(p['world'])
+        import pybullet
+        self._p = pybullet
+        if p['gui']:
+            self._client = pybullet.connect(pybullet.GUI)
+            if self._client < 0:
+                raise ValueError('cannot open the pybullet GUI (no display?); use gui:=false')
+        else:
+            self._client = pybullet.connect(pybullet.DIRECT)
+        try:
+            self.world = cls(self._client, seed=p['seed'], image_width=p['image_width'],
+                             image_height=p['image_height'])
+            self.control_period = p['control_period'] or float(self.world.control_period)
+            substeps = self.control_period * float(self.world.physics_rate)
+            if abs(substeps - round(substeps)) > 1e-6:
+                raise ValueError(f'control_period {self.control_period:g} s is not a multiple '
+                                 f'of the physics step 1/{self.world.physics_rate:g} s')
+        except Exception:
+            pybullet.disconnect(physicsClientId=self._client)
+            self._client = None
+            raise
+        self.description = self.world.describe()
+        self._msg_args = self._io.message_arguments(self.description)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+
+        self._pubs = {t.name: self.create_publisher(t.message_class(), t.name, t.qos_profile())
+                      for t in self._io.PUBLISHED_TOPICS}
+        cmd = self._io.COMMAND_TOPIC
+        self._cmd_sub = self.create_subscription(cmd.message_class(), cmd.name,
+                                                 self._on_command, cmd.qos_profile())
+        self._command = self._io.zero_command()
+        self._command_time = None     # wall time of the last finite command (realtime timeout)
+        self.steps = 0
+        self.timeouts = 0
+        self.round_trips = []         # lockstep: wall s from observation out to command in
+        self._obs = self.world.reset(seed=p['seed'])
+        self._publish_world_info()
+
+        self._wall_start = time.monotonic()
+        if p['mode'] == 'lockstep':
+            self._awaiting = False    # observation of the current step out, command not yet in
+            self._started = False
+            self._discovery_start = time.monotonic()
+            self._matched_since = None
+            self._timer = self.create_timer(0.01, self._lockstep_tick, clock=self._steady)
+        else:
+            self._substeps = max(1, round(self.world.physics_rate / p['odom_rate']))
+            self._tick_dt = self._substeps / float(self.world.physics_rate)
+            self._next_frame = self._obs.time
+            self._publish_observation(self._obs)
+            self._timer = self.create_timer(self._tick_dt, self._realtime_tick,
+                                            clock=self._steady)
+        self.get_logger().info(
+            f'sim_bridge ready: world {p["world"]}, mode {p["mode"]}, seed {p["seed"]}, '
+            f'{p["image_width"]}x{p["image_height"]} camera, control period '
+            f'{self.control_period:g} s, {"GUI" if p["gui"] else "DIRECT"}')
+
+    # --- commands -----------------------------------------------------------------------------
+    def _on_command(self, msg):
+        """Store the command (stop on NaN/inf); in lockstep it releases the waiting step."""
+        command = self._io.command_from_message(msg)
+        if command is None:
+            self.get_logger().warning('Non-finite command on /cmd_vel: stopping the robot.',
+                                      throttle_duration_sec=WARN_PERIOD)
+            command = self._io.zero_command()
+        self._command = command
+        self._command_time = time.monotonic()
+        if self.params['mode'] == 'lockstep' and self._awaiting and not self.finished:
+            self.round_trips.append(self._command_time - self._wait_start)
+            self._lockstep_step()
+
+    # --- lockstep -----------------------------------------------------------------------------
+    def _lockstep_tick(self):
+        """Start once the graph is discovered; keep the last command when a step times out."""
+        if self.finished:
+            return
+        if not self._started:
+            if self._discovered() or (time.monotonic() - self._discovery_start
+                                      > self.params['discovery_timeout']):
+                if not self._discovered():
+                    self.get_logger().warning(
+                        'Discovery timeout: starting without all expected peers.')
+                self._started = True
+                self._publish_step()
+            return
+        if self._awaiting and (time.monotonic() - self._wait_start
+                               > self.get_parameter('lockstep_timeout').value):
+            self.get_logger().warning(
+                f'No command within lockstep_timeout for step {self.steps}: keeping the last '
+                'command.', throttle_duration_sec=WARN_PERIOD)
+            self.timeouts += 1
+            self._lockstep_step()
+
+    def _discovered(self) -> bool:
+        p = self.params
+        pose = self._pubs[self._io.POSE_TOPIC.name]
+        ok = (self._cmd_sub.get_publisher_count() >= p['wait_for_command_publishers']
+              and pose.get_subscription_count() >= p['wait_for_subscribers'])
+        if not ok:
+            self._matched_since = None
+            return False
+        if self._matched_since is None:
+            self._matched_since = time.monotonic()
+        needs_settle = p['wait_for_command_publishers'] or p['wait_for_subscribers']
+        return not needs_settle or time.monotonic() - self._matched_since >= SETTLE_TIME
+
+    def _lockstep_step(self):
+        """Advance one control period under the current command and publish the result."""
+        self._awaiting = False
+        self._advance(self.control_period, render=True)
+        if not self._limit_reached():
+            self._publish_step()
+
+    def _publish_step(self):
+        self._publish_observation(self._obs)
+        self._awaiting = True
+        self._wait_start = time.monotonic()
+
+    # --- realtime -----------------------------------------------------------------------------
+    def _realtime_tick(self):
+        """One physics tick under the current command; stop it once it is too old."""
+        if self.finished:
+            return
+        if (self._command_time is not None and not self._io.is_zero(self._command)
+                and time.monotonic() - self._command_time
+                > self.get_parameter('command_timeout').value):
+            self.get_logger().warning('No /cmd_vel within command_timeout: stopping the robot.',
+                                      throttle_duration_sec=WARN_PERIOD)
+            self._command = self._io.zero_command()
+        render = self._obs.time + 1e-9 >= self._next_frame
+        if render:
+            self._next_frame += 1.0 / self.params['camera_rate']
+            self._next_frame = max(self._next_frame, self._obs.time)
+        self._advance(self._tick_dt, render=render)
+        self._publish_observation(self._obs)
+        self._limit_reached()
+
+    # --- common -------------------------------------------------------------------------------
+    def _advance(self, dt: float, render: bool):
+        requested = self._command
+        self._obs = self.world.step(requested, dt=dt, render=render)
+        self.steps += 1
+        if self._io.was_clamped(requested, self._obs.applied):
+            self.get_logger().warning(
+                f'Command {self._io.describe_command(requested)} is over the limits: clamped '
+                f'to {self._io.describe_command(self._obs.applied)}.',
+                throttle_duration_sec=WARN_PERIOD)
+
+    def _limit_reached(self) -> bool:
+        p = self.params
+        if (p['max_steps'] and self.steps >= p['max_steps']) or (
+                p['duration'] and self._obs.time + 1e-9 >= p['duration']):
+            if self.params['mode'] == 'lockstep':
+                self._publish_observation(self._obs)
+            self.finished = True
+            self._awaiting = False
+            self.get_logger().info(f'Reached the step/duration limit after {self.steps} steps.')
+            return True
+        return False
+
+    def _publish_observation(self, obs):
+        for topic, msg in self._io.observation_messages(obs, *self._msg_args):
+            self._pubs[topic.name].publish(msg)
+
+    def _publish_world_info(self):
+        p = self.params
+        bridge = {'mode': p['mode'], 'seed': p['seed'], 'control_period': self.control_period,
+                  'image_width': p['image_width'], 'image_height': p['image_height']}
+        topic = self._io.WORLD_INFO_TOPIC
+        self._pubs[topic.name].publish(self._io.world_info(self.description, bridge))
+
+    def rate_summary(self) -> str:
+        """Steps, sim time and wall time so far, as a log sentence."""
+        wall = time.monotonic() - self._wall_start
+        rate = self.steps / wall if wall > 0 else math.nan
+        text = (f'{self.steps} steps, {self._obs.time:.3f} s sim time in {wall:.2f} s wall '
+                f'({rate:.2f} steps/s, {self._obs.time / wall if wall else math.nan:.2f}x '
+                'real time)')
+        if self.round_trips:
+            rt = sorted(self.round_trips)
+            pick = [rt[min(len(rt) - 1, int(q * len(rt)))] * 1e3 for q in (0.5, 0.9, 0.99)]
+            text += (f'; observation -> command round trip median {pick[0]:.1f} ms, p90 '
+                     f'{pick[1]:.1f} ms, p99 {pick[2]:.1f} ms, max {rt[-1] * 1e3:.1f} ms over '
+                     f'{len(rt)} steps, {self.timeouts} timeouts')
+        return text
+
+    def destroy_node(self):
+        if self._client is not None:
+            try:
+                self.world.close()
+            except Exception:  # noqa: BLE001 - closing must not mask the shutdown
+                pass
+            try:
+                self._p.disconnect(physicsClientId=self._client)
+            except Exception:  # noqa: BLE001
+                pass
+            self._client = None
+        return super().destroy_node()
+
+
+def _world_io(name: str):
+    """The message module of a world; ValueError naming the known worlds otherwise."""
+    if name not in WORLDS or name not in WORLD_IO:
+        raise ValueError(f'unknown world {name!r}; known worlds: '
+                         f'{", ".join(sorted(set(WORLDS) & set(WORLD_IO)))}')
+    return importlib.import_module(WORLD_IO[name])
+
+
+def main(args=None):
+    """Entry point: ``sim_bridge --ros-args -p world:=corridor -p mode:=lockstep ...``."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = BridgeNode()
+        except (ValueError, ParameterException) as exc:
+            rclpy.logging.get_logger(NODE_NAME).fatal(f'Cannot start: {exc}')
+            return 1
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.finished:
+            executor.spin_once(timeout_sec=0.1)
+        node.get_logger().info(f'sim_bridge done: {node.rate_summary()}.')
+    except (KeyboardInterrupt, ExternalShutdownException):
+        if node is not None:
+            node.get_logger().info(f'sim_bridge stopped: {node.rate_summary()}.')
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

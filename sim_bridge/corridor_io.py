@@ -1,0 +1,216 @@
+"""Corridor world <-> ROS messages: the only place where corridor data meets message types.
+
+``observation_messages`` turns one :class:`~sim_bridge.worlds.corridor.CorridorObservation` into
+the (topic, message) pairs the bridge publishes, clock first; ``twist_to_command`` turns a
+``geometry_msgs/Twist`` into a :class:`~sim_bridge.worlds.corridor.BaseCommand`.  Frames follow
+REP 105 / REP 103: ``odom -> base_footprint``, optical frames z forward, x right, y down.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import json
+
+from sensorimotor_common import topics
+from sensorimotor_common.conversions import (array_to_image, finite_twist, ns_to_stamp,
+                                             yaw_to_quaternion)
+
+# The corridor graph's sensor topics, in publish order (the clock goes first).
+FAST_TOPICS = (topics.CLOCK, topics.ODOM, topics.IMU, topics.GROUND_TRUTH_POSE)
+CAMERA_TOPICS = (topics.COLOR_IMAGE, topics.COLOR_INFO, topics.DEPTH_IMAGE, topics.DEPTH_INFO,
+                 topics.GROUND_TRUTH_CATEGORY)
+PUBLISHED_TOPICS = FAST_TOPICS + CAMERA_TOPICS + (topics.WORLD_INFO,)
+COMMAND_TOPIC = topics.CMD_VEL
+POSE_TOPIC = topics.GROUND_TRUTH_POSE
+WORLD_INFO_TOPIC = topics.WORLD_INFO
+
+
+@dataclass(frozen=True)
+class Frames:
+    """Frame ids stamped on the corridor messages."""
+
+    world: str = 'world'
+    odom: str = 'odom'
+    base: str = 'base_footprint'
+    imu: str = 'imu_link'
+    # depth is registered to the colour image, so both share the colour optical frame
+    color: str = 'camera_color_optical_frame'
+    depth: str = 'camera_color_optical_frame'
+
+
+@dataclass(frozen=True)
+class Covariances:
+    """Diagonal variances put on the wire (SI units squared): odometry pose/twist, gyro."""
+
+    pose_xy: float = 1e-3
+    pose_yaw: float = 3e-3
+    twist_v: float = 1e-3
+    twist_w: float = 3e-3
+    gyro: float = 1e-4
+
+    @classmethod
+    def from_description(cls, description: dict) -> 'Covariances':
+        """Variances from the world's ``describe()`` noise figures (std devs), where present."""
+        noise = description.get('noise', {}) if isinstance(description, dict) else {}
+        kw = {}
+        for key, name in (('odom_xy_std', 'pose_xy'), ('odom_yaw_std', 'pose_yaw'),
+                          ('odom_v_std', 'twist_v'), ('odom_w_std', 'twist_w'),
+                          ('gyro_std', 'gyro')):
+            std = noise.get(key)
+            if isinstance(std, (int, float)) and std > 0:
+                kw[name] = float(std) ** 2
+        return cls(**kw)
+
+
+def time_to_ns(t: float) -> int:
+    """Sim time in seconds -> integer nanoseconds (rounded, so 0.1 s steps stay exact)."""
+    return int(round(float(t) * 1e9))
+
+
+def message_arguments(description: dict) -> tuple:
+    """Extra arguments of :func:`observation_messages` for a world description."""
+    return (Frames(), Covariances.from_description(description))
+
+
+def twist_to_command(msg):
+    """geometry_msgs/Twist -> BaseCommand(linear.x m/s, angular.z rad/s); None if not finite."""
+    from sim_bridge.worlds.corridor import BaseCommand
+    values = finite_twist(msg)
+    if values is None:
+        return None
+    return BaseCommand(linear=values[0], angular=values[1])
+
+
+command_from_message = twist_to_command
+
+
+def zero_command():
+    """The stop command."""
+    from sim_bridge.worlds.corridor import BaseCommand
+    return BaseCommand(linear=0.0, angular=0.0)
+
+
+def is_zero(command) -> bool:
+    """True for the stop command."""
+    return command.linear == 0.0 and command.angular == 0.0
+
+
+def was_clamped(requested, applied, tol: float = 1e-9) -> bool:
+    """True when the world applied something other than what was asked (its limits)."""
+    return (abs(requested.linear - applied.linear) > tol
+            or abs(requested.angular - applied.angular) > tol)
+
+
+def describe_command(command) -> str:
+    """'(0.300 m/s, -0.100 rad/s)' for log sentences."""
+    return f'({command.linear:.3f} m/s, {command.angular:.3f} rad/s)'
+
+
+def camera_info(camera, stamp, frame_id: str):
+    """CameraIntrinsics -> sensor_msgs/CameraInfo (pinhole, no distortion)."""
+    from sensor_msgs.msg import CameraInfo
+    msg = CameraInfo()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.width, msg.height = int(camera.width), int(camera.height)
+    fx, fy, cx, cy = float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy)
+    msg.distortion_model = 'plumb_bob'
+    msg.d = [0.0] * 5
+    msg.k = [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]
+    msg.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    msg.p = [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]
+    return msg
+
+
+def _diag6(a: float, b: float, c: float, d: float, e: float, f: float) -> list[float]:
+    cov = [0.0] * 36
+    for i, v in enumerate((a, b, c, d, e, f)):
+        cov[7 * i] = float(v)
+    return cov
+
+
+def odometry(obs, stamp, frames: Frames, cov: Covariances):
+    """Noisy wheel odometry -> nav_msgs/Odometry (pose in odom, twist in base_footprint)."""
+    from nav_msgs.msg import Odometry
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frames.odom
+    msg.child_frame_id = frames.base
+    x, y, yaw = (float(v) for v in obs.odom_pose)
+    msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
+    q = yaw_to_quaternion(yaw)
+    o = msg.pose.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    # planar robot: z, roll and pitch are known exactly (tiny variance), x, y, yaw are not
+    msg.pose.covariance = _diag6(cov.pose_xy, cov.pose_xy, 1e-9, 1e-9, 1e-9, cov.pose_yaw)
+    v, w = (float(u) for u in obs.odom_twist)
+    msg.twist.twist.linear.x = v
+    msg.twist.twist.angular.z = w
+    msg.twist.covariance = _diag6(cov.twist_v, 1e-9, 1e-9, 1e-9, 1e-9, cov.twist_w)
+    return msg
+
+
+def imu(obs, stamp, frames: Frames, cov: Covariances):
+    """Gyro -> sensor_msgs/Imu (angular velocity only: orientation and acceleration unknown)."""
+    from sensor_msgs.msg import Imu
+    msg = Imu()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frames.imu
+    msg.orientation_covariance[0] = -1.0          # REP 145: no orientation estimate
+    msg.angular_velocity.z = float(obs.gyro_z)
+    msg.angular_velocity_covariance[0] = cov.gyro
+    msg.angular_velocity_covariance[4] = cov.gyro
+    msg.angular_velocity_covariance[8] = cov.gyro
+    msg.linear_acceleration_covariance[0] = -1.0  # no accelerometer
+    return msg
+
+
+def ground_truth_pose(obs, stamp, frames: Frames):
+    """True base pose -> geometry_msgs/PoseStamped in the world frame."""
+    from geometry_msgs.msg import PoseStamped
+    msg = PoseStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frames.world
+    x, y, yaw = (float(v) for v in obs.true_pose)
+    msg.pose.position.x, msg.pose.position.y = x, y
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = yaw_to_quaternion(yaw)
+    return msg
+
+
+def observation_messages(obs, frames: Frames = Frames(), cov: Covariances = Covariances()):
+    """One observation -> list of (Topic, message), clock first, then sensors, ground truth.
+
+    Camera messages (images, camera infos, image category) are included only when the
+    observation was rendered (``obs.color`` is not None).
+    """
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+    stamp = ns_to_stamp(time_to_ns(obs.time))
+    out = [(topics.CLOCK, Clock(clock=stamp)),
+           (topics.ODOM, odometry(obs, stamp, frames, cov)),
+           (topics.IMU, imu(obs, stamp, frames, cov)),
+           (topics.GROUND_TRUTH_POSE, ground_truth_pose(obs, stamp, frames))]
+    if obs.color is not None:
+        out.append((topics.COLOR_IMAGE, array_to_image(obs.color, 'rgb8', stamp, frames.color)))
+        out.append((topics.COLOR_INFO, camera_info(obs.camera, stamp, frames.color)))
+        if obs.depth is not None:
+            out.append((topics.DEPTH_IMAGE,
+                        array_to_image(obs.depth, '32FC1', stamp, frames.depth)))
+            out.append((topics.DEPTH_INFO, camera_info(obs.camera, stamp, frames.depth)))
+        out.append((topics.GROUND_TRUTH_CATEGORY, String(data=str(obs.category))))
+    return out
+
+
+def world_info(description: dict, bridge: dict):
+    """World description plus the bridge's settings -> std_msgs/String holding JSON."""
+    from std_msgs.msg import String
+    payload = dict(description)
+    payload['bridge'] = dict(bridge)
+    return String(data=json.dumps(payload, sort_keys=True, default=_jsonable))
+
+
+def _jsonable(value):
+    """Fallback for numpy scalars/arrays and tuples inside a description."""
+    if hasattr(value, 'tolist'):
+        return value.tolist()
+    return str(value)
