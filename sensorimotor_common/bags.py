@@ -68,6 +68,28 @@ class TopicInfo:
     message_count: int = 0
 
 
+def split_ros_args(argv: list) -> tuple:
+    """Split a command line into (own arguments, ``--ros-args ... [--]`` arguments).
+
+    Unlike ``rclpy.utilities.remove_ros_args`` this keeps ``FROM:=TO`` values of our own
+    options (``--remap /a:=/b``) instead of taking them as deprecated rcl remap rules.
+    ``argv[0]`` is kept at the front of both lists.
+    """
+    own, ros = list(argv[:1]), list(argv[:1])
+    in_ros = False
+    for token in argv[1:]:
+        if token == '--ros-args':
+            in_ros = True
+            ros.append(token)
+        elif in_ros and token == '--':
+            in_ros = False
+        elif in_ros:
+            ros.append(token)
+        else:
+            own.append(token)
+    return own, ros
+
+
 # --- QoS in rosbag2's v9 YAML form -------------------------------------------------------------
 
 def _duration(ns: int) -> dict:

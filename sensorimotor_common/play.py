@@ -20,12 +20,11 @@ import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.utilities import remove_ros_args
 import yaml
 
 from sensorimotor_common import topics as topic_table
 from sensorimotor_common.bags import (BagError, bag_topics, playback_qos, read_messages,
-                                      RecoveryStats)
+                                      RecoveryStats, split_ros_args)
 
 
 def parse_remaps(items) -> dict:
@@ -243,8 +242,8 @@ def _error(msg: str) -> int:
 
 
 def main(args=None):
-    full = sys.argv if args is None else ['bag_play'] + list(args)
-    opts = build_parser().parse_args(remove_ros_args(args=full)[1:])
+    own, ros = split_ros_args(sys.argv if args is None else ['bag_play'] + list(args))
+    opts = build_parser().parse_args(own[1:])
     try:
         remaps = parse_remaps(opts.remap)
         overrides = load_qos_overrides(opts.qos_profile_overrides_path)
@@ -257,7 +256,7 @@ def main(args=None):
             next(iter(read_messages(opts.bag)), None)
     except (BagError, ValueError) as exc:
         return _error(str(exc))
-    rclpy.init(args=full)
+    rclpy.init(args=ros)
     node = None
     rc = 0
     executor = SingleThreadedExecutor()

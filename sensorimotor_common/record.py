@@ -23,10 +23,10 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.utilities import remove_ros_args
 
 from sensorimotor_common import topics as topic_table
-from sensorimotor_common.bags import BagError, BagWriter, message_definition, qos_to_dict
+from sensorimotor_common.bags import (BagError, BagWriter, message_definition, qos_to_dict,
+                                      split_ros_args)
 
 DEFAULT_EXCLUDE = r'^/(rosout|parameter_events)$'
 SUBSCRIPTION_DEPTH = 100
@@ -242,8 +242,8 @@ def _error(msg: str) -> int:
 
 
 def main(args=None):
-    argv = remove_ros_args(args=sys.argv if args is None else ['bag_record'] + list(args))
-    opts = build_parser().parse_args(argv[1:])
+    own, ros = split_ros_args(sys.argv if args is None else ['bag_record'] + list(args))
+    opts = build_parser().parse_args(own[1:])
     if not opts.all and not opts.topics:
         return _error('give topics to record, or -a for all')
     bad = [t for t in opts.topics if not t.startswith('/')]
@@ -256,7 +256,7 @@ def main(args=None):
                            flush_period=opts.flush_period, fsync=opts.fsync)
     except (BagError, ValueError, OSError) as exc:
         return _error(str(exc))
-    rclpy.init(args=sys.argv if args is None else ['bag_record'] + list(args))
+    rclpy.init(args=ros)
     node = None
     try:
         node = BagRecorder(writer, opts.topics, all_topics=opts.all,

@@ -1,0 +1,278 @@
+"""bag_record / bag_play / bag_info as real processes over DDS.
+
+1. Record live topics from a publisher process, replay the bag with bag_play, record the
+   replay with a second recorder: every message byte-identical, same order, inter-message
+   timing within 20 ms (median) / 100 ms (max) of the original.
+2. Replay options: --rate 2, --topics, --remap, --clock.
+3. A recorder (-a, topics appearing after it started) killed with a real SIGKILL: the salvage
+   returns at least the messages the recorder's last metadata.yaml rewrite reported (it is
+   rewritten only after the chunk reached the file), a gap-free prefix of what was published,
+   and the repaired bag reads with rosbags.
+
+The executables are found as ``ros2 run`` finds them (ament index, lib/<package>/); the tests
+skip when the package is not installed on AMENT_PREFIX_PATH.
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from sensorimotor_common import bags
+
+PKG = 'sensorimotor_prediction'
+pytestmark = pytest.mark.system
+
+
+def _exe(name):
+    try:
+        from ament_index_python.packages import get_package_prefix
+        prefix = get_package_prefix(PKG)
+    except (ImportError, OSError, LookupError) as exc:  # PackageNotFoundError is a KeyError
+        pytest.skip(f'{PKG} is not installed on AMENT_PREFIX_PATH ({exc})')
+    path = os.path.join(prefix, 'lib', PKG, name)
+    if not os.access(path, os.X_OK):
+        pytest.skip(f'no executable {path} (rebuild the package)')
+    return path
+
+
+PUBLISHER = r'''
+import sys, time
+import numpy as np
+import rclpy
+from geometry_msgs.msg import Twist
+from sensor_msgs.msg import Image
+from std_msgs.msg import UInt32MultiArray
+from rclpy.qos import QoSProfile
+
+n, seed, w, h = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+rclpy.init()
+node = rclpy.create_node('test_publisher')
+qos = QoSProfile(depth=50)
+pubs = [node.create_publisher(Twist, '/cmd_vel', qos),
+        node.create_publisher(Image, '/test/image', qos),
+        node.create_publisher(UInt32MultiArray, '/test/sdr', qos)]
+rng = np.random.default_rng(seed)
+deadline = time.monotonic() + 30
+while any(p.get_subscription_count() < 1 for p in pubs) and time.monotonic() < deadline:
+    time.sleep(0.05)
+print('start', flush=True)
+i = 0
+while n <= 0 or i < n:
+    tw = Twist(); tw.linear.x = float(i); tw.angular.z = float(rng.normal())
+    img = Image(height=h, width=w, encoding='rgb8', step=3 * w,
+                data=rng.integers(0, 256, h * w * 3, dtype=np.uint8).tobytes())
+    img.header.frame_id = f'frame {i}'
+    sdr = UInt32MultiArray(data=np.sort(rng.choice(1024, 20, replace=False)).tolist())
+    for p, m in zip(pubs, (tw, img, sdr)):
+        p.publish(m)
+        time.sleep(float(rng.uniform(0.002, 0.012)))
+    i += 1
+    print('published', i, flush=True)
+for p in pubs:
+    p.wait_for_all_acked(rclpy.duration.Duration(seconds=3))
+time.sleep(0.3)
+node.destroy_node()
+rclpy.shutdown()
+'''
+
+TOPICS = ['/cmd_vel', '/test/image', '/test/sdr']
+
+
+def _start(cmd, tmp_path, name):
+    out = open(tmp_path / f'{name}.log', 'w')
+    return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, text=True)
+
+
+def _log(tmp_path, name):
+    return (tmp_path / f'{name}.log').read_text()
+
+
+def _stop(proc, sig=signal.SIGINT, timeout=20):
+    if proc.poll() is None:
+        proc.send_signal(sig)
+    try:
+        return proc.wait(timeout=timeout)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def _wait_for(predicate, timeout, what):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.1)
+    raise AssertionError(f'timed out waiting for {what}')
+
+
+def _record_live(tmp_path, bag, n=60):
+    rec = _start([_exe('bag_record'), '-o', str(bag)] + TOPICS, tmp_path, 'rec_live')
+    pub = None
+    try:
+        script = tmp_path / 'publisher.py'
+        script.write_text(PUBLISHER)
+        pub = _start([sys.executable, str(script), str(n), '7', '32', '24'], tmp_path, 'pub')
+        assert pub.wait(timeout=120) == 0, _log(tmp_path, 'pub')
+        time.sleep(0.3)
+        assert _stop(rec) == 0, _log(tmp_path, 'rec_live')
+    finally:
+        for p in (pub, rec):
+            if p is not None and p.poll() is None:
+                p.kill()
+                p.wait()
+    return list(bags.read_messages(str(bag)))
+
+
+@pytest.fixture(scope='module')
+def live_bag(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp('live')
+    msgs = _record_live(tmp, tmp / 'live', n=60)
+    return tmp / 'live', msgs
+
+
+def test_record_replay_record_is_byte_identical(live_bag, tmp_path):
+    live, original = live_bag
+    assert len(original) == 180, 'the live recording lost messages'
+    xs = [m for m in original if m.topic == '/cmd_vel']
+    from geometry_msgs.msg import Twist
+    from rclpy.serialization import deserialize_message
+    assert [deserialize_message(m.data, Twist).linear.x for m in xs] == list(range(60))
+
+    rec = _start([_exe('bag_record'), '-o', str(tmp_path / 'replayed')] + TOPICS,
+                 tmp_path, 'rec_replay')
+    try:
+        play = subprocess.run([_exe('bag_play'), str(live), '--wait-for-subscribers', '1'],
+                              capture_output=True, text=True, timeout=120)
+        assert play.returncode == 0, play.stderr
+        assert 'published 180 messages' in play.stderr
+        time.sleep(0.3)
+        assert _stop(rec) == 0, _log(tmp_path, 'rec_replay')
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+            rec.wait()
+    replayed = list(bags.read_messages(str(tmp_path / 'replayed')))
+    assert [(m.topic, m.data) for m in replayed] == [(m.topic, m.data) for m in original]
+    ta = np.array([m.log_time for m in original], dtype=np.int64)
+    tb = np.array([m.log_time for m in replayed], dtype=np.int64)
+    interval_err_ms = np.abs(np.diff(tb) - np.diff(ta)) / 1e6
+    offset_err_ms = np.abs((tb - tb[0]) - (ta - ta[0])) / 1e6
+    print(f'replay timing: interval error median {np.median(interval_err_ms):.2f} ms, '
+          f'max {interval_err_ms.max():.2f} ms; offset error max {offset_err_ms.max():.2f} ms')
+    assert np.median(interval_err_ms) < 20.0
+    assert interval_err_ms.max() < 100.0
+    assert offset_err_ms.max() < 100.0
+
+
+def test_replay_options_rate_filter_remap_clock(live_bag, tmp_path):
+    live, original = live_bag
+    rec = _start([_exe('bag_record'), '-o', str(tmp_path / 'fast'), '/replayed/cmd_vel',
+                  '/clock'], tmp_path, 'rec_fast')
+    try:
+        play = subprocess.run(
+            [_exe('bag_play'), str(live), '--rate', '2', '--topics', '/cmd_vel',
+             '--remap', '/cmd_vel:=/replayed/cmd_vel', '--clock', '50',
+             '--wait-for-subscribers', '1'],
+            capture_output=True, text=True, timeout=120)
+        assert play.returncode == 0, play.stderr
+        time.sleep(0.3)
+        assert _stop(rec) == 0, _log(tmp_path, 'rec_fast')
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+            rec.wait()
+    got = list(bags.read_messages(str(tmp_path / 'fast')))
+    cmd = [m for m in got if m.topic == '/replayed/cmd_vel']
+    src = [m for m in original if m.topic == '/cmd_vel']
+    assert [m.data for m in cmd] == [m.data for m in src]
+    span_src = (src[-1].log_time - src[0].log_time) / 1e9
+    span = (cmd[-1].log_time - cmd[0].log_time) / 1e9
+    print(f'--rate 2: {span_src:.3f} s of bag played in {span:.3f} s')
+    assert span == pytest.approx(span_src / 2, abs=0.1)
+    from rclpy.serialization import deserialize_message
+    from rosgraph_msgs.msg import Clock
+    clocks = [deserialize_message(m.data, Clock).clock for m in got if m.topic == '/clock']
+    clock_ns = [c.sec * 10 ** 9 + c.nanosec for c in clocks]
+    assert len(clock_ns) >= 10
+    assert clock_ns == sorted(clock_ns)
+    assert src[0].log_time <= clock_ns[0] and clock_ns[-1] <= src[-1].log_time + 10 ** 8
+
+
+def test_missing_bag_and_existing_output_are_clear_errors(live_bag, tmp_path):
+    live, _ = live_bag
+    for cmd in ([_exe('bag_play'), str(tmp_path / 'nope')],
+                [_exe('bag_info'), str(tmp_path / 'nope')],
+                [_exe('bag_record'), '-o', str(live), '/cmd_vel']):
+        r = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2
+        assert 'Traceback' not in r.stderr and 'error:' in r.stderr
+    assert len(list(bags.read_messages(str(live)))) == 180   # untouched
+
+
+def test_sigkilled_recorder_is_salvaged(tmp_path):
+    bag = tmp_path / 'killed'
+    rec = _start([_exe('bag_record'), '-o', str(bag), '-a', '--flush-period', '0.3'],
+                 tmp_path, 'rec_kill')
+    script = tmp_path / 'publisher.py'
+    script.write_text(PUBLISHER)
+    pub = _start([sys.executable, str(script), '0', '3', '160', '120'], tmp_path, 'pub_kill')
+    try:
+        def reported():
+            try:
+                with open(bag / 'metadata.yaml') as fh:
+                    return yaml.safe_load(fh)['rosbag2_bagfile_information']['message_count']
+            except (OSError, yaml.YAMLError, KeyError, TypeError):
+                return 0
+        _wait_for(lambda: reported() >= 150, 60, 'the recorder to flush 150 messages')
+        time.sleep(0.5)
+        flushed = reported()     # read before the kill: the file holds at least this much
+        os.kill(rec.pid, signal.SIGKILL)
+        assert rec.wait(timeout=10) == -signal.SIGKILL
+    finally:
+        _stop(pub)
+        if rec.poll() is None:
+            rec.kill()
+            rec.wait()
+    assert (bag / 'metadata.yaml').is_file()
+    with pytest.raises(bags.BagError, match='recover'):
+        list(bags.read_messages(str(bag)))
+
+    info = subprocess.run([_exe('bag_info'), str(bag)], capture_output=True, text=True,
+                          timeout=60)
+    assert info.returncode == 0, info.stderr
+    assert 'Closed cleanly:    NO' in info.stdout
+
+    r = subprocess.run([_exe('bag_info'), str(bag), '--recover', str(tmp_path / 'fixed')],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    salvaged = int(r.stdout.split('salvaged ')[1].split()[0])
+    published = int(_log(tmp_path, 'pub_kill').split('published ')[-1].split()[0])
+    print(f'SIGKILL: metadata reported {flushed} flushed, salvaged {salvaged}, '
+          f'publisher sent {published} rounds of 3')
+    assert flushed <= salvaged <= 3 * (published + 1)
+
+    from geometry_msgs.msg import Twist
+    from rclpy.serialization import deserialize_message
+    from rosbags.rosbag2 import Reader
+    with Reader(str(tmp_path / 'fixed')) as reader:
+        assert reader.message_count == salvaged
+        topics = {c.topic for c in reader.connections}
+        xs = [deserialize_message(raw, Twist).linear.x for c, _, raw in reader.messages()
+              if c.topic == '/cmd_vel']
+    assert set(TOPICS) <= topics
+    # -a subscribed once the publisher appeared: a gap-free run of the counter
+    assert xs == list(np.arange(xs[0], xs[0] + len(xs)))
+
+    play = subprocess.run([_exe('bag_play'), str(bag), '--recover', '--rate', '50',
+                           '--topics', '/cmd_vel'], capture_output=True, text=True,
+                          timeout=120)
+    assert play.returncode == 0, play.stderr
+    assert f'published {len(xs)} messages' in play.stderr
+    assert 'recovered' in play.stderr
