@@ -28,44 +28,17 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from sim_bridge.node_parameters import declare, ParamSpec
+from sim_bridge.node_parameters import BRIDGE_PARAMETERS, declare
 from sim_bridge.worlds import world_class, WORLDS
 
 NODE_NAME = 'sim_bridge'
-MODES = ('realtime', 'lockstep')
 # name of a world -> module turning its observations into messages and messages into commands
 WORLD_IO = {'corridor': 'sim_bridge.corridor_io'}
 WARN_PERIOD = 5.0  # s between repeats of a throttled warning
 # lockstep: wall seconds of quiet after discovery before the first observation goes out
 SETTLE_TIME = 0.3
 
-PARAMETERS = (
-    ParamSpec('world', 'corridor', 'name of the world to load: ' + ', '.join(sorted(WORLDS))),
-    ParamSpec('mode', 'realtime', 'realtime: wall-clock pacing; lockstep: one control period '
-              'per received command', choices=MODES),
-    ParamSpec('seed', 0, 'seed of the world (start pose, sensor noise)', 0, 2**31 - 1),
-    ParamSpec('gui', False, 'open the pybullet GUI (needs a display); false = headless DIRECT'),
-    ParamSpec('image_width', 160, 'camera image width, px', 8, 640),
-    ParamSpec('image_height', 120, 'camera image height, px', 8, 480),
-    ParamSpec('camera_rate', 10.0, 'realtime: camera frames per second, Hz', 0.1, 60.0),
-    ParamSpec('odom_rate', 30.0, 'realtime: physics ticks and odometry/imu/clock messages '
-              'per second, Hz', 1.0, 240.0),
-    ParamSpec('control_period', 0.0, 'lockstep: sim seconds per step; 0 = the world default',
-              0.0, 10.0),
-    ParamSpec('command_timeout', 1.5, 'realtime: keep the last command at most this long, '
-              's, then stop the robot', 0.01, 60.0, read_only=False),
-    ParamSpec('lockstep_timeout', 5.0, 'lockstep: wall seconds to wait for the command of a '
-              'step before keeping the last one', 0.01, 600.0, read_only=False),
-    ParamSpec('max_steps', 0, 'stop after this many steps (lockstep) or ticks (realtime); '
-              '0 = unlimited', 0, 10**9),
-    ParamSpec('duration', 0.0, 'stop after this much sim time, s; 0 = unlimited', 0.0, 1e7),
-    ParamSpec('wait_for_command_publishers', 0, 'lockstep: publish the first observation only '
-              'once this many command publishers are matched', 0, 100),
-    ParamSpec('wait_for_subscribers', 0, 'lockstep: and once the ground-truth pose topic has '
-              'this many matched subscribers', 0, 100),
-    ParamSpec('discovery_timeout', 30.0, 'lockstep: wall seconds to wait for those matches '
-              'before starting anyway', 0.0, 600.0),
-)
+PARAMETERS = BRIDGE_PARAMETERS
 
 
 class BridgeNode(Node):

@@ -1,12 +1,14 @@
 """Parameter tables for the sim-bridge nodes: one :class:`ParamSpec` per parameter, declared once.
 
-Each node keeps a tuple of specs; :func:`declare` turns them into rclpy declarations with a
-``ParameterDescriptor`` (description, range, read-only) and returns the values.  The same table
-drives the YAML check in ``test/unit/test_params_yaml.py``.  Only ``declare`` imports rclpy.
+Each node has a tuple of specs here; :func:`declare` turns them into rclpy declarations with a
+``ParameterDescriptor`` (description, range, read-only) and returns the values.  The same tables
+drive the YAML check in ``test/unit/test_params_yaml.py``.  Only the functions import rclpy.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from sim_bridge.worlds import WORLDS
 
 
 @dataclass(frozen=True)
@@ -71,3 +73,52 @@ def declare(node, specs) -> dict:
         spec.check(value)
         values[spec.name] = value
     return values
+
+
+# --- sim_bridge (sim_bridge/bridge_node.py) ------------------------------------------------
+MODES = ('realtime', 'lockstep')
+
+BRIDGE_PARAMETERS = (
+    ParamSpec('world', 'corridor', 'name of the world to load: ' + ', '.join(sorted(WORLDS))),
+    ParamSpec('mode', 'realtime', 'realtime: wall-clock pacing; lockstep: one control period '
+              'per received command', choices=MODES),
+    ParamSpec('seed', 0, 'seed of the world (start pose, sensor noise)', 0, 2**31 - 1),
+    ParamSpec('gui', False, 'open the pybullet GUI (needs a display); false = headless DIRECT'),
+    ParamSpec('image_width', 160, 'camera image width, px', 8, 640),
+    ParamSpec('image_height', 120, 'camera image height, px', 8, 480),
+    ParamSpec('camera_rate', 10.0, 'realtime: camera frames per second, Hz', 0.1, 60.0),
+    ParamSpec('odom_rate', 30.0, 'realtime: physics ticks and odometry/imu/clock messages '
+              'per second, Hz', 1.0, 240.0),
+    ParamSpec('control_period', 0.0, 'lockstep: sim seconds per step; 0 = the world default',
+              0.0, 10.0),
+    ParamSpec('command_timeout', 1.5, 'realtime: keep the last command at most this long, '
+              's, then stop the robot', 0.01, 60.0, read_only=False),
+    ParamSpec('lockstep_timeout', 5.0, 'lockstep: wall seconds to wait for the command of a '
+              'step before keeping the last one', 0.01, 600.0, read_only=False),
+    ParamSpec('max_steps', 0, 'stop after this many steps (lockstep) or ticks (realtime); '
+              '0 = unlimited', 0, 10**9),
+    ParamSpec('duration', 0.0, 'stop after this much sim time, s; 0 = unlimited', 0.0, 1e7),
+    ParamSpec('wait_for_command_publishers', 0, 'lockstep: publish the first observation only '
+              'once this many command publishers are matched', 0, 100),
+    ParamSpec('wait_for_subscribers', 0, 'lockstep: and once the ground-truth pose topic has '
+              'this many matched subscribers', 0, 100),
+    ParamSpec('discovery_timeout', 30.0, 'lockstep: wall seconds to wait for those matches '
+              'before starting anyway', 0.0, 600.0),
+)
+
+
+# --- corridor_demonstrator (sim_bridge/corridor_demonstrator_node.py) -----------------------
+DEMONSTRATOR_PARAMETERS = (
+    ParamSpec('seed', 0, 'seed of the demonstration variations (speed noise)', 0, 2**31 - 1),
+    ParamSpec('sample_period', 1.0, 'sim seconds between commands (the paper samples at 1 Hz); '
+              'in lockstep keep it <= the bridge control period', 0.01, 60.0),
+    ParamSpec('exit_when_finished', False, 'exit once the route is finished and the stop '
+              'command was answered by a new observation; false = keep sending zeros'),
+)
+
+
+# node name -> (its table, its YAML in config/)
+NODE_TABLES = {
+    'sim_bridge': (BRIDGE_PARAMETERS, 'sim_bridge.yaml'),
+    'corridor_demonstrator': (DEMONSTRATOR_PARAMETERS, 'corridor_demonstrator.yaml'),
+}

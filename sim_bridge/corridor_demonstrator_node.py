@@ -1,0 +1,160 @@
+"""corridor_demonstrator: the teleoperator stand-in, driving the corridor route on /cmd_vel.
+
+It reads the world description (/sim/world_info, latched) and the true pose
+(/sim/ground_truth/pose), and samples a command from
+:class:`~sim_bridge.corridor_demonstrator.CorridorDemonstrator` once per ``sample_period`` of
+sim time (1 Hz as in the Nav-HTM paper).  Sampling is driven by the pose stamps, so in lockstep
+it answers each new observation exactly once and in realtime it answers once a second.  When
+the route is finished it publishes a zero command, then exits (``exit_when_finished``) or keeps
+answering with zeros.
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+from sensorimotor_common import topics
+from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
+from sim_bridge.node_parameters import declare, DEMONSTRATOR_PARAMETERS
+
+NODE_NAME = 'corridor_demonstrator'
+WARN_PERIOD = 5.0
+
+PARAMETERS = DEMONSTRATOR_PARAMETERS
+
+
+def behaviour_of(linear: float, angular: float) -> str:
+    """Name of what a command does: 'stop', 'forward', 'turn left', 'turn right', 'reverse'."""
+    if abs(linear) < 1e-3 and abs(angular) < 1e-3:
+        return 'stop'
+    if abs(angular) >= 0.05 and abs(linear) < 0.05:
+        return 'turn left' if angular > 0 else 'turn right'
+    if linear < 0:
+        return 'reverse'
+    if abs(angular) >= 0.05:
+        return 'forward, left' if angular > 0 else 'forward, right'
+    return 'forward'
+
+
+class CorridorDemonstratorNode(Node):
+    """Pose in, Twist out, once per sample period of sim time."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.params = declare(self, PARAMETERS)
+        self.done = False
+        self.finished = False
+        self.commands = 0
+        self._demo = None
+        self._pending = None          # pose that arrived before the world description
+        self._last_ns = None          # stamp of the last answered pose
+        self._stop_sent = False
+        self._behaviour = None
+        self._pub = self.create_publisher(topics.CMD_VEL.message_class(), topics.CMD_VEL.name,
+                                          topics.CMD_VEL.qos_profile())
+        self.create_subscription(topics.WORLD_INFO.message_class(), topics.WORLD_INFO.name,
+                                 self._on_world_info, topics.WORLD_INFO.qos_profile())
+        self.create_subscription(topics.GROUND_TRUTH_POSE.message_class(),
+                                 topics.GROUND_TRUTH_POSE.name, self._on_pose,
+                                 topics.GROUND_TRUTH_POSE.qos_profile())
+        self.get_logger().info(
+            f'corridor_demonstrator ready: seed {self.params["seed"]}, sample period '
+            f'{self.params["sample_period"]:g} s, waiting for {topics.WORLD_INFO.name}')
+
+    def _on_world_info(self, msg):
+        """Build the demonstrator for the loaded world (once)."""
+        if self._demo is not None:
+            return
+        try:
+            description = json.loads(msg.data)
+        except ValueError:
+            self.get_logger().warning('World info is not JSON; still waiting.',
+                                      throttle_duration_sec=WARN_PERIOD)
+            return
+        from sim_bridge.corridor_demonstrator import CorridorDemonstrator
+        try:
+            self._demo = CorridorDemonstrator(description, seed=self.params['seed'])
+        except (ValueError, KeyError, TypeError) as exc:
+            self.get_logger().error(f'Cannot drive this world: {exc}',
+                                    throttle_duration_sec=WARN_PERIOD)
+            return
+        self.get_logger().info(f'Driving world {description.get("name", "?")!r}.')
+        if self._pending is not None:
+            pending, self._pending = self._pending, None
+            self._on_pose(pending)
+
+    def _on_pose(self, msg):
+        """Answer a pose whose stamp is at least one sample period after the last answer."""
+        if self._demo is None:
+            self._pending = msg
+            return
+        ns = stamp_to_ns(msg.header.stamp)
+        period_ns = int(round(self.params['sample_period'] * 1e9))
+        if self._last_ns is not None and ns - self._last_ns < period_ns - 1000:
+            return  # a repeat, or not yet time to sample
+        self._last_ns = ns
+        t = ns * 1e-9
+        p, q = msg.pose.position, msg.pose.orientation
+        pose = (p.x, p.y, quaternion_to_yaw(q.x, q.y, q.z, q.w))
+        if self._stop_sent and self.params['exit_when_finished']:
+            # the stop command has been applied (this observation came after it): leave
+            self.done = True
+            return
+        if not self.finished and self._demo.demonstration_finished(pose, t):
+            self.finished = True
+            self.get_logger().info(
+                f'Demonstration finished at t = {t:.1f} s, pose ({pose[0]:.3f}, {pose[1]:.3f}, '
+                f'{pose[2]:.3f}); sending stop.')
+        if self.finished:
+            linear, angular = 0.0, 0.0
+            self._stop_sent = True
+        else:
+            command = self._demo.command(pose, t)
+            linear, angular = float(command.linear), float(command.angular)
+        self._publish(linear, angular, t)
+
+    def _publish(self, linear: float, angular: float, t: float):
+        msg = topics.CMD_VEL.message_class()()
+        msg.linear.x, msg.angular.z = linear, angular
+        self._pub.publish(msg)
+        self.commands += 1
+        label = getattr(self._demo, 'behaviour', None)
+        behaviour = label if isinstance(label, str) and label else behaviour_of(linear, angular)
+        if behaviour != self._behaviour:
+            self.get_logger().info(f'Behaviour at t = {t:.1f} s: {behaviour} '
+                                   f'({linear:.3f} m/s, {angular:.3f} rad/s).')
+            self._behaviour = behaviour
+
+
+def main(args=None):
+    """Entry point: ``corridor_demonstrator --ros-args -p use_sim_time:=true -p seed:=0``."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = CorridorDemonstratorNode()
+        except (ValueError, ParameterException) as exc:
+            rclpy.logging.get_logger(NODE_NAME).fatal(f'Cannot start: {exc}')
+            return 1
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.done:
+            executor.spin_once(timeout_sec=0.1)
+        if node.done:
+            node.get_logger().info(f'corridor_demonstrator done after {node.commands} commands.')
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
