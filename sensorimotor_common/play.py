@@ -25,6 +25,7 @@ import yaml
 from sensorimotor_common import topics as topic_table
 from sensorimotor_common.bags import (BagError, bag_topics, playback_qos, read_messages,
                                       RecoveryStats, split_ros_args)
+from sensorimotor_common.record import declare_parameters, Param
 
 
 def parse_remaps(items) -> dict:
@@ -64,26 +65,46 @@ def load_qos_overrides(path: str | None) -> dict:
     return out
 
 
-class BagPlayer(Node):
-    """Publishes the messages of one bag on their topics, paced by their log times."""
+PLAYER_PARAMETERS = (
+    Param('rate', 1.0, 'playback rate: 2.0 plays twice as fast', 1e-3, 1e3),
+    Param('loop', False, 'play the bag again and again'),
+    Param('start_offset', 0.0, 'start this many seconds into the bag', 0.0, 1e7),
+    Param('clock', 0.0, 'publish /clock from bag time at this rate, Hz; 0 = no /clock',
+          0.0, 1000.0),
+    Param('delay', 0.0, 'sleep this many seconds before playing', 0.0, 3600.0),
+    Param('wait_for_subscribers', 0, 'before playing, wait until every played topic has this '
+          'many subscribers', 0, 1000),
+    Param('wait_timeout', 30.0, 'give up waiting for subscribers after this many seconds',
+          0.0, 3600.0),
+)
 
-    def __init__(self, bag: str, *, rate: float = 1.0, loop: bool = False,
-                 start_offset: float = 0.0, topics=None, clock_hz: float = 0.0,
-                 remaps: dict | None = None, qos_overrides: dict | None = None,
-                 delay: float = 0.0, wait_for_subscribers: int = 0,
-                 wait_timeout: float = 30.0, recover: bool = False,
-                 node_name: str = 'bag_player'):
-        super().__init__(node_name)
-        if rate <= 0:
-            raise ValueError(f'rate must be > 0, got {rate}')
+
+class BagPlayer(Node):
+    """Publishes the messages of one bag on their topics, paced by their log times.
+
+    Keyword options left at None take the node parameter (see ``PLAYER_PARAMETERS``).
+    """
+
+    def __init__(self, bag: str, *, rate: float | None = None, loop: bool | None = None,
+                 start_offset: float | None = None, topics=None,
+                 clock_hz: float | None = None, remaps: dict | None = None,
+                 qos_overrides: dict | None = None, delay: float | None = None,
+                 wait_for_subscribers: int | None = None, wait_timeout: float | None = None,
+                 recover: bool = False, node_name: str = 'bag_player', **node_kwargs):
+        super().__init__(node_name, **node_kwargs)
+        p = declare_parameters(self, PLAYER_PARAMETERS, {
+            'rate': rate, 'loop': loop, 'start_offset': start_offset, 'clock': clock_hz,
+            'delay': delay, 'wait_for_subscribers': wait_for_subscribers,
+            'wait_timeout': wait_timeout})
+        self.options = dict(p)
         self._bag = bag
-        self._rate = rate
-        self._loop = loop
-        self._offset_ns = int(start_offset * 1e9)
-        self._clock_period = 1.0 / clock_hz if clock_hz > 0 else 0.0
-        self._delay = delay
-        self._wait_n = wait_for_subscribers
-        self._wait_timeout = wait_timeout
+        self._rate = p['rate']
+        self._loop = p['loop']
+        self._offset_ns = int(p['start_offset'] * 1e9)
+        self._clock_period = 1.0 / p['clock'] if p['clock'] > 0 else 0.0
+        self._delay = p['delay']
+        self._wait_n = p['wait_for_subscribers']
+        self._wait_timeout = p['wait_timeout']
         self._recover = recover
         self._stop = threading.Event()
         self.done = threading.Event()
@@ -214,22 +235,23 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='bag_play',
                                 description='Publish a rosbag2 MCAP bag with its timing.')
     p.add_argument('bag', help='bag directory (or .mcap file)')
-    p.add_argument('-r', '--rate', type=float, default=1.0, help='playback rate (default 1)')
-    p.add_argument('-l', '--loop', action='store_true', help='play again and again')
-    p.add_argument('--start-offset', type=float, default=0.0,
+    p.add_argument('-r', '--rate', type=float, default=None, help='playback rate (default 1)')
+    p.add_argument('-l', '--loop', action='store_true', default=None,
+                   help='play again and again')
+    p.add_argument('--start-offset', type=float, default=None,
                    help='start this many seconds into the bag')
     p.add_argument('--topics', nargs='+', default=None, help='play only these topics')
-    p.add_argument('--clock', nargs='?', type=float, const=40.0, default=0.0,
+    p.add_argument('--clock', nargs='?', type=float, const=40.0, default=None,
                    metavar='HZ', help='publish /clock from bag time at HZ (default 40)')
     p.add_argument('-m', '--remap', action='append', default=[], metavar='FROM:=TO',
                    help='publish topic FROM on TO (repeatable)')
     p.add_argument('--qos-profile-overrides-path', default=None,
                    help='YAML {topic: {reliability: ..., durability: ..., depth: ...}}')
-    p.add_argument('-d', '--delay', type=float, default=0.0,
+    p.add_argument('-d', '--delay', type=float, default=None,
                    help='sleep this many seconds before playing')
-    p.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+    p.add_argument('--wait-for-subscribers', type=int, default=None, metavar='N',
                    help='before playing, wait until every topic has N subscribers')
-    p.add_argument('--wait-timeout', type=float, default=30.0,
+    p.add_argument('--wait-timeout', type=float, default=None,
                    help='give up waiting for subscribers after this many seconds')
     p.add_argument('--recover', action='store_true',
                    help='play a bag whose recorder was killed or whose file was cut')
@@ -247,9 +269,9 @@ def main(args=None):
     try:
         remaps = parse_remaps(opts.remap)
         overrides = load_qos_overrides(opts.qos_profile_overrides_path)
-        if opts.rate <= 0:
+        if opts.rate is not None and opts.rate <= 0:
             raise ValueError(f'--rate must be > 0, got {opts.rate}')
-        if opts.clock < 0:
+        if opts.clock is not None and opts.clock <= 0:
             raise ValueError('--clock HZ must be > 0')
         bag_topics(opts.bag, recover=opts.recover)  # fail early on a missing / bad bag
         if not opts.recover:
@@ -272,7 +294,7 @@ def main(args=None):
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except BagError as exc:
+    except (BagError, ValueError) as exc:
         rc = _error(str(exc))
     except Exception as exc:  # noqa: BLE001 - e.g. an invalid remapped topic name
         rc = _error(f'{type(exc).__name__}: {exc}')

@@ -13,6 +13,8 @@ cleanly; after SIGKILL the flushed chunks stay recoverable (``bag_info BAG --rec
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
+import os
 import re
 import struct
 import sys
@@ -30,6 +32,76 @@ from sensorimotor_common.bags import (BagError, BagWriter, message_definition, q
 
 DEFAULT_EXCLUDE = r'^/(rosout|parameter_events)$'
 SUBSCRIPTION_DEPTH = 100
+
+
+@dataclass(frozen=True)
+class Param:
+    """One ROS parameter of a bag node: name, default (its type is the declared type),
+    description, optional limits / choices.  A command-line flag given explicitly wins over
+    the parameter (``--ros-args --params-file config/bag_record.yaml``), which wins over the
+    default."""
+
+    name: str
+    default: object
+    description: str
+    minimum: float | None = None
+    maximum: float | None = None
+    choices: tuple = ()
+
+    def check(self, value) -> None:
+        """Raise ValueError if ``value`` is outside the choices or the range."""
+        if self.choices and value not in self.choices:
+            raise ValueError(f'parameter {self.name!r} must be one of {self.choices}, '
+                             f'got {value!r}')
+        if self.minimum is not None and value < self.minimum:
+            raise ValueError(f'parameter {self.name!r} must be >= {self.minimum}, got {value!r}')
+        if self.maximum is not None and value > self.maximum:
+            raise ValueError(f'parameter {self.name!r} must be <= {self.maximum}, got {value!r}')
+
+
+RECORDER_PARAMETERS = (
+    Param('compression', 'zstd', 'MCAP chunk compression', choices=('zstd', 'lz4', 'none')),
+    Param('flush_period', 1.0, 'close a chunk and flush the file at least this often, s',
+          0.01, 3600.0),
+    Param('flush_bytes', 1 << 20, 'close a chunk at this many bytes', 1024, 1 << 30),
+    Param('flush_messages', 1000, 'close a chunk at this many messages', 1, 10 ** 7),
+    Param('fsync', False, 'fsync the file on every flush (survive power loss)'),
+    Param('discovery_period', 0.5, 'seconds between graph polls for new topics', 0.05, 60.0),
+    Param('header_stamp', False, 'log time = header.stamp of stamped messages, else the '
+          'receive time'),
+    Param('exclude_regex', DEFAULT_EXCLUDE, 'with -a: topics matching this are not recorded'),
+    Param('include_hidden_topics', False, 'with -a: also record hidden topics'),
+    Param('max_duration', 0.0, 'stop after this many seconds; 0 = until SIGINT / SIGTERM',
+          0.0, 1e7),
+)
+
+
+def declare_parameters(node: Node, table, overrides: dict) -> dict:
+    """Declare ``table`` on ``node`` (read-only, with descriptors); return the values in force.
+
+    ``overrides`` maps parameter names to command-line values; None means "not given".
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    values = {}
+    for spec in table:
+        desc = ParameterDescriptor(description=spec.description, read_only=True,
+                                   additional_constraints=(
+                                       'one of: ' + ', '.join(spec.choices)
+                                       if spec.choices else ''))
+        if spec.minimum is not None and not isinstance(spec.default, bool):
+            if isinstance(spec.default, int):
+                desc.integer_range = [IntegerRange(from_value=int(spec.minimum),
+                                                   to_value=int(spec.maximum), step=1)]
+            else:
+                desc.floating_point_range = [FloatingPointRange(
+                    from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)]
+        value = node.declare_parameter(spec.name, spec.default, desc).value
+        given = overrides.get(spec.name)
+        if given is not None:
+            value = type(spec.default)(given)
+        spec.check(value)
+        values[spec.name] = value
+    return values
 
 
 def recording_qos(name: str, offers: list) -> QoSProfile:
@@ -91,28 +163,37 @@ def _has_header(msg_type: str) -> bool:
 class BagRecorder(Node):
     """Subscribes to the requested topics (or all) and writes every message into a bag."""
 
-    def __init__(self, writer: BagWriter, topics: list, all_topics: bool = False,
-                 exclude: str = DEFAULT_EXCLUDE, include_hidden: bool = False,
-                 discovery_period: float = 0.5, header_stamp: bool = False,
-                 max_duration: float = 0.0, node_name: str = 'bag_recorder'):
-        super().__init__(node_name)
-        self._writer = writer
+    def __init__(self, output: str, topics: list, all_topics: bool = False,
+                 overwrite: bool = False, overrides: dict | None = None,
+                 node_name: str = 'bag_recorder', **node_kwargs):
+        super().__init__(node_name, **node_kwargs)
+        p = declare_parameters(self, RECORDER_PARAMETERS, overrides or {})
+        self.options = dict(p)
+        self._writer = BagWriter(output, overwrite=overwrite, compression=p['compression'],
+                                 flush_bytes=p['flush_bytes'],
+                                 flush_messages=p['flush_messages'],
+                                 flush_period=p['flush_period'], fsync=p['fsync'])
         self._wanted = list(dict.fromkeys(topics))
         self._all = all_topics
-        self._exclude = re.compile(exclude) if exclude else None
-        self._include_hidden = include_hidden
-        self._header_stamp = header_stamp
+        self._exclude = re.compile(p['exclude_regex']) if p['exclude_regex'] else None
+        self._include_hidden = p['include_hidden_topics']
+        self._header_stamp = p['header_stamp']
         self._subs: dict[str, tuple] = {}   # name -> (subscription, qos, msg_type)
         self._has_header: dict[str, bool] = {}
         self._skipped: set = set()
         self._waiting_logged: set = set()
         self._errors = 0
         self._started = time.monotonic()
-        self._max_duration = max_duration
+        self._max_duration = p['max_duration']
         self.done = False
         self._discover()
-        self.create_timer(discovery_period, self._discover)
+        self.create_timer(p['discovery_period'], self._discover)
         self.create_timer(0.2, self._tick)
+
+    @property
+    def writer(self) -> BagWriter:
+        """The bag being written."""
+        return self._writer
 
     def _offers(self, name: str) -> list:
         return [qos_to_dict(info.qos_profile)
@@ -212,26 +293,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('-o', '--output', default=None,
                    help='bag directory to create (default rosbag2_YYYY_MM_DD-HH_MM_SS)')
     p.add_argument('--overwrite', action='store_true', help='replace an existing bag')
-    p.add_argument('-e', '--exclude-regex', default=DEFAULT_EXCLUDE,
+    p.add_argument('-e', '--exclude-regex', default=None,
                    help=f'with -a, skip topics matching this (default {DEFAULT_EXCLUDE!r})')
-    p.add_argument('--include-hidden-topics', action='store_true',
+    p.add_argument('--include-hidden-topics', action='store_true', default=None,
                    help='with -a, also record hidden topics (a path part starting with _)')
-    p.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default='zstd',
+    p.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default=None,
                    help='MCAP chunk compression (default zstd)')
-    p.add_argument('--flush-period', type=float, default=1.0,
+    p.add_argument('--flush-period', type=float, default=None,
                    help='close a chunk at least this often, seconds (default 1)')
-    p.add_argument('--flush-bytes', type=int, default=1 << 20,
+    p.add_argument('--flush-bytes', type=int, default=None,
                    help='close a chunk at this many bytes (default 1 MiB)')
-    p.add_argument('--flush-messages', type=int, default=1000,
+    p.add_argument('--flush-messages', type=int, default=None,
                    help='close a chunk at this many messages (default 1000)')
-    p.add_argument('--fsync', action='store_true', help='fsync on every flush')
-    p.add_argument('--discovery-period', type=float, default=0.5,
+    p.add_argument('--fsync', action='store_true', default=None, help='fsync on every flush')
+    p.add_argument('--discovery-period', type=float, default=None,
                    help='seconds between graph polls for new topics (default 0.5)')
-    p.add_argument('--header-stamp', action='store_true',
+    p.add_argument('--header-stamp', action='store_true', default=None,
                    help='log time = header.stamp for stamped messages (else receive time)')
     p.add_argument('--use-sim-time', action='store_true',
                    help='receive times from /clock (same as -p use_sim_time:=true)')
-    p.add_argument('--max-duration', type=float, default=0.0,
+    p.add_argument('--max-duration', type=float, default=None,
                    help='stop after this many seconds (0: until SIGINT/SIGTERM)')
     return p
 
@@ -250,36 +331,34 @@ def main(args=None):
     if bad:
         return _error(f'topic names must be absolute: {bad}')
     output = opts.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
-    try:
-        writer = BagWriter(output, overwrite=opts.overwrite, compression=opts.compression,
-                           flush_bytes=opts.flush_bytes, flush_messages=opts.flush_messages,
-                           flush_period=opts.flush_period, fsync=opts.fsync)
-    except (BagError, ValueError, OSError) as exc:
-        return _error(str(exc))
+    if os.path.lexists(output) and not opts.overwrite:
+        return _error(f'output {os.path.abspath(output)} already exists '
+                      '(use --overwrite to replace it)')
+    overrides = {spec.name: getattr(opts, spec.name) for spec in RECORDER_PARAMETERS}
     rclpy.init(args=ros)
     node = None
+    rc = 0
     try:
-        node = BagRecorder(writer, opts.topics, all_topics=opts.all,
-                           exclude=opts.exclude_regex,
-                           include_hidden=opts.include_hidden_topics,
-                           discovery_period=opts.discovery_period,
-                           header_stamp=opts.header_stamp, max_duration=opts.max_duration)
+        node = BagRecorder(output, opts.topics, all_topics=opts.all, overwrite=opts.overwrite,
+                           overrides=overrides)
         if opts.use_sim_time:
             node.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
-        node.get_logger().info(f'recording into {writer.path}')
+        node.get_logger().info(f'recording into {node.writer.path}')
         while rclpy.ok() and not node.done:
             rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except (BagError, ValueError, OSError) as exc:
+        rc = _error(str(exc))
     finally:
-        writer.close()
-        count = writer.message_count
-        print(f'bag_record: wrote {count} messages on {len(writer.topics)} topics '
-              f'to {writer.path}', file=sys.stderr)
         if node is not None:
+            writer = node.writer
+            writer.close()
+            print(f'bag_record: wrote {writer.message_count} messages on '
+                  f'{len(writer.topics)} topics to {writer.path}', file=sys.stderr)
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return rc
 
 
 if __name__ == '__main__':

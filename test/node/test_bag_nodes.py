@@ -1,0 +1,123 @@
+"""BagRecorder / BagPlayer in-process with rclpy (one Context per test): parameters from the
+YAML in config/, recording a live publisher, replaying to a raw subscriber."""
+from pathlib import Path
+import time
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from geometry_msgs.msg import Twist  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.serialization import serialize_message  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+
+from sensorimotor_common import bags  # noqa: E402
+from sensorimotor_common.play import BagPlayer  # noqa: E402
+from sensorimotor_common.record import BagRecorder  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture
+def context():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.shutdown(context=ctx)
+
+
+def _spin_until(executor, predicate, timeout=20.0):
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        assert time.monotonic() < deadline, 'timed out'
+        executor.spin_once(timeout_sec=0.01)
+
+
+def test_recorder_takes_yaml_parameters_and_cli_wins(context, tmp_path):
+    params = ['--ros-args', '--params-file', str(ROOT / 'config' / 'bag_record.yaml'),
+              '-p', 'flush_messages:=7', '-p', 'compression:=none']
+    rec = BagRecorder(str(tmp_path / 'bag'), ['/cmd_vel'], context=context, cli_args=params,
+                      overrides={'compression': 'lz4'})
+    try:
+        assert rec.options['flush_messages'] == 7           # from -p
+        assert rec.options['compression'] == 'lz4'          # command-line flag wins
+        assert rec.options['flush_period'] == 1.0           # from the YAML
+        assert rec.get_parameter('discovery_period').value == 0.5
+        assert rec.describe_parameter('flush_bytes').read_only
+    finally:
+        rec.writer.close()
+        rec.destroy_node()
+
+
+def test_player_takes_yaml_parameters(context, tmp_path):
+    with bags.BagWriter(str(tmp_path / 'bag')) as w:
+        w.add_topic('/chatter', 'std_msgs/msg/String', 'reliable')
+        w.write('/chatter', 1, String(data='x'))
+    params = ['--ros-args', '--params-file', str(ROOT / 'config' / 'bag_play.yaml'),
+              '-p', 'rate:=3.0']
+    player = BagPlayer(str(tmp_path / 'bag'), context=context, cli_args=params, delay=0.5)
+    try:
+        assert player.options['rate'] == 3.0 and player.options['delay'] == 0.5
+        assert player.options['wait_timeout'] == 30.0 and player.options['loop'] is False
+    finally:
+        player.destroy_node()
+
+
+def test_recorder_records_a_publisher_in_process(context, tmp_path):
+    rec = BagRecorder(str(tmp_path / 'bag'), ['/cmd_vel', '/chatter'], context=context,
+                      overrides={'discovery_period': 0.1})
+    node = rclpy.create_node('talker', context=context)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(rec)
+    ex.add_node(node)
+    try:
+        cmd = node.create_publisher(Twist, '/cmd_vel', 10)
+        chat = node.create_publisher(String, '/chatter', 10)
+        _spin_until(ex, lambda: cmd.get_subscription_count() and chat.get_subscription_count())
+        sent = []
+        for i in range(20):
+            tw = Twist()
+            tw.linear.x = float(i)
+            cmd.publish(tw)
+            chat.publish(String(data=f'hello {i}'))
+            sent += [('/cmd_vel', serialize_message(tw)),
+                     ('/chatter', serialize_message(String(data=f'hello {i}')))]
+            ex.spin_once(timeout_sec=0.005)
+        _spin_until(ex, lambda: rec.writer.message_count >= 40)
+    finally:
+        rec.writer.close()
+        ex.shutdown()
+        node.destroy_node()
+        rec.destroy_node()
+    got = list(bags.read_decoded(str(tmp_path / 'bag')))
+    assert [m.linear.x for t, m, _ in got if t == '/cmd_vel'] == [float(i) for i in range(20)]
+    assert [m.data for t, m, _ in got if t == '/chatter'] == [f'hello {i}' for i in range(20)]
+
+
+def test_player_publishes_recorded_bytes(context, tmp_path):
+    raw = []
+    with bags.BagWriter(str(tmp_path / 'bag')) as w:
+        w.add_topic('/chatter', 'std_msgs/msg/String', 'reliable')
+        for i in range(15):
+            data = serialize_message(String(data=f'm{i}'))
+            raw.append(data)
+            w.write('/chatter', 10 ** 9 + i * 5_000_000, data)
+    got = []
+    node = rclpy.create_node('listener', context=context)
+    node.create_subscription(String, '/replayed', got.append, 10, raw=True)
+    player = BagPlayer(str(tmp_path / 'bag'), context=context, wait_for_subscribers=1,
+                       remaps={'/chatter': '/replayed'})
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    ex.add_node(player)
+    try:
+        player.start()
+        _spin_until(ex, lambda: player.done.is_set() and len(got) >= 15)
+        assert player.error is None and player.published == 15
+    finally:
+        player.stop()
+        ex.shutdown()
+        player.destroy_node()
+        node.destroy_node()
+    assert got == raw
