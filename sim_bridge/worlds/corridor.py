@@ -20,14 +20,14 @@ Layout (top view, roughly 3 characters per metre; world frame x east, y north, z
     -5                                    |   v +==============+
     -6                                    |   v |    office    |
     -7                                    |  [H]> . . . . .[K] |  [K] cabinet, face x = 16.08
-    -8                                    +=====+              |  [H] chair, face y = -7.03
+    -8                                    +=====+              |  [H] chair, face y = -6.98
     -9                                          +==============+
        -1  0                  6          10    12             16.6   x
 
 The route (R>, arrows): start at (0, 0) facing east beside the start door; drive 6 m east
 through the open door; stop with the base centre 0.40 m in front of the closed door at the end
 of the corridor (x = 11.57); turn right to face south; drive down the side corridor; stop with
-the base centre 0.40 m in front of the chair at its end (y = -6.63) and turn left (east); drive
+the base centre 0.40 m in front of the chair at its end (y = -6.58) and turn left (east); drive
 through the office's doorway and stop 0.40 m in front of the cabinet (x = 15.68).  About 22 m at
 0.1-0.2 m/s plus four 90 degree turns at 20 deg/s: about 140 samples at 1 Hz.
 
@@ -113,12 +113,12 @@ SIDE_SOUTH = -7.5                     # inner face of the side corridor's end wa
 OFFICE_X = (12.1, 16.6)
 OFFICE_Y = (-9.0, -4.5)
 CLOSED_DOOR_FACE = END_WALL_X - 0.03  # door panel surface
-CHAIR_SIZE = (0.45, 0.45)
+CHAIR_SIZE = (0.50, 0.50)
 CABINET_DEPTH, CABINET_WIDTH, CABINET_HEIGHT = 0.50, 0.80, 1.60
 
 ROUTE_X = CLOSED_DOOR_FACE - STOP_DISTANCE          # 11.57: side-corridor drive line
-CHAIR_FRONT = SIDE_SOUTH + 0.02 + CHAIR_SIZE[1]      # -7.03
-ROUTE_Y = CHAIR_FRONT + STOP_DISTANCE                # -6.63: office drive line
+CHAIR_FRONT = SIDE_SOUTH + 0.02 + CHAIR_SIZE[1]      # -6.98
+ROUTE_Y = CHAIR_FRONT + STOP_DISTANCE                # -6.58: office drive line
 CABINET_FRONT = OFFICE_X[1] - CABINET_DEPTH - 0.02   # 16.08 (drawer fronts)
 CABINET_STOP_X = CABINET_FRONT - STOP_DISTANCE       # 15.68
 OFFICE_DOOR_WIDTH = 1.0
@@ -126,7 +126,7 @@ OFFICE_DOOR_WIDTH = 1.0
 COLORS = {
     'wall': (0.86, 0.82, 0.72, 1.0),
     'floor': (0.80, 0.80, 0.78, 1.0),
-    'floor_tile': (0.70, 0.70, 0.68, 1.0),
+    'floor_tile': (0.73, 0.73, 0.71, 1.0),
     'ceiling': (0.94, 0.94, 0.92, 1.0),
     'open_frame': (0.15, 0.32, 0.70, 1.0),
     'open_leaf': (0.30, 0.48, 0.80, 1.0),
@@ -136,8 +136,8 @@ COLORS = {
     'door_handle': (0.92, 0.78, 0.22, 1.0),
     'chair_red': (0.85, 0.10, 0.10, 1.0),
     'chair_legs': (0.05, 0.05, 0.05, 1.0),
-    'cabinet': (0.50, 0.52, 0.55, 1.0),
-    'drawer': (0.72, 0.74, 0.77, 1.0),
+    'cabinet': (0.40, 0.42, 0.46, 1.0),
+    'drawer': (0.56, 0.59, 0.64, 1.0),
     'drawer_handle': (0.12, 0.12, 0.14, 1.0),
 }
 
@@ -156,7 +156,11 @@ class BaseCommand:
 
 @dataclass(frozen=True)
 class CameraIntrinsics:
-    """Pinhole intrinsics of the rendered images, in pixels (pixel centres at integers, ROS)."""
+    """Pinhole intrinsics of the rendered images in pixels (ROS: pixel (u, v) at integer u, v).
+
+    A point (X, Y, Z) in the optical frame (x right, y down, z forward) lands at
+    u = fx X / Z + cx, v = fy Y / Z + cy.
+    """
 
     width: int
     height: int
@@ -254,7 +258,7 @@ class CorridorWorld:
         Rendered image size, up to 640x480; the horizontal field of view stays 57 deg.
     odom_noise : float
         Relative std of each wheel's measured rotation per control period (the per-run
-        calibration bias has a quarter of it).
+        calibration bias has a tenth of it).
     gyro_noise : float
         rad/s, std of the gyro's white noise (the per-run bias has a fifth of it).
     start_jitter : (float, float)
@@ -314,7 +318,7 @@ class CorridorWorld:
         # per run: a common speed gain and a small left/right imbalance of the wheels
         self._wheel_gain = (1.0 + rng.normal(0.0, self.speed_noise)
                             + rng.normal(0.0, self.speed_noise / 20.0, 2))
-        self._odom_bias = 1.0 + rng.normal(0.0, self.odom_noise / 4.0, 2)
+        self._odom_bias = 1.0 + rng.normal(0.0, self.odom_noise / 10.0, 2)
         self._gyro_bias = float(rng.normal(0.0, self.gyro_noise / 5.0))
         self._load_robot(self._start)
         self._time = 0.0
@@ -390,6 +394,26 @@ class CorridorWorld:
             odom_twist=self._odom_twist, gyro_z=self._gyro, true_pose=self.true_pose(),
             category=self._category(eye, forward, up), applied=self._applied)
 
+    def set_pose(self, x: float, y: float, yaw: float) -> CorridorObservation:
+        """Place the robot at rest at (x m, y m, yaw rad) in the world frame (scenario set-up).
+
+        Odometry is not told: it keeps its value, as a real robot's would when carried.
+        """
+        if not all(math.isfinite(float(v)) for v in (x, y, yaw)):
+            raise ValueError(f'pose must be finite, got {(x, y, yaw)!r}')
+        c = self.client
+        local = pb.getDynamicsInfo(self._robot, -1, physicsClientId=c)[3]
+        orn = pb.getQuaternionFromEuler((0.0, 0.0, float(yaw)))
+        rot = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
+        com = np.array([float(x), float(y), 0.0]) + rot @ np.asarray(local)
+        pb.resetBasePositionAndOrientation(self._robot, com.tolist(), orn, physicsClientId=c)
+        pb.resetBaseVelocity(self._robot, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+        for j in self._wheels:
+            pos = pb.getJointState(self._robot, j, physicsClientId=c)[0]
+            pb.resetJointState(self._robot, j, pos, 0.0, physicsClientId=c)
+        self._odom_twist = (0.0, 0.0)
+        return self.observe(render=True)
+
     def true_pose(self) -> tuple[float, float, float]:
         """Ground-truth (x m, y m, yaw rad) of base_link in the world frame."""
         pos, orn = pb.getBasePositionAndOrientation(self._robot, physicsClientId=self.client)
@@ -458,8 +482,10 @@ class CorridorWorld:
     # --- internals ---------------------------------------------------------------------------
     @staticmethod
     def _intrinsics(width: int, height: int) -> CameraIntrinsics:
+        # Measured by back-projecting floor and wall pixels of known geometry: the TinyRenderer
+        # puts the optical axis at column W/2 and, its rows being flipped, at row H/2 - 1.
         f = 0.5 * width / math.tan(math.radians(KINECT_HFOV) / 2.0)
-        return CameraIntrinsics(width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0)
+        return CameraIntrinsics(width, height, f, f, width / 2.0, height / 2.0 - 1.0)
 
     def _configure_physics(self):
         c = self.client
@@ -580,11 +606,11 @@ class CorridorWorld:
         # the chair at the end of the side corridor, facing north
         cx, sx, sy = ROUTE_X, CHAIR_SIZE[0] / 2, CHAIR_SIZE[1]
         yb, yf = SIDE_SOUTH + 0.02, SIDE_SOUTH + 0.02 + sy
-        chair = [box((cx - sx, yb, 0.44), (cx + sx, yf, 0.48), 'chair_red'),        # seat
-                 box((cx - sx, yb, 0.48), (cx + sx, yb + 0.05, 0.92), 'chair_red')]  # back
+        chair = [box((cx - sx, yb, 0.40), (cx + sx, yf, 0.48), 'chair_red'),        # seat
+                 box((cx - sx, yb, 0.48), (cx + sx, yb + 0.06, 1.00), 'chair_red')]  # back
         for lx in (cx - sx, cx + sx - 0.035):
             for ly in (yb, yf - 0.035):
-                chair.append(box((lx, ly, 0.0), (lx + 0.035, ly + 0.035, 0.44), 'chair_legs'))
+                chair.append(box((lx, ly, 0.0), (lx + 0.035, ly + 0.035, 0.40), 'chair_legs'))
         self._body(chair, 'chair', 'chair')
         # the cabinet against the office's east wall, facing west
         xb_, xf = OFFICE_X[1] - CABINET_DEPTH, OFFICE_X[1]

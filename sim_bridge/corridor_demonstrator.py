@@ -1,0 +1,211 @@
+"""The teleoperator stand-in of the department-hallway demonstration (seed 000, Results).
+
+In the paper a human drives the TurtleBot 2 with a joystick: the robot "goes through the open
+door, stops in front of the closed door 40 cm away, and turns left at a distance of 40 cm from
+the chair", starting beside a door and stopping in front of a cabinet in an office room; the
+data are sampled once a second, 140 samples per demonstration, at translational and
+rotational speeds of 20 cm/s and 20 deg/s, inside the encoder's range of +-50 cm/s, +-50 deg/s.
+
+:class:`CorridorDemonstrator` reproduces that operator as a pure policy (no ROS): called once per
+control period with the true pose, it returns a joystick-like discrete command
+
+* translational speed in {0, 0.1, 0.2} m/s (the set allows -0.1 and -0.2 m/s; the route never
+  needs them),
+* rotational speed in {0, +-5, +-10, +-20} deg/s,
+
+following the route legs the world describes (``CorridorWorld.describe()['route']``):
+
+1. start beside the start door, ramp up (0.1 m/s), cruise at 0.2 m/s east through the open door,
+   slow to 0.1 m/s and stop with the base centre 0.40 m from the closed door;
+2. pause, turn right to face south (20 deg/s, a 10 or 5 deg/s step to finish), drive down the side
+   corridor and stop 0.40 m from the chair;
+3. pause, turn left (east), drive into the office and stop 0.40 m from the cabinet; wait.
+
+While driving it corrects small heading and cross-track errors as an operator would, with one
+5 deg/s nudge when the heading is more than 4 deg off the line of sight to a point 3 m ahead on the
+route.  Stops land within 5 cm of the stop point (0.1 m/s steps of 1 s).  Seeded variation
+between runs: each leg's ramp lasts 1 or 2 s, the slow approach starts 0.3 or 0.4 m before the
+stop, each pause lasts 1 or 2 s, a turn may be followed by a 1 s hold, the final wait is 2 to 4 s
+(the start pose and the wheel-speed noise vary in the world).  A demonstration takes about 140
+commands.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from sim_bridge.worlds.corridor import BaseCommand
+
+LINEAR_STEPS = (0.0, 0.1, 0.2)                       # m/s
+ANGULAR_STEPS = (0.0, math.radians(5.0), math.radians(10.0), math.radians(20.0))   # rad/s
+PAPER_LIMIT_LINEAR = 0.50                            # m/s (seed 000: range [-50, 50] cm/s)
+PAPER_LIMIT_ANGULAR = math.radians(50.0)             # rad/s
+STOP_TOLERANCE = 0.05                                # m; closer than this to the stop: stop
+HEADING_DEADBAND = math.radians(4.0)                 # rad; beyond it: a 5 deg/s nudge
+TURN_COARSE = math.radians(15.0)                     # rad; beyond it the turn uses 20 deg/s
+TURN_FINE = math.radians(7.5)                        # rad; beyond it 10 deg/s, else 5 deg/s
+TURN_DONE = math.radians(4.0)                        # rad; a turn ends within this
+LOOKAHEAD = 3.0                                      # m, for the cross-track correction
+MAX_COMMANDS = 300                                   # safety: give up after this many
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class CorridorDemonstrator:
+    """Joystick-like demonstrator for the corridor world (one command per control period).
+
+    Parameters
+    ----------
+    world_description : dict
+        ``CorridorWorld.describe()``; its ``route`` gives the start, the stop points and the
+        headings.
+    seed : int
+        Seed of the per-run variation of timing (ramp, approach, pauses, final wait).
+
+    Use::
+
+        demo = CorridorDemonstrator(world.describe(), seed)
+        obs = world.reset(seed)
+        while not demo.demonstration_finished(obs.true_pose, obs.time):
+            obs = world.step(demo.command(obs.true_pose, obs.time))
+    """
+
+    def __init__(self, world_description: dict, seed: int):
+        try:
+            route = world_description['route']
+            start = [float(v) for v in route['start']]
+            marks = route['landmarks']
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f'world_description has no usable route: {exc!r}') from None
+        stops = [m for m in marks if 'stop' in m]
+        if not stops:
+            raise ValueError('the route has no stop landmarks')
+        self.seed = int(seed)
+        rng = np.random.default_rng(self.seed)
+        self.legs = []
+        origin = start[:2]
+        for mark in stops:
+            goal = [float(v) for v in mark['stop']]
+            heading = math.atan2(goal[1] - origin[1], goal[0] - origin[0])
+            self.legs.append({
+                'name': mark['name'], 'origin': origin, 'goal': goal, 'heading': heading,
+                'turn_to': float(mark['turn_to']) if 'turn_to' in mark else None,
+                'ramp': int(rng.integers(1, 3)),
+                'approach': float(rng.choice((0.3, 0.4))),
+                'pause': int(rng.integers(1, 3)),
+                'hold_after_turn': int(rng.integers(0, 2)),
+            })
+            origin = goal
+        self.final_wait = int(rng.integers(2, 5))
+        self._leg = 0
+        self._phase = 'drive'
+        self._count = 0            # commands issued in the current phase
+        self._leg_steps = 0        # commands issued on the current leg while driving
+        self._last_t: float | None = None
+        self._last_command = BaseCommand(0.0, 0.0)
+        self.commands_issued = 0
+        self.timed_out = False
+        self.log: list[tuple[float, str, str, BaseCommand]] = []   # (t, leg, phase, command)
+
+    @property
+    def behaviour(self) -> str:
+        """The current behaviour, e.g. 'closed_door:drive', 'chair:turn', 'done'."""
+        if self._phase == 'done':
+            return 'done'
+        return f'{self.legs[self._leg]["name"]}:{self._phase}'
+
+    def command(self, true_pose, t: float) -> BaseCommand:
+        """The joystick command for the next control period, given the pose (x, y, yaw) at t.
+
+        Repeated calls with the same ``t`` return the same command; ``t`` going backwards is a
+        ValueError (use a new demonstrator for a new run).
+        """
+        x, y, yaw = (float(v) for v in true_pose)
+        t = float(t)
+        if not all(math.isfinite(v) for v in (x, y, yaw, t)):
+            raise ValueError(f'pose and time must be finite, got {true_pose!r}, t={t!r}')
+        if self._last_t is not None:
+            if t == self._last_t:
+                return self._last_command
+            if t < self._last_t:
+                raise ValueError(f'time went backwards ({t} < {self._last_t}); '
+                                 'make a new demonstrator for a new run')
+        cmd = self._decide(x, y, yaw)
+        self.commands_issued += 1
+        if self.commands_issued >= MAX_COMMANDS and self._phase != 'done':
+            self.timed_out = True
+            self._phase = 'done'
+            cmd = BaseCommand(0.0, 0.0)
+        assert abs(cmd.linear) <= PAPER_LIMIT_LINEAR
+        assert abs(cmd.angular) <= PAPER_LIMIT_ANGULAR
+        self._last_t, self._last_command = t, cmd
+        self.log.append((t, self.legs[min(self._leg, len(self.legs) - 1)]['name'],
+                         self._phase, cmd))
+        return cmd
+
+    def demonstration_finished(self, true_pose, t: float) -> bool:
+        """True once the robot has stopped in front of the cabinet and waited (or timed out)."""
+        return self._phase == 'done'
+
+    # --- the operator's rules ------------------------------------------------------------
+    def _decide(self, x, y, yaw) -> BaseCommand:
+        leg = self.legs[min(self._leg, len(self.legs) - 1)]
+        if self._phase == 'drive':
+            gx, gy = leg['goal']
+            ux, uy = math.cos(leg['heading']), math.sin(leg['heading'])
+            along = (gx - x) * ux + (gy - y) * uy          # m still to go
+            if along < STOP_TOLERANCE:
+                return self._enter('pause', leg)
+            cross = -(x - gx) * uy + (y - gy) * ux           # m left of the route line
+            if along < leg['approach']:
+                v = LINEAR_STEPS[1]
+            elif self._leg_steps < leg['ramp']:
+                v = LINEAR_STEPS[1]
+            else:
+                v = LINEAR_STEPS[2]
+            aim = leg['heading'] - math.atan2(cross, LOOKAHEAD)
+            err = _wrap(aim - yaw)
+            w = 0.0
+            if abs(err) > HEADING_DEADBAND:
+                w = math.copysign(ANGULAR_STEPS[1], err)
+            self._leg_steps += 1
+            return BaseCommand(v, w)
+        if self._phase == 'pause':
+            if self._count < leg['pause']:
+                self._count += 1
+                return BaseCommand(0.0, 0.0)
+            if leg['turn_to'] is None:
+                return self._enter('wait', leg)
+            return self._enter('turn', leg, x, y, yaw)
+        if self._phase == 'turn':
+            err = _wrap(leg['turn_to'] - yaw)
+            if abs(err) >= TURN_COARSE:
+                return BaseCommand(0.0, math.copysign(ANGULAR_STEPS[3], err))
+            if abs(err) >= TURN_FINE:
+                return BaseCommand(0.0, math.copysign(ANGULAR_STEPS[2], err))
+            if abs(err) >= TURN_DONE:
+                return BaseCommand(0.0, math.copysign(ANGULAR_STEPS[1], err))
+            return self._enter('hold', leg, x, y, yaw)
+        if self._phase == 'hold':
+            if self._count < leg['hold_after_turn']:
+                self._count += 1
+                return BaseCommand(0.0, 0.0)
+            self._leg += 1
+            self._phase, self._count, self._leg_steps = 'drive', 0, 0
+            return self._decide(x, y, yaw)
+        if self._phase == 'wait':
+            if self._count < self.final_wait:
+                self._count += 1
+                return BaseCommand(0.0, 0.0)
+            self._phase = 'done'
+        return BaseCommand(0.0, 0.0)
+
+    def _enter(self, phase, leg, *pose):
+        self._phase, self._count = phase, 0
+        if phase in ('pause', 'wait'):
+            self._count = 1
+            return BaseCommand(0.0, 0.0)
+        return self._decide(*pose)
