@@ -171,6 +171,16 @@ def read_bag(bag: Path, decode: bool = True) -> dict:
     return {'messages': out, 'types': types}
 
 
+def _stamp_ns(log_time: int, decoded) -> int:
+    """The message's own sim-time stamp (header or Clock), else the bag's log time."""
+    stamp = getattr(getattr(decoded, 'header', None), 'stamp', None)
+    if stamp is None:
+        stamp = getattr(decoded, 'clock', None)
+    if stamp is None:
+        return log_time
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
 def _runs(labels: list) -> list[tuple[str, int]]:
     """Run-length encoding: ['a', 'a', 'b'] -> [('a', 2), ('b', 1)]."""
     runs = []
@@ -189,7 +199,7 @@ def summarise(original: dict, replayed: dict | None) -> dict:
     rows = []
     for name in corridor_graph.RECORDED_TOPICS:
         entries = msgs.get(name, [])
-        times = [t for t, _, _ in entries]
+        times = [_stamp_ns(t, m) for t, _, m in entries]
         span = (times[-1] - times[0]) * 1e-9 if len(times) > 1 else 0.0
         rate = (len(times) - 1) / span if span > 0 else math.nan
         row = {'topic': name, 'type': types.get(name, topics.by_name(name).msg_type),
@@ -237,7 +247,7 @@ def print_report(summary: dict, bridge_summary: str):
     if replay:
         head += f' {"replayed":>8} {"identical":>9}'
     print()
-    print('Recorded (rates in sim time)')
+    print('Recorded (rates in sim time, from the stamps)')
     print(head)
     print('-' * len(head))
     for r in rows:

@@ -29,15 +29,16 @@ PARAMETERS = DEMONSTRATOR_PARAMETERS
 
 
 def behaviour_of(linear: float, angular: float) -> str:
-    """Name of what a command does: 'stop', 'forward', 'turn left', 'turn right', 'reverse'."""
-    if abs(linear) < 1e-3 and abs(angular) < 1e-3:
-        return 'stop'
-    if abs(angular) >= 0.05 and abs(linear) < 0.05:
+    """What a command does: 'stop', 'forward', 'turn left'/'turn right', 'arc left'/'arc right'
+    (driving while turning faster than a 0.1 rad/s steering nudge), 'reverse'."""
+    if abs(linear) < 1e-3:
+        if abs(angular) < 1e-3:
+            return 'stop'
         return 'turn left' if angular > 0 else 'turn right'
     if linear < 0:
         return 'reverse'
-    if abs(angular) >= 0.05:
-        return 'forward, left' if angular > 0 else 'forward, right'
+    if abs(angular) >= 0.1:
+        return 'arc left' if angular > 0 else 'arc right'
     return 'forward'
 
 
@@ -83,7 +84,8 @@ class CorridorDemonstratorNode(Node):
             self.get_logger().error(f'Cannot drive this world: {exc}',
                                     throttle_duration_sec=WARN_PERIOD)
             return
-        self.get_logger().info(f'Driving world {description.get("name", "?")!r}.')
+        name = description.get('world', description.get('name', '?'))
+        self.get_logger().info(f'Driving world {name!r}.')
         if self._pending is not None:
             pending, self._pending = self._pending, None
             self._on_pose(pending)

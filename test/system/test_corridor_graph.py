@@ -1,0 +1,161 @@
+"""The corridor graph as real processes over DDS: lockstep determinism, realtime timeout, demo.
+
+Needs the installed executables (``colcon build`` then ``source install/setup.bash``, or
+``colcon test``); skips when the package cannot be found the way ``ros2 run`` finds it.
+"""
+import hashlib
+import json
+import math
+from pathlib import Path
+import re
+import subprocess
+import time
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from geometry_msgs.msg import Twist  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+
+from sensorimotor_common import topics  # noqa: E402
+from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns  # noqa: E402
+from sensorimotor_common.process_graph import (executable_path, NodeProcess,  # noqa: E402
+                                               ProcessGraph, ProcessGraphError)
+
+pytestmark = pytest.mark.system
+STEPS = 20
+
+
+@pytest.fixture(scope='module')
+def installed():
+    try:
+        return {exe: executable_path(exe) for exe in
+                ('sim_bridge', 'corridor_demonstrator', 'corridor_demo')}
+    except ProcessGraphError as exc:
+        pytest.skip(f'installed executables not found: {exc}')
+
+
+@pytest.fixture
+def listener():
+    """A test participant: records ground-truth poses and odometry, can publish /cmd_vel."""
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node('graph_test_listener', context=ctx)
+    got = {'pose': [], 'odom': []}
+    node.create_subscription(topics.GROUND_TRUTH_POSE.message_class(),
+                             topics.GROUND_TRUTH_POSE.name, got['pose'].append,
+                             topics.GROUND_TRUTH_POSE.qos_profile())
+    node.create_subscription(topics.ODOM.message_class(), topics.ODOM.name,
+                             lambda m: got['odom'].append((time.monotonic(), m)),
+                             topics.ODOM.qos_profile())
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    yield node, executor, got
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.shutdown(context=ctx)
+
+
+def _spin_while(executor, condition, timeout):
+    deadline = time.monotonic() + timeout
+    while condition():
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=0.02)
+    return True
+
+
+def trajectory_hash(poses) -> str:
+    """sha256 of (stamp ns, x, y, yaw) rounded to 1e-6, in order."""
+    rows = []
+    for m in poses:
+        q = m.pose.orientation
+        rows.append(f'{stamp_to_ns(m.header.stamp)} {m.pose.position.x:.6f} '
+                    f'{m.pose.position.y:.6f} {quaternion_to_yaw(q.x, q.y, q.z, q.w):.6f}')
+    return hashlib.sha256('\n'.join(rows).encode()).hexdigest()
+
+
+def _lockstep_run(listener, log_dir, seed):
+    node, executor, got = listener
+    got['pose'].clear()
+    with ProcessGraph(log_dir) as graph:
+        graph.start(NodeProcess('corridor_demonstrator', 'corridor_demonstrator',
+                                params={'use_sim_time': True, 'seed': seed},
+                                ready='corridor_demonstrator ready'))
+        graph.start(NodeProcess('sim_bridge', 'sim_bridge',
+                                params={'mode': 'lockstep', 'seed': seed, 'max_steps': STEPS,
+                                        'wait_for_command_publishers': 1,
+                                        'wait_for_subscribers': 2, 'lockstep_timeout': 30.0},
+                                ready='sim_bridge ready'))
+        _spin_while(executor, lambda: graph.nodes['sim_bridge'].alive(), 120.0)
+        assert graph.nodes['sim_bridge'].popen.returncode == 0, \
+            graph.nodes['sim_bridge'].log_tail()
+        _spin_while(executor, lambda: len(got['pose']) < STEPS + 1, 5.0)
+        log = graph.nodes['sim_bridge'].log_text()
+    assert 'No command within lockstep_timeout' not in log
+    return list(got['pose']), log
+
+
+def test_lockstep_same_seed_same_trajectory(installed, listener, tmp_path):
+    first, log = _lockstep_run(listener, tmp_path / 'a', seed=3)
+    second, _ = _lockstep_run(listener, tmp_path / 'b', seed=3)
+    other, _ = _lockstep_run(listener, tmp_path / 'c', seed=4)
+    assert [stamp_to_ns(m.header.stamp) for m in first] == \
+        [k * 1_000_000_000 for k in range(STEPS + 1)]
+    x0, x1 = first[0].pose.position.x, first[-1].pose.position.x
+    assert x1 - x0 > 1.0, 'the demonstrator did not drive the robot'
+    assert trajectory_hash(first) == trajectory_hash(second)
+    assert trajectory_hash(first) != trajectory_hash(other)
+    rate = re.search(r'\(([0-9.]+) steps/s', log)
+    assert rate, log  # the figure is printed for the README; not asserted on
+
+
+def test_realtime_command_timeout_stops_the_robot(installed, listener, tmp_path):
+    node, executor, got = listener
+    pub = node.create_publisher(Twist, topics.CMD_VEL.name, topics.CMD_VEL.qos_profile())
+    with ProcessGraph(tmp_path) as graph:
+        graph.start(NodeProcess('sim_bridge', 'sim_bridge',
+                                params={'mode': 'realtime', 'command_timeout': 0.5,
+                                        'camera_rate': 1.0},
+                                ready='sim_bridge ready'))
+        assert _spin_while(executor, lambda: pub.get_subscription_count() < 1, 20.0)
+        _spin_while(executor, lambda: True, 0.5)
+        msg = Twist()
+        msg.linear.x = 0.3
+        pub.publish(msg)
+        sent = time.monotonic()
+        _spin_while(executor, lambda: time.monotonic() - sent < 4.0, 5.0)
+        log = graph.nodes['sim_bridge'].log_text()
+    after = [(t - sent, m.twist.twist.linear.x) for t, m in got['odom'] if t > sent]
+    assert max(v for _, v in after) > 0.15, 'the command never moved the robot'
+    late = [v for dt, v in after if dt > 2.5]
+    assert late and max(abs(v) for v in late) < 0.02, 'still moving after the timeout'
+    assert 'No /cmd_vel within command_timeout: stopping the robot.' in log
+
+
+def test_unknown_world_exits_nonzero_with_one_line(installed):
+    result = subprocess.run([installed['sim_bridge'], '--ros-args', '-p', 'world:=atlantis'],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode != 0
+    assert "unknown world 'atlantis'" in result.stderr
+    assert 'Traceback' not in result.stderr + result.stdout
+
+
+@pytest.mark.slow
+def test_corridor_demo_records_and_replays(installed, tmp_path):
+    from sim_bridge.corridor_demo import read_bag
+    result = subprocess.run([installed['corridor_demo'], '--out', str(tmp_path), '--seed', '1'],
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    bag = result.stdout.strip().splitlines()[-1]
+    assert bag.startswith(str(tmp_path)) and bag.endswith('corridor_bag')
+    recorded = read_bag(Path(bag))['messages']
+    poses = recorded[topics.GROUND_TRUTH_POSE.name]
+    commands = recorded[topics.CMD_VEL.name]
+    assert len(poses) > 100 and len(commands) >= len(poses) - 2
+    info = json.loads(recorded[topics.WORLD_INFO.name][-1][2].data)
+    stop = next(m['stop'] for m in info['route']['landmarks'] if m['name'] == 'cabinet')
+    last = poses[-1][2].pose.position
+    assert math.hypot(last.x - stop[0], last.y - stop[1]) < 0.3, 'did not end at the cabinet'
+    assert 'cabinet' in result.stdout and 'identical' in result.stdout
