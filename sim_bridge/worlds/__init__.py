@@ -14,6 +14,7 @@ from __future__ import annotations
 WORLDS: dict[str, str] = {
     # name: 'module:Class', imported lazily so an unknown name fails before pybullet loads
     'corridor': 'sim_bridge.worlds.corridor:CorridorWorld',
+    'docking': 'sim_bridge.worlds.docking:DockingWorld',
 }
 
 
