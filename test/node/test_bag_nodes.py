@@ -121,3 +121,47 @@ def test_player_publishes_recorded_bytes(context, tmp_path):
         player.destroy_node()
         node.destroy_node()
     assert got == raw
+
+
+def _chatter_bag(path, n=15, dt_ns=5_000_000):
+    raw = []
+    with bags.BagWriter(str(path)) as w:
+        w.add_topic('/chatter', 'std_msgs/msg/String', 'reliable')
+        for i in range(n):
+            data = serialize_message(String(data=f'm{i}'))
+            raw.append(data)
+            w.write('/chatter', 10 ** 9 + i * dt_ns, data)
+    return raw
+
+
+def _play(context, bag, until, **options):
+    got = []
+    node = rclpy.create_node('listener', context=context)
+    node.create_subscription(String, '/chatter', got.append, 100, raw=True)
+    player = BagPlayer(str(bag), context=context, wait_for_subscribers=1, **options)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(node)
+    ex.add_node(player)
+    try:
+        player.start()
+        _spin_until(ex, lambda: until(player, got))
+    finally:
+        player.stop()
+        ex.shutdown()
+        player.destroy_node()
+        node.destroy_node()
+    assert player.error is None
+    return got
+
+
+def test_start_offset_skips_the_beginning(context, tmp_path):
+    raw = _chatter_bag(tmp_path / 'bag')
+    got = _play(context, tmp_path / 'bag', lambda p, g: p.done.is_set() and len(g) >= 5,
+                start_offset=0.05)
+    assert got == raw[10:]      # messages at >= 50 ms of a 5 ms grid
+
+
+def test_loop_plays_again(context, tmp_path):
+    raw = _chatter_bag(tmp_path / 'bag')
+    got = _play(context, tmp_path / 'bag', lambda p, g: len(g) >= 32, loop=True, rate=4.0)
+    assert got[:30] == raw + raw
