@@ -1,0 +1,398 @@
+"""Multi-step SDR classifier: softmax regression from active cells to value buckets.
+
+The rule is NuPIC's SDRClassifier (facts from numenta/nupic
+``src/nupic/algorithms/sdr_classifier.py`` and htm.core ``SDRClassifier.cpp``; code written
+here).  For every prediction step ``k`` there is a weight matrix ``W_k`` of shape
+``[inputs x buckets]``.  Inference for an input pattern ``a`` (active cell indices)::
+
+    p_k = softmax( sum_{i in a} W_k[i, :] )
+
+Learning at time ``t`` with the true bucket ``b_t`` uses the pattern seen ``k`` steps before
+(kept in a history of ``max(steps) + 1`` patterns)::
+
+    W_k[i, :] += alpha * (onehot(b_t) - p_k(a_{t-k}))     for i in a_{t-k}
+
+and each bucket's actual value is a moving average ``v_b <- (1 - beta) v_b + beta x_t``
+(``act_value_alpha`` = beta), used to decode a predicted bucket into a value.  Inference runs
+before learning in a :meth:`MultiStepPredictor.compute` call, as in NuPIC.
+
+Storage is lazy: a weight row exists only for inputs seen while learning (an input never
+active contributes zero, exactly as a zero row), and the bucket axis grows as new buckets
+appear, so 65 536 TM cells x 10 steps cost memory only for the cells actually used.
+Weights are float32 (as htm.core); sums run in float64.
+"""
+from __future__ import annotations
+
+import json
+import math
+from collections import deque
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from numba import njit
+
+from .sdr import as_sparse
+
+__all__ = ['PredictorConfig', 'Prediction', 'MultiStepPredictor']
+
+
+# ---- kernels ------------------------------------------------------------------------------
+@njit(cache=True)
+def _softmax_kernel(weights, rows, n_buckets, out):
+    """out[:n_buckets] = softmax(sum of weights[r, :n_buckets] over rows r >= 0)."""
+    for b in range(n_buckets):
+        out[b] = 0.0
+    for j in range(rows.size):
+        r = rows[j]
+        if r >= 0:
+            for b in range(n_buckets):
+                out[b] += weights[r, b]
+    m = out[0]
+    for b in range(1, n_buckets):
+        if out[b] > m:
+            m = out[b]
+    total = 0.0
+    for b in range(n_buckets):
+        out[b] = math.exp(out[b] - m)
+        total += out[b]
+    for b in range(n_buckets):
+        out[b] /= total
+
+
+@njit(cache=True)
+def _learn_kernel(weights, rows, n_buckets, target, alpha, scratch):
+    """One SDRClassifier update of ``weights`` (one step's matrix) toward bucket ``target``."""
+    _softmax_kernel(weights, rows, n_buckets, scratch)
+    for b in range(n_buckets):
+        scratch[b] = -alpha * scratch[b]
+    scratch[target] += alpha
+    for j in range(rows.size):
+        r = rows[j]
+        if r >= 0:
+            for b in range(n_buckets):
+                weights[r, b] += scratch[b]
+
+
+def _softmax_reference(weights, rows, n_buckets):
+    """Plain numpy version of :func:`_softmax_kernel` (for the tests)."""
+    rows = rows[rows >= 0]
+    act = np.zeros(n_buckets)
+    for r in rows:
+        act += weights[r, :n_buckets].astype(np.float64)
+    e = np.exp(act - act.max())
+    return e / e.sum()
+
+
+def _learn_reference(weights, rows, n_buckets, target, alpha):
+    """Plain numpy version of :func:`_learn_kernel` (for the tests)."""
+    p = _softmax_reference(weights, rows, n_buckets)
+    target_dist = np.zeros(n_buckets)
+    target_dist[target] = 1.0
+    delta = alpha * (target_dist - p)
+    for r in rows[rows >= 0]:
+        weights[r, :n_buckets] = (weights[r, :n_buckets].astype(np.float64) + delta)
+
+
+# ---- API ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PredictorConfig:
+    """Parameters of :class:`MultiStepPredictor`.
+
+    steps : tuple of int
+        Prediction horizons in records (>= 0; 0 = classify the present), e.g. ``(1,)`` for
+        seed 000 or ``tuple(range(1, 11))`` for seed 002's 10 steps (200 ms at 20 ms).
+    alpha : float
+        Learning rate (NuPIC default 0.001; models typically use 0.1 or so).
+    act_value_alpha : float
+        Moving-average rate of each bucket's actual value, in [0, 1) (NuPIC 0.3).
+    num_inputs : int
+        Number of input bits (TM cells: columns x cells per column).
+    """
+
+    steps: tuple = (1,)
+    alpha: float = 0.001
+    act_value_alpha: float = 0.3
+    num_inputs: int = 2048 * 32
+
+    def __post_init__(self):
+        steps = tuple(self.steps)
+        if not steps or any(isinstance(s, bool) or not isinstance(s, (int, np.integer))
+                            or s < 0 for s in steps):
+            raise ValueError(f'steps must be a non-empty tuple of ints >= 0, got {self.steps}')
+        if len(set(steps)) != len(steps):
+            raise ValueError(f'steps must be distinct, got {steps}')
+        object.__setattr__(self, 'steps', tuple(int(s) for s in steps))
+        if not (isinstance(self.alpha, (int, float)) and self.alpha > 0
+                and math.isfinite(self.alpha)):
+            raise ValueError(f'alpha must be a positive number, got {self.alpha}')
+        if not (isinstance(self.act_value_alpha, (int, float))
+                and 0 <= self.act_value_alpha < 1):
+            raise ValueError(f'act_value_alpha must be in [0, 1), got {self.act_value_alpha}')
+        if isinstance(self.num_inputs, bool) or not isinstance(self.num_inputs, int) \
+                or self.num_inputs <= 0:
+            raise ValueError(f'num_inputs must be a positive int, got {self.num_inputs}')
+
+
+@dataclass
+class Prediction:
+    """Predictor output for one record.
+
+    steps : tuple of int            horizons, in order
+    probabilities : (S, B) float64  distribution over buckets per horizon
+    bucket : (S,) int64             most likely bucket among buckets seen so far (-1: none)
+    value : (S,) float64            that bucket's actual value (NaN: nothing learned yet)
+    expectation : (S,) float64      probability-weighted mean of seen buckets' actual values
+    """
+
+    steps: tuple
+    probabilities: np.ndarray
+    bucket: np.ndarray
+    value: np.ndarray
+    expectation: np.ndarray
+    actual_values: np.ndarray = field(repr=False, default=None)
+
+    def for_step(self, k: int) -> float:
+        """Decoded value ``k`` records ahead."""
+        if k not in self.steps:
+            raise ValueError(f'step {k} not predicted: expected one of {self.steps}')
+        return float(self.value[self.steps.index(k)])
+
+
+class MultiStepPredictor:
+    """NuPIC-style SDR classifier predicting several horizons at once (see module doc).
+
+    Parameters
+    ----------
+    config : PredictorConfig
+    use_numba : bool
+        False runs the plain numpy reference (slow; for tests).
+    """
+
+    def __init__(self, config: PredictorConfig = PredictorConfig(), use_numba: bool = True):
+        if not isinstance(config, PredictorConfig):
+            raise ValueError(f'expected a PredictorConfig, got {type(config).__name__}')
+        self.config = config
+        self.use_numba = bool(use_numba)
+        n_steps = len(config.steps)
+        self._row_of = np.full(config.num_inputs, -1, dtype=np.int32)
+        self._num_rows = 0
+        self._weights = np.zeros((n_steps, 64, 8), dtype=np.float32)
+        self._num_buckets = 0
+        self._actual = np.full(8, np.nan)
+        self._history = deque(maxlen=max(config.steps) + 1)
+        self._iteration = 0
+        self._scratch = np.zeros(8)
+
+    # ---- properties ---------------------------------------------------------------------
+    @property
+    def steps(self) -> tuple:
+        return self.config.steps
+
+    @property
+    def num_buckets(self) -> int:
+        """Buckets seen so far (bucket indices are ``0 .. num_buckets - 1``)."""
+        return self._num_buckets
+
+    @property
+    def actual_values(self) -> np.ndarray:
+        """Moving-average actual value per bucket (NaN for buckets never seen)."""
+        return self._actual[: self._num_buckets].copy()
+
+    def weights(self, step: int) -> np.ndarray:
+        """Dense copy of ``W_step``, shape ``(num_inputs, num_buckets)`` (small models only)."""
+        s = self.config.steps.index(step)
+        out = np.zeros((self.config.num_inputs, self._num_buckets), dtype=np.float32)
+        used = np.flatnonzero(self._row_of >= 0)
+        out[used] = self._weights[s, self._row_of[used], : self._num_buckets]
+        return out
+
+    # ---- growth -------------------------------------------------------------------------
+    def _ensure_buckets(self, n: int) -> None:
+        alloc = self._weights.shape[2]
+        if n > alloc:
+            new = max(n, 2 * alloc)
+            w = np.zeros(self._weights.shape[:2] + (new,), dtype=np.float32)
+            w[:, :, :alloc] = self._weights
+            self._weights = w
+            act = np.full(new, np.nan)
+            act[:alloc] = self._actual
+            self._actual = act
+            self._scratch = np.zeros(new)
+        self._num_buckets = max(self._num_buckets, n)
+
+    def _ensure_rows(self, pattern: np.ndarray) -> None:
+        new_cells = pattern[self._row_of[pattern] < 0]
+        if new_cells.size == 0:
+            return
+        need = self._num_rows + new_cells.size
+        alloc = self._weights.shape[1]
+        if need > alloc:
+            new = max(need, 2 * alloc)
+            w = np.zeros((self._weights.shape[0], new, self._weights.shape[2]),
+                         dtype=np.float32)
+            w[:, :alloc] = self._weights
+            self._weights = w
+        self._row_of[new_cells] = np.arange(self._num_rows, need, dtype=np.int32)
+        self._num_rows = need
+
+    # ---- compute ------------------------------------------------------------------------
+    def infer(self, pattern) -> Prediction:
+        """Distribution per horizon for ``pattern`` (no learning, no history change)."""
+        pat = as_sparse(pattern, self.config.num_inputs)
+        return self._infer(self._row_of[pat])
+
+    def _infer(self, rows: np.ndarray) -> Prediction:
+        nb = self._num_buckets
+        steps = self.config.steps
+        probs = np.zeros((len(steps), nb))
+        if nb:
+            for s in range(len(steps)):
+                if self.use_numba:
+                    _softmax_kernel(self._weights[s], rows, nb, probs[s])
+                else:
+                    probs[s] = _softmax_reference(self._weights[s], rows, nb)
+        actual = self._actual[:nb].copy()
+        seen = ~np.isnan(actual)
+        bucket = np.full(len(steps), -1, dtype=np.int64)
+        value = np.full(len(steps), np.nan)
+        expect = np.full(len(steps), np.nan)
+        if seen.any():
+            masked = np.where(seen, probs, -1.0)
+            bucket = masked.argmax(axis=1).astype(np.int64)
+            value = actual[bucket]
+            ps = probs[:, seen]
+            expect = (ps @ actual[seen]) / ps.sum(axis=1)
+        return Prediction(steps, probs, bucket, value, expect, actual)
+
+    def compute(self, pattern, bucket_index=None, actual_value=None, learn: bool = True,
+                infer: bool = True):
+        """Process one record: infer from ``pattern``, then learn the true bucket.
+
+        Parameters
+        ----------
+        pattern : array_like of int
+            Active input indices (TM active cells) in ``[0, num_inputs)``.
+        bucket_index : int or None
+            True bucket of the present record (required when ``learn``).
+        actual_value : float or None
+            True value of the present record (required when ``learn``).
+        learn, infer : bool
+
+        Returns
+        -------
+        Prediction or None
+            None when ``infer`` is False.
+        """
+        pat = as_sparse(pattern, self.config.num_inputs)
+        if learn:
+            if bucket_index is None or isinstance(bucket_index, bool) or \
+                    not isinstance(bucket_index, (int, np.integer)) or bucket_index < 0:
+                raise ValueError(f'learning needs a bucket index >= 0, got {bucket_index!r}')
+            if actual_value is None or isinstance(actual_value, bool) or \
+                    not isinstance(actual_value, (int, float, np.number)) or \
+                    not math.isfinite(float(actual_value)):
+                raise ValueError(f'learning needs a finite actual value, got {actual_value!r}')
+            self._ensure_rows(pat)
+        record = self._iteration
+        self._history.append((record, pat))
+        result = self._infer(self._row_of[pat]) if infer else None
+        if learn:
+            b = int(bucket_index)
+            self._ensure_buckets(b + 1)
+            x = float(actual_value)
+            beta = self.config.act_value_alpha
+            if np.isnan(self._actual[b]):
+                self._actual[b] = x
+            else:
+                self._actual[b] = (1.0 - beta) * self._actual[b] + beta * x
+            nb = self._num_buckets
+            for rec, past in self._history:
+                k = record - rec
+                if k in self.config.steps:
+                    s = self.config.steps.index(k)
+                    rows = self._row_of[past]
+                    if self.use_numba:
+                        _learn_kernel(self._weights[s], rows, nb, b, self.config.alpha,
+                                      self._scratch)
+                    else:
+                        _learn_reference(self._weights[s], rows, nb, b, self.config.alpha)
+        self._iteration += 1
+        return result
+
+    def reset(self) -> None:
+        """Forget the pattern history (start of a new sequence); weights are kept."""
+        self._history.clear()
+
+    # ---- persistence --------------------------------------------------------------------
+    def get_config(self) -> dict:
+        d = asdict(self.config)
+        d['steps'] = list(d['steps'])
+        return d
+
+    def get_state(self) -> dict:
+        hist = list(self._history)
+        lengths = np.array([p.size for _, p in hist], dtype=np.int64)
+        flat = (np.concatenate([p for _, p in hist]).astype(np.int32) if hist
+                else np.zeros(0, np.int32))
+        return {
+            'row_of': self._row_of.copy(),
+            'weights': self._weights[:, : self._num_rows, : self._num_buckets].copy(),
+            'actual': self._actual[: self._num_buckets].copy(),
+            'history_records': np.array([r for r, _ in hist], dtype=np.int64),
+            'history_lengths': lengths,
+            'history_flat': flat,
+            'iteration': np.array([self._iteration], dtype=np.int64),
+        }
+
+    @classmethod
+    def from_state(cls, config: PredictorConfig, state, use_numba: bool = True):
+        """Rebuild from :meth:`get_state`; shapes are checked against ``config``."""
+        need = {'row_of', 'weights', 'actual', 'history_records', 'history_lengths',
+                'history_flat', 'iteration'}
+        if set(state) != need:
+            raise ValueError(f'predictor state needs keys {sorted(need)}, got {sorted(state)}')
+        self = cls(config, use_numba=use_numba)
+        row_of = np.asarray(state['row_of'])
+        w = np.asarray(state['weights'])
+        if row_of.shape != (config.num_inputs,) or row_of.dtype != np.int32:
+            raise ValueError(f'predictor row map: expected int32 ({config.num_inputs},), got '
+                             f'{row_of.dtype} {row_of.shape}')
+        if w.ndim != 3 or w.shape[0] != len(config.steps) or w.dtype != np.float32:
+            raise ValueError(f'predictor weights: expected float32 ({len(config.steps)}, rows, '
+                             f'buckets), got {w.dtype} {w.shape}')
+        n_rows, nb = w.shape[1], w.shape[2]
+        if int(row_of.max(initial=-1)) >= n_rows or int((row_of >= 0).sum()) != n_rows:
+            raise ValueError('predictor row map does not match the weight rows')
+        actual = np.asarray(state['actual'], dtype=np.float64)
+        if actual.shape != (nb,):
+            raise ValueError(f'predictor actual values: expected ({nb},), got {actual.shape}')
+        self._row_of = row_of.copy()
+        self._num_rows = n_rows
+        self._weights = np.zeros((len(config.steps), max(n_rows, 1), max(nb, 1)),
+                                 dtype=np.float32)
+        self._weights[:, :n_rows, :nb] = w
+        self._actual = np.full(max(nb, 1), np.nan)
+        self._actual[:nb] = actual
+        self._scratch = np.zeros(max(nb, 1))
+        self._num_buckets = nb
+        lengths = np.asarray(state['history_lengths'], dtype=np.int64)
+        records = np.asarray(state['history_records'], dtype=np.int64)
+        flat = np.asarray(state['history_flat'], dtype=np.int32)
+        if lengths.shape != records.shape or int(lengths.sum()) != flat.size or \
+                lengths.size > self._history.maxlen:
+            raise ValueError('predictor history arrays are inconsistent')
+        pos = 0
+        for r, n in zip(records.tolist(), lengths.tolist()):
+            self._history.append((r, as_sparse(flat[pos:pos + n], config.num_inputs)))
+            pos += n
+        self._iteration = int(np.asarray(state['iteration']).reshape(-1)[0])
+        return self
+
+    @staticmethod
+    def config_from_dict(d: dict) -> PredictorConfig:
+        try:
+            return PredictorConfig(steps=tuple(d['steps']), alpha=d['alpha'],
+                                   act_value_alpha=d['act_value_alpha'],
+                                   num_inputs=d['num_inputs'])
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f'bad predictor config {json.dumps(d)}: {exc}') from None
