@@ -223,7 +223,7 @@ class LandmarkDetector:
         # ring in both cases (neighbouring circles are >= 2.4 r_outer away); the later passes
         # use the outer radius estimated from the ring's area.
         reach = 1.2 * r / _INNER
-        for _ in range(3):
+        for _ in range(2):
             half = int(math.ceil(reach)) + 1
             x0, x1 = max(0, int(u) - half), min(w, int(u) + half + 1)
             y0, y1 = max(0, int(v) - half), min(h, int(v) + half + 1)
@@ -268,10 +268,11 @@ class LandmarkDetector:
                                   for f in (_INNER, _RING_MID, 1.0)])
         if np.mean(ring > thr) < 0.75:
             return 'no blue ring'
-        if r >= 12.0:   # the white gap is resolved only on circles of some size
-            gap_b = self._sample(blue, u, v, _GAP_MID * r, w, h)
-            gap_y = self._sample(yellow, u, v, _GAP_MID * r, w, h)
-            if np.mean((gap_b < thr) & (gap_y < thr)) < 0.6:
+        if r >= 8.0:   # the white gap between disc and ring, where it is resolved
+            gap_b = float(np.mean(self._sample(blue, u, v, _GAP_MID * r, w, h)))
+            gap_y = float(np.mean(self._sample(yellow, u, v, _GAP_MID * r, w, h)))
+            centre_y = float(self._sample(yellow, u, v, 0.0, w, h)[0])
+            if gap_b > 0.8 * float(np.mean(ring)) or gap_y > 0.8 * centre_y:
                 return 'no white gap'
         return (u, v, r)
 
@@ -282,8 +283,8 @@ class LandmarkDetector:
             xs, ys = np.array([u]), np.array([v])
         else:
             xs, ys = u + radius * _COS, v + radius * _SIN
-        xi = np.clip(np.rint(xs).astype(int), 0, w - 1)
-        yi = np.clip(np.rint(ys).astype(int), 0, h - 1)
+        xi = np.minimum(np.maximum(np.rint(xs).astype(np.intp), 0), w - 1)
+        yi = np.minimum(np.maximum(np.rint(ys).astype(np.intp), 0), h - 1)
         return img[yi, xi]
 
     def _consistent(self, quad: np.ndarray):
