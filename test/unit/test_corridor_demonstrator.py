@@ -1,0 +1,181 @@
+"""The teleoperator stand-in (seed 000's hallway demonstration), alone and in the physics world."""
+import math
+
+import numpy as np
+import pytest
+
+from sim_bridge.corridor_demonstrator import CorridorDemonstrator
+from sim_bridge.worlds.corridor import (
+    BASE_RADIUS, CABINET_FRONT, CHAIR_FRONT, CLOSED_DOOR_FACE, CROSS_WALL_X, DOOR_WIDTH,
+    ROUTE_Y, BaseCommand, CorridorWorld, pb)
+
+LINEAR_SET = {0.0, 0.1, -0.1, 0.2, -0.2}
+ANGULAR_SET_DEG = {0.0, 5.0, -5.0, 10.0, -10.0, 20.0, -20.0}
+
+
+@pytest.fixture(scope='module')
+def description():
+    cid = pb.connect(pb.DIRECT)
+    try:
+        return CorridorWorld(cid, seed=0).describe()
+    finally:
+        pb.disconnect(cid)
+
+
+def _unicycle_run(description, seed, start=(0.0, 0.0, 0.0)):
+    """The policy on an ideal unicycle (no physics): poses and commands."""
+    demo = CorridorDemonstrator(description, seed)
+    x, y, yaw = start
+    t, poses, cmds = 0.0, [start], []
+    while not demo.demonstration_finished((x, y, yaw), t):
+        c = demo.command((x, y, yaw), t)
+        yaw_mid = yaw + 0.5 * c.angular
+        x, y = x + c.linear * math.cos(yaw_mid), y + c.linear * math.sin(yaw_mid)
+        yaw = (yaw + c.angular + math.pi) % (2 * math.pi) - math.pi
+        t += 1.0
+        poses.append((x, y, yaw))
+        cmds.append(c)
+    return demo, poses, cmds
+
+
+def _first(demo, leg, phase):
+    return next(i for i, (_, lg, ph, _) in enumerate(demo.log) if lg == leg and ph == phase)
+
+
+@pytest.fixture(scope='module', params=[0, 1])
+def physics_run(request):
+    """A whole demonstration in the pybullet world, from reset to finish."""
+    seed = request.param
+    cid = pb.connect(pb.DIRECT)
+    try:
+        world = CorridorWorld(cid, seed=seed)
+        obs = world.reset(seed)
+        demo = CorridorDemonstrator(world.describe(), seed)
+        poses, cats, cmds = [obs.true_pose], [obs.category], []
+        while not demo.demonstration_finished(obs.true_pose, obs.time):
+            cmd = demo.command(obs.true_pose, obs.time)
+            obs = world.step(cmd, render=False)
+            poses.append(obs.true_pose)
+            cats.append(obs.category)
+            cmds.append(cmd)
+        return {'seed': seed, 'demo': demo, 'poses': np.array(poses), 'cats': cats,
+                'cmds': cmds, 'collisions': list(world.collisions)}
+    finally:
+        pb.disconnect(cid)
+
+
+# --- the policy alone --------------------------------------------------------------------
+def test_kinematic_run_stops_within_5_cm_of_each_stop(description):
+    demo, poses, cmds = _unicycle_run(description, seed=0)
+    assert not demo.timed_out and 130 <= len(cmds) <= 150
+    for leg in ('closed_door', 'chair'):
+        x, y, _ = poses[_first(demo, leg, 'pause')]
+        stop = next(m['stop'] for m in description['route']['landmarks'] if m['name'] == leg)
+        assert math.hypot(x - stop[0], y - stop[1]) <= 0.05 + 1e-9
+    x, y, yaw = poses[-1]
+    assert CABINET_FRONT - x == pytest.approx(0.40, abs=0.05 + 1e-9)
+
+
+def test_commands_are_joystick_steps_within_the_papers_range(description):
+    for seed in range(3):
+        _, _, cmds = _unicycle_run(description, seed, start=(0.03, -0.04, math.radians(3)))
+        for c in cmds:
+            assert round(c.linear, 9) in LINEAR_SET
+            assert round(math.degrees(c.angular), 6) in ANGULAR_SET_DEG
+            assert abs(c.linear) <= 0.5 and abs(c.angular) <= math.radians(50)
+
+
+def test_seed_varies_the_timing_but_not_the_route(description):
+    lengths, sequences = set(), set()
+    for seed in range(8):
+        demo, poses, cmds = _unicycle_run(description, seed)
+        assert 130 <= len(cmds) <= 150
+        assert CABINET_FRONT - poses[-1][0] == pytest.approx(0.40, abs=0.05 + 1e-9)
+        lengths.add(len(cmds))
+        sequences.add(tuple((c.linear, c.angular) for c in cmds))
+    assert len(lengths) > 1 and len(sequences) > 4
+    again = _unicycle_run(description, 3)[2]
+    assert tuple((c.linear, c.angular) for c in again) in sequences     # seeded, repeatable
+
+
+def test_same_time_returns_the_same_command_and_time_cannot_go_back(description):
+    demo = CorridorDemonstrator(description, 0)
+    first = demo.command((0.0, 0.0, 0.0), 0.0)
+    assert demo.command((0.5, 0.0, 0.0), 0.0) == first
+    assert demo.commands_issued == 1
+    demo.command((0.1, 0.0, 0.0), 1.0)
+    with pytest.raises(ValueError, match='backwards'):
+        demo.command((0.1, 0.0, 0.0), 0.5)
+
+
+@pytest.mark.parametrize('pose, t', [((float('nan'), 0.0, 0.0), 0.0), ((0.0, 0.0, 0.0), math.inf)])
+def test_rejects_non_finite_input(description, pose, t):
+    with pytest.raises(ValueError, match='finite'):
+        CorridorDemonstrator(description, 0).command(pose, t)
+
+
+def test_rejects_a_description_without_a_route():
+    with pytest.raises(ValueError, match='route'):
+        CorridorDemonstrator({'world': 'corridor'}, 0)
+
+
+# --- the whole demonstration under the physics ----------------------------------------------
+def test_run_takes_about_140_samples(physics_run):
+    demo = physics_run['demo']
+    assert not demo.timed_out and demo.behaviour == 'done'
+    assert 130 <= len(physics_run['cmds']) <= 150
+
+
+def test_no_collision_with_walls_door_frames_or_objects(physics_run):
+    assert physics_run['collisions'] == []
+
+
+def test_passes_through_the_open_door_opening(physics_run):
+    p = physics_run['poses']
+    i = int(np.argmax(p[:, 0] > CROSS_WALL_X))
+    a = (CROSS_WALL_X - p[i - 1, 0]) / (p[i, 0] - p[i - 1, 0])
+    y = p[i - 1, 1] + a * (p[i, 1] - p[i - 1, 1])
+    assert abs(y) < DOOR_WIDTH / 2 - BASE_RADIUS - 0.05      # 5 cm clear of the frame
+    assert abs(p[i, 2]) < math.radians(8)
+
+
+def test_stops_40_cm_before_the_closed_door_then_turns_right(physics_run):
+    demo, p, cmds = physics_run['demo'], physics_run['poses'], physics_run['cmds']
+    k = _first(demo, 'closed_door', 'pause')
+    # distance from the base centre (= camera optical centre) to the door's face
+    assert CLOSED_DOOR_FACE - p[k, 0] == pytest.approx(0.40, abs=0.10)
+    assert abs(p[k, 1]) < 0.15
+    assert cmds[k] == BaseCommand(0.0, 0.0)
+    assert np.hypot(*(p[k + 1, :2] - p[k, :2])) < 0.01       # standing still
+    turn = [c.angular for (_, lg, ph, _), c in zip(demo.log, cmds)
+            if lg == 'closed_door' and ph == 'turn']
+    assert turn and all(w < 0 for w in turn)                 # right (clockwise)
+    j = _first(demo, 'chair', 'drive')
+    assert p[j, 2] == pytest.approx(-math.pi / 2, abs=math.radians(6))
+
+
+def test_turns_left_40_cm_from_the_chair(physics_run):
+    demo, p, cmds = physics_run['demo'], physics_run['poses'], physics_run['cmds']
+    k = _first(demo, 'chair', 'pause')
+    assert p[k, 1] - CHAIR_FRONT == pytest.approx(0.40, abs=0.10)
+    turn = [c.angular for (_, lg, ph, _), c in zip(demo.log, cmds)
+            if lg == 'chair' and ph == 'turn']
+    assert turn and all(w > 0 for w in turn)                 # left (counter-clockwise)
+    assert sum(turn) == pytest.approx(math.pi / 2, abs=math.radians(10))
+    j = _first(demo, 'cabinet', 'drive')
+    assert p[j, 2] == pytest.approx(0.0, abs=math.radians(6))
+
+
+def test_ends_in_front_of_the_cabinet(physics_run):
+    x, y, yaw = physics_run['poses'][-1]
+    assert CABINET_FRONT - x == pytest.approx(0.40, abs=0.10)
+    assert abs(y - ROUTE_Y) < 0.15 and abs(yaw) < math.radians(6)
+    assert physics_run['cats'][-1] == 'cabinet'
+    assert physics_run['cmds'][-1] == BaseCommand(0.0, 0.0)
+
+
+def test_camera_meets_the_objects_in_the_route_order(physics_run):
+    runs = [c for i, c in enumerate(physics_run['cats'])
+            if i == 0 or c != physics_run['cats'][i - 1]]
+    assert runs == ['background', 'open_door', 'background', 'closed_door', 'background',
+                    'chair', 'background', 'cabinet']
