@@ -73,6 +73,34 @@ def _learn_kernel(weights, rows, n_buckets, target, alpha, scratch):
                 weights[r, b] += scratch[b]
 
 
+@njit(cache=True)
+def _infer_kernel(weights, rows, n_buckets, actual, probs, bucket, value, expect):
+    """Distributions of every step (``weights`` is [steps, rows, buckets]) and their decoding:
+    most likely bucket among those with an actual value, its value, and the expectation."""
+    for s in range(weights.shape[0]):
+        _softmax_kernel(weights[s], rows, n_buckets, probs[s])
+        best = -1
+        best_p = -1.0
+        num = 0.0
+        den = 0.0
+        for b in range(n_buckets):
+            a = actual[b]
+            if not np.isnan(a):
+                p = probs[s, b]
+                if p > best_p:
+                    best_p = p
+                    best = b
+                num += p * a
+                den += p
+        bucket[s] = best
+        if best >= 0:
+            value[s] = actual[best]
+            expect[s] = num / den
+        else:
+            value[s] = np.nan
+            expect[s] = np.nan
+
+
 def _softmax_reference(weights, rows, n_buckets):
     """Plain numpy version of :func:`_softmax_kernel` (for the tests)."""
     rows = rows[rows >= 0]
@@ -244,18 +272,20 @@ class MultiStepPredictor:
     def _infer(self, rows: np.ndarray) -> Prediction:
         nb = self._num_buckets
         steps = self.config.steps
-        probs = np.zeros((len(steps), nb))
-        if nb:
-            for s in range(len(steps)):
-                if self.use_numba:
-                    _softmax_kernel(self._weights[s], rows, nb, probs[s])
-                else:
-                    probs[s] = _softmax_reference(self._weights[s], rows, nb)
+        n_steps = len(steps)
         actual = self._actual[:nb].copy()
+        probs = np.zeros((n_steps, nb))
+        bucket = np.full(n_steps, -1, dtype=np.int64)
+        value = np.full(n_steps, np.nan)
+        expect = np.full(n_steps, np.nan)
+        if nb == 0:
+            return Prediction(steps, probs, bucket, value, expect, actual)
+        if self.use_numba:
+            _infer_kernel(self._weights, rows, nb, actual, probs, bucket, value, expect)
+            return Prediction(steps, probs, bucket, value, expect, actual)
+        for s in range(n_steps):
+            probs[s] = _softmax_reference(self._weights[s], rows, nb)
         seen = ~np.isnan(actual)
-        bucket = np.full(len(steps), -1, dtype=np.int64)
-        value = np.full(len(steps), np.nan)
-        expect = np.full(len(steps), np.nan)
         if seen.any():
             masked = np.where(seen, probs, -1.0)
             bucket = masked.argmax(axis=1).astype(np.int64)

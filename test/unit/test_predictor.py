@@ -70,6 +70,8 @@ def test_reference_and_numba_predictors_agree():
         rr = ref.compute(pats[t % 30], b, float(b))
         np.testing.assert_allclose(rf.probabilities, rr.probabilities, atol=1e-5)
         assert np.array_equal(rf.bucket, rr.bucket)
+        np.testing.assert_allclose(rf.value, rr.value)
+        np.testing.assert_allclose(rf.expectation, rr.expectation, rtol=1e-6)
 
 
 def test_learns_a_mapping_several_steps_ahead():
