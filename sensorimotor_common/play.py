@@ -157,7 +157,9 @@ class BagPlayer(Node):
         try:
             if not self._wait_for_subscribers():
                 return
-            if self._delay > 0 and self._stop.wait(self._delay):
+            # with --clock, subscribers get the bag's start time before its first message
+            preroll = max(self._delay, 3 * self._clock_period if self._clock_period else 0.0)
+            if preroll > 0 and self._hold(preroll):
                 return
             while not self._stop.is_set():
                 self._play_once()
@@ -172,13 +174,35 @@ class BagPlayer(Node):
         finally:
             self.done.set()
 
+    def _start_time(self) -> int | None:
+        """Log time (ns) playback starts from: the first message plus the start offset."""
+        for m in read_messages(self._bag, topics=list(self._pubs), recover=self._recover):
+            return m.log_time + self._offset_ns
+        return None
+
+    def _hold(self, seconds: float) -> bool:
+        """Wait ``seconds`` publishing /clock at the start time; True if stopped meanwhile."""
+        if self._clock_pub is None:
+            return self._stop.wait(seconds)
+        start = self._start_time() or 0
+        end = time.monotonic() + seconds
+        while True:
+            self._publish_clock(start)
+            left = end - time.monotonic()
+            if left <= 0:
+                return False
+            if self._stop.wait(min(left, self._clock_period)):
+                return True
+
     def _wait_for_subscribers(self) -> bool:
         if self._wait_n <= 0:
             return True
         deadline = time.monotonic() + self._wait_timeout
+        pubs = list(self._pubs.values())
+        if self._clock_pub is not None:
+            pubs.append(self._clock_pub)
         while not self._stop.is_set():
-            short = [p.topic_name for p in self._pubs.values()
-                     if p.get_subscription_count() < self._wait_n]
+            short = [p.topic_name for p in pubs if p.get_subscription_count() < self._wait_n]
             if not short:
                 return True
             if time.monotonic() > deadline:
@@ -250,7 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('-d', '--delay', type=float, default=None,
                    help='sleep this many seconds before playing')
     p.add_argument('--wait-for-subscribers', type=int, default=None, metavar='N',
-                   help='before playing, wait until every topic has N subscribers')
+                   help='before playing, wait until every topic (and /clock with --clock) '
+                   'has N subscribers')
     p.add_argument('--wait-timeout', type=float, default=None,
                    help='give up waiting for subscribers after this many seconds')
     p.add_argument('--recover', action='store_true',

@@ -263,6 +263,9 @@ class BagRecorder(Node):
 
     def _on_message(self, name: str, data: bytes):
         t = self.get_clock().now().nanoseconds
+        if t == 0:
+            self.get_logger().warning('use_sim_time is set but no /clock arrived yet: '
+                                      'log time 0', throttle_duration_sec=5.0)
         if self._header_stamp and self._has_header.get(name):
             stamp = header_stamp_ns(data)
             if stamp is not None and stamp > 0:

@@ -276,3 +276,32 @@ def test_sigkilled_recorder_is_salvaged(tmp_path):
     assert play.returncode == 0, play.stderr
     assert f'published {len(xs)} messages' in play.stderr
     assert 'recovered' in play.stderr
+
+
+def test_recorder_with_sim_time_follows_player_clock(live_bag, tmp_path):
+    """bag_play --clock drives a use_sim_time recorder: its log times are bag times again,
+    within about one clock tick of the original (100 Hz at rate 0.5 = 5 ms of bag time; a
+    message published late comes after a tick that is past its time): 50 ms allowed for a
+    loaded machine."""
+    live, original = live_bag
+    rec = _start([_exe('bag_record'), '-o', str(tmp_path / 'sim'), '/cmd_vel',
+                  '--use-sim-time'], tmp_path, 'rec_sim')
+    try:
+        play = subprocess.run(
+            [_exe('bag_play'), str(live), '--topics', '/cmd_vel', '--clock', '100',
+             '--rate', '0.5', '--wait-for-subscribers', '1'],
+            capture_output=True, text=True, timeout=120)
+        assert play.returncode == 0, play.stderr
+        time.sleep(0.3)
+        assert _stop(rec) == 0, _log(tmp_path, 'rec_sim')
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+            rec.wait()
+    src = [m for m in original if m.topic == '/cmd_vel']
+    got = list(bags.read_messages(str(tmp_path / 'sim')))
+    assert [m.data for m in got] == [m.data for m in src]
+    lag_ms = (np.array([m.log_time for m in src]) - np.array([m.log_time for m in got])) / 1e6
+    print(f'sim-time recording lags the bag by {np.median(lag_ms):.2f} ms median, '
+          f'{lag_ms.min():.2f} .. {lag_ms.max():.2f} ms')
+    assert np.abs(lag_ms).max() < 50.0
