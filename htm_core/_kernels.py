@@ -1,0 +1,882 @@
+"""Private numba kernels of the Spatial Pooler and the Temporal Memory (flat arrays only).
+
+Nothing here validates its arguments: the public wrappers in ``spatial_pooler.py`` and
+``temporal_memory.py`` do that at the boundary and own every array passed in.  The rules the
+kernels implement are documented in those modules; the plain references they are tested against
+live in ``test/unit/reference_sp.py`` and ``test/unit/reference_tm.py``.
+
+Random numbers for the Temporal Memory come from SplitMix64 (Steele, Lea & Flood 2014) on one
+``uint64`` word, so that the pure-Python reference can draw exactly the same sequence; a bounded
+draw is ``next() % n`` (bias < n / 2**64, irrelevant here).
+"""
+import numpy as np
+from numba import njit
+
+NUMBA_FLAGS = dict(cache=True, nogil=True, fastmath=False)
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_S30 = np.uint64(30)
+_S27 = np.uint64(27)
+_S31 = np.uint64(31)
+
+F32_ZERO = np.float32(0.0)
+F32_ONE = np.float32(1.0)
+TM_EPSILON = np.float32(1e-5)     # a distal synapse whose permanence falls below this dies
+BLOCK = 16                        # entries per block of the presynaptic inverted index
+
+
+# ---------------------------------------------------------------------------------------------
+# Random numbers
+# ---------------------------------------------------------------------------------------------
+@njit(**NUMBA_FLAGS)
+def rng_next(state):
+    """SplitMix64 step on ``state[0]`` (uint64); returns the next 64-bit output."""
+    state[0] += _GOLDEN
+    z = state[0]
+    z = (z ^ (z >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    return z ^ (z >> _S31)
+
+
+@njit(**NUMBA_FLAGS)
+def rng_below(state, n):
+    """Uniform integer in [0, n) for n >= 1."""
+    return np.int64(rng_next(state) % np.uint64(n))
+
+
+# ---------------------------------------------------------------------------------------------
+# Input checking (boundary helper: fast check of a sorted unique index array)
+# ---------------------------------------------------------------------------------------------
+@njit(**NUMBA_FLAGS)
+def check_indices(idx, n):
+    """0 if idx is strictly increasing within [0, n); 1 out of range; 2 unsorted/duplicate."""
+    prev = -1
+    for k in range(idx.shape[0]):
+        v = idx[k]
+        if v < 0 or v >= n:
+            return 1
+        if v <= prev:
+            return 2
+        prev = v
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
+# Spatial Pooler
+# ---------------------------------------------------------------------------------------------
+@njit(**NUMBA_FLAGS)
+def sp_overlap(active_in, conn, acc, overlaps):
+    """Overlap (seed 000 eq. 3, before boosting): connected synapses on active input bits.
+
+    conn is the input-major connected matrix (uint8, input_size x n_cols); the overlap is the
+    sum of the active inputs' rows, accumulated in uint16 (acc) so the loop vectorises."""
+    acc[:] = 0
+    for k in range(active_in.shape[0]):
+        row = conn[active_in[k]]
+        for c in range(row.shape[0]):
+            acc[c] += row[c]
+    for c in range(acc.shape[0]):
+        overlaps[c] = acc[c]
+
+
+@njit(**NUMBA_FLAGS)
+def _greater(key_a, rank_a, key_b, rank_b):
+    return key_a > key_b or (key_a == key_b and rank_a > rank_b)
+
+
+@njit(**NUMBA_FLAGS)
+def sp_boost_overlaps(overlaps, bf, learn, stim, boosted):
+    """Eq. 3: 0 below the minimum overlap (or no overlap), else bf * overlap (bf only when
+    learning, as NuPIC).  Returns nothing; ``boosted`` < 0 nowhere."""
+    for c in range(overlaps.shape[0]):
+        o = overlaps[c]
+        if o <= 0 or o < stim:
+            boosted[c] = 0.0
+        elif learn:
+            boosted[c] = bf[c] * o
+        else:
+            boosted[c] = np.float64(o)
+
+
+@njit(**NUMBA_FLAGS)
+def sp_inhibit_global(overlaps, boosted, tie_rank, stim, k, out):
+    """Global inhibition (eq. 4): the k largest boosted overlaps among eligible columns
+    (overlap > 0 and >= stim), ties by the fixed random rank.  Writes sorted column indices into
+    out and returns their number (k when at least k columns are eligible)."""
+    heap_c = np.empty(k, np.int64)
+    size = 0
+    for c in range(overlaps.shape[0]):
+        o = overlaps[c]
+        if o <= 0 or o < stim:
+            continue
+        key = boosted[c]
+        rank = tie_rank[c]
+        if size < k:
+            # sift up (min-heap on (key, rank))
+            j = size
+            size += 1
+            while j > 0:
+                parent = (j - 1) >> 1
+                pc = heap_c[parent]
+                if _greater(boosted[pc], tie_rank[pc], key, rank):
+                    heap_c[j] = pc
+                    j = parent
+                else:
+                    break
+            heap_c[j] = c
+        else:
+            top = heap_c[0]
+            if not _greater(key, rank, boosted[top], tie_rank[top]):
+                continue
+            j = 0
+            while True:
+                left = 2 * j + 1
+                if left >= size:
+                    break
+                m = left
+                right = left + 1
+                if right < size and _greater(boosted[heap_c[left]], tie_rank[heap_c[left]],
+                                             boosted[heap_c[right]], tie_rank[heap_c[right]]):
+                    m = right
+                mc = heap_c[m]
+                if _greater(key, rank, boosted[mc], tie_rank[mc]):
+                    heap_c[j] = mc
+                    j = m
+                else:
+                    break
+            heap_c[j] = c
+    sel = np.sort(heap_c[:size])
+    for j in range(size):
+        out[j] = sel[j]
+    return size
+
+
+@njit(**NUMBA_FLAGS)
+def _neighbor(c, dims, off, wrap):
+    """Flat index of column c shifted by off (row-major dims); -1 when outside without wrap."""
+    nd = dims.shape[0]
+    rem = c
+    idx = 0
+    stride = 1
+    for d in range(nd - 1, -1, -1):
+        coord = rem % dims[d]
+        rem //= dims[d]
+        x = coord + off[d]
+        if wrap:
+            x %= dims[d]
+        elif x < 0 or x >= dims[d]:
+            return -1
+        idx += x * stride
+        stride *= dims[d]
+    return idx
+
+
+@njit(**NUMBA_FLAGS)
+def sp_inhibit_local(overlaps, boosted, tie_rank, stim, density, dims, offsets, wrap, out):
+    """Local inhibition: a column wins when fewer than round(density * (neighbours + 1)) of its
+    neighbours (hypercube of the inhibition radius, itself excluded) have a larger
+    (boosted overlap, tie rank).  Returns the number of winners written to out."""
+    n = 0
+    for c in range(overlaps.shape[0]):
+        o = overlaps[c]
+        if o <= 0 or o < stim:
+            continue
+        key = boosted[c]
+        rank = tie_rank[c]
+        n_nb = 0
+        for m in range(offsets.shape[0]):
+            if _neighbor(c, dims, offsets[m], wrap) >= 0:
+                n_nb += 1
+        desired = int(0.5 + density * (n_nb + 1))
+        bigger = 0
+        for m in range(offsets.shape[0]):
+            nb = _neighbor(c, dims, offsets[m], wrap)
+            if nb < 0:
+                continue
+            on = overlaps[nb]
+            if on <= 0 or on < stim:
+                continue
+            if _greater(boosted[nb], tie_rank[nb], key, rank):
+                bigger += 1
+                if bigger >= desired:
+                    break
+        if bigger < desired:
+            out[n] = c
+            n += 1
+    return n
+
+
+@njit(**NUMBA_FLAGS)
+def sp_update_column(c, delta, raise_perm, stim, below_inc, conn_thr, trim_thr, col_start,
+                     pot_input, perm, syn_conn, conn, conn_count, scratch):
+    """NuPIC's permanence update of one column: p += delta[input] (eq. 5, or a uniform bump);
+    (raise) clip to [0, 1] and add below_inc to the whole pool until >= stim synapses are
+    connected; trim below trim_thr to 0; clip; bring the connected flags and the input-major
+    connected matrix in line.  The common case (no raise needed) is a single pass; scratch
+    keeps the untrimmed values for the rare raise."""
+    a = col_start[c]
+    b = col_start[c + 1]
+    n_conn = 0
+    for g in range(a, b):
+        p = perm[g] + delta[pot_input[g]]
+        if raise_perm:
+            if p < F32_ZERO:
+                p = F32_ZERO
+            elif p > F32_ONE:
+                p = F32_ONE
+            scratch[g - a] = p
+        if p < trim_thr:
+            p = F32_ZERO
+        elif p > F32_ONE:
+            p = F32_ONE
+        perm[g] = p
+        now = 1 if p >= conn_thr else 0
+        n_conn += now
+        if now != syn_conn[g]:
+            syn_conn[g] = now
+            conn[pot_input[g], c] = now
+    if raise_perm and n_conn < stim:
+        cnt = n_conn
+        while cnt < stim:
+            cnt = 0
+            for g in range(a, b):
+                p = scratch[g - a] + below_inc
+                scratch[g - a] = p
+                if p >= conn_thr:
+                    cnt += 1
+        n_conn = 0
+        for g in range(a, b):
+            p = scratch[g - a]
+            if p < trim_thr:
+                p = F32_ZERO
+            elif p > F32_ONE:
+                p = F32_ONE
+            perm[g] = p
+            now = 1 if p >= conn_thr else 0
+            n_conn += now
+            if now != syn_conn[g]:
+                syn_conn[g] = now
+                conn[pot_input[g], c] = now
+    conn_count[c] = n_conn
+
+
+@njit(**NUMBA_FLAGS)
+def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_start, pot_input,
+            perm, syn_conn, conn, conn_count, acc, overlaps, boosted, bf, odc, adc, min_odc,
+            min_adc, delta, col_mark, scratch, out):
+    """One whole SP step: overlap, eq. 3 scores, inhibition (eq. 4), and when learning eq. 5,
+    duty cycles, bump-up of weak columns and the boost factors.  Returns the number of active
+    columns written (sorted) into out.
+
+    iprm = (stim, k_global, use_global, wrap, boost_code) with boost_code 0 none, 1 linear,
+    2 exponential with a global target, 3 exponential with the neighbourhood mean as target;
+    fprm = (inc, dec, below_inc, conn_thr, trim_thr) float32;
+    dprm = (local density, period, max_boost, boost_strength, global target density)."""
+    stim = iprm[0]
+    n_cols = overlaps.shape[0]
+    sp_overlap(active_in, conn, acc, overlaps)
+    sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
+    if iprm[2] == 1:
+        n = sp_inhibit_global(overlaps, boosted, tie_rank, stim, iprm[1], out)
+    else:
+        n = sp_inhibit_local(overlaps, boosted, tie_rank, stim, dprm[0], dims, offsets,
+                             iprm[3] == 1, out)
+    if not learn:
+        return n
+    inc = fprm[0]
+    dec = fprm[1]
+    below_inc = fprm[2]
+    conn_thr = fprm[3]
+    trim_thr = fprm[4]
+    # eq. 5: Hebbian update of the potential synapses of each active column
+    delta[:] = -dec
+    for k in range(active_in.shape[0]):
+        delta[active_in[k]] = inc
+    for j in range(n):
+        sp_update_column(out[j], delta, True, stim, below_inc, conn_thr, trim_thr, col_start,
+                         pot_input, perm, syn_conn, conn, conn_count, scratch)
+    # duty cycles: moving averages over min(duty_cycle_period, iteration) steps
+    period = dprm[1]
+    decay = (period - 1.0) / period
+    weight = 1.0 / period
+    for j in range(n):
+        col_mark[out[j]] = 1
+    for c in range(n_cols):
+        odc[c] = odc[c] * decay + (weight if overlaps[c] > 0 else 0.0)
+        adc[c] = adc[c] * decay + (weight if col_mark[c] == 1 else 0.0)
+    for j in range(n):
+        col_mark[out[j]] = 0
+    # bump up the columns whose overlap duty cycle fell below the minimum
+    bumped = False
+    for c in range(n_cols):
+        if odc[c] < min_odc[c]:
+            if not bumped:
+                delta[:] = below_inc
+                bumped = True
+            sp_update_column(c, delta, False, stim, below_inc, conn_thr, trim_thr, col_start,
+                             pot_input, perm, syn_conn, conn, conn_count, scratch)
+    # boost factors (eq. 6 top)
+    code = iprm[4]
+    if code == 1:
+        sp_boost_linear(adc, min_adc, dprm[2], bf)
+    elif code == 2:
+        for c in range(n_cols):
+            bf[c] = np.exp((dprm[4] - adc[c]) * dprm[3])
+    elif code == 3:
+        target = np.empty(n_cols)
+        sp_neighborhood_reduce(adc, dims, offsets, iprm[3] == 1, 1, target)
+        for c in range(n_cols):
+            bf[c] = np.exp((target[c] - adc[c]) * dprm[3])
+    return n
+
+
+@njit(**NUMBA_FLAGS)
+def sp_boost_linear(adc, min_adc, max_boost, bf):
+    """Seed 000 Fig. 4: bf falls linearly from max_boost at duty cycle 0 to 1 at the minimum
+    duty cycle, and is 1 above it (and while no minimum is known)."""
+    for c in range(adc.shape[0]):
+        m = min_adc[c]
+        if m > 0.0 and adc[c] < m:
+            bf[c] = max_boost + (1.0 - max_boost) * adc[c] / m
+        else:
+            bf[c] = 1.0
+
+
+@njit(**NUMBA_FLAGS)
+def sp_neighborhood_reduce(values, dims, offsets, wrap, mode, out):
+    """Per column over its neighbourhood including itself: mode 0 max, mode 1 mean."""
+    for c in range(values.shape[0]):
+        acc = values[c]
+        n = 1
+        for m in range(offsets.shape[0]):
+            nb = _neighbor(c, dims, offsets[m], wrap)
+            if nb < 0:
+                continue
+            v = values[nb]
+            if mode == 0:
+                if v > acc:
+                    acc = v
+            else:
+                acc += v
+            n += 1
+        out[c] = acc if mode == 0 else acc / n
+
+
+@njit(**NUMBA_FLAGS)
+def sp_avg_connected_span(col_start, pot_input, syn_conn):
+    """Mean over columns of (max - min + 1) of connected input indices (0 when none)."""
+    n_cols = col_start.shape[0] - 1
+    total = 0.0
+    for c in range(n_cols):
+        lo = -1
+        hi = -1
+        for g in range(col_start[c], col_start[c + 1]):
+            if syn_conn[g] == 1:
+                i = pot_input[g]
+                if lo < 0 or i < lo:
+                    lo = i
+                if i > hi:
+                    hi = i
+        if lo >= 0:
+            total += hi - lo + 1
+    return total / n_cols
+
+
+# ---------------------------------------------------------------------------------------------
+# Temporal Memory: connections (segments with fixed synapse slots + presynaptic inverted index)
+# ---------------------------------------------------------------------------------------------
+# ctr (int64) layout
+C_HW = 0          # segment high-water mark
+C_NSEGFREE = 1    # ids on the free-segment stack
+C_NBLKFREE = 2    # blocks on the free-block stack
+C_ITER = 3        # learning iteration (NuPIC's iteration, for least-recently-used segments)
+C_NACT = 4        # active cells
+C_NWIN = 5        # winner cells
+C_NASEG = 6       # active segments
+C_NMSEG = 7       # matching segments
+C_NSEG = 8        # live segments
+C_NSYN = 9        # live synapses
+C_NEXTACT = 10    # external active inputs of the last step
+C_NEXTWIN = 11    # external winner inputs of the last step
+C_NTOUCH = 12     # segments with activity > 0 in the last step
+C_NPRED = 13      # predictive cells
+C_NCORRECT = 14   # active columns that had been predicted
+C_ERROR = 15      # 1 when the kernel ran out of capacity (never expected)
+C_SIZE = 16
+
+# iprm (int64) layout
+P_CPC, P_NCELLS, P_ACT, P_MIN, P_MAXNEW, P_MAXSEG, P_MAXSYN, P_NPRE = range(8)
+
+
+@njit(**NUMBA_FLAGS)
+def _inv_append(p, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt,
+                ctr):
+    cnt = p_cnt[p]
+    off = cnt % BLOCK
+    if off == 0:
+        nfree = ctr[C_NBLKFREE]
+        if nfree == 0:
+            ctr[C_ERROR] = 1
+            return
+        b = blk_free[nfree - 1]
+        ctr[C_NBLKFREE] = nfree - 1
+        blk_next[b] = -1
+        if cnt == 0:
+            blk_prev[b] = -1
+            p_head[p] = b
+        else:
+            t = p_tail[p]
+            blk_next[t] = b
+            blk_prev[b] = t
+        p_tail[p] = b
+    loc = p_tail[p] * BLOCK + off
+    blk_data[loc] = g
+    syn_loc[g] = loc
+    p_cnt[p] = cnt + 1
+
+
+@njit(**NUMBA_FLAGS)
+def _inv_remove(p, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt,
+                ctr):
+    cnt = p_cnt[p] - 1
+    loc = syn_loc[g]
+    last = p_tail[p] * BLOCK + cnt % BLOCK
+    g2 = blk_data[last]
+    blk_data[loc] = g2
+    syn_loc[g2] = loc
+    p_cnt[p] = cnt
+    if cnt % BLOCK == 0:
+        b = p_tail[p]
+        blk_free[ctr[C_NBLKFREE]] = b
+        ctr[C_NBLKFREE] += 1
+        if cnt == 0:
+            p_head[p] = -1
+            p_tail[p] = -1
+        else:
+            t = blk_prev[b]
+            blk_next[t] = -1
+            p_tail[p] = t
+
+
+@njit(**NUMBA_FLAGS)
+def _destroy_synapse(s, k, S, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data, blk_next,
+                     blk_prev, blk_free, p_head, p_tail, p_cnt, ctr):
+    """Remove synapse k of segment s, keeping the order of the others (creation order)."""
+    base = s * S
+    g = base + k
+    _inv_remove(syn_pre[g], g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head,
+                p_tail, p_cnt, ctr)
+    n = seg_nsyn[s]
+    for j in range(k + 1, n):
+        src = base + j
+        dst = src - 1
+        syn_pre[dst] = syn_pre[src]
+        syn_perm[dst] = syn_perm[src]
+        loc = syn_loc[src]
+        syn_loc[dst] = loc
+        blk_data[loc] = dst
+    seg_nsyn[s] = n - 1
+    ctr[C_NSYN] -= 1
+
+
+@njit(**NUMBA_FLAGS)
+def _destroy_segment(s, S, seg_cell, seg_nsyn, seg_free, cell_nseg, syn_pre, syn_loc,
+                     blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr):
+    base = s * S
+    n = seg_nsyn[s]
+    for j in range(n - 1, -1, -1):
+        g = base + j
+        _inv_remove(syn_pre[g], g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head,
+                    p_tail, p_cnt, ctr)
+    ctr[C_NSYN] -= n
+    seg_nsyn[s] = 0
+    cell_nseg[seg_cell[s]] -= 1
+    seg_cell[s] = -1
+    seg_free[ctr[C_NSEGFREE]] = s
+    ctr[C_NSEGFREE] += 1
+    ctr[C_NSEG] -= 1
+
+
+@njit(**NUMBA_FLAGS)
+def _create_segment(cell, max_seg, S, seg_cell, seg_nsyn, seg_last, seg_free, cell_nseg,
+                    syn_pre, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail,
+                    p_cnt, ctr):
+    """New segment on cell; a full cell first loses its least recently used segment
+    (smallest last-used iteration, then smallest id).  Ids come from a LIFO free stack, else
+    the high-water mark."""
+    while cell_nseg[cell] >= max_seg:
+        best = -1
+        for s in range(ctr[C_HW]):
+            if seg_cell[s] == cell and (best < 0 or seg_last[s] < seg_last[best]):
+                best = s
+        _destroy_segment(best, S, seg_cell, seg_nsyn, seg_free, cell_nseg, syn_pre, syn_loc,
+                         blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
+    nfree = ctr[C_NSEGFREE]
+    if nfree > 0:
+        s = seg_free[nfree - 1]
+        ctr[C_NSEGFREE] = nfree - 1
+    else:
+        s = ctr[C_HW]
+        if s >= seg_cell.shape[0]:
+            ctr[C_ERROR] = 1
+            return -1
+        ctr[C_HW] = s + 1
+    seg_cell[s] = cell
+    seg_nsyn[s] = 0
+    seg_last[s] = ctr[C_ITER]
+    cell_nseg[cell] += 1
+    ctr[C_NSEG] += 1
+    return s
+
+
+@njit(**NUMBA_FLAGS)
+def _adapt_segment(s, inc, dec, S, pa_mark, seg_cell, seg_nsyn, seg_free, cell_nseg, syn_pre,
+                   syn_perm, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail,
+                   p_cnt, ctr):
+    """Synapses to previously active presynaptic cells += inc, others -= dec, clipped to
+    [0, 1]; a synapse below TM_EPSILON dies, a segment without synapses dies."""
+    base = s * S
+    k = 0
+    while k < seg_nsyn[s]:
+        g = base + k
+        if pa_mark[syn_pre[g]] == 1:
+            p = syn_perm[g] + inc
+        else:
+            p = syn_perm[g] - dec
+        if p > F32_ONE:
+            p = F32_ONE
+        if p < TM_EPSILON:
+            _destroy_synapse(s, k, S, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data, blk_next,
+                             blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
+            continue
+        syn_perm[g] = p
+        k += 1
+    if seg_nsyn[s] == 0:
+        _destroy_segment(s, S, seg_cell, seg_nsyn, seg_free, cell_nseg, syn_pre, syn_loc,
+                         blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
+
+
+@njit(**NUMBA_FLAGS)
+def _grow_synapses(s, n_desired, prev_win, n_prev_win, pw_mark, seg_mark, cand, init_perm, S,
+                   rng, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data, blk_next, blk_prev,
+                   blk_free, p_head, p_tail, p_cnt, ctr):
+    """NuPIC's growth: candidates are the previous winner cells not yet on the segment (in
+    ascending order); a full segment first loses its weakest synapses not to a previous winner
+    (smallest permanence, earliest slot); then draw without replacement: j = rng % len, take
+    candidate j and close the gap."""
+    base = s * S
+    n = seg_nsyn[s]
+    for j in range(n):
+        seg_mark[syn_pre[base + j]] = 1
+    n_cand = 0
+    for j in range(n_prev_win):
+        c = prev_win[j]
+        if seg_mark[c] == 0:
+            cand[n_cand] = c
+            n_cand += 1
+    for j in range(n):
+        seg_mark[syn_pre[base + j]] = 0
+    n_actual = min(n_desired, n_cand)
+    overrun = n + n_actual - S
+    for _ in range(overrun):
+        best = -1
+        for j in range(seg_nsyn[s]):
+            g = base + j
+            if pw_mark[syn_pre[g]] == 0 and (best < 0 or syn_perm[g] < syn_perm[base + best]):
+                best = j
+        if best < 0:
+            break
+        _destroy_synapse(s, best, S, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data, blk_next,
+                         blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
+    n_actual = min(n_actual, S - seg_nsyn[s])
+    for _ in range(n_actual):
+        j = rng_below(rng, n_cand)
+        c = cand[j]
+        for m in range(j, n_cand - 1):
+            cand[m] = cand[m + 1]
+        n_cand -= 1
+        g = base + seg_nsyn[s]
+        syn_pre[g] = c
+        syn_perm[g] = init_perm
+        _inv_append(c, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail,
+                    p_cnt, ctr)
+        seg_nsyn[s] += 1
+        ctr[C_NSYN] += 1
+
+
+@njit(**NUMBA_FLAGS)
+def _least_used_cell(column, cpc, cell_nseg, rng):
+    """Cell of the column with the fewest segments; ties by one draw among the tied cells."""
+    start = column * cpc
+    best = cell_nseg[start]
+    n_tied = 0
+    for i in range(cpc):
+        v = cell_nseg[start + i]
+        if v < best:
+            best = v
+            n_tied = 1
+        elif v == best:
+            n_tied += 1
+    if n_tied == 1:
+        pick = 0
+    else:
+        pick = rng_below(rng, n_tied)
+    for i in range(cpc):
+        if cell_nseg[start + i] == best:
+            if pick == 0:
+                return start + i
+            pick -= 1
+    return start
+
+
+@njit(**NUMBA_FLAGS)
+def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
+               seg_cell, seg_nsyn, seg_last, seg_free, seg_npot, seg_nconn, cell_nseg,
+               syn_pre, syn_perm, syn_loc, blk_data, blk_next, blk_prev, blk_free,
+               p_head, p_tail, p_cnt,
+               act_cells, win_cells, ext_act_prev, ext_win_prev, aseg, mseg, touched, pred,
+               pa_mark, pw_mark, seg_mark):
+    """One Temporal Memory step (NuPIC/BAMI): activate cells of the sorted active columns
+    against the previous step's segment activity, learn, then compute the segment activity
+    that predicts the next step.  All state lives in the arrays passed in."""
+    cpc = iprm[P_CPC]
+    n_cells = iprm[P_NCELLS]
+    act_thr = iprm[P_ACT]
+    min_thr = iprm[P_MIN]
+    max_new = iprm[P_MAXNEW]
+    max_seg = iprm[P_MAXSEG]
+    S = iprm[P_MAXSYN]
+    init_perm = fprm[0]
+    conn_thr = fprm[1]
+    inc = fprm[2]
+    dec = fprm[3]
+    psd = fprm[4]
+    if not learn:
+        rng = rng.copy()        # inference draws tie-breaks without advancing the state
+
+    # previous activity: active (cells + external) and winners (sorted: cells < externals)
+    n_pa = ctr[C_NACT]
+    n_pea = ctr[C_NEXTACT]
+    n_pw = ctr[C_NWIN]
+    n_pew = ctr[C_NEXTWIN]
+    prev_act = np.empty(n_pa + n_pea, np.int32)
+    prev_act[:n_pa] = act_cells[:n_pa]
+    prev_act[n_pa:] = ext_act_prev[:n_pea]
+    prev_win = np.empty(n_pw + n_pew, np.int32)
+    prev_win[:n_pw] = win_cells[:n_pw]
+    prev_win[n_pw:] = ext_win_prev[:n_pew]
+    n_prev_win = n_pw + n_pew
+    for j in range(prev_act.shape[0]):
+        pa_mark[prev_act[j]] = 1
+    for j in range(n_prev_win):
+        pw_mark[prev_win[j]] = 1
+    cand = np.empty(max(n_prev_win, 1), np.int32)
+
+    n_aseg = ctr[C_NASEG]
+    n_mseg = ctr[C_NMSEG]
+    n_cols = cols.shape[0]
+    # raw anomaly: active columns that contained a predictive cell
+    n_correct = 0
+    ja = 0
+    for j in range(n_cols):
+        col = cols[j]
+        while ja < n_aseg and seg_cell[aseg[ja]] // cpc < col:
+            ja += 1
+        if ja < n_aseg and seg_cell[aseg[ja]] // cpc == col:
+            n_correct += 1
+    ctr[C_NCORRECT] = n_correct
+
+    n_act = 0
+    n_win = 0
+    ic = 0
+    ia = 0
+    im = 0
+    while True:
+        col = 1 << 62
+        if ic < n_cols:
+            col = min(col, np.int64(cols[ic]))
+        if ia < n_aseg:
+            col = min(col, np.int64(seg_cell[aseg[ia]] // cpc))
+        if im < n_mseg:
+            col = min(col, np.int64(seg_cell[mseg[im]] // cpc))
+        if col == 1 << 62:
+            break
+        col_active = ic < n_cols and cols[ic] == col
+        if col_active:
+            ic += 1
+        a0 = ia
+        while ia < n_aseg and seg_cell[aseg[ia]] // cpc == col:
+            ia += 1
+        m0 = im
+        while im < n_mseg and seg_cell[mseg[im]] // cpc == col:
+            im += 1
+        if col_active:
+            if ia > a0:
+                # predicted column: its predicted cells become active and winners
+                last_cell = -1
+                for j in range(a0, ia):
+                    s = aseg[j]
+                    cell = seg_cell[s]
+                    if cell != last_cell:
+                        act_cells[n_act] = cell
+                        n_act += 1
+                        win_cells[n_win] = cell
+                        n_win += 1
+                        last_cell = cell
+                    if learn:
+                        n_grow = max_new - seg_npot[s]
+                        _adapt_segment(s, inc, dec, S, pa_mark, seg_cell, seg_nsyn, seg_free,
+                                       cell_nseg, syn_pre, syn_perm, syn_loc, blk_data,
+                                       blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt,
+                                       ctr)
+                        if n_grow > 0:
+                            _grow_synapses(s, n_grow, prev_win, n_prev_win, pw_mark, seg_mark,
+                                           cand, init_perm, S, rng, seg_nsyn, syn_pre,
+                                           syn_perm, syn_loc, blk_data, blk_next, blk_prev,
+                                           blk_free, p_head, p_tail, p_cnt, ctr)
+            else:
+                # bursting column: all cells active, one winner
+                start = col * cpc
+                for i in range(cpc):
+                    act_cells[n_act] = start + i
+                    n_act += 1
+                if im > m0:
+                    best = mseg[m0]
+                    for j in range(m0 + 1, im):
+                        if seg_npot[mseg[j]] > seg_npot[best]:
+                            best = mseg[j]
+                    winner = seg_cell[best]
+                    if learn:
+                        n_grow = max_new - seg_npot[best]
+                        _adapt_segment(best, inc, dec, S, pa_mark, seg_cell, seg_nsyn,
+                                       seg_free, cell_nseg, syn_pre, syn_perm, syn_loc,
+                                       blk_data, blk_next, blk_prev, blk_free, p_head, p_tail,
+                                       p_cnt, ctr)
+                        if n_grow > 0:
+                            _grow_synapses(best, n_grow, prev_win, n_prev_win, pw_mark,
+                                           seg_mark, cand, init_perm, S, rng, seg_nsyn,
+                                           syn_pre, syn_perm, syn_loc, blk_data, blk_next,
+                                           blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
+                else:
+                    winner = _least_used_cell(col, cpc, cell_nseg, rng)
+                    if learn and n_prev_win > 0:
+                        s = _create_segment(winner, max_seg, S, seg_cell, seg_nsyn, seg_last,
+                                            seg_free, cell_nseg, syn_pre, syn_loc, blk_data,
+                                            blk_next, blk_prev, blk_free, p_head, p_tail,
+                                            p_cnt, ctr)
+                        if s >= 0:
+                            _grow_synapses(s, min(max_new, n_prev_win), prev_win, n_prev_win,
+                                           pw_mark, seg_mark, cand, init_perm, S, rng,
+                                           seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data,
+                                           blk_next, blk_prev, blk_free, p_head, p_tail,
+                                           p_cnt, ctr)
+                win_cells[n_win] = winner
+                n_win += 1
+        elif learn and psd > F32_ZERO:
+            # punish the matching segments of a column that did not become active
+            for j in range(m0, im):
+                s = mseg[j]
+                if seg_cell[s] >= 0:
+                    _adapt_segment(s, -psd, F32_ZERO, S, pa_mark, seg_cell, seg_nsyn,
+                                   seg_free, cell_nseg, syn_pre, syn_perm, syn_loc, blk_data,
+                                   blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
+    for j in range(prev_act.shape[0]):
+        pa_mark[prev_act[j]] = 0
+    for j in range(n_prev_win):
+        pw_mark[prev_win[j]] = 0
+    ctr[C_NACT] = n_act
+    ctr[C_NWIN] = n_win
+
+    # external input of this step joins this step's cells as presynaptic activity
+    for j in range(ext_act.shape[0]):
+        ext_act_prev[j] = ext_act[j] + n_cells
+    ctr[C_NEXTACT] = ext_act.shape[0]
+    for j in range(ext_win.shape[0]):
+        ext_win_prev[j] = ext_win[j] + n_cells
+    ctr[C_NEXTWIN] = ext_win.shape[0]
+
+    # segment activity for the next step, from the active presynaptic cells' synapses only
+    n_touch = ctr[C_NTOUCH]
+    for j in range(n_touch):
+        s = touched[j]
+        seg_npot[s] = 0
+        seg_nconn[s] = 0
+    n_touch = 0
+    n_pre_act = n_act + ext_act.shape[0]
+    for j in range(n_pre_act):
+        p = act_cells[j] if j < n_act else ext_act_prev[j - n_act]
+        b = p_head[p]
+        rem = p_cnt[p]
+        while rem > 0:
+            m = min(rem, BLOCK)
+            base = b * BLOCK
+            for e in range(base, base + m):
+                g = blk_data[e]
+                s = g // S
+                if seg_npot[s] == 0:
+                    touched[n_touch] = s
+                    n_touch += 1
+                seg_npot[s] += 1
+                if syn_perm[g] >= conn_thr:
+                    seg_nconn[s] += 1
+            rem -= m
+            b = blk_next[b]
+    ctr[C_NTOUCH] = n_touch
+    cap = np.int64(seg_cell.shape[0])
+    n_a = 0
+    n_m = 0
+    for j in range(n_touch):
+        s = touched[j]
+        if seg_nconn[s] >= act_thr:
+            n_a += 1
+        if seg_npot[s] >= min_thr:
+            n_m += 1
+    akeys = np.empty(n_a, np.int64)
+    mkeys = np.empty(n_m, np.int64)
+    n_a = 0
+    n_m = 0
+    for j in range(n_touch):
+        s = touched[j]
+        key = np.int64(seg_cell[s]) * cap + s
+        if seg_nconn[s] >= act_thr:
+            akeys[n_a] = key
+            n_a += 1
+        if seg_npot[s] >= min_thr:
+            mkeys[n_m] = key
+            n_m += 1
+    akeys.sort()
+    mkeys.sort()
+    n_pred = 0
+    last_cell = -1
+    for j in range(n_a):
+        s = akeys[j] % cap
+        aseg[j] = s
+        cell = seg_cell[s]
+        if cell != last_cell:
+            pred[n_pred] = cell
+            n_pred += 1
+            last_cell = cell
+        if learn:
+            seg_last[s] = ctr[C_ITER]
+    for j in range(n_m):
+        mseg[j] = mkeys[j] % cap
+    ctr[C_NASEG] = n_a
+    ctr[C_NMSEG] = n_m
+    ctr[C_NPRED] = n_pred
+    if learn:
+        ctr[C_ITER] += 1
+
+
+@njit(**NUMBA_FLAGS)
+def tm_rebuild_index(hw, S, seg_cell, seg_nsyn, syn_pre, syn_loc, blk_data, blk_next, blk_prev,
+                     blk_free, p_head, p_tail, p_cnt, ctr):
+    """Rebuild the presynaptic inverted index from the segment pools (after loading)."""
+    for s in range(hw):
+        if seg_cell[s] < 0:
+            continue
+        for k in range(seg_nsyn[s]):
+            g = s * S + k
+            _inv_append(syn_pre[g], g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head,
+                        p_tail, p_cnt, ctr)

@@ -1,0 +1,545 @@
+"""Spatial Pooler (seed 000 "Materials and methods", eq. 3-6; NuPIC / BAMI for the rest).
+
+One step, ``compute(active_input, learn)``:
+
+1. Overlap (eq. 3): for each column, the number of *connected* potential synapses (permanence
+   >= ``syn_perm_connected``) on active input bits.  Computed from an input -> connected-column
+   inverted index kept in step with the permanences, so a step costs the active bits' lists only.
+2. Eq. 3 again: a column with overlap < ``stimulus_threshold`` (ol_min) or 0 scores 0, otherwise
+   ``bf_c * overlap`` while learning (NuPIC boosts during learning only; inference uses the raw
+   overlap, so a frozen SP maps an input to one output).
+3. Inhibition (eq. 4): global -- the ``num_active_columns_per_inh_area`` best scores among the
+   eligible columns, exactly that many when enough are eligible; local -- a column wins when fewer
+   than ``round(density * (neighbours + 1))`` neighbours within the inhibition radius score
+   higher.  Ties are broken by a fixed random rank per column drawn at construction (NuPIC's old
+   ``tieBreaker`` idea, made exact), so no index range is favoured and results are repeatable.
+4. Learning (only with ``learn=True``, NuPIC's order): eq. 5 on the potential synapses of every
+   active column (+``syn_perm_active_inc`` on active bits, -``syn_perm_inactive_dec`` on the
+   others), clip to [0, 1], raise the whole pool by ``syn_perm_below_stimulus_inc`` until at least
+   ``stimulus_threshold`` synapses are connected, trim permanences below
+   ``syn_perm_active_inc / 2`` to 0; duty cycles (moving averages over
+   ``min(duty_cycle_period, iteration)`` steps) of "overlap > 0" and "active"; bump every column
+   whose overlap duty cycle is below its minimum by ``syn_perm_below_stimulus_inc``; boost factors
+   (eq. 6 top): ``'linear'`` -- seed 000 Fig. 4, from (0, ``max_boost``) to (ADC_min, 1), 1 above;
+   ``'exponential'`` -- ``exp((target density - duty cycle) * boost_strength)``; ``'none'``.
+   Every ``update_period`` learning steps: the minimum duty cycles (``min_pct_*`` times the
+   largest duty cycle globally or in the neighbourhood) and the inhibition radius (eq. 6 bottom).
+
+Topology: the input is one-dimensional (``input_size`` bits).  Column ``c`` (flat, row-major
+index) is centred over input bit ``floor((c + 0.5) * input_size / num_columns)``; its potential
+pool is ``round(potential_pct * n)`` bits drawn from the ``2 * potential_radius + 1`` bits around
+that centre (wrapping around the ends with ``wrap_around``; the whole input when
+``potential_radius`` is -1 or covers it).  Permanences start NuPIC's way: half of the pool
+connected, uniform in [connected, 1], the rest uniform in [0, connected), rounded to 1e-5.
+Inhibition neighbourhoods are hypercubes in ``column_dimensions``.  Eq. 6's radius
+``(CS_avg * PI_col - 1) / 2`` uses the mean connected span CS_avg (input bits) and
+PI_col = num_columns / input_size; with D column dimensions the CS_avg * PI_col columns are read
+as a hypercube of side ``(CS_avg * PI_col) ** (1 / D)`` (identical to NuPIC for D = 1).
+
+Seed 000 Table 1 reading: Th_per = 0.2 ("threshold for the permanence of potential synapse") is
+``syn_perm_connected``, the value the issue's benchmark also uses; Th_syn_per = 0.1 equals
+NuPIC's old default ``synPermConnected`` and is the alternative reading (set
+``syn_perm_connected=0.1`` to follow it).  The "minimum active duty cycle 0.001" is
+``min_pct_active_duty_cycles`` (and NuPIC's ``min_pct_overlap_duty_cycles`` default).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from htm_core import _kernels as _k
+
+_PERMANENCE_EPSILON = 1e-6
+_BOOST_MODES = ('linear', 'exponential', 'none')
+_MASK64 = (1 << 64) - 1
+
+
+@dataclass(frozen=True)
+class SpatialPoolerConfig:
+    """Parameters of the Spatial Pooler (defaults: seed 000 Table 1 / issue 3 benchmark).
+
+    Permanences are in [0, 1]; duty cycles are fractions of steps; periods are in steps."""
+
+    input_size: int = 1024
+    column_dimensions: tuple = (64, 32)
+    potential_radius: int = 16
+    potential_pct: float = 0.8
+    global_inhibition: bool = True
+    num_active_columns_per_inh_area: int = 40
+    local_area_density: float = 0.0
+    stimulus_threshold: int = 5
+    syn_perm_connected: float = 0.2
+    syn_perm_active_inc: float = 0.05
+    syn_perm_inactive_dec: float = 0.05
+    syn_perm_below_stimulus_inc: float = 0.02     # NuPIC: syn_perm_connected / 10
+    min_pct_overlap_duty_cycles: float = 0.001
+    min_pct_active_duty_cycles: float = 0.001     # ADC_min of the linear boost (Fig. 4)
+    duty_cycle_period: int = 500
+    boost_mode: str = 'linear'
+    max_boost: float = 2.0
+    boost_strength: float = 0.0
+    update_period: int = 50
+    wrap_around: bool = True
+
+    def __post_init__(self):
+        dims = tuple(int(d) for d in np.atleast_1d(self.column_dimensions))
+        object.__setattr__(self, 'column_dimensions', dims)
+
+        def need(ok, what):
+            if not ok:
+                raise ValueError(f'SpatialPoolerConfig: expected {what}')
+        need(int(self.input_size) == self.input_size and self.input_size > 0,
+             f'input_size a positive integer, got {self.input_size!r}')
+        need(len(dims) > 0 and all(d > 0 for d in dims),
+             f'column_dimensions positive integers, got {self.column_dimensions!r}')
+        need(int(self.potential_radius) == self.potential_radius and self.potential_radius >= -1,
+             f'potential_radius -1 or >= 0, got {self.potential_radius!r}')
+        need(0.0 < self.potential_pct <= 1.0,
+             f'potential_pct in (0, 1], got {self.potential_pct!r}')
+        n_cols = int(np.prod(dims))
+        need(0 <= self.num_active_columns_per_inh_area <= n_cols,
+             f'num_active_columns_per_inh_area in [0, {n_cols}], got '
+             f'{self.num_active_columns_per_inh_area!r}')
+        need(0.0 <= self.local_area_density <= 0.5,
+             f'local_area_density in [0, 0.5], got {self.local_area_density!r}')
+        need((self.num_active_columns_per_inh_area > 0) != (self.local_area_density > 0),
+             'exactly one of num_active_columns_per_inh_area and local_area_density > 0')
+        if self.num_active_columns_per_inh_area == 0:
+            need(int(self.local_area_density * n_cols) >= 1,
+                 'local_area_density * number of columns >= 1')
+        need(self.stimulus_threshold >= 0,
+             f'stimulus_threshold >= 0, got {self.stimulus_threshold!r}')
+        need(0.0 < self.syn_perm_connected < 1.0,
+             f'syn_perm_connected in (0, 1), got {self.syn_perm_connected!r}')
+        for name in ('syn_perm_active_inc', 'syn_perm_inactive_dec',
+                     'syn_perm_below_stimulus_inc'):
+            v = getattr(self, name)
+            need(0.0 <= v <= 1.0, f'{name} in [0, 1], got {v!r}')
+        need(self.syn_perm_active_inc / 2.0 < self.syn_perm_connected,
+             'syn_perm_active_inc / 2 (the trim threshold) < syn_perm_connected')
+        for name in ('min_pct_overlap_duty_cycles', 'min_pct_active_duty_cycles'):
+            v = getattr(self, name)
+            need(0.0 <= v <= 1.0, f'{name} in [0, 1], got {v!r}')
+        need(self.duty_cycle_period >= 1,
+             f'duty_cycle_period >= 1, got {self.duty_cycle_period!r}')
+        need(self.boost_mode in _BOOST_MODES,
+             f'boost_mode one of {_BOOST_MODES}, got {self.boost_mode!r}')
+        need(self.max_boost >= 1.0, f'max_boost >= 1, got {self.max_boost!r}')
+        need(self.boost_strength >= 0.0, f'boost_strength >= 0, got {self.boost_strength!r}')
+        need(self.update_period >= 1, f'update_period >= 1, got {self.update_period!r}')
+
+    @property
+    def num_columns(self):
+        return int(np.prod(self.column_dimensions))
+
+
+def as_index_array(values, size, name):
+    """Sorted unique int32 indices < size from an index array, a dense bool array of length
+    size, or an SDR-like object with ``sparse`` and a width (``size``/``width``).
+
+    Raises ValueError naming what was expected."""
+    if hasattr(values, 'sparse') and not isinstance(values, np.ndarray):
+        width = getattr(values, 'size', getattr(values, 'width', size))
+        if int(width) != size:
+            raise ValueError(f'{name}: expected an SDR of width {size}, got width {width}')
+        values = values.sparse
+    if isinstance(values, np.ndarray) and values.dtype == np.int32 and values.ndim == 1:
+        arr = values
+    else:
+        arr = np.asarray(values)
+        if arr.dtype == np.bool_:
+            if arr.ndim != 1 or arr.shape[0] != size:
+                raise ValueError(f'{name}: expected a dense bool array of length {size}, '
+                                 f'got shape {arr.shape}')
+            arr = np.flatnonzero(arr).astype(np.int32)
+        else:
+            if arr.ndim != 1:
+                raise ValueError(f'{name}: expected a 1-D array of indices, got shape '
+                                 f'{arr.shape}')
+            if arr.size == 0:
+                arr = arr.astype(np.int32)
+            elif not np.issubdtype(arr.dtype, np.integer):
+                raise ValueError(f'{name}: expected integer indices, got dtype {arr.dtype}')
+            else:
+                if arr.min() < 0 or arr.max() >= size:
+                    raise ValueError(f'{name}: expected indices in [0, {size}), got range '
+                                     f'[{arr.min()}, {arr.max()}]')
+                arr = arr.astype(np.int32)
+    if not arr.flags.c_contiguous:
+        arr = np.ascontiguousarray(arr)
+    code = _k.check_indices(arr, size)
+    if code == 1:
+        raise ValueError(f'{name}: expected indices in [0, {size}), got range '
+                         f'[{arr.min()}, {arr.max()}]')
+    if code == 2:
+        raise ValueError(f'{name}: expected strictly increasing (sorted, unique) indices')
+    return arr
+
+
+def neighborhood_offsets(dims, radius, wrap):
+    """Offset vectors (int64, shape (M, D)) of the hypercube of the given radius around a
+    column, itself excluded; with wrap each coordinate appears once even if 2r+1 > dim."""
+    per_dim = []
+    for d in dims:
+        if wrap and 2 * radius + 1 >= d:
+            per_dim.append(np.arange(d))
+        else:
+            r = min(radius, d - 1)
+            per_dim.append(np.arange(-r, r + 1))
+    grid = np.stack(np.meshgrid(*per_dim, indexing='ij'), -1).reshape(-1, len(dims))
+    return np.ascontiguousarray(grid[np.any(grid != 0, axis=1)], dtype=np.int64)
+
+
+def _read_only(a):
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+class SpatialPooler:
+    """Spatial Pooler on flat arrays (see the module docstring for the rules).
+
+    Parameters
+    ----------
+    config : SpatialPoolerConfig
+    seed : int
+        Seed of the numpy Generator that draws potential pools, initial permanences and the
+        tie-break ranks (the only randomness).
+    """
+
+    def __init__(self, config, seed=42, _state=None):
+        if not isinstance(config, SpatialPoolerConfig):
+            raise ValueError('expected a SpatialPoolerConfig')
+        self._cfg = config
+        self._n_cols = config.num_columns
+        self._n_in = int(config.input_size)
+        self._dims = np.asarray(config.column_dimensions, dtype=np.int64)
+        self._conn_thr = np.float32(config.syn_perm_connected - _PERMANENCE_EPSILON)
+        self._trim_thr = np.float32(config.syn_perm_active_inc / 2.0)
+        self._fprm = np.array([config.syn_perm_active_inc, config.syn_perm_inactive_dec,
+                               config.syn_perm_below_stimulus_inc, self._conn_thr,
+                               self._trim_thr], dtype=np.float32)
+        self._stim = int(config.stimulus_threshold)
+        C = self._n_cols
+        if _state is None:
+            self._rng = np.random.Generator(np.random.PCG64(seed))
+            self._init_pools()
+            self._odc = np.zeros(C)
+            self._adc = np.zeros(C)
+            self._min_odc = np.zeros(C)
+            self._min_adc = np.zeros(C)
+            self._bf = np.ones(C)
+            self._iteration = 0
+            self._overlaps = np.zeros(C, np.int32)
+            self._boosted = np.zeros(C)
+            self._active = np.zeros(0, np.int32)
+            self._build_index()
+            zero = np.zeros(self._n_in, np.float32)
+            scratch = np.zeros(int(np.diff(self._col_start).max()), np.float32)
+            for c in range(C):
+                _k.sp_update_column(c, zero, True, self._stim, self._fprm[2], self._conn_thr,
+                                    self._trim_thr, self._col_start, self._pot_input,
+                                    self._perm, self._syn_conn, self._conn,
+                                    self._conn_count, scratch)
+            self._inh_radius = 0
+            self._update_inhibition_radius()
+        else:
+            self._load(_state)
+        self._delta = np.zeros(self._n_in, np.float32)
+        self._col_mark = np.zeros(C, np.uint8)
+        self._scratch = np.zeros(int(np.diff(self._col_start).max()), np.float32)
+        self._no_offsets = np.zeros((0, self._dims.size), np.int64)
+        self._out = np.empty(C, np.int32)
+        self._acc = np.zeros(C, np.uint16)
+
+    # ----------------------------------------------------------------------------- building
+    def _init_pools(self):
+        cfg = self._cfg
+        C, N = self._n_cols, self._n_in
+        r = int(cfg.potential_radius)
+        whole = r < 0 or 2 * r + 1 >= N
+        starts = [0]
+        inputs = []
+        perms = []
+        thr = cfg.syn_perm_connected
+        for c in range(C):
+            center = int(np.floor((c + 0.5) * N / C))
+            if whole:
+                hood = np.arange(N)
+            elif cfg.wrap_around:
+                hood = np.unique((center + np.arange(-r, r + 1)) % N)
+            else:
+                hood = np.arange(max(0, center - r), min(N - 1, center + r) + 1)
+            n_pot = int(hood.size * cfg.potential_pct + 0.5)
+            if n_pot < self._stim:
+                raise ValueError(f'SpatialPoolerConfig: expected stimulus_threshold '
+                                 f'({self._stim}) <= potential pool size ({n_pot}) of column '
+                                 f'{c}; raise potential_radius or potential_pct')
+            pot = np.sort(self._rng.choice(hood, size=n_pot, replace=False))
+            u = self._rng.random(n_pot)
+            v = self._rng.random(n_pot)
+            p = np.where(u <= 0.5, thr + (1.0 - thr) * v, thr * v)
+            p = np.floor(p * 100000.0) / 100000.0
+            p[p < cfg.syn_perm_active_inc / 2.0] = 0.0
+            inputs.append(pot)
+            perms.append(p)
+            starts.append(starts[-1] + n_pot)
+        self._col_start = np.asarray(starts, dtype=np.int64)
+        self._pot_input = np.concatenate(inputs).astype(np.int32)
+        self._perm = np.concatenate(perms).astype(np.float32)
+        self._tie_rank = self._rng.permutation(C).astype(np.int32)
+
+    def _build_index(self):
+        """Connected flags per synapse and the input-major connected matrix (uint8)."""
+        col_of = np.repeat(np.arange(self._n_cols, dtype=np.int64),
+                           np.diff(self._col_start).astype(np.int64))
+        conn = self._perm >= self._conn_thr
+        self._syn_conn = conn.astype(np.uint8)
+        self._conn = np.zeros((self._n_in, self._n_cols), np.uint8)
+        self._conn[self._pot_input[conn], col_of[conn]] = 1
+        self._conn_count = np.bincount(col_of[conn], minlength=self._n_cols).astype(np.int64)
+
+    # ------------------------------------------------------------------------------ helpers
+    def _use_global(self):
+        return self._cfg.global_inhibition or self._inh_radius > int(self._dims.max())
+
+    def _area(self):
+        return int(np.prod(np.minimum(self._dims, 2 * self._inh_radius + 1)))
+
+    def _density(self):
+        if self._cfg.local_area_density > 0:
+            return float(self._cfg.local_area_density)
+        return min(self._cfg.num_active_columns_per_inh_area / min(self._n_cols, self._area()),
+                   0.5)
+
+    def _k_global(self):
+        if self._cfg.num_active_columns_per_inh_area > 0:
+            return int(self._cfg.num_active_columns_per_inh_area)
+        return int(self._cfg.local_area_density * self._n_cols)
+
+    def _offsets(self):
+        key = (self._inh_radius, self._cfg.wrap_around)
+        if getattr(self, '_offsets_key', None) != key:
+            self._offsets_cache = neighborhood_offsets(self._cfg.column_dimensions,
+                                                       self._inh_radius, self._cfg.wrap_around)
+            self._offsets_key = key
+        return self._offsets_cache
+
+    def _update_inhibition_radius(self):
+        """Eq. 6: r_inh = (CS_avg * PI_col - 1) / 2, at least 1, rounded (NuPIC)."""
+        if self._cfg.global_inhibition:
+            self._inh_radius = int(self._dims.max())
+            return
+        span = _k.sp_avg_connected_span(self._col_start, self._pot_input, self._syn_conn)
+        diameter = span * self._n_cols / self._n_in
+        side = diameter ** (1.0 / self._dims.size) if diameter > 0 else 0.0
+        radius = max(1.0, (side - 1.0) / 2.0)
+        self._inh_radius = int(radius + 0.5)
+
+    def _update_min_duty_cycles(self):
+        cfg = self._cfg
+        if self._use_global():
+            self._min_odc[:] = cfg.min_pct_overlap_duty_cycles * self._odc.max()
+            self._min_adc[:] = cfg.min_pct_active_duty_cycles * self._adc.max()
+        else:
+            off = self._offsets()
+            _k.sp_neighborhood_reduce(self._odc, self._dims, off, cfg.wrap_around, 0,
+                                      self._min_odc)
+            _k.sp_neighborhood_reduce(self._adc, self._dims, off, cfg.wrap_around, 0,
+                                      self._min_adc)
+            self._min_odc *= cfg.min_pct_overlap_duty_cycles
+            self._min_adc *= cfg.min_pct_active_duty_cycles
+
+    def _boost_code(self):
+        cfg = self._cfg
+        if cfg.boost_mode == 'linear':
+            return 1
+        if cfg.boost_mode == 'exponential' and cfg.boost_strength > 0:
+            return 2 if cfg.global_inhibition else 3
+        return 0
+
+    def _global_target_density(self):
+        cfg = self._cfg
+        if cfg.local_area_density > 0:
+            return float(cfg.local_area_density)
+        return min(cfg.num_active_columns_per_inh_area / min(self._n_cols, self._area()), 0.5)
+
+    # ------------------------------------------------------------------------------ compute
+    def compute(self, active_input, learn=True):
+        """One SP step.
+
+        Parameters
+        ----------
+        active_input : array of int
+            Sorted unique indices (< input_size) of the active input bits (or a dense bool
+            array of length input_size).
+        learn : bool
+            Apply eq. 5, duty cycles, boosting and the periodic updates.
+
+        Returns
+        -------
+        numpy.ndarray of int32
+            Sorted indices of the active columns.
+        """
+        idx = as_index_array(active_input, self._n_in, 'active_input')
+        if idx.shape[0] > 65535:
+            raise ValueError('active_input: expected at most 65535 active bits')
+        use_global = self._use_global()
+        offsets = self._no_offsets if use_global else self._offsets()
+        if learn:
+            self._iteration += 1
+        period = float(min(self._cfg.duty_cycle_period, max(self._iteration, 1)))
+        iprm = np.array([self._stim, self._k_global(), use_global, self._cfg.wrap_around,
+                         self._boost_code()], np.int64)
+        dprm = np.array([0.0 if use_global else self._density(), period,
+                         self._cfg.max_boost, self._cfg.boost_strength,
+                         self._global_target_density()])
+        n = _k.sp_step(idx, learn, iprm, self._fprm, dprm, self._tie_rank, self._dims, offsets,
+                       self._col_start, self._pot_input, self._perm, self._syn_conn,
+                       self._conn, self._conn_count, self._acc, self._overlaps, self._boosted,
+                       self._bf, self._odc, self._adc, self._min_odc, self._min_adc,
+                       self._delta, self._col_mark, self._scratch, self._out)
+        active = self._out[:n].copy()
+        if learn and self._iteration % self._cfg.update_period == 0:
+            self._update_inhibition_radius()
+            self._update_min_duty_cycles()
+        self._active = active
+        return active
+
+    # --------------------------------------------------------------------------- inspection
+    @property
+    def config(self):
+        return self._cfg
+
+    @property
+    def num_columns(self):
+        return self._n_cols
+
+    @property
+    def active_columns(self):
+        """Sorted int32 indices of the last step's active columns (read-only)."""
+        return _read_only(self._active)
+
+    @property
+    def overlaps(self):
+        """Last step's overlap per column (connected synapses on active bits), int32."""
+        return _read_only(self._overlaps)
+
+    @property
+    def boosted_overlaps(self):
+        """Last step's eq. 3 score per column (0 below the minimum overlap), float64."""
+        return _read_only(self._boosted)
+
+    @property
+    def boost_factors(self):
+        return _read_only(self._bf)
+
+    @property
+    def active_duty_cycles(self):
+        return _read_only(self._adc)
+
+    @property
+    def overlap_duty_cycles(self):
+        return _read_only(self._odc)
+
+    @property
+    def min_active_duty_cycles(self):
+        return _read_only(self._min_adc)
+
+    @property
+    def min_overlap_duty_cycles(self):
+        return _read_only(self._min_odc)
+
+    @property
+    def inhibition_radius(self):
+        return self._inh_radius
+
+    @property
+    def iteration(self):
+        """Number of learning steps so far (inference steps do not count)."""
+        return self._iteration
+
+    def permanences(self, column):
+        """(potential input indices int32, permanences float32) of one column (copies)."""
+        if not 0 <= int(column) < self._n_cols:
+            raise ValueError(f'column: expected an index in [0, {self._n_cols}), got {column}')
+        a, b = self._col_start[column], self._col_start[column + 1]
+        return self._pot_input[a:b].copy(), self._perm[a:b].copy()
+
+    def connected_counts(self):
+        """Connected synapses per column, int64."""
+        return self._conn_count.copy()
+
+    # -------------------------------------------------------------------------- persistence
+    def get_state(self):
+        """Every array needed to continue bit-identically (no objects, no pickle)."""
+        st = self._rng.bit_generator.state
+        if st['bit_generator'] != 'PCG64':
+            raise ValueError('expected a PCG64 generator')
+        words = []
+        for v in (st['state']['state'], st['state']['inc']):
+            words += [v >> 64, v & _MASK64]
+        return {
+            'col_start': self._col_start.copy(),
+            'pot_input': self._pot_input.copy(),
+            'perm': self._perm.copy(),
+            'tie_rank': self._tie_rank.copy(),
+            'overlap_duty_cycles': self._odc.copy(),
+            'active_duty_cycles': self._adc.copy(),
+            'min_overlap_duty_cycles': self._min_odc.copy(),
+            'min_active_duty_cycles': self._min_adc.copy(),
+            'boost_factors': self._bf.copy(),
+            'overlaps': self._overlaps.copy(),
+            'boosted_overlaps': self._boosted.copy(),
+            'active_columns': self._active.copy(),
+            'scalars': np.array([self._iteration, self._inh_radius], np.int64),
+            'rng_words': np.array(words, np.uint64),
+            'rng_extra': np.array([st['has_uint32'], st['uinteger']], np.uint64),
+        }
+
+    @classmethod
+    def from_state(cls, config, state):
+        """Rebuild a SpatialPooler from ``get_state()`` output and its config."""
+        return cls(config, _state=state)
+
+    def _load(self, state):
+        C = self._n_cols
+        need = {'col_start': (C + 1,), 'tie_rank': (C,), 'overlap_duty_cycles': (C,),
+                'active_duty_cycles': (C,), 'min_overlap_duty_cycles': (C,),
+                'min_active_duty_cycles': (C,), 'boost_factors': (C,), 'overlaps': (C,),
+                'boosted_overlaps': (C,), 'scalars': (2,), 'rng_words': (4,),
+                'rng_extra': (2,)}
+        for key, shape in need.items():
+            if key not in state:
+                raise ValueError(f'SP state: expected key {key!r}')
+            if np.shape(state[key]) != shape:
+                raise ValueError(f'SP state: expected {key} of shape {shape} for this config, '
+                                 f'got {np.shape(state[key])}')
+        for key in ('pot_input', 'perm', 'active_columns'):
+            if key not in state:
+                raise ValueError(f'SP state: expected key {key!r}')
+        self._col_start = np.array(state['col_start'], np.int64)
+        self._pot_input = np.array(state['pot_input'], np.int32)
+        self._perm = np.array(state['perm'], np.float32)
+        n_syn = int(self._col_start[-1])
+        if self._pot_input.shape != (n_syn,) or self._perm.shape != (n_syn,):
+            raise ValueError(f'SP state: expected {n_syn} potential synapses')
+        if n_syn and (self._pot_input.min() < 0 or self._pot_input.max() >= self._n_in):
+            raise ValueError(f'SP state: expected potential inputs < {self._n_in}')
+        self._tie_rank = np.array(state['tie_rank'], np.int32)
+        self._odc = np.array(state['overlap_duty_cycles'], np.float64)
+        self._adc = np.array(state['active_duty_cycles'], np.float64)
+        self._min_odc = np.array(state['min_overlap_duty_cycles'], np.float64)
+        self._min_adc = np.array(state['min_active_duty_cycles'], np.float64)
+        self._bf = np.array(state['boost_factors'], np.float64)
+        self._overlaps = np.array(state['overlaps'], np.int32)
+        self._boosted = np.array(state['boosted_overlaps'], np.float64)
+        self._active = np.array(state['active_columns'], np.int32)
+        self._iteration, self._inh_radius = (int(v) for v in state['scalars'])
+        w = [int(v) for v in state['rng_words']]
+        extra = [int(v) for v in state['rng_extra']]
+        bitgen = np.random.PCG64()
+        bitgen.state = {'bit_generator': 'PCG64',
+                        'state': {'state': (w[0] << 64) | w[1], 'inc': (w[2] << 64) | w[3]},
+                        'has_uint32': extra[0], 'uinteger': extra[1]}
+        self._rng = np.random.Generator(bitgen)
+        self._build_index()
