@@ -272,13 +272,19 @@ def main(args=None):
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok() and not node.finished:
-            executor.spin_once(timeout_sec=0.1)
-        node.get_logger().info(f'sim_bridge done: {node.rate_summary()}.')
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:  # noqa: BLE001
+                if rclpy.ok():
+                    raise
+                break  # SIGTERM shut the context down in the middle of a callback
     except (KeyboardInterrupt, ExternalShutdownException):
-        if node is not None:
-            node.get_logger().info(f'sim_bridge stopped: {node.rate_summary()}.')
+        pass
     finally:
         if node is not None:
+            word = 'done' if node.finished else 'stopped'
+            # print, not the logger: the context may be shut down already
+            print(f'sim_bridge {word}: {node.rate_summary()}.', file=sys.stderr, flush=True)
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -108,8 +108,8 @@ def run_demonstration(bag: Path, logs: Path, opts) -> dict:
         _stop_quietly(graph)
     summary = ''
     for line in graph.nodes['sim_bridge'].log_text().splitlines():
-        if 'sim_bridge done:' in line or 'sim_bridge stopped:' in line:
-            summary = line.split(': ', 2)[-1]
+        if line.startswith(('sim_bridge done:', 'sim_bridge stopped:')):
+            summary = line.split(': ', 1)[1]
     return {'bridge_summary': summary, 'return_codes': graph.return_codes()}
 
 

@@ -146,7 +146,12 @@ def main(args=None):
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok() and not node.done:
-            executor.spin_once(timeout_sec=0.1)
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:  # noqa: BLE001
+                if rclpy.ok():
+                    raise
+                break  # SIGTERM shut the context down in the middle of a callback
         if node.done:
             node.get_logger().info(f'corridor_demonstrator done after {node.commands} commands.')
     except (KeyboardInterrupt, ExternalShutdownException):
