@@ -209,3 +209,58 @@ class CorridorDemonstrator:
             self._count = 1
             return BaseCommand(0.0, 0.0)
         return self._decide(*pose)
+
+
+def main(argv=None):
+    """Benchmark: one demonstration in the pybullet world, printing its cost and its stops.
+
+    ``python -m sim_bridge.corridor_demonstrator [--seed N] [--no-render] [--width W]``
+    """
+    import argparse
+    import time
+
+    from sim_bridge.worlds.corridor import (CABINET_FRONT, CHAIR_FRONT, CLOSED_DOOR_FACE,
+                                            CorridorWorld, pb)
+    ap = argparse.ArgumentParser(description=main.__doc__.splitlines()[0])
+    ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--no-render', action='store_true')
+    ap.add_argument('--width', type=int, default=160, help='image width (height = 3/4 of it)')
+    args = ap.parse_args(argv)
+    cid = pb.connect(pb.DIRECT)
+    try:
+        world = CorridorWorld(cid, seed=args.seed, image_width=args.width,
+                              image_height=args.width * 3 // 4)
+        obs = world.reset(args.seed)
+        demo = CorridorDemonstrator(world.describe(), args.seed)
+        step_s, render_s = [], []
+        while not demo.demonstration_finished(obs.true_pose, obs.time):
+            cmd = demo.command(obs.true_pose, obs.time)
+            t0 = time.perf_counter()
+            obs = world.step(cmd, render=False)
+            t1 = time.perf_counter()
+            if not args.no_render:
+                obs = world.observe(render=True)
+            step_s.append(t1 - t0)
+            render_s.append(time.perf_counter() - t1)
+        stops = {}
+        for k, (_, leg, phase, _) in enumerate(demo.log):
+            if phase == 'pause' and leg not in stops:
+                stops[leg] = k
+        print(f'seed {args.seed}: {len(step_s)} samples, finished={not demo.timed_out}, '
+              f'collisions={len(world.collisions)}')
+        print(f'step (1 s of physics at {world.physics_rate:g} Hz + sensors + category): '
+              f'median {1e3 * np.median(step_s):.1f} ms')
+        if not args.no_render:
+            print(f'render {args.width}x{args.width * 3 // 4} rgb + metric depth: median '
+                  f'{1e3 * np.median(render_s):.1f} ms')
+        print(f'total {sum(step_s) + sum(render_s):.2f} s wall for {obs.time:.0f} s sim time')
+        x, y, _ = obs.true_pose
+        print(f'final pose ({x:.3f}, {y:.3f}); cabinet face {CABINET_FRONT - x:.3f} m away; '
+              f'door and chair stops at samples {stops.get("closed_door")}, '
+              f'{stops.get("chair")} (faces at x={CLOSED_DOOR_FACE}, y={CHAIR_FRONT})')
+    finally:
+        pb.disconnect(cid)
+
+
+if __name__ == '__main__':
+    main()

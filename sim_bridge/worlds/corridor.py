@@ -323,12 +323,16 @@ class CorridorWorld:
         self._load_robot(self._start)
         self._time = 0.0
         self._steps = 0
+        self._noise_until = 0         # physics step at which the per-period noise is redrawn
         self._odom = np.zeros(3)
         self._odom_twist = (0.0, 0.0)
         self._applied = BaseCommand(0.0, 0.0)
         self.collisions: list[tuple[float, str]] = []   # (time s, object) contact starts
         self._touching: set[int] = set()
-        self._gyro = self._gyro_bias + float(rng.normal(0.0, self.gyro_noise))
+        # the gyro's white noise has its own stream, so that the motion does not depend on
+        # how often the gyro is sampled
+        self._gyro_rng = np.random.default_rng([self.seed, 1])
+        self._gyro = self._gyro_bias + float(self._gyro_rng.normal(0.0, self.gyro_noise))
         self._set_wheels(0.0, 0.0)
         return self.observe(render=True)
 
@@ -355,9 +359,15 @@ class CorridorWorld:
                               min(max(angular, -MAX_ANGULAR), MAX_ANGULAR))
         self._applied = applied
         rng = self._rng
-        jitter = 1.0 + rng.normal(0.0, self.speed_noise / 4.0, 2)
-        self._set_wheels(applied.linear, applied.angular, self._wheel_gain * jitter)
-        scale = self._odom_bias * (1.0 + rng.normal(0.0, self.odom_noise, 2))
+        if self._steps >= self._noise_until:
+            # the per-period noise is drawn once per control period of sim time, however the
+            # caller slices time, so its statistics do not depend on dt
+            self._jitter = 1.0 + rng.normal(0.0, self.speed_noise / 4.0, 2)
+            self._odom_scale = self._odom_bias * (1.0 + rng.normal(0.0, self.odom_noise, 2))
+            period = int(round(self.control_period * self.physics_rate))
+            self._noise_until = (self._steps // period + 1) * period
+        self._set_wheels(applied.linear, applied.angular, self._wheel_gain * self._jitter)
+        scale = self._odom_scale
         window = max(1, int(round(self.physics_rate / 48.0)))
         sums = np.zeros(2)
         h = self._substep
@@ -379,7 +389,8 @@ class CorridorWorld:
         self._odom_twist = (float(sums[0] / min(window, n)), float(sums[1] / min(window, n)))
         self._time = self._steps / self.physics_rate
         _, ang = pb.getBaseVelocity(self._robot, physicsClientId=self.client)
-        self._gyro = float(ang[2]) + self._gyro_bias + float(rng.normal(0.0, self.gyro_noise))
+        self._gyro = (float(ang[2]) + self._gyro_bias
+                      + float(self._gyro_rng.normal(0.0, self.gyro_noise)))
         return self.observe(render=render)
 
     def observe(self, render: bool = True) -> CorridorObservation:
@@ -438,6 +449,17 @@ class CorridorWorld:
                 'camera_height': CAMERA_HEIGHT, 'camera_hfov_deg': KINECT_HFOV,
                 'max_linear': MAX_LINEAR, 'max_angular': MAX_ANGULAR,
                 'start_pose': list(start),
+            },
+            'noise': {
+                'odom_noise': self.odom_noise, 'gyro_noise': self.gyro_noise,
+                'speed_noise': self.speed_noise, 'start_jitter': list(self.start_jitter),
+                # per-sample standard deviations for message covariances: twist at 0.2 m/s,
+                # pose figures typical of the ~22 m route's accumulated drift
+                'odom_v_std': self.odom_noise * 0.2 / math.sqrt(2.0),
+                'odom_w_std': self.odom_noise * 0.2 * math.sqrt(2.0) / WHEEL_SEPARATION,
+                'odom_xy_std': 0.05 + 20.0 * self.odom_noise,
+                'odom_yaw_std': 0.02 + 10.0 * self.odom_noise,
+                'gyro_std': self.gyro_noise,
             },
             'camera': {'width': self.camera.width, 'height': self.camera.height,
                        'fx': self.camera.fx, 'fy': self.camera.fy, 'cx': self.camera.cx,

@@ -267,3 +267,16 @@ def test_collisions_are_recorded(client):
     assert [name for _, name in world.collisions] == ['walls']
     world.reset()
     assert world.collisions == []
+
+
+def test_motion_does_not_depend_on_how_time_is_sliced(client):
+    world = CorridorWorld(client, seed=9)
+    world.reset()
+    for cmd in SCRIPT[4:8]:
+        whole = world.step(cmd, render=False)
+    world.reset()
+    for cmd in SCRIPT[4:8]:
+        for _ in range(4):
+            sliced = world.step(cmd, dt=0.25, render=False)
+    assert sliced.time == whole.time
+    assert sliced.true_pose == whole.true_pose and sliced.odom_pose == whole.odom_pose
