@@ -165,3 +165,52 @@ def test_loop_plays_again(context, tmp_path):
     raw = _chatter_bag(tmp_path / 'bag')
     got = _play(context, tmp_path / 'bag', lambda p, g: len(g) >= 32, loop=True, rate=4.0)
     assert got[:30] == raw + raw
+
+
+def test_recorder_resubscribes_when_a_best_effort_publisher_appears(context, tmp_path):
+    """/cmd_vel is reliable in the topic table; a best-effort publisher would never match a
+    reliable subscription, so the recorder must switch once it sees that offer."""
+    from rclpy.qos import qos_profile_sensor_data
+    rec = BagRecorder(str(tmp_path / 'bag'), ['/cmd_vel'], context=context,
+                      overrides={'discovery_period': 0.1})
+    node = rclpy.create_node('be_talker', context=context)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(rec)
+    ex.add_node(node)
+    try:
+        assert rec.get_subscriptions_info_by_topic('/cmd_vel')[0].qos_profile.reliability \
+            .name == 'RELIABLE'
+        pub = node.create_publisher(Twist, '/cmd_vel', qos_profile_sensor_data)
+        _spin_until(ex, lambda: pub.get_subscription_count() >= 1)
+        for i in range(10):
+            tw = Twist()
+            tw.linear.x = float(i)
+            pub.publish(tw)
+            ex.spin_once(timeout_sec=0.01)
+        _spin_until(ex, lambda: rec.writer.message_count >= 8)
+    finally:
+        rec.writer.close()
+        ex.shutdown()
+        node.destroy_node()
+        rec.destroy_node()
+    meta = bags.read_metadata(str(tmp_path / 'bag'))
+    (offer,) = meta['topics_with_message_count'][0]['topic_metadata']['offered_qos_profiles']
+    assert offer['reliability'] == 'best_effort'    # the publisher's offer, not the table's
+
+
+def test_qos_override_file_sets_the_publisher_profile(context, tmp_path):
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+    from sensorimotor_common.play import load_qos_overrides
+    _chatter_bag(tmp_path / 'bag', n=2)
+    (tmp_path / 'qos.yaml').write_text(
+        '/chatter:\n  reliability: best_effort\n  durability: transient_local\n  depth: 3\n')
+    player = BagPlayer(str(tmp_path / 'bag'), context=context,
+                       qos_overrides=load_qos_overrides(str(tmp_path / 'qos.yaml')))
+    try:
+        (info,) = player.get_publishers_info_by_topic('/chatter')
+        assert info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+        assert info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+    finally:
+        player.destroy_node()
+    with pytest.raises(ValueError):
+        load_qos_overrides(str(tmp_path / 'missing.yaml'))
