@@ -23,10 +23,10 @@ import math
 
 import numpy as np
 
-from sim_bridge.worlds.docking import (GOBLET_POSITION, OPTIMAL_POSITION, STEP_LENGTH,
-                                       TURN_LIMIT, DockingObservation, DockingWorld,
-                                       WalkCommand, inside_stopping_area, nominal_feet,
-                                       wrap_angle)
+from sim_bridge.worlds.docking import (APPROACH_AREA, GOBLET_POSITION, OPTIMAL_POSITION,
+                                       STEP_LENGTH, TURN_LIMIT, DockingObservation,
+                                       DockingWorld, WalkCommand, facing_landmark_yaw,
+                                       inside_stopping_area, nominal_feet, wrap_angle)
 
 OUTCOMES = ('docked', 'grasp_missed', 'collision', 'time_limit')
 
@@ -63,6 +63,22 @@ class TrialResult:
                 'time_to_dock': self.time_to_dock, 'duration': self.duration,
                 'steps': self.steps, 'start_pose': list(self.start_pose),
                 'final_pose': list(self.final_pose)}
+
+
+def demonstration_starts() -> list[tuple[float, float, float]]:
+    """The 16 start poses of the paper's training sequences (section 4.1), facing the landmark.
+
+    "four points in the middle, six points in the left half and six points in the right half
+    of the approaching area": middle = |y| <= 0.05 m, left = y < 0 (the robot's left when it
+    faces the shelf), right = y > 0; spread over the approach area's depth.  Order: middle,
+    left, right.
+    """
+    (x0, x1), (y0, y1) = APPROACH_AREA
+    xs3 = np.linspace(x0 + 0.03, x1 - 0.03, 3)
+    middle = [(x, y) for x in (x0 + 0.05, x1 - 0.05) for y in (-0.05, 0.05)]
+    left = [(x, y) for x in xs3 for y in (0.55 * y0, 0.9 * y0)]
+    right = [(x, y) for x in xs3 for y in (0.55 * y1, 0.9 * y1)]
+    return [(float(x), float(y), facing_landmark_yaw(x, y)) for x, y in middle + left + right]
 
 
 class DockingTrial:

@@ -24,10 +24,12 @@ delay.  So by default the second number is taken as the **standard deviation in 
 What is delayed.  The paper measured the whole cycle: from issuing a movement command to
 perceiving the movement in the camera.  The model therefore draws one *cycle* latency ``L``
 per control cycle from a normal distribution (truncated at 0 by redrawing) and splits it:
-the camera path gets ``camera_share * L`` and the command path ``(1 - camera_share) * L``
-(default 0.5: half each).  ``camera_share=1`` puts the whole delay on the camera (commands
-act at once).  Both paths are FIFO: a delivered frame is never older than the one before it,
-and a command never overtakes an earlier one.
+the camera path gets ``camera_share * L`` and the command path ``command_share * L``, by
+default ``1 - camera_share`` (default 0.5: half each, so the cycle from command to percept
+has Table 1's latency).  ``camera_share=1`` puts the whole delay on the camera (commands act
+at once); ``camera_share=1, command_share=1`` delays both paths by the full ``L`` (a cycle of
+``2 L``) for anyone who reads Table 1 as a one-way delay.  Both paths are FIFO: a delivered
+frame is never older than the one before it, and a command never overtakes an earlier one.
 """
 from __future__ import annotations
 
@@ -53,8 +55,9 @@ class LatencyModel:
     mean_s, std_s : float
         Mean and standard deviation of the cycle latency, in seconds (``>= 0``).
     camera_share : float
-        Fraction in [0, 1] of each drawn cycle latency applied to the camera frames; the rest
-        delays the commands.
+        Fraction in [0, 1] of each drawn cycle latency applied to the camera frames.
+    command_share : float or None
+        Fraction in [0, 1] applied to the commands; None (default) means ``1 - camera_share``.
     name : str
         ``'none'``, ``'lan'``, ``'wifi'`` or ``'custom'`` (reported in ``describe``).
     """
@@ -63,19 +66,29 @@ class LatencyModel:
     std_s: float = 0.0
     camera_share: float = 0.5
     name: str = 'custom'
+    command_share: float | None = None
 
     def __post_init__(self):
-        for field in ('mean_s', 'std_s', 'camera_share'):
+        for field in ('mean_s', 'std_s', 'camera_share', 'command_share'):
             value = getattr(self, field)
+            if field == 'command_share' and value is None:
+                continue
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f'LatencyModel.{field} must be a finite number >= 0, '
                                  f'got {value!r}')
-        if self.camera_share > 1:
-            raise ValueError(f'LatencyModel.camera_share must be in [0, 1], '
-                             f'got {self.camera_share!r}')
+        for field in ('camera_share', 'command_share'):
+            value = getattr(self, field)
+            if value is not None and value > 1:
+                raise ValueError(f'LatencyModel.{field} must be in [0, 1], got {value!r}')
+
+    @property
+    def command_fraction(self) -> float:
+        """Share of the cycle latency that delays the commands."""
+        return 1.0 - self.camera_share if self.command_share is None else self.command_share
 
     @classmethod
-    def from_name(cls, name: str, spread: str = 'std', camera_share: float = 0.5):
+    def from_name(cls, name: str, spread: str = 'std', camera_share: float = 0.5,
+                  command_share: float | None = None):
         """The model for ``'none'``, ``'lan'`` or ``'wifi'`` (paper Table 1).
 
         ``spread`` says how to read Table 1's second column: ``'std'`` (default, see the
@@ -83,7 +96,7 @@ class LatencyModel:
         """
         key = str(name).lower()
         if key == 'none':
-            return cls(0.0, 0.0, camera_share, 'none')
+            return cls(0.0, 0.0, camera_share, 'none', command_share)
         if key not in PAPER_TABLE_1_MS:
             raise ValueError(f'unknown latency {name!r}; known: {", ".join(LATENCY_NAMES)} '
                              '(or give mean and std)')
@@ -91,23 +104,23 @@ class LatencyModel:
             raise ValueError(f"spread must be 'std' or 'variance', got {spread!r}")
         mean_ms, column_ms = PAPER_TABLE_1_MS[key]
         std_ms = column_ms if spread == 'std' else math.sqrt(column_ms)
-        return cls(mean_ms / 1000.0, std_ms / 1000.0, camera_share, key)
+        return cls(mean_ms / 1000.0, std_ms / 1000.0, camera_share, key, command_share)
 
     @classmethod
-    def parse(cls, spec, camera_share: float = 0.5):
+    def parse(cls, spec, camera_share: float = 0.5, command_share: float | None = None):
         """A model from a name, a ``(mean_s, std_s)`` pair, or a LatencyModel (returned as is)."""
         if isinstance(spec, LatencyModel):
             return spec
         if spec is None:
-            return cls.from_name('none', camera_share=camera_share)
+            return cls.from_name('none', camera_share=camera_share, command_share=command_share)
         if isinstance(spec, str):
-            return cls.from_name(spec, camera_share=camera_share)
+            return cls.from_name(spec, camera_share=camera_share, command_share=command_share)
         try:
             mean_s, std_s = spec
         except (TypeError, ValueError):
             raise ValueError(f"latency must be 'none', 'lan', 'wifi', (mean_s, std_s) or a "
                              f'LatencyModel, got {spec!r}') from None
-        return cls(float(mean_s), float(std_s), camera_share, 'custom')
+        return cls(float(mean_s), float(std_s), camera_share, 'custom', command_share)
 
     def sample(self, rng: np.random.Generator, size: int | None = None):
         """Cycle latencies in s: a float, or an array of ``size`` (normal, redrawn if < 0)."""
@@ -125,7 +138,7 @@ class LatencyModel:
     def describe(self) -> dict:
         """JSON-able summary."""
         return {'name': self.name, 'mean_s': self.mean_s, 'std_s': self.std_s,
-                'camera_share': self.camera_share,
+                'camera_share': self.camera_share, 'command_share': self.command_fraction,
                 'table_1_ms': PAPER_TABLE_1_MS.get(self.name),
                 'spread_reading': 'Table 1 second column read as standard deviation (ms) '
                                   'unless built with spread=variance'}

@@ -158,6 +158,7 @@ LIGHT = {'lightDirection': [1.0, 0.2, 1.2], 'lightColor': [1.0, 1.0, 1.0],
          'shadow': 0}
 
 _NS = 1_000_000_000
+HISTORY_S = 30.0                       # s of walking steps kept for delayed frames and pose_at
 
 
 @dataclass(frozen=True)
@@ -208,6 +209,25 @@ class WalkCommand:
         if t != values['turn']:
             notes.append(f'turn {values["turn"]:.4g} clamped to {t:.4g}')
         return WalkCommand(d, s, t, bool(self.grasp)), tuple(notes)
+
+    @classmethod
+    def from_velocity(cls, vx: float, vy: float, wz: float, grasp: bool = False):
+        """The command for a torso-frame velocity (m/s forward, m/s left, rad/s), e.g. a Twist.
+
+        One step per ``STEP_PERIOD``: speed = |v| / (STEP_LENGTH / STEP_PERIOD) (so 0.1 m/s is a
+        full step), direction = atan2(vy, vx), turn = wz * STEP_PERIOD.  Not clamped here (see
+        :meth:`checked`); NaN stays NaN so that ``checked`` refuses it.
+        """
+        vx, vy, wz = float(vx), float(vy), float(wz)
+        speed = math.hypot(vx, vy) / (STEP_LENGTH / STEP_PERIOD)
+        direction = math.atan2(vy, vx) if speed > 0 else (0.0 if math.isfinite(speed) else speed)
+        return cls(direction, speed, wz * STEP_PERIOD, bool(grasp))
+
+    def velocity(self) -> tuple[float, float, float]:
+        """(vx m/s, vy m/s, wz rad/s) of this command, the inverse of :meth:`from_velocity`."""
+        v = self.speed * STEP_LENGTH / STEP_PERIOD
+        return (v * math.cos(self.direction), v * math.sin(self.direction),
+                self.turn / STEP_PERIOD)
 
     @property
     def halts(self) -> bool:
@@ -414,9 +434,9 @@ class DockingWorld:
     latency : str, (mean_s, std_s) or LatencyModel
         ``'none'`` (default), ``'lan'`` or ``'wifi'`` (paper Table 1), see
         :class:`sim_bridge.latency.LatencyModel`.
-    camera_share : float
-        Share of each drawn cycle latency applied to the camera (rest: commands); used when
-        ``latency`` is a name or a pair.
+    camera_share, command_share : float, float or None
+        Shares of each drawn cycle latency applied to the camera and to the commands (default
+        0.5 and the rest); used when ``latency`` is a name or a pair.
     step_noise : float
         Std of each step's displacement error per axis, as a fraction of the full step,
         scaled by how much the step moves (default 0.1: 3 mm on a full step).
@@ -429,13 +449,14 @@ class DockingWorld:
     IMAGE_SHAPE = (IMAGE_HEIGHT, IMAGE_WIDTH, 3)
 
     def __init__(self, client_id: int, seed: int = 0, latency='none', camera_share=0.5,
-                 step_noise=0.1, yaw_noise=0.01):
+                 command_share=None, step_noise=0.1, yaw_noise=0.01):
         for label, value in (('step_noise', step_noise), ('yaw_noise', yaw_noise)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f'{label} must be finite and >= 0, got {value!r}')
         self.client = int(client_id)
         self.seed = int(seed)
-        self.latency = LatencyModel.parse(latency, camera_share=camera_share)
+        self.latency = LatencyModel.parse(latency, camera_share=camera_share,
+                                          command_share=command_share)
         self.step_noise = float(step_noise)
         self.yaw_noise = float(yaw_noise)
         self.camera = camera_intrinsics()
@@ -473,6 +494,7 @@ class DockingWorld:
         self._feet = nominal_feet(start)
         self._steps: list[_Step] = []
         self._step_t0: list[int] = []
+        self._pruned = False
         self._swing = 0                       # 0: left foot swings next, 1: right
         self._commands = CommandDelayLine(STOP)
         self._frame_delay = FrameDelay(0)
@@ -508,9 +530,8 @@ class DockingWorld:
             raise ValueError(f'dt must be a positive number of seconds, got {dt!r}')
         dt_ns = max(1, int(round(dt * _NS)))
         cycle = self.latency.sample(self._latency_rng)
-        share = self.latency.camera_share
-        cmd_delay_ns = int(round((1.0 - share) * cycle * _NS))
-        cam_delay_ns = int(round(share * cycle * _NS))
+        cmd_delay_ns = int(round(self.latency.command_fraction * cycle * _NS))
+        cam_delay_ns = int(round(self.latency.camera_share * cycle * _NS))
         self._applied, self._adjusted = cmd, adjusted
         self._command_delay = cmd_delay_ns / _NS
         self._commands.push(self._t, cmd_delay_ns, cmd)
@@ -537,8 +558,11 @@ class DockingWorld:
         return tuple(float(v) for v in self._torso)
 
     def pose_at(self, t: float) -> tuple[tuple[float, float, float], np.ndarray]:
-        """True (torso pose, feet (2, 3)) at sim time ``t`` s (0 <= t <= now)."""
-        torso, feet = self._state_at(int(round(t * _NS)))
+        """True (torso pose, feet (2, 3)) at sim time ``t`` s (now - HISTORY_S <= t <= now)."""
+        t_ns = int(round(float(t) * _NS))
+        if not (math.isfinite(t) and t_ns <= self._t):
+            raise ValueError(f't must be a past sim time <= {self.time}, got {t!r}')
+        torso, feet = self._state_at(t_ns)
         return tuple(float(v) for v in torso), feet
 
     def render(self, torso=None, feet=None) -> np.ndarray:
@@ -627,6 +651,14 @@ class DockingWorld:
             step = self._plan(t0, torso, feet, self._commands.active(t0))
             self._steps.append(step)
             self._step_t0.append(step.t0)
+        horizon = self._t - int(HISTORY_S * _NS)
+        drop = 0
+        while drop < len(self._steps) - 1 and self._steps[drop].t1 < horizon:
+            drop += 1
+        if drop >= 64:
+            del self._steps[:drop]
+            del self._step_t0[:drop]
+            self._pruned = True
         for step in reversed(self._steps):
             if step.t1 <= self._t:
                 break
@@ -661,11 +693,13 @@ class DockingWorld:
 
     def _state_at(self, t_ns: int) -> tuple[np.ndarray, np.ndarray]:
         """Interpolated (torso (3,), feet (2, 3)) at ``t_ns`` (before the first step: start)."""
-        if not self._steps or t_ns <= self._steps[0].t0:
-            first = self._steps[0] if self._steps else None
-            if first is None:
-                return self._torso.copy(), self._feet.copy()
-            return first.torso0.copy(), first.feet0.copy()
+        if not self._steps:
+            return self._torso.copy(), self._feet.copy()
+        if t_ns < self._steps[0].t0 and self._pruned:
+            raise ValueError(f'{t_ns / _NS:.3f} s is older than the kept history '
+                             f'({HISTORY_S:g} s)')
+        if t_ns <= self._steps[0].t0:
+            return self._steps[0].torso0.copy(), self._steps[0].feet0.copy()
         i = bisect_right(self._step_t0, t_ns) - 1
         step = self._steps[i]
         s = min(max((t_ns - step.t0) / (step.t1 - step.t0), 0.0), 1.0)

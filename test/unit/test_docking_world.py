@@ -6,7 +6,7 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from sim_bridge.docking_trials import DockingTrial, ScriptedApproach
+from sim_bridge.docking_trials import DockingTrial, ScriptedApproach, demonstration_starts
 from sim_bridge.latency import LatencyModel
 from sim_bridge.worlds import world_class
 from sim_bridge.worlds import docking as D
@@ -201,6 +201,51 @@ def test_clamping_is_reported_and_nan_raises(make_world):
     assert world.time == before
     with pytest.raises(ValueError):
         world.step(WalkCommand(), dt=0.0)
+
+
+def test_velocity_conversion_round_trip():
+    cmd = WalkCommand.from_velocity(0.05, 0.05, 0.2)
+    assert cmd.speed == pytest.approx(math.hypot(0.05, 0.05) / 0.1)
+    assert cmd.direction == pytest.approx(math.pi / 4) and cmd.turn == pytest.approx(0.06)
+    assert cmd.velocity() == pytest.approx((0.05, 0.05, 0.2))
+    assert WalkCommand.from_velocity(0.0, 0.0, 0.0).halts
+    with pytest.raises(ValueError):
+        WalkCommand.from_velocity(float('nan'), 0.0, 0.0).checked()
+
+
+def test_history_is_bounded_and_pose_at_refuses_the_future(make_world):
+    world = make_world(step_noise=0.0, yaw_noise=0.0)
+    world.reset(0, start_pose=FACING, render=False)
+    for _ in range(200):
+        world.step(WalkCommand(turn=0.1), render=False)
+    assert len(world._steps) < 200
+    pose, _ = world.pose_at(world.time - 1.5)
+    assert D.wrap_angle(pose[2] - world.true_pose()[2]) == pytest.approx(-0.5, abs=1e-9)
+    with pytest.raises(ValueError):
+        world.pose_at(world.time + 0.1)
+    with pytest.raises(ValueError):
+        world.pose_at(1.0)                       # older than the kept history
+
+
+def test_both_paths_can_carry_the_full_latency(make_world):
+    world = make_world(seed=0, latency=LatencyModel(0.6, 0.0, camera_share=1.0, name='x',
+                                                    command_share=1.0))
+    world.reset(0, start_pose=FACING, render=False)
+    obs = world.step(FORWARD)
+    obs = world.step(FORWARD)
+    assert obs.command_delay == pytest.approx(0.6) and obs.image_time == pytest.approx(0.0)
+    assert obs.pose[0] == FACING[0]              # the first command acts at 0.6 s
+
+
+def test_demonstration_starts_follow_the_paper():
+    starts = demonstration_starts()
+    assert len(starts) == 16
+    (x0, x1), (y0, y1) = D.APPROACH_AREA
+    ys = np.array([s[1] for s in starts])
+    assert all(x0 <= s[0] <= x1 and y0 <= s[1] <= y1 for s in starts)
+    assert (np.abs(ys) <= 0.05).sum() == 4 and (ys < -0.05).sum() == 6 and (ys > 0.05).sum() == 6
+    for x, y, yaw in starts:
+        assert yaw == pytest.approx(D.facing_landmark_yaw(x, y))
 
 
 def test_zero_latency_delivers_the_current_frame(make_world):
