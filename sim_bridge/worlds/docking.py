@@ -393,21 +393,25 @@ def camera_frame(torso) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return eye, forward, up
 
 
-def camera_intrinsics() -> CameraIntrinsics:
-    """QVGA intrinsics for the 60.9 deg horizontal field of view (principal point at centre)."""
-    f = 0.5 * IMAGE_WIDTH / math.tan(math.radians(CAMERA_HFOV_DEG) / 2.0)
-    return CameraIntrinsics(IMAGE_WIDTH, IMAGE_HEIGHT, f, f, (IMAGE_WIDTH - 1) / 2.0,
-                            (IMAGE_HEIGHT - 1) / 2.0)
+def camera_intrinsics(width: int = IMAGE_WIDTH, height: int = IMAGE_HEIGHT) -> CameraIntrinsics:
+    """Intrinsics for the 60.9 deg horizontal field of view, principal point at the centre.
+
+    Default QVGA: fx = fy = 272.2 px, (cx, cy) = (159.5, 119.5) (the contract's values).
+    """
+    f = 0.5 * width / math.tan(math.radians(CAMERA_HFOV_DEG) / 2.0)
+    return CameraIntrinsics(int(width), int(height), f, f, (width - 1) / 2.0,
+                            (height - 1) / 2.0)
 
 
-def project(torso, points: np.ndarray) -> np.ndarray:
+def project(torso, points: np.ndarray, camera: CameraIntrinsics | None = None) -> np.ndarray:
     """Pixel (column, row) of world points (N, 3) in the head camera of a torso pose, (N, 2).
 
-    NaN rows for points behind the camera.  Same pinhole model as the renderer.
+    NaN rows for points behind the camera.  Same pinhole model as the renderer; ``camera``
+    defaults to QVGA.
     """
     eye, forward, up = camera_frame(torso)
     right = np.cross(forward, up)
-    k = camera_intrinsics()
+    k = camera_intrinsics() if camera is None else camera
     rel = np.asarray(points, float) - eye
     z = rel @ forward
     out = np.full((len(rel), 2), np.nan)
@@ -437,6 +441,9 @@ class DockingWorld:
     camera_share, command_share : float, float or None
         Shares of each drawn cycle latency applied to the camera and to the commands (default
         0.5 and the rest); used when ``latency`` is a name or a pair.
+    image_width, image_height : int
+        Rendered image size (default QVGA 320x240, the contract's), up to 640x480; the
+        horizontal field of view stays 60.9 deg.
     step_noise : float
         Std of each step's displacement error per axis, as a fraction of the full step,
         scaled by how much the step moves (default 0.1: 3 mm on a full step).
@@ -446,10 +453,17 @@ class DockingWorld:
 
     name = 'docking'
     control_period: float = STEP_PERIOD
-    IMAGE_SHAPE = (IMAGE_HEIGHT, IMAGE_WIDTH, 3)
+    # The walk is kinematic and takes any dt; this is only the time grid the bridge checks
+    # control periods against (0.3 s = 72 ticks).
+    physics_rate: float = 240.0
 
     def __init__(self, client_id: int, seed: int = 0, latency='none', camera_share=0.5,
-                 command_share=None, step_noise=0.1, yaw_noise=0.01):
+                 command_share=None, image_width=IMAGE_WIDTH, image_height=IMAGE_HEIGHT,
+                 step_noise=0.1, yaw_noise=0.01):
+        image_width, image_height = int(image_width), int(image_height)
+        if not (8 <= image_width <= 640 and 8 <= image_height <= 480):
+            raise ValueError(f'image size must be between 8x8 and 640x480, '
+                             f'got {image_width}x{image_height}')
         for label, value in (('step_noise', step_noise), ('yaw_noise', yaw_noise)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ValueError(f'{label} must be finite and >= 0, got {value!r}')
@@ -459,7 +473,7 @@ class DockingWorld:
                                           command_share=command_share)
         self.step_noise = float(step_noise)
         self.yaw_noise = float(yaw_noise)
-        self.camera = camera_intrinsics()
+        self.camera = camera_intrinsics(image_width, image_height)
         self._period_ns = int(round(STEP_PERIOD * _NS))
         self._bodies: list[int] = []
         self._obstacles: dict[int, str] = {}
@@ -713,7 +727,7 @@ class DockingWorld:
             image = self._frame(capture_ns)
             image_time = capture_ns / _NS
             past_torso, _ = self._state_at(capture_ns)
-            landmark_px = project(past_torso, landmark_centres_3d())
+            landmark_px = project(past_torso, landmark_centres_3d(), self.camera)
         torso, feet = self._torso, self._feet
         last = self._steps[-1] if self._steps else None
         halted = last is None or (last.halting and last.t1 <= self._t)

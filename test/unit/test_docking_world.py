@@ -315,6 +315,12 @@ def test_projection_matches_the_rendered_discs(make_world):
     for pose in [(0.365, 0.0, math.pi), (0.85, 0.2, D.facing_landmark_yaw(0.85, 0.2) + 0.1)]:
         obs = world.reset(0, start_pose=pose)
         assert np.abs(_yellow_centroids(obs.image) - obs.landmark_px).max() < 0.35
+    small = make_world(image_width=160, image_height=120)
+    obs = small.reset(0, start_pose=(0.40, 0.02, math.pi))
+    assert obs.image.shape == (120, 160, 3)
+    assert np.abs(_yellow_centroids(obs.image) - obs.landmark_px).max() < 0.35
+    with pytest.raises(ValueError):
+        make_world(image_width=4000)
     # the URDF's camera link sits where the renderer puts the eye
     link = pb.getLinkState(world._robot, world._camera_link, computeForwardKinematics=True,
                            physicsClientId=world.client)[4]
