@@ -172,25 +172,40 @@ def qos_profiles_from_yaml(text: str) -> list:
     return [dict(d) for d in data]
 
 
+def qos_from_dict(d: dict):
+    """An rclpy QoSProfile with exactly the history, depth, reliability and durability of a
+    v9 dict (a QoS override); ValueError on an unknown policy name."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    try:
+        return QoSProfile(history=HistoryPolicy[str(d['history']).upper()],
+                          depth=int(d['depth']),
+                          reliability=ReliabilityPolicy[str(d['reliability']).upper()],
+                          durability=DurabilityPolicy[str(d['durability']).upper()])
+    except KeyError as exc:
+        raise ValueError(f'unknown or missing QoS policy {exc} in {d}') from None
+
+
 def playback_qos(profiles: list, default='reliable'):
     """The rclpy QoSProfile a player offers for recorded ``profiles`` (rosbag2's rule).
 
-    Reliable / transient-local only when every recorded offer was; keep-last with the largest
-    recorded depth.  With no recorded offer, ``default`` (a topics.py kind) is used.
+    rosbag2 ``adapt_offer_to_recorded_offers``: when every recorded offer has the same
+    reliability and durability, offer those; when they differ, fall back to reliable /
+    volatile (a reliable writer matches every reader).  History is keep-last with at least
+    rmw's default depth 10 (Fast DDS reports a remote offer's history as ``unknown``, depth 0).
+    With no recorded offer, ``default`` (a topics.py kind) is used.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     if not profiles:
         from sensorimotor_common.topics import qos_profile
         return qos_profile(default)
     profiles = [qos_to_dict(p) for p in profiles]
-    reliable = all(p['reliability'] == 'reliable' for p in profiles)
-    latched = all(p['durability'] == 'transient_local' for p in profiles)
-    depth = max([int(p.get('depth', 0)) for p in profiles] + [1])
-    keep_all = any(p['history'] == 'keep_all' for p in profiles)
+    same = len({(p['reliability'], p['durability']) for p in profiles}) == 1
+    best_effort = same and profiles[0]['reliability'] == 'best_effort'
+    latched = same and profiles[0]['durability'] == 'transient_local'
+    depth = max([int(p.get('depth', 0)) for p in profiles] + [10])
     return QoSProfile(
-        history=HistoryPolicy.KEEP_ALL if keep_all else HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
         durability=(DurabilityPolicy.TRANSIENT_LOCAL if latched
                     else DurabilityPolicy.VOLATILE))
 

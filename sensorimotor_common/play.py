@@ -23,8 +23,8 @@ from rclpy.node import Node
 import yaml
 
 from sensorimotor_common import topics as topic_table
-from sensorimotor_common.bags import (BagError, bag_topics, playback_qos, read_messages,
-                                      RecoveryStats, split_ros_args)
+from sensorimotor_common.bags import (BagError, bag_topics, playback_qos, qos_from_dict,
+                                      read_messages, RecoveryStats, split_ros_args)
 from sensorimotor_common.record import declare_parameters, Param
 
 
@@ -61,6 +61,7 @@ def load_qos_overrides(path: str | None) -> dict:
         prof.setdefault('depth', 10)
         prof.setdefault('reliability', 'reliable')
         prof.setdefault('durability', 'volatile')
+        qos_from_dict(prof)
         out[str(name)] = prof
     return out
 
@@ -133,8 +134,8 @@ class BagPlayer(Node):
                 self.get_logger().warning(f'not playing {name}: {exc}')
                 continue
             out_name = remaps.get(name, name)
-            qos = playback_qos([overrides[name]] if name in overrides
-                               else t.offered_qos_profiles)
+            qos = (qos_from_dict(overrides[name]) if name in overrides
+                   else playback_qos(t.offered_qos_profiles))
             self._pubs[name] = self.create_publisher(cls, out_name, qos)
         if not self._pubs:
             raise BagError(f'{bag}: nothing to play (no topic selected)')

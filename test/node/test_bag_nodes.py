@@ -210,7 +210,11 @@ def test_qos_override_file_sets_the_publisher_profile(context, tmp_path):
         (info,) = player.get_publishers_info_by_topic('/chatter')
         assert info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
         assert info.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        assert player._pubs['/chatter'].qos_profile.depth == 3
     finally:
         player.destroy_node()
     with pytest.raises(ValueError):
         load_qos_overrides(str(tmp_path / 'missing.yaml'))
+    (tmp_path / 'bad.yaml').write_text('/chatter:\n  reliability: sometimes\n')
+    with pytest.raises(ValueError, match='QoS policy'):
+        load_qos_overrides(str(tmp_path / 'bad.yaml'))

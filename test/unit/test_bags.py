@@ -285,15 +285,20 @@ def test_missing_and_corrupt_bags_give_one_line_errors(tmp_path, capsys):
 
 
 def test_qos_dicts_follow_rclpy_profiles():
-    from rclpy.qos import qos_profile_sensor_data, ReliabilityPolicy
+    from rclpy.qos import DurabilityPolicy, qos_profile_sensor_data, ReliabilityPolicy
     d = bags.qos_to_dict(qos_profile_sensor_data)
     assert (d['history'], d['depth'], d['reliability'], d['durability']) == \
         ('keep_last', 5, 'best_effort', 'volatile')
     assert bags.qos_profiles_from_yaml(bags.qos_profiles_to_yaml([d])) == [d]
-    mixed = [d, bags.qos_to_dict('reliable')]
-    assert bags.playback_qos(mixed).reliability == ReliabilityPolicy.BEST_EFFORT
-    assert bags.playback_qos([bags.qos_to_dict('reliable')]).reliability == \
-        ReliabilityPolicy.RELIABLE
+    # rosbag2's player rule: the recorded offer when all agree, else reliable / volatile
+    assert bags.playback_qos([d, d]).reliability == ReliabilityPolicy.BEST_EFFORT
+    mixed = [d, bags.qos_to_dict('latched')]
+    assert bags.playback_qos(mixed).reliability == ReliabilityPolicy.RELIABLE
+    assert bags.playback_qos(mixed).durability == DurabilityPolicy.VOLATILE
+    latched = bags.playback_qos([bags.qos_to_dict('latched')])
+    assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL and latched.depth == 10
+    remote = dict(bags.qos_to_dict('reliable'), history='unknown', depth=0)
+    assert bags.playback_qos([remote]).depth == 10
 
 
 def test_recording_qos_matches_offers():
