@@ -88,6 +88,7 @@ class ModelParams:
     tm_seed: int = 1960
     source: str = ''
     extras: dict = field(default_factory=dict)
+    predictor_bucket_width: int = 1
 
     def sp_config(self):
         """``SpatialPoolerConfig(**sp)`` (imports htm_core.spatial_pooler lazily)."""
@@ -109,7 +110,8 @@ class ModelParams:
         return HTMModelConfig(encoder=self.encoder, sp=self.sp_config(), tm=self.tm_config(),
                               predictor=self.predictor, predicted_field=self.predicted_field,
                               likelihood=self.likelihood, sp_seed=self.sp_seed,
-                              tm_seed=self.tm_seed)
+                              tm_seed=self.tm_seed,
+                              predictor_bucket_width=self.predictor_bucket_width)
 
     def with_changes(self, sp=None, tm=None, **kw) -> 'ModelParams':
         """A copy with some SP/TM keywords (dicts merged) or other fields replaced."""
@@ -190,7 +192,8 @@ def arm_recall(value_range=(0.0, 1.0), n: int = 396, w: int = 21, steps=tuple(ra
     maxSynapsesPerSegment 32, activationThreshold 12, minThreshold 9, connectedPerm 0.5
     (backtracking TM default).  The encoder spreads one value over ``n`` = 396 input bits
     (seed 002, Sec. IV.B) with ``w`` = 21 active; predictions for 1..10 steps ahead
-    (Sec. IV.A b: 10 x 20 ms = 200 ms).
+    (Sec. IV.A b: 10 x 20 ms = 200 ms); the predictor merges 8 encoder buckets into one
+    (47 buckets of 2.1 % of the range) to bound its memory at 10 steps.
     """
     lo, hi = value_range
     enc = {'type': 'MultiEncoder', 'width': n, 'fields': [
@@ -212,7 +215,7 @@ def arm_recall(value_range=(0.0, 1.0), n: int = 396, w: int = 21, steps=tuple(ra
     return ModelParams(
         name='arm_recall', sp=sp, tm=tm, encoder=enc,
         predictor=PredictorConfig(steps=tuple(steps), alpha=0.1, num_inputs=2048 * 32),
-        predicted_field=field_name, likelihood=None,
+        predicted_field=field_name, likelihood=None, predictor_bucket_width=8,
         source='seed 002 Table I and Sec. IV; open values: NuPIC OPF hotgym anomaly '
                'model_params.py and backtracking_tm.py defaults')
 

@@ -43,6 +43,11 @@ class HTMModelConfig:
         encoder: its value).
     likelihood : AnomalyLikelihoodConfig or None
     sp_seed, tm_seed : int
+    predictor_bucket_width : int
+        Consecutive encoder buckets merged into one predictor bucket (1 = the encoder's
+        own buckets).  The weights cost ``steps x cells x buckets x 4`` bytes once most cells
+        have been active, so a fine encoder (e.g. 376 buckets) predicting 10 steps needs a
+        coarser predictor; decoded values stay exact averages of the values seen.
     """
 
     encoder: dict
@@ -53,6 +58,12 @@ class HTMModelConfig:
     likelihood: AnomalyLikelihoodConfig = None
     sp_seed: int = 1956
     tm_seed: int = 1960
+    predictor_bucket_width: int = 1
+
+    def __post_init__(self):
+        w = self.predictor_bucket_width
+        if isinstance(w, bool) or not isinstance(w, int) or w < 1:
+            raise ValueError(f'predictor_bucket_width must be an int >= 1, got {w!r}')
 
     def to_json(self) -> dict:
         def dc(x):
@@ -63,7 +74,7 @@ class HTMModelConfig:
         return {'encoder': self.encoder, 'sp': dc(self.sp), 'tm': dc(self.tm),
                 'predictor': dc(self.predictor), 'predicted_field': self.predicted_field,
                 'likelihood': dc(self.likelihood), 'sp_seed': self.sp_seed,
-                'tm_seed': self.tm_seed}
+                'tm_seed': self.tm_seed, 'predictor_bucket_width': self.predictor_bucket_width}
 
     @classmethod
     def from_json(cls, d: Mapping) -> 'HTMModelConfig':
@@ -81,7 +92,8 @@ class HTMModelConfig:
                 predicted_field=d['predicted_field'],
                 likelihood=None if d['likelihood'] is None else
                 AnomalyLikelihoodConfig(**d['likelihood']),
-                sp_seed=int(d['sp_seed']), tm_seed=int(d['tm_seed']))
+                sp_seed=int(d['sp_seed']), tm_seed=int(d['tm_seed']),
+                predictor_bucket_width=int(d['predictor_bucket_width']))
         except (KeyError, TypeError, AttributeError) as exc:
             raise ValueError(f'bad HTMModel config: {exc!r}') from None
 
@@ -223,9 +235,10 @@ class HTMModel:
         if self.predictor is not None:
             bucket = None
             if value is not None and self._value_encoder is not None:
-                bucket = self._value_encoder.bucket_index(value)
-                actual = self._value_encoder.bucket_value(bucket) \
+                enc_bucket = self._value_encoder.bucket_index(value)
+                actual = self._value_encoder.bucket_value(enc_bucket) \
                     if math.isnan(num_value) else num_value
+                bucket = enc_bucket // self.config.predictor_bucket_width
             do_learn = learn and bucket is not None
             prediction = self.predictor.compute(cells, bucket_index=bucket,
                                                 actual_value=actual if do_learn else None,

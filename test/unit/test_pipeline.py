@@ -1,4 +1,5 @@
 """HTMModel: encoder -> SP -> TM -> predictor -> likelihood, parameter sets, save/load."""
+import dataclasses
 import hashlib
 
 import numpy as np
@@ -156,3 +157,34 @@ def test_bad_records_raise():
     with pytest.raises(ValueError, match='encoder width'):
         HTMModel(HTMModelConfig(encoder=params.nav_htm_encoder_config(),
                                 sp=sine_config().sp, tm=sine_config().tm))
+
+
+def test_coarser_predictor_buckets_still_track_within_5_percent():
+    cfg = dataclasses.replace(sine_config(steps=(1, 10)), predictor_bucket_width=6)
+    model = HTMModel(cfg)
+    for t in range(20 * PERIOD):
+        r = model.compute({'value': sine(t)})
+    assert model.predictor.num_buckets <= 380 // 6 + 1
+    err = []
+    for t in range(20 * PERIOD, 21 * PERIOD):
+        r = model.compute({'value': sine(t)})
+        err.append(max(abs(r.predicted(1) - sine(t + 1)), abs(r.predicted(10) - sine(t + 10))))
+    assert max(err) < 0.05 * 2.0
+    with pytest.raises(ValueError, match='predictor_bucket_width'):
+        dataclasses.replace(cfg, predictor_bucket_width=0)
+
+
+def test_file_whose_arrays_do_not_fit_its_config_is_refused(tmp_path):
+    model = HTMModel(sine_config(steps=(1,)))
+    for t in range(5):
+        model.compute({'value': sine(t)})
+    state = model.get_state()
+    state['predictor/row_of'] = state['predictor/row_of'][:-1]
+    path = tmp_path / 'bad.npz'
+    save_state(path, 'HTMModel', 1, model.config.to_json(), state)
+    with pytest.raises(ValueError, match='row map'):
+        HTMModel.load(path)
+    del state['predictor/row_of']
+    save_state(path, 'HTMModel', 1, model.config.to_json(), state)
+    with pytest.raises(ValueError, match='predictor state needs keys'):
+        HTMModel.load(path)
