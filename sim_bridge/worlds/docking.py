@@ -45,8 +45,10 @@ Layout numbers and where they come from:
 * **Grasp**: from the stopping area the goblet is 0.13 .. 0.27 m from the torso; a grasp
   reaches it when the horizontal torso-goblet distance is within ``GRASP_DISTANCE`` (0.10 ..
   0.27 m: the arm's reach, and not so close that the raised arm hits the board, section 4) and
-  the torso faces the goblet within ``GRASP_YAW_TOLERANCE`` (the grasp needs the goblet in a
-  certain area of the visual field, section 4).
+  the torso faces the goblet within ``GRASP_YAW_TOLERANCE`` = 0.45 rad (the grasp needs the
+  goblet in a certain area of the visual field, section 4).  The tolerance is chosen so that
+  every pose with both feet in the stopping area and the torso facing the shelf squarely can
+  grasp (the worst corner sees the goblet 0.43 rad off its heading).
 * **Approach area** (not given as numbers in the paper: "constrained by the requirement that
   the landmark must be visible"): torso x 0.65 .. 0.95 m, y -0.30 .. 0.30 m, heading towards
   the landmark centre +- 0.25 rad.  From every such start all four circles are in the image
@@ -516,6 +518,8 @@ class DockingWorld:
         self._applied = STOP
         self._adjusted: tuple[str, ...] = ()
         self._command_delay = 0.0
+        self._latency_period = -1
+        self._cycle = 0.0
         self.grasps: list[tuple[float, tuple[float, float, float]]] = []   # (time, pose)
         self._apply(self._torso, self._feet)
         return self._observe(render, 0, grasp_executed=False)
@@ -535,15 +539,21 @@ class DockingWorld:
 
         The command is wrapped/clamped into range (reported in ``adjusted``); it acts after the
         command delay drawn for this cycle, from the next step boundary on.  With ``render`` the
-        observation carries the delayed frame (one TinyRenderer call, about 35-40 ms).  Raises
-        ValueError for a non-finite command or ``dt`` (the world is unchanged then).
+        observation carries the delayed frame (one TinyRenderer call, 40-80 ms here).  Raises
+        ValueError for a non-finite command or ``dt`` (the world is unchanged then).  One cycle
+        latency is drawn per control period, so calls with a shorter ``dt`` share it.
         """
         cmd, adjusted = command.checked()
         dt = self.control_period if dt is None else float(dt)
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f'dt must be a positive number of seconds, got {dt!r}')
         dt_ns = max(1, int(round(dt * _NS)))
-        cycle = self.latency.sample(self._latency_rng)
+        # one latency draw per control period (steps called with a shorter dt share it)
+        period_index = self._t // self._period_ns
+        if period_index != self._latency_period:
+            self._latency_period = period_index
+            self._cycle = self.latency.sample(self._latency_rng)
+        cycle = self._cycle
         cmd_delay_ns = int(round(self.latency.command_fraction * cycle * _NS))
         cam_delay_ns = int(round(self.latency.camera_share * cycle * _NS))
         self._applied, self._adjusted = cmd, adjusted

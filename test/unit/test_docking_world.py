@@ -294,6 +294,11 @@ def test_lan_latency_frames_show_the_world_at_time_minus_the_drawn_delay(make_wo
         assert np.array_equal(obs.image, world.render(torso, feet))
     assert obs.image_time < obs.time
     assert not np.array_equal(obs.image, world.render())
+    # shorter steps share their control period's draw: the camera delay stays put
+    t = world.time
+    a = world.step(WalkCommand(), dt=0.1, render=False)
+    b = world.step(WalkCommand(), dt=0.1, render=False)
+    assert a.command_delay == b.command_delay and world.time == pytest.approx(t + 0.2)
 
 
 def test_commands_act_after_their_delay(make_world):
