@@ -15,6 +15,6 @@ sim_bridge:
     lockstep_timeout: 5.0        # wall s, lockstep: then the last command is kept
     max_steps: 0                 # 0 = unlimited
     duration: 0.0                # sim s, 0 = unlimited
-    wait_for_command_publishers: 0
-    wait_for_subscribers: 0
+    wait_for_command_publishers: 1  # lockstep: first observation once a commander is there
+    wait_for_subscribers: 0      # lockstep: ... and this many ground-truth pose subscribers
     discovery_timeout: 30.0      # wall s

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import os
 import sys
 import time
 
@@ -55,6 +56,10 @@ class BridgeNode(Node):
         import pybullet
         self._p = pybullet
         if p['gui']:
+            if not os.environ.get('DISPLAY'):
+                # pybullet would end the whole process from C ("cannot connect to X server")
+                raise ValueError('gui:=true needs a display but DISPLAY is not set; use '
+                                 'gui:=false (headless)')
             self._client = pybullet.connect(pybullet.GUI)
             if self._client < 0:
                 raise ValueError('cannot open the pybullet GUI (no display?); use gui:=false')

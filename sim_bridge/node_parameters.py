@@ -98,7 +98,7 @@ BRIDGE_PARAMETERS = (
     ParamSpec('max_steps', 0, 'stop after this many steps (lockstep) or ticks (realtime); '
               '0 = unlimited', 0, 10**9),
     ParamSpec('duration', 0.0, 'stop after this much sim time, s; 0 = unlimited', 0.0, 1e7),
-    ParamSpec('wait_for_command_publishers', 0, 'lockstep: publish the first observation only '
+    ParamSpec('wait_for_command_publishers', 1, 'lockstep: publish the first observation only '
               'once this many command publishers are matched', 0, 100),
     ParamSpec('wait_for_subscribers', 0, 'lockstep: and once the ground-truth pose topic has '
               'this many matched subscribers', 0, 100),

@@ -215,6 +215,12 @@ def test_unknown_mode_fails_clearly(context):
         BridgeNode(context=context, parameter_overrides=[Parameter('mode', value='fast')])
 
 
+def test_gui_without_display_fails_clearly(context, monkeypatch):
+    monkeypatch.delenv('DISPLAY', raising=False)
+    with pytest.raises(ValueError, match='DISPLAY is not set'):
+        BridgeNode(context=context, parameter_overrides=[Parameter('gui', value=True)])
+
+
 def test_params_files_go_through_rclpy(context, tmp_path):
     from sim_bridge.corridor_demonstrator_node import CorridorDemonstratorNode
     path = tmp_path / 'bridge.yaml'
