@@ -46,7 +46,7 @@ def sine(t):
 @pytest.fixture(scope='module')
 def trained():
     like = AnomalyLikelihoodConfig(learning_period=100, estimation_samples=100,
-                                   reestimation_period=50, upper_tail_only=True)
+                                   reestimation_period=50)        # NuPIC two-sided rule
     model = HTMModel(sine_config(likelihood=like))
     results = [model.compute({'value': sine(t)}) for t in range(30 * PERIOD)]
     return model, results
@@ -188,3 +188,14 @@ def test_file_whose_arrays_do_not_fit_its_config_is_refused(tmp_path):
     save_state(path, 'HTMModel', 1, model.config.to_json(), state)
     with pytest.raises(ValueError, match='predictor state needs keys'):
         HTMModel.load(path)
+
+
+def test_inconsistent_model_configs_raise():
+    base = sine_config(steps=(1,))
+    tm_small = dataclasses.replace(base.tm, column_count=512)
+    with pytest.raises(ValueError, match='SP has 1024 columns but TM expects 512'):
+        HTMModel(dataclasses.replace(base, tm=tm_small))
+    with pytest.raises(ValueError, match='num_inputs'):
+        HTMModel(dataclasses.replace(base, predictor=PredictorConfig(num_inputs=10)))
+    with pytest.raises(ValueError, match="no field 'speed'"):
+        HTMModel(dataclasses.replace(base, predicted_field='speed'))
