@@ -6,8 +6,9 @@
 Subscriptions are raw (CDR bytes are stored untouched) with a QoS that matches the publishers:
 the topic table's QoS (:mod:`sensorimotor_common.topics`) when it is compatible with every
 publisher offer, else rosbag2's adaptation rule (reliable / transient-local only when all
-offers are).  The log time is the node clock at reception (sim time with ``use_sim_time``), or
-the message's ``header.stamp`` with ``--header-stamp``.  SIGINT / SIGTERM close the bag
+offers are).  The log time is the middleware's reception time (with ``use_sim_time``: the sim
+clock at reception), or the message's ``header.stamp`` with ``--header-stamp``; the publish
+time is the publisher's source timestamp.  SIGINT / SIGTERM close the bag
 cleanly; after SIGKILL the flushed chunks stay recoverable (``bag_info BAG --recover OUT``).
 """
 from __future__ import annotations
@@ -255,23 +256,33 @@ class BagRecorder(Node):
             self._has_header[name] = _has_header(msg_type)
             sub = self.create_subscription(
                 topic_table.message_class(msg_type), name,
-                lambda data, n=name: self._on_message(n, data), qos, raw=True)
+                lambda data, info, n=name: self._on_message(n, data, info), qos, raw=True)
             self._subs[name] = (sub, qos, msg_type)
             self.get_logger().info(
                 f'recording {name} [{msg_type}] '
                 f'({qos.reliability.name.lower()}, {qos.durability.name.lower()})')
 
-    def _on_message(self, name: str, data: bytes):
-        t = self.get_clock().now().nanoseconds
-        if t == 0:
-            self.get_logger().warning('use_sim_time is set but no /clock arrived yet: '
-                                      'log time 0', throttle_duration_sec=5.0)
+    def _on_message(self, name: str, data: bytes, info=None):
+        # Log time: the middleware's reception stamp (system clock, unaffected by how long
+        # this callback waited in the executor), or the node clock under use_sim_time.
+        clock = self.get_clock()
+        received = (info or {}).get('received_timestamp') or 0
+        if clock.ros_time_is_active or received <= 0:
+            t = clock.now().nanoseconds
+            if t == 0:
+                self.get_logger().warning('use_sim_time is set but no /clock arrived yet: '
+                                          'log time 0', throttle_duration_sec=5.0)
+        else:
+            t = int(received)
+        sent = (info or {}).get('source_timestamp') or 0
         if self._header_stamp and self._has_header.get(name):
             stamp = header_stamp_ns(data)
             if stamp is not None and stamp > 0:
                 t = stamp
         try:
-            self._writer.write(name, t, data, publish_time_ns=t)
+            self._writer.write(name, t, data,
+                               publish_time_ns=int(sent) if sent > 0 and not
+                               self.get_clock().ros_time_is_active else t)
         except (ValueError, OSError) as exc:
             self._errors += 1
             self.get_logger().warning(f'could not write a message of {name}: {exc}',
