@@ -42,11 +42,16 @@ def parse_args(argv=None):
                    help='realtime mode instead of lockstep (the route takes minutes)')
     p.add_argument('--timeout', type=float, default=900.0,
                    help='wall seconds allowed for the demonstration (default 900)')
-    p.add_argument('--replay-rate', type=float, default=20.0,
-                   help='bag_play --rate for the replay check (default 20)')
+    p.add_argument('--replay-rate', type=float, default=None,
+                   help='bag_play --rate for the replay check (default 20 after lockstep, '
+                   '4 after realtime, whose bag is 30 times denser)')
     opts = p.parse_args(argv)
     if opts.seed < 0:
         p.error('--seed must be >= 0')
+    if opts.replay_rate is None:
+        opts.replay_rate = 4.0 if opts.realtime else 20.0
+    if opts.replay_rate <= 0:
+        p.error('--replay-rate must be > 0')
     return opts
 
 
