@@ -183,7 +183,7 @@ def test_replay_options_rate_filter_remap_clock(live_bag, tmp_path):
             capture_output=True, text=True, timeout=120)
         assert play.returncode == 0, play.stderr
         time.sleep(0.3)
-        assert _stop(rec) == 0, _log(tmp_path, 'rec_fast')
+        assert _stop(rec, signal.SIGTERM) == 0, _log(tmp_path, 'rec_fast')   # clean close
     finally:
         if rec.poll() is None:
             rec.kill()
