@@ -43,6 +43,7 @@ from itertools import combinations
 import math
 
 import cv2
+from numba import njit
 import numpy as np
 
 from docking_predictor import params as P
@@ -101,13 +102,113 @@ def colour_maps(rgb: np.ndarray, sigma: float) -> tuple[np.ndarray, np.ndarray]:
     ``blue = B - max(R, G)``, ``yellow = min(R, G) - B``, both saturating at 0, then a 2D Gaussian
     filter of standard deviation ``sigma`` px (section 3.1).
     """
-    r, g, b = rgb[:, :, 0], rgb[:, :, 1], rgb[:, :, 2]
+    r, g, b = cv2.split(rgb)
     blue = cv2.subtract(b, cv2.max(r, g))
     yellow = cv2.subtract(cv2.min(r, g), b)
     if sigma > 0:
         blue = cv2.GaussianBlur(blue, (0, 0), sigma)
         yellow = cv2.GaussianBlur(yellow, (0, 0), sigma)
     return blue, yellow
+
+
+_REFINE_FAILURES = {1: 'window outside the image', 2: 'no colour', 3: 'no yellow disc'}
+
+
+@njit(cache=True)
+def _refine_kernel(blue, yellow, thr, u, v, r):
+    """Sub-pixel centre, outer radius and yellow area of one circle candidate.
+
+    ``blue``, ``yellow`` : (H, W) uint8 filtered colour maps; ``thr`` colour threshold; (u, v, r)
+    the Hough candidate, px.  Two passes of the weighted centroid of the thresholded blue and
+    yellow maps within a disc of ``reach`` px (the first one wide enough for a Hough lock on the
+    inner ring edge), the outer radius from the blue ring's area, then the centroid of the yellow
+    disc alone.  Returns (status, u, v, r_outer, yellow_area); status 0 = ok, else a key of
+    ``_REFINE_FAILURES``.  Same arithmetic as :func:`_refine_reference`.
+    """
+    h, w = blue.shape
+    reach = 1.2 * r / _INNER
+    x0 = y0 = x1 = y1 = 0
+    for _ in range(2):
+        half = int(math.ceil(reach)) + 1
+        x0, x1 = max(0, int(u) - half), min(w, int(u) + half + 1)
+        y0, y1 = max(0, int(v) - half), min(h, int(v) + half + 1)
+        if x1 - x0 < 3 or y1 - y0 < 3:
+            return 1, u, v, r, 0.0
+        r2 = reach * reach
+        mass = 0.0
+        mx = 0.0
+        my = 0.0
+        area_b = 0
+        for yy in range(y0, y1):
+            for xx in range(x0, x1):
+                if (xx - u) ** 2 + (yy - v) ** 2 <= r2:
+                    b = int(blue[yy, xx])
+                    wgt = max(b - thr, 0) + max(int(yellow[yy, xx]) - thr, 0)
+                    mass += wgt
+                    mx += wgt * xx
+                    my += wgt * yy
+                    if b > thr:
+                        area_b += 1
+        if mass <= 0:
+            return 2, u, v, r, 0.0
+        u_new = mx / mass
+        v_new = my / mass
+        area_y = 0
+        for yy in range(y0, y1):
+            for xx in range(x0, x1):
+                if (xx - u) ** 2 + (yy - v) ** 2 <= r2 and yellow[yy, xx] > thr:
+                    area_y += 1
+        u, v = u_new, v_new
+        r = math.sqrt(max(float(area_b), 1.0) / _RING_AREA)
+        reach = 1.3 * r + 1.0
+    disc2 = (0.75 * r + 1.0) ** 2
+    mass = 0.0
+    mx = 0.0
+    my = 0.0
+    for yy in range(y0, y1):
+        for xx in range(x0, x1):
+            if (xx - u) ** 2 + (yy - v) ** 2 <= disc2:
+                wgt = max(int(yellow[yy, xx]) - thr, 0)
+                mass += wgt
+                mx += wgt * xx
+                my += wgt * yy
+    if mass <= 0:
+        return 3, u, v, r, float(area_y)
+    return 0, mx / mass, my / mass, r, float(area_y)
+
+
+def _refine_reference(blue, yellow, thr, u, v, r):
+    """Plain numpy version of :func:`_refine_kernel` (the reference it is tested against)."""
+    h, w = blue.shape
+    wb = np.maximum(blue.astype(np.int64) - thr, 0).astype(np.float64)
+    wy = np.maximum(yellow.astype(np.int64) - thr, 0).astype(np.float64)
+    reach = 1.2 * r / _INNER
+    for _ in range(2):
+        half = int(math.ceil(reach)) + 1
+        x0, x1 = max(0, int(u) - half), min(w, int(u) + half + 1)
+        y0, y1 = max(0, int(v) - half), min(h, int(v) + half + 1)
+        if x1 - x0 < 3 or y1 - y0 < 3:
+            return 1, u, v, r, 0.0
+        xx = np.arange(x0, x1, dtype=np.float64)[None, :]
+        yy = np.arange(y0, y1, dtype=np.float64)[:, None]
+        inside = (xx - u) ** 2 + (yy - v) ** 2 <= reach ** 2
+        wgt = (wb[y0:y1, x0:x1] + wy[y0:y1, x0:x1]) * inside
+        mass = float(wgt.sum())
+        if mass <= 0:
+            return 2, u, v, r, 0.0
+        area_b = int(np.count_nonzero((blue[y0:y1, x0:x1] > thr) & inside))
+        area_y = int(np.count_nonzero((yellow[y0:y1, x0:x1] > thr) & inside))
+        u, v = float((wgt * xx).sum()) / mass, float((wgt * yy).sum()) / mass
+        r = math.sqrt(max(float(area_b), 1.0) / _RING_AREA)
+        reach = 1.3 * r + 1.0
+    xx = np.arange(x0, x1, dtype=np.float64)[None, :]
+    yy = np.arange(y0, y1, dtype=np.float64)[:, None]
+    disc = (xx - u) ** 2 + (yy - v) ** 2 <= (0.75 * r + 1.0) ** 2
+    wgt = wy[y0:y1, x0:x1] * disc
+    mass = float(wgt.sum())
+    if mass <= 0:
+        return 3, u, v, r, float(area_y)
+    return 0, float((wgt * xx).sum()) / mass, float((wgt * yy).sum()) / mass, r, float(area_y)
 
 
 class LandmarkDetector:
@@ -118,10 +219,11 @@ class LandmarkDetector:
     params : detector settings.
     encoding : 'rgb8' or 'bgr8', channel order of the frames passed to :meth:`detect`.
     cx : principal point column, px (pixel-index coordinates).
+    use_kernel : refine circle candidates with the numba kernel (False: the numpy reference).
     """
 
     def __init__(self, params: LandmarkParams = LandmarkParams(), encoding: str = 'rgb8',
-                 cx: float = P.LANDMARK_CAMERA_CX):
+                 cx: float = P.LANDMARK_CAMERA_CX, use_kernel: bool = True):
         if encoding not in ('rgb8', 'bgr8'):
             raise ValueError(f"encoding must be 'rgb8' or 'bgr8', got {encoding!r}")
         if not 0 < params.min_radius < params.max_radius:
@@ -129,6 +231,8 @@ class LandmarkDetector:
         self.params = params
         self.encoding = encoding
         self.cx = float(cx)
+        self.use_kernel = bool(use_kernel)
+        self.last_rejected: list = []
 
     def detect(self, image: np.ndarray) -> LandmarkObservation:
         """Detect the landmark in one frame, (H, W, 3) uint8 -> :class:`LandmarkObservation`.
@@ -153,8 +257,14 @@ class LandmarkDetector:
         ``rgb`` is a contiguous (H, W, 3) uint8 RGB frame; (u, v) are px, pixel-index coordinates.
         """
         p = self.params
-        blue, yellow = colour_maps(rgb, p.blur_sigma)
-        found = cv2.HoughCircles(blue, cv2.HOUGH_GRADIENT, dp=1,
+        blue, yellow, (x0, y0) = self._roi_maps(rgb)
+        if blue is None:
+            return [], []
+        # Hough on the thresholded map: weak colour (noise, clutter) gives no edges to vote.
+        roi_b = blue[y0:y0 + self._roi_h, x0:x0 + self._roi_w]
+        _, roi_b = cv2.threshold(roi_b, p.colour_threshold, 0, cv2.THRESH_TOZERO)
+        found = cv2.HoughCircles(roi_b,
+                                 cv2.HOUGH_GRADIENT, dp=1,
                                  minDist=max(2.0, 1.5 * p.min_radius),
                                  param1=80, param2=p.hough_accumulator,
                                  minRadius=int(round(_INNER * p.min_radius)),
@@ -163,9 +273,8 @@ class LandmarkDetector:
         if found is None:
             return circles, rejected
         thr = p.colour_threshold
-        wb = wy = None
         for u, v, r in found[0][:64]:
-            u, v, r = float(u), float(v), float(r)
+            u, v, r = float(u) + x0, float(v) + y0, float(r)
             # Candidates come sorted by votes; skip those on a circle already verified.
             if any((u - o[0]) ** 2 + (v - o[1]) ** 2 < (0.6 * o[2]) ** 2 for o in circles):
                 continue
@@ -174,10 +283,7 @@ class LandmarkDetector:
             if yellow[max(0, iv - 2):iv + 3, max(0, iu - 2):iu + 3].max(initial=0) <= thr:
                 rejected.append((u, v, r, 'no yellow at the centre'))
                 continue
-            if wb is None:
-                wb = cv2.subtract(blue, thr).astype(np.float32)
-                wy = cv2.subtract(yellow, thr).astype(np.float32)
-            c = self._verify(blue, yellow, wb, wy, u, v, r)
+            c = self._verify(blue, yellow, u, v, r)
             if isinstance(c, str):
                 rejected.append((u, v, r, c))
                 continue
@@ -186,6 +292,35 @@ class LandmarkDetector:
                 continue
             circles.append(c)
         return circles, rejected
+
+    def _roi_maps(self, rgb: np.ndarray):
+        """Colour maps filtered only around the coloured pixels (the landmark's region).
+
+        Returns full-size blurred ``blue``, ``yellow`` (zero outside the region) and the region's
+        top-left corner; sets ``self._roi_w``/``_roi_h``.  ``(None, None, (0, 0))`` when no pixel
+        has the landmark's colours.
+        """
+        p = self.params
+        blue0, yellow0 = colour_maps(rgb, 0.0)
+        mask = cv2.compare(cv2.max(blue0, yellow0), p.colour_threshold, cv2.CMP_GT)
+        x, y, w, h = cv2.boundingRect(mask)
+        if w == 0 or h == 0:
+            return None, None, (0, 0)
+        pad = int(math.ceil(3 * p.blur_sigma)) + 4
+        hh, ww = mask.shape
+        x0, y0 = max(0, x - pad), max(0, y - pad)
+        x1, y1 = min(ww, x + w + pad), min(hh, y + h + pad)
+        blue = np.zeros_like(blue0)
+        yellow = np.zeros_like(yellow0)
+        if p.blur_sigma > 0:
+            blue[y0:y1, x0:x1] = cv2.GaussianBlur(blue0[y0:y1, x0:x1], (0, 0), p.blur_sigma)
+            yellow[y0:y1, x0:x1] = cv2.GaussianBlur(yellow0[y0:y1, x0:x1], (0, 0),
+                                                    p.blur_sigma)
+        else:
+            blue[y0:y1, x0:x1] = blue0[y0:y1, x0:x1]
+            yellow[y0:y1, x0:x1] = yellow0[y0:y1, x0:x1]
+        self._roi_w, self._roi_h = x1 - x0, y1 - y0
+        return blue, yellow, (x0, y0)
 
     def _assemble(self, circles: list, w: int, h: int) -> LandmarkObservation:
         """Four consistent circles -> identities (eq. 1); anything else -> not seen."""
@@ -214,53 +349,20 @@ class LandmarkDetector:
                                    quad[:, 2].copy(), '', n)
 
     # -- helpers ---------------------------------------------------------------------------
-    def _verify(self, blue, yellow, wb, wy, u, v, r):
+    def _verify(self, blue, yellow, u, v, r):
         """Check one Hough candidate; return (u, v, r_outer) refined, or the reason (str)."""
         p = self.params
         h, w = blue.shape
         thr = p.colour_threshold
-        # Hough may lock on the outer or the inner ring edge: the first window holds the whole
-        # ring in both cases (neighbouring circles are >= 2.4 r_outer away); the later passes
-        # use the outer radius estimated from the ring's area.
-        reach = 1.2 * r / _INNER
-        for _ in range(2):
-            half = int(math.ceil(reach)) + 1
-            x0, x1 = max(0, int(u) - half), min(w, int(u) + half + 1)
-            y0, y1 = max(0, int(v) - half), min(h, int(v) + half + 1)
-            if x1 - x0 < 3 or y1 - y0 < 3:
-                return 'window outside the image'
-            xx = np.arange(x0, x1, dtype=np.float32)[None, :]
-            yy = np.arange(y0, y1, dtype=np.float32)[:, None]
-            d2 = (xx - u) ** 2 + (yy - v) ** 2
-            inside = d2 <= reach ** 2
-            sb = wb[y0:y1, x0:x1] * inside
-            sy = wy[y0:y1, x0:x1] * inside
-            mass = float(sb.sum()) + float(sy.sum())
-            if mass <= 0:
-                return 'no colour'
-            u = float((sb + sy).sum(axis=0) @ xx[0]) / mass
-            v = float((sb + sy).sum(axis=1) @ yy[:, 0]) / mass
-            area_b = float(np.count_nonzero((blue[y0:y1, x0:x1] > thr) & inside))
-            r = math.sqrt(max(area_b, 1.0) / _RING_AREA)
-            reach = 1.3 * r + 1.0
+        refine = _refine_kernel if self.use_kernel else _refine_reference
+        status, u, v, r, area_y = refine(blue, yellow, thr, u, v, r)
+        if status != 0:
+            return _REFINE_FAILURES[int(status)]
         if not p.min_radius <= r <= p.max_radius:
             return f'radius {r:.1f} px out of range'
-        # Yellow disc at the centre, its area consistent with the ring's.
-        area_y = float(np.count_nonzero((yellow[y0:y1, x0:x1] > thr) & inside))
         disc_area = math.pi * (_DISC * r) ** 2
         if area_y < p.min_disc_fraction * disc_area or area_y > 2.5 * disc_area + 4:
             return f'yellow area {area_y:.0f} px vs {disc_area:.0f} expected'
-        # The centre is the yellow disc's centroid: the small disc's perspective bias (its
-        # centroid vs. the projected centre) is ~(0.015 / 0.035)^2 = 0.18 times the ring's.
-        xx = np.arange(x0, x1, dtype=np.float32)[None, :]
-        yy = np.arange(y0, y1, dtype=np.float32)[:, None]
-        disc = ((xx - u) ** 2 + (yy - v) ** 2) <= (0.75 * r + 1.0) ** 2
-        sy = wy[y0:y1, x0:x1] * disc
-        mass_y = float(sy.sum())
-        if mass_y <= 0:
-            return 'no yellow disc'
-        u = float(sy.sum(axis=0) @ xx[0]) / mass_y
-        v = float(sy.sum(axis=1) @ yy[:, 0]) / mass_y
         if not self._sample(yellow, u, v, 0.0, w, h)[0] > thr:
             return 'centre not yellow'
         # Max over three radii per direction: under oblique views the ring is an ellipse.

@@ -183,3 +183,28 @@ def test_identities_from_centres_is_eq_1():
                                [i1, (d_l - d_r) / i1, 520.0 - 600.0])
     with pytest.raises(ValueError):
         identities_from_centres(np.full((4, 2), np.nan))
+
+
+def test_refine_kernel_matches_the_numpy_reference():
+    import cv2
+
+    from docking_predictor.landmark import _refine_kernel, _refine_reference, colour_maps
+    rng = np.random.default_rng(4)
+    checked = 0
+    for pose in (CameraPose.facing(0.3, 0.05), CameraPose.facing(0.9, -0.2),
+                 CameraPose.facing(1.4, 0.3)):
+        img = render(pose, noise_std=3.0, rng=rng)
+        blue, yellow = colour_maps(img, 1.0)
+        found = cv2.HoughCircles(blue, cv2.HOUGH_GRADIENT, dp=1, minDist=6, param1=80,
+                                 param2=12, minRadius=3, maxRadius=60)
+        for u, v, r in found[0][:15]:
+            a = _refine_kernel(blue, yellow, 50, float(u), float(v), float(r))
+            b = _refine_reference(blue, yellow, 50, float(u), float(v), float(r))
+            assert a[0] == b[0]
+            np.testing.assert_allclose(a[1:], b[1:], rtol=1e-9, atol=1e-9)
+            checked += a[0] == 0
+    assert checked >= 8
+    pose = CameraPose.facing(0.7, 0.2)
+    fast = LandmarkDetector().detect(render(pose))
+    slow = LandmarkDetector(use_kernel=False).detect(render(pose))
+    np.testing.assert_allclose(fast.identities, slow.identities, rtol=1e-9)
