@@ -32,6 +32,8 @@ CONSOLE_SCRIPTS = [
     'bag_record = sensorimotor_common.record:main',
     'bag_play = sensorimotor_common.play:main',
     'bag_info = sensorimotor_common.bag_info:main',
+    # HTM core: SP + TM speed benchmark (issue 3)
+    'htm_benchmark = htm_core.benchmark:main',
 ]
 
 setup(
