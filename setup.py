@@ -34,6 +34,7 @@ CONSOLE_SCRIPTS = [
     'bag_info = sensorimotor_common.bag_info:main',
     # HTM core: SP + TM speed benchmark (issue 3)
     'htm_benchmark = htm_core.benchmark:main',
+    'docking_benchmark = docking_predictor.benchmark:main',
 ]
 
 setup(
