@@ -25,7 +25,6 @@ import sys
 import time
 from typing import Iterable, Iterator, NamedTuple
 
-from mcap.exceptions import McapError
 from mcap.reader import make_reader, NonSeekingReader
 from mcap.writer import CompressionType, Writer
 import yaml
@@ -628,7 +627,7 @@ def _has_summary(fh) -> bool:
         reader = make_reader(fh)
         summary = reader.get_summary()
         return summary is not None and bool(summary.chunk_indexes or summary.statistics)
-    except (McapError, ValueError, OSError, EOFError, StopIteration):
+    except Exception:  # noqa: BLE001 - no readable summary, whatever the reason
         return False
     finally:
         fh.seek(0)
@@ -638,33 +637,30 @@ def read_messages(path: str, topics: Iterable[str] | None = None, recover: bool 
                   stats: RecoveryStats | None = None) -> Iterator[BagMessage]:
     """Yield :class:`BagMessage` ``(topic, msg_type, log_time_ns, cdr_bytes)`` of a bag.
 
-    A cleanly closed file is read through its index in log-time order.  A file without a
-    summary (writer killed) or cut short raises :class:`BagError`, unless ``recover``: then it
-    is read linearly (file order, which is write order) up to the first damaged record and the
-    count goes to ``stats``.
+    Normally the file must be closed cleanly: it is read through its index in log-time order,
+    and a file without a summary (writer killed), cut short or corrupt raises
+    :class:`BagError`.  With ``recover`` every file is read linearly instead (file order,
+    which is write order) up to its first damaged record, and the counts go to ``stats``.
     """
     wanted = None if topics is None else set(topics)
     stats = stats if stats is not None else RecoveryStats()
     for file_path in bag_files(path):
         with _open_checked(file_path) as fh:
-            clean = _has_summary(fh)
-            if clean:
-                try:
-                    reader = make_reader(fh)
-                    for schema, channel, msg in reader.iter_messages(
-                            topics=wanted, log_time_order=True):
-                        yield BagMessage(channel.topic, schema.name if schema else '',
-                                         msg.log_time, msg.data)
-                    continue
-                except McapError as exc:
-                    if not recover:
-                        raise BagError(f'{file_path}: corrupt MCAP ({exc}); '
-                                       'try --recover') from None
-                    fh.seek(0)
-            elif not recover:
+            if recover:
+                yield from _read_linear(fh, file_path, wanted, stats)
+                continue
+            if not _has_summary(fh):
                 raise BagError(f'{file_path}: not closed cleanly (no MCAP summary: the '
                                'recorder was killed or the file was cut); use --recover')
-            yield from _read_linear(fh, file_path, wanted, stats)
+            try:
+                reader = make_reader(fh)
+                for schema, channel, msg in reader.iter_messages(topics=wanted,
+                                                                 log_time_order=True):
+                    yield BagMessage(channel.topic, schema.name if schema else '',
+                                     msg.log_time, msg.data)
+            except Exception as exc:  # noqa: BLE001 - mcap, zstd, lz4 and struct errors alike
+                raise BagError(f'{file_path}: corrupt MCAP ({type(exc).__name__}: {exc}); '
+                               'use --recover') from None
 
 
 def _read_linear(fh, file_path, wanted, stats: RecoveryStats) -> Iterator[BagMessage]:
@@ -675,7 +671,7 @@ def _read_linear(fh, file_path, wanted, stats: RecoveryStats) -> Iterator[BagMes
             stats.messages += 1
             yield BagMessage(channel.topic, schema.name if schema else '',
                              msg.log_time, msg.data)
-    except (McapError, EOFError, ValueError, OSError) as exc:
+    except Exception as exc:  # noqa: BLE001 - the cut: mcap, zstd, lz4 or struct errors
         stats.files_truncated += 1
         stats.errors.append(f'{os.path.basename(file_path)}: {type(exc).__name__}: {exc}')
 
@@ -722,7 +718,7 @@ def bag_topics(path: str, recover: bool = False) -> dict:
                         if info is None:
                             info = out[ch.topic] = _topic_from_channel(ch, schema)
                         info.message_count += 1
-                except (McapError, EOFError, ValueError, OSError):
+                except Exception:  # noqa: BLE001 - the cut, as in _read_linear
                     pass
     return out
 

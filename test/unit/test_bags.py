@@ -340,3 +340,19 @@ def test_config_yaml_matches_the_declared_parameters(node_name, filename, table)
         assert params[spec.name] == spec.default, spec.name
         assert spec.description
         spec.check(spec.default)
+
+
+def test_corrupt_chunk_stops_a_recovering_read_without_duplicates(tmp_path):
+    msgs = _cdr(_messages(10))     # 50 messages, chunks of 7
+    w = _write(tmp_path / 'bag', msgs, flush_messages=7)
+    with open(w.file_path, 'rb') as fh:
+        chunk = make_reader(fh).get_summary().chunk_indexes[3]
+    with open(w.file_path, 'r+b') as fh:
+        fh.seek(chunk.chunk_start_offset + chunk.chunk_length - 200)
+        fh.write(bytes(range(100)))      # garble the end of chunk 3's zstd frame
+    with pytest.raises(bags.BagError, match='corrupt'):
+        list(bags.read_messages(str(tmp_path / 'bag')))
+    stats = bags.RecoveryStats()
+    got = list(bags.read_messages(str(tmp_path / 'bag'), recover=True, stats=stats))
+    assert [m.data for m in got] == [d for _, _, d in msgs[:21]]
+    assert stats.files_truncated == 1
