@@ -1,0 +1,420 @@
+"""The sensorimotor encoder of Nav-HTM: seed 000 eq. (13), 1024 bits of perception and action.
+
+Seed 000, Results: every sampling time the image category, the depth in a central region of
+interest (ROI) and the two wheel speeds are encoded and concatenated into one 1-D SDR::
+
+    | category 16 | depth 8 | tran. speed 256 | rot. speed 256 | reserved 0 ... 0 |  = 1024 bits
+      bits 0-15    16-23     24-279            280-535          536-1023
+
+* category: a scalar code with 3 active bits shifted by the category number, "0111000..." is
+  category 1 (:data:`CATEGORIES` gives the numbers: background 0, open door 1, closed door 2,
+  chair 3, cabinet 4, the order of the paper's Table 2);
+* depth: the custom code of one "least significant" bit, set when the minimal depth inside the
+  ROI (64x48 pixels around the centre of a 640x480 image, scaled with the resolution: 16x12 at
+  160x120) is below 40 cm; the bit is field bit 7 (bit 23 of the SDR), as
+  :class:`htm_core.encoders.DepthBitEncoder` reads "least significant";
+* translational (cm/s) and rotational (deg/s) speed: scalar codes of 256 bits with 21 active
+  over [-50, 50], the same layout for both, so that 20 cm/s and 20 deg/s give the same bits.
+
+The encoders are :mod:`htm_core.encoders` (ScalarEncoder, DepthBitEncoder, MultiEncoder); this
+module adds the SI-unit boundary (m, m/s, rad/s in; cm, cm/s, deg/s inside), the ROI minimum
+with invalid pixels ignored, the flags of out-of-range input, and the motion decoder.
+:meth:`NavEncoder.encoder_config` is the MultiEncoder config an :class:`htm_core.HTMModel`
+takes, and the records of :meth:`NavEncoder.record` are its inputs.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+import math
+import numbers
+
+import numpy as np
+
+from htm_core.encoders import MultiEncoder, encoder_from_config
+from htm_core.sdr import as_sparse
+
+__all__ = ['CATEGORIES', 'NavEncodingConfig', 'NavEncoding', 'MotionDecoding', 'NavEncoder',
+           'roi_bounds', 'roi_min_depth']
+
+CATEGORIES = ('background', 'open_door', 'closed_door', 'chair', 'cabinet')
+"""Category numbers of the encoder (index = number), shared with the image classifier."""
+
+_M_TO_CM = 100.0
+_RAD_TO_DEG = 180.0 / math.pi
+
+
+@dataclass(frozen=True)
+class NavEncodingConfig:
+    """Sizes and thresholds of the eq. (13) encoder (defaults: seed 000, Results).
+
+    Attributes
+    ----------
+    categories : tuple of str
+        Category labels in code order (label k sets bits k .. k + category_active - 1).
+    category_bits, category_active : int
+        Width of the category field (16) and its active bits (3).
+    depth_bits : int
+        Width of the depth field (8).
+    depth_bit : int
+        Field index of the near bit (7, the least significant bit read MSB first).
+    depth_threshold : float
+        m; the near bit is set when the ROI minimum is below it (0.40 m).
+    roi_size, roi_reference : (int, int)
+        ROI width x height in pixels (64, 48) at the reference image size (640, 480); scaled
+        by image width and height for other sizes.
+    speed_bits, speed_active : int
+        Width (256) and active bits (21, odd) of each speed field.
+    speed_range : (float, float)
+        Range of both speed fields, cm/s and deg/s ((-50, 50)); outside it values are clipped.
+    total_bits : int
+        Width of the SDR (1024); the bits after the fields are reserved zeros.
+    """
+
+    categories: tuple = CATEGORIES
+    category_bits: int = 16
+    category_active: int = 3
+    depth_bits: int = 8
+    depth_bit: int = 7
+    depth_threshold: float = 0.40
+    roi_size: tuple = (64, 48)
+    roi_reference: tuple = (640, 480)
+    speed_bits: int = 256
+    speed_active: int = 21
+    speed_range: tuple = (-50.0, 50.0)
+    total_bits: int = 1024
+
+    def __post_init__(self):
+        cats = tuple(self.categories)
+        if not cats or len(set(cats)) != len(cats) or not all(isinstance(c, str) for c in cats):
+            raise ValueError(f'categories must be distinct strings, got {self.categories!r}')
+        object.__setattr__(self, 'categories', cats)
+        for name in ('category_bits', 'category_active', 'depth_bits', 'speed_bits',
+                     'speed_active', 'total_bits'):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v <= 0:
+                raise ValueError(f'{name} must be a positive integer, got {v!r}')
+        if self.category_active % 2 == 0 or self.speed_active % 2 == 0:
+            raise ValueError('category_active and speed_active must be odd (scalar encoder '
+                             f'centring), got {self.category_active}, {self.speed_active}')
+        if len(cats) + self.category_active - 1 > self.category_bits:
+            raise ValueError(f'{len(cats)} categories with {self.category_active} active bits '
+                             f'need {len(cats) + self.category_active - 1} category bits, '
+                             f'got {self.category_bits}')
+        if self.category_bits - self.category_active < 1:
+            raise ValueError('category_bits must exceed category_active')
+        if not 0 <= int(self.depth_bit) < self.depth_bits:
+            raise ValueError(f'depth_bit must be in [0, {self.depth_bits}), got '
+                             f'{self.depth_bit}')
+        if not (math.isfinite(self.depth_threshold) and self.depth_threshold > 0):
+            raise ValueError(f'depth_threshold must be a positive number of metres, got '
+                             f'{self.depth_threshold!r}')
+        for name in ('roi_size', 'roi_reference'):
+            pair = tuple(int(x) for x in getattr(self, name))
+            if len(pair) != 2 or min(pair) <= 0:
+                raise ValueError(f'{name} must be (width, height) > 0, got '
+                                 f'{getattr(self, name)!r}')
+            object.__setattr__(self, name, pair)
+        if self.roi_size[0] > self.roi_reference[0] or self.roi_size[1] > self.roi_reference[1]:
+            raise ValueError(f'roi_size {self.roi_size} exceeds roi_reference '
+                             f'{self.roi_reference}')
+        lo, hi = (float(x) for x in self.speed_range)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f'speed_range must be finite (lo, hi) with lo < hi, got '
+                             f'{self.speed_range!r}')
+        object.__setattr__(self, 'speed_range', (lo, hi))
+        if self.speed_bits <= self.speed_active:
+            raise ValueError('speed_bits must exceed speed_active')
+        if self.fields_width > self.total_bits:
+            raise ValueError(f'total_bits {self.total_bits} smaller than the fields '
+                             f'({self.fields_width} bits)')
+
+    @property
+    def fields_width(self) -> int:
+        """Bits used by the four fields (536 by default)."""
+        return self.category_bits + self.depth_bits + 2 * self.speed_bits
+
+    @property
+    def offsets(self) -> dict:
+        """First bit of each field: category 0, depth 16, tran 24, rot 280, reserved 536."""
+        c, d, s = self.category_bits, self.depth_bits, self.speed_bits
+        return {'category': 0, 'depth': c, 'tran': c + d, 'rot': c + d + s,
+                'reserved': c + d + 2 * s}
+
+    def to_dict(self) -> dict:
+        """JSON-able form (tuples as lists)."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+
+@dataclass(frozen=True)
+class NavEncoding:
+    """One encoded sample and what happened to its inputs.
+
+    indices : ndarray of int32, sorted active bits of the ``total_bits`` SDR.
+    record : dict, the MultiEncoder record (category number, depth cm, tran cm/s, rot deg/s).
+    min_depth : float, m, ROI minimum (NaN when no valid pixel).
+    near : bool, the depth bit is set.
+    depth_missing : bool, the ROI had no valid pixel (the near bit is then off).
+    v_clipped, w_clipped : bool, the speed was outside ``speed_range`` and clipped.
+    """
+
+    indices: np.ndarray
+    record: dict
+    min_depth: float
+    near: bool
+    depth_missing: bool
+    v_clipped: bool
+    w_clipped: bool
+
+
+@dataclass(frozen=True)
+class MotionDecoding:
+    """Motion read back from an SDR (the centre of the best-matching bucket of each field).
+
+    v : float, m/s (NaN when the field has no active bit).  w : float, rad/s (likewise).
+    v_match, w_match : float, share of the field's active run found (1.0 = the full run).
+    """
+
+    v: float
+    w: float
+    v_match: float
+    w_match: float
+
+
+def roi_bounds(width: int, height: int, roi_size=(64, 48), roi_reference=(640, 480)) -> tuple:
+    """Pixel bounds (x0, x1, y0, y1) of the central ROI of a ``width`` x ``height`` image.
+
+    The ROI is ``roi_size`` at ``roi_reference`` scaled by the image size (seed 000: 64x48 at
+    640x480), rounded, at least 1 pixel, centred: 16x12 at columns 72-87, rows 54-65 of a
+    160x120 image.
+    """
+    w = max(1, int(round(roi_size[0] * width / roi_reference[0])))
+    h = max(1, int(round(roi_size[1] * height / roi_reference[1])))
+    x0, y0 = (width - w) // 2, (height - h) // 2
+    return x0, x0 + w, y0, y0 + h
+
+
+def roi_min_depth(depth, roi_size=(64, 48), roi_reference=(640, 480)) -> float:
+    """Minimal valid depth in m inside the central ROI (seed 000's depth input).
+
+    Parameters
+    ----------
+    depth : ndarray, shape (H, W)
+        float depth in metres (REP 118: NaN = no reading, +inf = beyond range), or uint16
+        depth in millimetres (0 = no reading).  Pixels that are NaN, zero or negative are
+        ignored.
+
+    Returns
+    -------
+    float
+        m; NaN when the ROI holds no valid pixel, +inf when every valid pixel is beyond range.
+    """
+    d = np.asarray(depth)
+    if d.ndim != 2 or d.shape[0] < 1 or d.shape[1] < 1:
+        raise ValueError(f'depth image must be 2-D (H, W), got shape {d.shape}')
+    if d.dtype == np.uint16:
+        scale = 1e-3
+    elif d.dtype.kind == 'f':
+        scale = 1.0
+    else:
+        raise ValueError(f'depth image must be float metres or uint16 millimetres, got dtype '
+                         f'{d.dtype}')
+    x0, x1, y0, y1 = roi_bounds(d.shape[1], d.shape[0], roi_size, roi_reference)
+    roi = d[y0:y1, x0:x1].astype(np.float64) * scale
+    valid = roi[roi > 0]                 # NaN compares False, so NaN pixels drop out too
+    if valid.size == 0:
+        return float('nan')
+    return float(valid.min())
+
+
+def _finite_real(value, what: str) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.number)):
+        raise ValueError(f'{what} must be a real number, got {type(value).__name__} {value!r}')
+    x = float(value)
+    if not math.isfinite(x):
+        raise ValueError(f'{what} must be finite, got {x}')
+    return x
+
+
+class NavEncoder:
+    """Seed 000 eq. (13) on top of :mod:`htm_core.encoders`.
+
+    Parameters
+    ----------
+    config : NavEncodingConfig, optional
+
+    Examples
+    --------
+    >>> enc = NavEncoder()
+    >>> bits = enc.encode(1, 2.0, 0.2, 0.0)          # open door, far, 20 cm/s straight on
+    >>> bits[:3].tolist()
+    [1, 2, 3]
+    """
+
+    def __init__(self, config: NavEncodingConfig | None = None):
+        self.config = NavEncodingConfig() if config is None else config
+        if not isinstance(self.config, NavEncodingConfig):
+            raise ValueError(f'config must be a NavEncodingConfig, got '
+                             f'{type(self.config).__name__}')
+        self.multi = encoder_from_config(self.encoder_config())
+        assert isinstance(self.multi, MultiEncoder)
+        self.width = self.multi.width
+        self._speed = self.multi.field('tran')
+
+    # ---- configuration ----------------------------------------------------------------------
+    def encoder_config(self) -> dict:
+        """The :class:`htm_core.encoders.MultiEncoder` config (fields category, depth, tran,
+        rot in encoder units: category number, cm, cm/s, deg/s).  With the default config it
+        equals :func:`htm_core.params.nav_htm_encoder_config`."""
+        c = self.config
+        lo, hi = c.speed_range
+        speed = {'type': 'ScalarEncoder', 'w': c.speed_active, 'minval': lo, 'maxval': hi,
+                 'n': c.speed_bits, 'radius': 0.0, 'resolution': 0.0, 'periodic': False,
+                 'clip_input': True, 'name': ''}
+        return {'type': 'MultiEncoder', 'width': c.total_bits, 'fields': [
+            ['category', {'type': 'ScalarEncoder', 'w': c.category_active, 'minval': 0.0,
+                          'maxval': float(c.category_bits - c.category_active),
+                          'n': c.category_bits, 'radius': 0.0, 'resolution': 0.0,
+                          'periodic': False, 'clip_input': False, 'name': 'category'}],
+            ['depth', {'type': 'DepthBitEncoder', 'n': c.depth_bits,
+                       'threshold': c.depth_threshold * _M_TO_CM, 'bit': int(c.depth_bit),
+                       'name': 'depth'}],
+            ['tran', dict(speed, name='tran')],
+            ['rot', dict(speed, name='rot')],
+        ]}
+
+    @property
+    def speed_resolution(self) -> tuple:
+        """Bucket width of the speed fields in SI units: (m/s, rad/s)."""
+        r = self._speed.resolution
+        return r / _M_TO_CM, r / _RAD_TO_DEG
+
+    def category_index(self, category) -> int:
+        """Category number of a label or a number; unknown ones raise ValueError."""
+        cats = self.config.categories
+        if isinstance(category, str):
+            if category not in cats:
+                raise ValueError(f'unknown category {category!r}: expected one of {cats}')
+            return cats.index(category)
+        if isinstance(category, (bool, np.bool_)) or not isinstance(category,
+                                                                    (numbers.Integral,)):
+            raise ValueError(f'category must be a label or an integer index, got {category!r}')
+        k = int(category)
+        if not 0 <= k < len(cats):
+            raise ValueError(f'category index {k} out of range 0..{len(cats) - 1} ({cats})')
+        return k
+
+    # ---- encoding ---------------------------------------------------------------------------
+    def min_depth(self, depth_image_or_min_depth) -> float:
+        """ROI minimum in m of a depth image, or a given minimum depth (NaN = missing)."""
+        d = depth_image_or_min_depth
+        if isinstance(d, np.ndarray) and d.ndim == 2:
+            return roi_min_depth(d, self.config.roi_size, self.config.roi_reference)
+        if isinstance(d, np.ndarray) and d.ndim != 0:
+            raise ValueError(f'depth must be a 2-D image or a scalar minimum depth, got shape '
+                             f'{d.shape}')
+        if isinstance(d, (bool, np.bool_)) or not isinstance(d, (numbers.Real, np.number,
+                                                                 np.ndarray)):
+            raise ValueError(f'depth must be a 2-D image or a number of metres, got '
+                             f'{type(d).__name__}')
+        x = float(d)
+        if math.isnan(x) or x <= 0:
+            return float('nan')
+        return x
+
+    def record(self, category, depth_image_or_min_depth, v_mps, w_radps) -> dict:
+        """The MultiEncoder record of one sample (see :meth:`encode_detailed`)."""
+        return self.encode_detailed(category, depth_image_or_min_depth, v_mps, w_radps).record
+
+    def encode_detailed(self, category, depth_image_or_min_depth, v_mps,
+                        w_radps) -> NavEncoding:
+        """Encode one sample and report clipping and missing depth.
+
+        Parameters
+        ----------
+        category : int or str
+            Category number (index into ``config.categories``) or label.
+        depth_image_or_min_depth : ndarray (H, W) or float
+            Depth image (float m or uint16 mm, see :func:`roi_min_depth`) or the ROI minimum
+            in m; NaN (or an ROI with no valid pixel) = missing: near bit off, flag set.
+        v_mps, w_radps : float
+            Translational speed in m/s (forward positive) and rotational speed in rad/s (left
+            positive); converted to cm/s and deg/s, clipped to ``speed_range`` (flagged).
+
+        Raises
+        ------
+        ValueError
+            Unknown category, a depth that is not an image or number, non-finite speeds.
+        """
+        k = self.category_index(category)
+        dmin = self.min_depth(depth_image_or_min_depth)
+        missing = math.isnan(dmin)
+        v_cm = _finite_real(v_mps, 'translational speed (m/s)') * _M_TO_CM
+        w_deg = _finite_real(w_radps, 'rotational speed (rad/s)') * _RAD_TO_DEG
+        lo, hi = self.config.speed_range
+        rec = {'category': k, 'depth': math.inf if missing else dmin * _M_TO_CM,
+               'tran': v_cm, 'rot': w_deg}
+        idx = self.multi.encode(rec)
+        near = (not missing) and dmin < self.config.depth_threshold
+        return NavEncoding(indices=idx, record=rec, min_depth=dmin, near=near,
+                           depth_missing=missing, v_clipped=not lo <= v_cm <= hi,
+                           w_clipped=not lo <= w_deg <= hi)
+
+    def encode(self, category, depth_image_or_min_depth, v_mps, w_radps) -> np.ndarray:
+        """Sorted int32 active bits of the ``total_bits`` SDR of one sample (eq. 13).
+
+        Same inputs as :meth:`encode_detailed`; out-of-range speeds are clipped and a missing
+        depth leaves the near bit off without saying so: use :meth:`encode_detailed` for that.
+        """
+        return self.encode_detailed(category, depth_image_or_min_depth, v_mps, w_radps).indices
+
+    # ---- decoding ---------------------------------------------------------------------------
+    def _as_indices(self, sdr) -> np.ndarray:
+        arr = np.asarray(getattr(sdr, 'sparse', sdr))
+        if arr.ndim == 1 and (arr.dtype == np.bool_ or (
+                arr.size == self.width and arr.dtype.kind in 'iu'
+                and bool(np.all((arr == 0) | (arr == 1))))):
+            if arr.size != self.width:
+                raise ValueError(f'dense SDR must have {self.width} bits, got {arr.size}')
+            return np.flatnonzero(arr).astype(np.int32)      # a dense 0/1 vector
+        return as_sparse(arr, self.width)
+
+    def split(self, sdr) -> dict:
+        """Active bits per field relative to its offset (category, depth, tran, rot)."""
+        return self.multi.split(self._as_indices(sdr))
+
+    def decode_motion(self, sdr) -> MotionDecoding:
+        """(v m/s, w rad/s) of the motion fields of an SDR: the centre of the bucket whose
+        run overlaps each field's active bits most.
+
+        Parameters
+        ----------
+        sdr : array_like
+            Sorted or unsorted active bit indices of a ``total_bits`` SDR, an
+            :class:`htm_core.sdr.SDR`, or a dense uint8/bool vector of ``total_bits``; e.g.
+            the encoding of a sample, or input bits predicted for the next sample.
+        """
+        parts = self.split(sdr)
+        w = self._speed.w
+        out = []
+        for name, to_si in (('tran', _M_TO_CM), ('rot', _RAD_TO_DEG)):
+            bits = parts[name]
+            if bits.size == 0:
+                out += [float('nan'), 0.0]
+                continue
+            value = self.multi.field(name).decode(bits)
+            first = self.multi.field(name).bucket_index(value)
+            found = np.count_nonzero((bits >= first) & (bits < first + w))
+            out += [value / to_si, float(found) / w]
+        return MotionDecoding(v=out[0], w=out[2], v_match=out[1], w_match=out[3])
+
+    def decode_category(self, sdr) -> int:
+        """Category number of the category field (-1 when the field has no active bit)."""
+        bits = self.split(sdr)['category']
+        if bits.size == 0:
+            return -1
+        k = int(round(self.multi.field('category').decode(bits)))
+        return k if k < len(self.config.categories) else -1
+
+    def decode_near(self, sdr) -> bool:
+        """The depth bit of an SDR (an obstacle nearer than ``depth_threshold`` in the ROI)."""
+        return bool(self.multi.field('depth').decode(self.split(sdr)['depth']))

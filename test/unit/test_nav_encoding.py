@@ -1,0 +1,228 @@
+"""Seed 000 eq. (13) encoder: the 1024-bit layout bit by bit, ROI depth, clipping, decoding."""
+import math
+
+import numpy as np
+import pytest
+
+from htm_core.params import nav_htm_encoder_config
+from nav_htm.encoding import (CATEGORIES, NavEncoder, NavEncodingConfig, roi_bounds,
+                              roi_min_depth)
+
+FAR = 3.0        # m, beyond the 0.40 m threshold
+
+
+def dense(indices, width=1024):
+    out = np.zeros(width, dtype=np.uint8)
+    out[indices] = 1
+    return out
+
+
+def field_string(bits, lo, hi):
+    return ''.join(str(b) for b in dense(bits)[lo:hi])
+
+
+@pytest.fixture(scope='module')
+def enc():
+    return NavEncoder()
+
+
+def test_default_config_is_the_htm_core_nav_htm_encoder(enc):
+    assert enc.encoder_config() == nav_htm_encoder_config()
+    assert enc.width == 1024
+    assert enc.config.offsets == {'category': 0, 'depth': 16, 'tran': 24, 'rot': 280,
+                                  'reserved': 536}
+
+
+def test_category_field_is_three_bits_shifted_by_the_category_number(enc):
+    assert CATEGORIES == ('background', 'open_door', 'closed_door', 'chair', 'cabinet')
+    for k, label in enumerate(CATEGORIES):
+        bits = enc.encode(k, FAR, 0.0, 0.0)
+        expected = '0' * k + '111' + '0' * (13 - k)
+        assert field_string(bits, 0, 16) == expected
+        assert np.array_equal(bits, enc.encode(label, FAR, 0.0, 0.0))
+    # the paper's examples: "0111000..." is category 1 (open door), "00111..." category 2
+    assert field_string(enc.encode('open_door', FAR, 0, 0), 0, 16).startswith('0111000')
+    assert field_string(enc.encode('closed_door', FAR, 0, 0), 0, 16).startswith('00111000')
+
+
+def test_whole_layout_bit_by_bit(enc):
+    bits = enc.encode('chair', 0.30, 0.20, math.radians(-20.0))
+    d = dense(bits)
+    assert bits.dtype == np.int32 and np.all(np.diff(bits) > 0)
+    assert bits.size == 3 + 1 + 21 + 21
+    # category 3: bits 3, 4, 5
+    assert np.flatnonzero(d[0:16]).tolist() == [3, 4, 5]
+    # depth: only the least significant bit of the 8-bit field, absolute bit 23
+    assert np.flatnonzero(d[16:24]).tolist() == [7]
+    assert d[23] == 1
+    # speeds: one run of 21 contiguous bits in each 256-bit field
+    for lo in (24, 280):
+        run = np.flatnonzero(d[lo:lo + 256])
+        assert run.size == 21 and run[-1] - run[0] == 20
+    # +20 cm/s: bucket round((20 + 50) / (100 / 235)) = 165 -> bits 24+165 .. 24+185
+    assert np.flatnonzero(d[24:280])[0] == 165
+    # -20 deg/s: bucket round(30 / (100 / 235)) = 70.5 -> 71 (rounding half up)
+    assert np.flatnonzero(d[280:536])[0] == 71
+    # reserved bits stay zero
+    assert not d[536:].any()
+
+
+def test_20_cm_per_s_and_20_deg_per_s_give_the_same_run(enc):
+    bits = enc.encode(0, FAR, 0.20, math.radians(20.0))
+    d = dense(bits)
+    assert np.array_equal(d[24:280], d[280:536])
+    assert d[24:280].sum() == 21
+
+
+def test_speed_fields_are_ordered_and_distinct(enc):
+    firsts = []
+    for v in (-0.5, -0.2, -0.1, 0.0, 0.1, 0.2, 0.5):
+        firsts.append(int(np.flatnonzero(dense(enc.encode(0, FAR, v, 0.0))[24:280])[0]))
+    assert firsts == sorted(firsts) and len(set(firsts)) == len(firsts)
+    assert firsts[0] == 0 and firsts[-1] == 256 - 21
+    assert firsts[3] == 118                    # 0: bucket floor(50 * 2.35 + 0.5)
+
+
+def test_depth_bit_threshold_40_cm(enc):
+    for dmin, near in ((0.10, True), (0.399, True), (0.40, False), (0.41, False), (5.0, False),
+                       (math.inf, False)):
+        r = enc.encode_detailed(0, dmin, 0.0, 0.0)
+        assert r.near is near
+        assert bool(dense(r.indices)[23]) is near
+        assert not dense(r.indices)[16:23].any()
+        assert not r.depth_missing
+
+
+def test_depth_bit_from_an_image_uses_only_the_central_roi(enc):
+    img = np.full((120, 160), 2.0, dtype=np.float32)
+    img[0:54, :] = 0.1                 # near, but above the ROI
+    img[:, 0:72] = 0.1                 # near, left of the ROI
+    img[66:, :] = 0.1                  # below
+    img[:, 88:] = 0.1                  # right
+    assert not enc.encode_detailed(0, img, 0, 0).near
+    img[65, 87] = 0.35                 # one ROI corner pixel near
+    r = enc.encode_detailed(0, img, 0, 0)
+    assert r.near and r.min_depth == pytest.approx(0.35)
+    img[65, 87] = 2.0
+    img[54, 72] = 0.39                 # the other corner
+    assert enc.encode_detailed(0, img, 0, 0).near
+
+
+def test_roi_scaling_160x120_and_640x480():
+    assert roi_bounds(640, 480) == (288, 352, 216, 264)          # 64 x 48 around the centre
+    assert roi_bounds(160, 120) == (72, 88, 54, 66)              # 16 x 12
+    assert roi_bounds(320, 240) == (144, 176, 108, 132)          # 32 x 24
+    for w, h in ((640, 480), (160, 120)):
+        x0, x1, y0, y1 = roi_bounds(w, h)
+        img = np.full((h, w), 1.0, dtype=np.float32)
+        img[y0:y1, x0:x1] = 0.3
+        ring = np.ones((h, w), dtype=bool)
+        ring[y0:y1, x0:x1] = False
+        assert roi_min_depth(img) == pytest.approx(0.3)
+        img[y0:y1, x0:x1] = 1.0
+        img[ring] = 0.1                                          # everything outside near
+        assert roi_min_depth(img) == pytest.approx(1.0)
+
+
+def test_nan_pixels_are_ignored_and_an_all_nan_roi_is_flagged(enc):
+    img = np.full((120, 160), np.nan, dtype=np.float32)
+    img[60, 80] = 0.3
+    assert roi_min_depth(img) == pytest.approx(0.3)
+    assert enc.encode_detailed(0, img, 0, 0).near
+    img[60, 80] = np.nan
+    img[0, 0] = 0.1                                              # outside the ROI
+    r = enc.encode_detailed(0, img, 0, 0)
+    assert r.depth_missing and not r.near and math.isnan(r.min_depth)
+    assert not dense(r.indices)[16:24].any()
+    r = enc.encode_detailed(0, float('nan'), 0, 0)
+    assert r.depth_missing and not r.near
+
+
+def test_uint16_millimetre_depth_with_zero_as_no_reading():
+    img = np.full((120, 160), 2000, dtype=np.uint16)
+    img[60, 80] = 0                                              # no reading: ignored
+    img[61, 80] = 350
+    assert roi_min_depth(img) == pytest.approx(0.35)
+    img[54:66, 72:88] = 0
+    assert math.isnan(roi_min_depth(img))
+
+
+def test_out_of_range_speeds_are_clipped_and_flagged(enc):
+    r = enc.encode_detailed(0, FAR, 0.7, math.radians(-110.0))
+    assert r.v_clipped and r.w_clipped
+    top = enc.encode(0, FAR, 0.5, math.radians(-50.0))
+    assert np.array_equal(r.indices, top)
+    r = enc.encode_detailed(0, FAR, 0.5, math.radians(50.0))
+    assert not r.v_clipped and not r.w_clipped
+    r = enc.encode_detailed(0, FAR, -0.5000001, 0.0)
+    assert r.v_clipped and not r.w_clipped
+
+
+def test_decode_motion_round_trip_within_one_bucket(enc):
+    dv, dw = enc.speed_resolution
+    assert dv == pytest.approx(1.0 / 235.0) and dw == pytest.approx(math.radians(100 / 235))
+    rng = np.random.default_rng(7)
+    for v, w in zip(rng.uniform(-0.5, 0.5, 200), rng.uniform(-0.87, 0.87, 200)):
+        m = enc.decode_motion(enc.encode(2, FAR, v, w))
+        assert abs(m.v - v) <= 0.5 * dv + 1e-12
+        assert abs(m.w - w) <= 0.5 * dw + 1e-12
+        assert m.v_match == 1.0 and m.w_match == 1.0
+    # the demonstrator's command set decodes to the nearest bucket centre
+    m = enc.decode_motion(enc.encode(0, FAR, 0.2, math.radians(20.0)))
+    assert m.v == pytest.approx(0.2, abs=dv) and math.degrees(m.w) == pytest.approx(20, abs=0.5)
+    # a clipped speed decodes to the range end
+    m = enc.decode_motion(enc.encode(0, FAR, 2.0, -2.0))
+    assert m.v == pytest.approx(0.5) and m.w == pytest.approx(-math.radians(50.0))
+
+
+def test_decode_motion_of_a_partial_or_dense_or_empty_prediction(enc):
+    bits = enc.encode(0, FAR, 0.1, math.radians(-10.0))
+    keep = bits[bits >= 24][::2]                     # half of the motion bits, no category
+    m = enc.decode_motion(keep)
+    assert m.v == pytest.approx(0.1, abs=enc.speed_resolution[0])
+    assert math.degrees(m.w) == pytest.approx(-10.0, abs=0.5)
+    assert 0.4 < m.v_match < 0.6
+    assert enc.decode_motion(dense(bits)) == enc.decode_motion(bits)
+    assert enc.decode_motion(dense(bits).astype(bool)) == enc.decode_motion(bits)
+    m = enc.decode_motion(bits[bits < 24])
+    assert math.isnan(m.v) and math.isnan(m.w) and m.v_match == 0.0
+    assert enc.decode_category(bits) == 0 and not enc.decode_near(bits)
+    assert enc.decode_category(enc.encode('cabinet', 0.2, 0, 0)) == 4
+    assert enc.decode_near(enc.encode('cabinet', 0.2, 0, 0))
+
+
+def test_bad_input_raises_clear_errors(enc):
+    with pytest.raises(ValueError, match='unknown category'):
+        enc.encode('sofa', FAR, 0, 0)
+    with pytest.raises(ValueError, match='out of range'):
+        enc.encode(5, FAR, 0, 0)
+    with pytest.raises(ValueError, match='finite'):
+        enc.encode(0, FAR, float('nan'), 0)
+    with pytest.raises(ValueError, match='finite'):
+        enc.encode(0, FAR, 0, float('inf'))
+    with pytest.raises(ValueError, match='2-D'):
+        enc.encode(0, np.zeros((4, 4, 3), np.float32), 0, 0)
+    with pytest.raises(ValueError, match='dtype'):
+        roi_min_depth(np.zeros((120, 160), np.int8))
+    with pytest.raises(ValueError, match='out of range'):
+        enc.decode_motion([1024])
+
+
+def test_all_sizes_are_parameters():
+    cfg = NavEncodingConfig(category_bits=10, depth_bits=4, depth_bit=0, speed_bits=64,
+                            speed_active=7, speed_range=(-20.0, 20.0), total_bits=200,
+                            depth_threshold=1.0, roi_size=(10, 10), roi_reference=(100, 100))
+    enc = NavEncoder(cfg)
+    assert cfg.offsets == {'category': 0, 'depth': 10, 'tran': 14, 'rot': 78, 'reserved': 142}
+    d = dense(enc.encode(1, 0.5, 0.2, 0.0), 200)
+    assert np.flatnonzero(d[:10]).tolist() == [1, 2, 3]
+    assert np.flatnonzero(d[10:14]).tolist() == [0]
+    assert d[14:78].sum() == 7 and d[78:142].sum() == 7 and not d[142:].any()
+    assert np.flatnonzero(d[14:78])[-1] == 63                    # 20 cm/s is the top
+    assert roi_bounds(50, 50, cfg.roi_size, cfg.roi_reference) == (22, 27, 22, 27)
+    with pytest.raises(ValueError, match='total_bits'):
+        NavEncodingConfig(total_bits=500)
+    with pytest.raises(ValueError, match='category bits'):
+        NavEncodingConfig(category_bits=6)
+    with pytest.raises(ValueError, match='odd'):
+        NavEncodingConfig(speed_active=20)
