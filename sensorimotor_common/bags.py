@@ -416,6 +416,7 @@ class BagWriter:
         self._last_metadata = -float('inf')
         self._flushed_count = 0
         self._flushed_snapshot = ({}, 0, 0)
+        self._written_snapshot = None
         self.closed = False
         self._write_metadata(force=True)
 
@@ -544,7 +545,8 @@ class BagWriter:
     def _write_metadata(self, force: bool = False) -> None:
         """Rewrite metadata.yaml with what has reached the file (the last flush)."""
         now = time.monotonic()
-        if not force and now - self._last_metadata < self._metadata_period:
+        if not force and (now - self._last_metadata < self._metadata_period
+                          or self._flushed_snapshot == self._written_snapshot):
             return
         counts, start, end = self._flushed_snapshot
         topics = [TopicInfo(t.name, t.msg_type, t.offered_qos_profiles,
@@ -554,6 +556,7 @@ class BagWriter:
                          topics, start, end, self._custom_data)
         write_metadata(self.path, meta)
         self._last_metadata = now
+        self._written_snapshot = self._flushed_snapshot
 
     def close(self) -> None:
         """Finish the MCAP (summary, statistics, rosbag2 record) and write final metadata."""

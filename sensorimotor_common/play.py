@@ -231,8 +231,8 @@ class BagPlayer(Node):
                 t_first = m.log_time + self._offset_ns
                 wall0 = time.monotonic()
                 next_clock = wall0
-            if m.log_time < t_first:
-                continue
+            if self._offset_ns and m.log_time < t_first:
+                continue        # before --start-offset (an earlier one otherwise goes now)
             target = wall0 + (m.log_time - t_first) / self._rate * 1e-9
             while True:
                 now = time.monotonic()
