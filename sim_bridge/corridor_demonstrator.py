@@ -23,7 +23,10 @@ following the route legs the world describes (``CorridorWorld.describe()['route'
 
 While driving it corrects small heading and cross-track errors as an operator would, with one
 5 deg/s nudge when the heading is more than 4 deg off the line of sight to a point 3 m ahead on the
-route.  Stops land within 5 cm of the stop point (0.1 m/s steps of 1 s).  Seeded variation
+route.  The operator stops as soon as the base centre has reached the stop point 0.40 m from the
+object, so a stop lands 0 to 10 cm inside that line (0.1 m/s steps of 1 s): the camera's depth on
+its optical axis then reads 0.30-0.40 m, below the paper's 40 cm depth-bit threshold, at every
+stop and above it before.  Seeded variation
 between runs: each leg's ramp lasts 1 or 2 s, the slow approach starts 0.3 or 0.4 m before the
 stop, each pause lasts 1 or 2 s, a turn may be followed by a 1 s hold, the final wait is 2 to 4 s
 (the start pose and the wheel-speed noise vary in the world).  A demonstration takes about 140
@@ -41,7 +44,7 @@ LINEAR_STEPS = (0.0, 0.1, 0.2)                       # m/s
 ANGULAR_STEPS = (0.0, math.radians(5.0), math.radians(10.0), math.radians(20.0))   # rad/s
 PAPER_LIMIT_LINEAR = 0.50                            # m/s (seed 000: range [-50, 50] cm/s)
 PAPER_LIMIT_ANGULAR = math.radians(50.0)             # rad/s
-STOP_TOLERANCE = 0.05                                # m; closer than this to the stop: stop
+STOP_TOLERANCE = 0.0                                 # m; closer than this to the stop: stop
 HEADING_DEADBAND = math.radians(4.0)                 # rad; beyond it: a 5 deg/s nudge
 TURN_COARSE = math.radians(15.0)                     # rad; beyond it the turn uses 20 deg/s
 TURN_FINE = math.radians(7.5)                        # rad; beyond it 10 deg/s, else 5 deg/s
@@ -157,7 +160,7 @@ class CorridorDemonstrator:
             gx, gy = leg['goal']
             ux, uy = math.cos(leg['heading']), math.sin(leg['heading'])
             along = (gx - x) * ux + (gy - y) * uy          # m still to go
-            if along < STOP_TOLERANCE:
+            if along <= STOP_TOLERANCE:
                 return self._enter('pause', leg)
             cross = -(x - gx) * uy + (y - gy) * ux           # m left of the route line
             if along < leg['approach']:

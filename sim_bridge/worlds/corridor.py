@@ -35,15 +35,23 @@ Distances to objects ("0.40 m in front of") are measured in the plan view from t
 centre** to the object's nearest face.  The camera's optical centre lies straight above the base
 centre, so this is also what the Kinect depth reads on the optical axis at the stop: the paper's
 depth bit ("minimal distance in the ROI below 40 cm") switches exactly there.  The robot front
-(bumper, radius 0.177 m) is then 0.223 m from the face.
+(bumper, radius 0.177 m) is then 0.223 m from the face.  (The demonstrator stops as soon as it
+has reached that line, so its stops land 0.30-0.40 m from the faces.)
 
-Objects, each visually distinct at 160x120: the open door is a blue frame with a dark opening
-(the unlit room beyond is drawn as a dark, non-colliding curtain of the doorway: the
-TinyRenderer has no lights to make it dark otherwise; once the camera passes it, it sees the
-lit corridor) and a blue leaf swung open into the far corridor; the closed door a brown panel
-with a darker casing and a golden handle; the chair a red seat and back on black legs; the
-cabinet a tall grey box with four light drawer fronts and dark handles.  Walls are beige, the
-floor a light grey 1 m checkerboard, the ceiling off-white at 2.5 m.
+Objects, each visually distinct at 160x120: the open door is a blue frame (and a blue leaf swung
+open) with a dark opening: the far corridor behind it is unlit (dark grey walls, floor and
+ceiling; the TinyRenderer has no lights, so "unlit" is in the colours), and the camera sees into
+it with true depth; the closed door a brown panel with a darker casing and a golden handle; the
+chair a red seat and back on black legs; the cabinet a tall grey box with four lighter drawer
+fronts and dark handles.  Walls are beige, the floor a lightly checkered grey (1 m squares),
+the ceiling off-white at 2.5 m.
+
+Ground-truth ``category``: a 32x24 segmentation render of the central half (width and height)
+of the view is counted per category, pixels whose line of sight passes through the open
+doorway counting for the open door; the category with most pixels wins if it covers 35 % of
+the region, else 'background'.  Along the route this gives background, open door (from about
+3.8 m), background, closed door (from 3.8 m), background, chair (from 1.6 m), background,
+cabinet (from 3.5 m).
 
 Robot: ``sim_bridge/models/turtlebot2.urdf`` (Kobuki base of 0.354 m diameter, wheels of radius
 0.035 m and 0.230 m apart, frictionless casters, Kinect at 0.45 m).  The base is driven
@@ -90,6 +98,7 @@ CAMERA_NEAR = 0.20                    # m; beyond the robot's own plates, below 
 CAMERA_FAR = 20.0                     # m; the building is 18 m long
 MAX_IMAGE = (640, 480)
 MAX_SHAPES = 16                       # pybullet's limit of shapes in one shape array
+TILE = 1.0                            # m, side of the floor squares (a checkerboard)
 
 # The central image region whose dominant object gives the ground-truth category: the middle
 # CATEGORY_ROI fraction of the width and of the height, rendered at CATEGORY_RES pixels.
@@ -130,7 +139,10 @@ COLORS = {
     'ceiling': (0.94, 0.94, 0.92, 1.0),
     'open_frame': (0.15, 0.32, 0.70, 1.0),
     'open_leaf': (0.30, 0.48, 0.80, 1.0),
-    'opening': (0.05, 0.05, 0.07, 1.0),
+    'wall_dim': (0.30, 0.31, 0.36, 1.0),
+    'floor_dim': (0.34, 0.34, 0.36, 1.0),
+    'floor_tile_dim': (0.30, 0.30, 0.32, 1.0),
+    'ceiling_dim': (0.28, 0.28, 0.30, 1.0),
     'door_panel': (0.52, 0.30, 0.14, 1.0),
     'door_casing': (0.32, 0.18, 0.08, 1.0),
     'door_handle': (0.92, 0.78, 0.22, 1.0),
@@ -557,37 +569,46 @@ class CorridorWorld:
         c, box, t, h = self.client, self._box, WALL_T, WALL_H
         y0, y1 = CORRIDOR_Y
         # floor: an infinite collision plane, a light slab and darker 1 m tiles on top
+        # a body without a visual shape is drawn from its collision shape (a plane gets
+        # pybullet's checker texture), so the collision plane carries a small visual box buried
+        # below the floor tiles
         plane = pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c)
-        floor = pb.createMultiBody(0.0, plane, -1, [0, 0, 0], physicsClientId=c)
+        hidden = pb.createVisualShape(pb.GEOM_BOX, halfExtents=[0.01, 0.01, 0.01],
+                                      visualFramePosition=[0.0, 0.0, -0.5], physicsClientId=c)
+        floor = pb.createMultiBody(0.0, plane, hidden, [0, 0, 0], physicsClientId=c)
         pb.changeDynamics(floor, -1, lateralFriction=1.0, physicsClientId=c)
         self._static_bodies.append(floor)
         self._category_of_body[floor] = 'background'
         self._name_of_body[floor] = 'floor'
         self._floor = floor
-        rooms = [(CORRIDOR_WEST, y0, END_WALL_X, y1), (SIDE_X[0], SIDE_SOUTH, SIDE_X[1], y0),
-                 (OFFICE_X[0] - t, OFFICE_Y[0], OFFICE_X[1], OFFICE_Y[1])]
-        self._body([box((r[0], r[1], -0.02), (r[2], r[3], 0.0), 'floor') for r in rooms],
-                   'background', 'floor', collide=False)
+        # (x0, y0, x1, y1, dim): the far corridor beyond the open door is unlit (dim colours)
+        xd = CROSS_WALL_X + t / 2
+        rooms = [(CORRIDOR_WEST, y0, xd, y1, ''), (xd, y0, END_WALL_X, y1, '_dim'),
+                 (SIDE_X[0], SIDE_SOUTH, SIDE_X[1], y0, ''),
+                 (OFFICE_X[0] - t, OFFICE_Y[0], OFFICE_X[1], OFFICE_Y[1], '')]
+        # the floor is drawn as TILE m squares
         tiles = []
-        for x0, ya, x1, yb in rooms:
-            for i in range(math.floor(x0), math.ceil(x1)):
-                for j in range(math.floor(ya), math.ceil(yb)):
-                    if (i + j) % 2:
-                        continue
-                    lo = (max(i, x0), max(j, ya), 0.0)
-                    hi = (min(i + 1, x1), min(j + 1, yb), 0.002)
+        for x0, ya, x1, yb, dim in rooms:
+            for i in range(math.floor(x0 / TILE), math.ceil(x1 / TILE)):
+                for j in range(math.floor(ya / TILE), math.ceil(yb / TILE)):
+                    lo = (max(i * TILE, x0), max(j * TILE, ya), -0.01)
+                    hi = (min((i + 1) * TILE, x1), min((j + 1) * TILE, yb), 0.0)
                     if hi[0] - lo[0] > 0.01 and hi[1] - lo[1] > 0.01:
-                        tiles.append(box(lo, hi, 'floor_tile'))
+                        light = (i + j) % 2
+                        tiles.append(box(lo, hi, ('floor' if light else 'floor_tile') + dim))
         self._body(tiles, 'background', 'floor_tiles', collide=False)
         self._body([box((CORRIDOR_WEST - t, OFFICE_Y[0] - t, h),
-                        (OFFICE_X[1] + t, y1 + t, h + 0.05), 'ceiling')],
+                        (OFFICE_X[1] + t, y1 + t, h + 0.05), 'ceiling'),
+                    box((xd, y0, h - 0.01), (END_WALL_X, y1, h), 'ceiling_dim')],
                    'background', 'ceiling', collide=False)
         # walls
         dh = DOOR_WIDTH / 2 + 0.05          # half width of the wall opening (frame included)
         oy0, oy1 = ROUTE_Y - OFFICE_DOOR_WIDTH / 2, ROUTE_Y + OFFICE_DOOR_WIDTH / 2
         walls = [
-            box((CORRIDOR_WEST - t, y1, 0), (END_WALL_X + t, y1 + t, h), 'wall'),    # north
-            box((CORRIDOR_WEST - t, y0 - t, 0), (SIDE_X[0], y0, h), 'wall'),         # south
+            box((CORRIDOR_WEST - t, y1, 0), (xd, y1 + t, h), 'wall'),                # north
+            box((xd, y1, 0), (END_WALL_X + t, y1 + t, h), 'wall_dim'),
+            box((CORRIDOR_WEST - t, y0 - t, 0), (xd, y0, h), 'wall'),                # south
+            box((xd, y0 - t, 0), (SIDE_X[0], y0, h), 'wall_dim'),
             box((CORRIDOR_WEST - t, y0 - t, 0), (CORRIDOR_WEST, y1 + t, h), 'wall'),  # west
             # cross wall with the open door's opening
             box((CROSS_WALL_X - t / 2, y0, 0), (CROSS_WALL_X + t / 2, -dh, h), 'wall'),
@@ -599,7 +620,8 @@ class CorridorWorld:
             box((SIDE_X[0] - t, SIDE_SOUTH - t, 0), (SIDE_X[1], SIDE_SOUTH, h), 'wall'),
             # end wall of corridor 2 = east wall of the side corridor = office west wall,
             # with the office doorway
-            box((END_WALL_X, oy1, 0), (END_WALL_X + t, y1 + t, h), 'wall'),
+            box((END_WALL_X, y0, 0), (END_WALL_X + t, y1 + t, h), 'wall_dim'),
+            box((END_WALL_X, oy1, 0), (END_WALL_X + t, y0, h), 'wall'),
             box((END_WALL_X, OFFICE_Y[0] - t, 0), (END_WALL_X + t, oy0, h), 'wall'),
             box((END_WALL_X, oy0, DOOR_HEIGHT + 0.06), (END_WALL_X + t, oy1, h), 'wall'),
             # office
@@ -611,7 +633,7 @@ class CorridorWorld:
         self._body(walls, 'background', 'walls')
         # the start door, beside the start in the north wall
         self._closed_door('start_door', axis='y', face=y1 - 0.03, center=0.0, outward=-1.0)
-        # the open door: frame, leaf swung open into the far corridor, dark opening
+        # the open door: frame and leaf swung open into the dim far corridor
         xa, xb = CROSS_WALL_X - t / 2 - 0.02, CROSS_WALL_X + t / 2 + 0.02
         half = DOOR_WIDTH / 2
         frame = [box((xa, half, 0), (xb, dh, DOOR_HEIGHT + 0.06), 'open_frame'),
@@ -620,8 +642,6 @@ class CorridorWorld:
                  box((xb, half - 0.04, 0.01), (xb + DOOR_WIDTH - 0.05, half, DOOR_HEIGHT - 0.01),
                      'open_leaf')]
         self._body(frame, 'open_door', 'open_door')
-        self._body([box((xb - 0.004, -half, 0.003), (xb, half, DOOR_HEIGHT), 'opening')],
-                   'open_door', 'open_door_opening', collide=False)
         # the closed door at the end of the corridor
         self._closed_door('closed_door', axis='x', face=CLOSED_DOOR_FACE, center=0.0,
                           outward=-1.0)
@@ -748,18 +768,39 @@ class CorridorWorld:
         return color, depth
 
     def _category(self, eye, forward, up):
-        """Object category dominating the central region (a segmentation render of it)."""
+        """Object category dominating the central region of the image.
+
+        A segmentation render of the central CATEGORY_ROI of the view (CATEGORY_RES pixels) is
+        counted per category; pixels whose line of sight passes through the open doorway count
+        for the open door (the camera sees the door's opening, whatever lies beyond it).  The
+        category with the most pixels wins if it covers CATEGORY_MIN_SHARE of the region,
+        otherwise the camera sees 'background'.
+        """
         w, h = CATEGORY_RES
-        seg = pb.getCameraImage(
+        _, _, _, buf, seg = pb.getCameraImage(
             w, h, self._view(eye, forward, up), self._projection(w, h, CATEGORY_ROI),
-            renderer=pb.ER_TINY_RENDERER, physicsClientId=self.client)[4]
-        seg = np.asarray(seg).reshape(-1)
-        counts = {}
-        for body, n in zip(*np.unique(seg[seg >= 0], return_counts=True)):
-            cat = self._category_of_body.get(int(body), 'background')
-            if cat != 'background':
-                counts[cat] = counts.get(cat, 0) + int(n)
-        if not counts:
+            renderer=pb.ER_TINY_RENDERER, physicsClientId=self.client)
+        seg = np.asarray(seg).reshape(h, w)
+        z = depth_buffer_to_metric(np.asarray(buf).reshape(h, w), CAMERA_NEAR, CAMERA_FAR)
+        labels = np.full((h, w), 'background', dtype=object)
+        for body in np.unique(seg[seg >= 0]):
+            labels[seg == body] = self._category_of_body.get(int(body), 'background')
+        # rays through the doorway: pixel (u, v) looks along forward + a right - b up
+        f = 0.5 * w / (CATEGORY_ROI * math.tan(math.radians(KINECT_HFOV) / 2.0))
+        a = (np.arange(w) - w / 2.0) / f
+        b = (np.arange(h) - (h / 2.0 - 1.0)) / f
+        right = -np.cross(up, forward)
+        d = (forward[None, None, :] + a[None, :, None] * right[None, None, :]
+             - b[:, None, None] * up[None, None, :])
+        with np.errstate(divide='ignore', invalid='ignore'):
+            s = (CROSS_WALL_X - eye[0]) / d[:, :, 0]
+            p = eye[None, None, :] + s[:, :, None] * d
+            through = ((s > 0) & (s < z) & (np.abs(p[:, :, 1]) < DOOR_WIDTH / 2)
+                       & (p[:, :, 2] > 0.0) & (p[:, :, 2] < DOOR_HEIGHT))
+        labels[through] = 'open_door'
+        names, counts = np.unique(labels[labels != 'background'].astype(str),
+                                  return_counts=True)
+        if names.size == 0:
             return 'background'
-        best = max(sorted(counts), key=counts.get)
-        return best if counts[best] >= CATEGORY_MIN_SHARE * seg.size else 'background'
+        best = int(np.argmax(counts))
+        return str(names[best]) if counts[best] >= CATEGORY_MIN_SHARE * seg.size else 'background'

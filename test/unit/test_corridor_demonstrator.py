@@ -42,6 +42,15 @@ def _first(demo, leg, phase):
     return next(i for i, (_, lg, ph, _) in enumerate(demo.log) if lg == leg and ph == phase)
 
 
+def _roi_min(obs):
+    """Minimal depth in the paper's ROI (the central 64x48 of 640x480, i.e. 10 % a side), m."""
+    if obs.depth is None:
+        return None
+    h, w = obs.depth.shape
+    dh, dw = max(1, round(h * 0.05)), max(1, round(w * 0.05))
+    return float(obs.depth[h // 2 - dh:h // 2 + dh, w // 2 - dw:w // 2 + dw].min())
+
+
 @pytest.fixture(scope='module', params=[0, 1])
 def physics_run(request):
     """A whole demonstration in the pybullet world, from reset to finish."""
@@ -49,31 +58,33 @@ def physics_run(request):
     cid = pb.connect(pb.DIRECT)
     try:
         world = CorridorWorld(cid, seed=seed)
+        render = seed == 0                     # one run renders every sample, as the bridge
         obs = world.reset(seed)
         demo = CorridorDemonstrator(world.describe(), seed)
-        poses, cats, cmds = [obs.true_pose], [obs.category], []
+        poses, cats, cmds, roi = [obs.true_pose], [obs.category], [], [_roi_min(obs)]
         while not demo.demonstration_finished(obs.true_pose, obs.time):
             cmd = demo.command(obs.true_pose, obs.time)
-            obs = world.step(cmd, render=False)
+            obs = world.step(cmd, render=render)
             poses.append(obs.true_pose)
             cats.append(obs.category)
             cmds.append(cmd)
+            roi.append(_roi_min(obs) if render else None)
         return {'seed': seed, 'demo': demo, 'poses': np.array(poses), 'cats': cats,
-                'cmds': cmds, 'collisions': list(world.collisions)}
+                'cmds': cmds, 'collisions': list(world.collisions), 'roi_min': roi}
     finally:
         pb.disconnect(cid)
 
 
 # --- the policy alone --------------------------------------------------------------------
-def test_kinematic_run_stops_within_5_cm_of_each_stop(description):
+def test_kinematic_run_stops_just_inside_the_40_cm_line(description):
     demo, poses, cmds = _unicycle_run(description, seed=0)
     assert not demo.timed_out and 130 <= len(cmds) <= 150
-    for leg in ('closed_door', 'chair'):
-        x, y, _ = poses[_first(demo, leg, 'pause')]
-        stop = next(m['stop'] for m in description['route']['landmarks'] if m['name'] == leg)
-        assert math.hypot(x - stop[0], y - stop[1]) <= 0.05 + 1e-9
+    x, y, _ = poses[_first(demo, 'closed_door', 'pause')]
+    assert 0.30 - 1e-9 <= CLOSED_DOOR_FACE - x <= 0.40 and abs(y) < 0.02
+    x, y, _ = poses[_first(demo, 'chair', 'pause')]
+    assert 0.30 - 1e-9 <= y - CHAIR_FRONT <= 0.40
     x, y, yaw = poses[-1]
-    assert CABINET_FRONT - x == pytest.approx(0.40, abs=0.05 + 1e-9)
+    assert 0.30 - 1e-9 <= CABINET_FRONT - x <= 0.40
 
 
 def test_commands_are_joystick_steps_within_the_papers_range(description):
@@ -90,7 +101,7 @@ def test_seed_varies_the_timing_but_not_the_route(description):
     for seed in range(8):
         demo, poses, cmds = _unicycle_run(description, seed)
         assert 130 <= len(cmds) <= 150
-        assert CABINET_FRONT - poses[-1][0] == pytest.approx(0.40, abs=0.05 + 1e-9)
+        assert 0.30 - 1e-9 <= CABINET_FRONT - poses[-1][0] <= 0.40
         lengths.add(len(cmds))
         sequences.add(tuple((c.linear, c.angular) for c in cmds))
     assert len(lengths) > 1 and len(sequences) > 4
@@ -179,3 +190,16 @@ def test_camera_meets_the_objects_in_the_route_order(physics_run):
             if i == 0 or c != physics_run['cats'][i - 1]]
     assert runs == ['background', 'open_door', 'background', 'closed_door', 'background',
                     'chair', 'background', 'cabinet']
+
+
+def test_depth_bit_switches_on_exactly_at_the_stops(physics_run):
+    """Seed 000: the depth bit is set when the ROI's minimal depth is below 40 cm."""
+    if physics_run['roi_min'][-1] is None:
+        pytest.skip('this run does not render')
+    demo, roi = physics_run['demo'], np.array(physics_run['roi_min'])
+    stops = [_first(demo, leg, 'pause') for leg in ('closed_door', 'chair', 'cabinet')]
+    for k in stops:
+        assert roi[k] < 0.40 < roi[k - 1]
+    bit = roi < 0.40
+    moving = [i for i, c in enumerate(physics_run['cmds']) if c.linear > 0]
+    assert not bit[moving].any()                        # never while driving on

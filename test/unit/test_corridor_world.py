@@ -214,12 +214,11 @@ def test_category_ground_truth_when_facing_each_object(client, category, pose):
 def test_objects_look_distinct(client):
     world = CorridorWorld(client, seed=0)
 
-    def centre(pose):
-        c = world.set_pose(*pose).color.astype(float)
-        return c[40:80, 60:100].reshape(-1, 3).mean(axis=0)
-
-    looks = {cat: centre(pose) for cat, pose in FACING[:5]}
-    assert looks['open_door'].max() < 40                              # dark opening
+    images = {cat: world.set_pose(*pose).color.astype(float) for cat, pose in FACING[:5]}
+    looks = {cat: c[40:80, 60:100].reshape(-1, 3).mean(axis=0) for cat, c in images.items()}
+    frame = images['open_door']
+    assert np.mean(frame[:, :, 2] - frame[:, :, 0] > 60) > 0.1           # blue door frame
+    assert looks['open_door'].mean() < 0.7 * looks['background'].mean()  # dim beyond
     r, g, b = looks['closed_door']
     assert r > g > b and r - b > 50                                   # brown panel
     r, g, b = looks['chair']
