@@ -71,8 +71,9 @@ class ModelParams:
     sp, tm : dict         keyword arguments of SpatialPoolerConfig / TemporalMemoryConfig
     encoder : dict or None  encoder config (None: the model takes SDRs of ``sp['input_size']``)
     predictor : PredictorConfig or None
-    predicted_field : str or None   field of ``encoder`` whose value the predictor learns
+    predicted_field : str, tuple of str or None   field(s) of ``encoder`` to predict
     likelihood : AnomalyLikelihoodConfig or None
+    likelihood_field : str or None  field whose value the likelihood's constant guard sees
     sp_seed, tm_seed : int
     source : str          citation
     """
@@ -84,6 +85,7 @@ class ModelParams:
     predictor: PredictorConfig = None
     predicted_field: str = None
     likelihood: AnomalyLikelihoodConfig = None
+    likelihood_field: str = None
     sp_seed: int = 1956
     tm_seed: int = 1960
     source: str = ''
@@ -111,7 +113,8 @@ class ModelParams:
                               predictor=self.predictor, predicted_field=self.predicted_field,
                               likelihood=self.likelihood, sp_seed=self.sp_seed,
                               tm_seed=self.tm_seed,
-                              predictor_bucket_width=self.predictor_bucket_width)
+                              predictor_bucket_width=self.predictor_bucket_width,
+                              likelihood_field=self.likelihood_field)
 
     def with_changes(self, sp=None, tm=None, **kw) -> 'ModelParams':
         """A copy with some SP/TM keywords (dicts merged) or other fields replaced."""
@@ -146,12 +149,13 @@ def nav_htm_encoder_config(speed_range=(-50.0, 50.0), depth_threshold_cm=40.0) -
     ]}
 
 
-def nav_htm(local_inhibition: bool = False, predicted_field: str = 'tran') -> ModelParams:
+def nav_htm(local_inhibition: bool = False, predicted_field=('tran', 'rot')) -> ModelParams:
     """Seed 000 Table 1 (Nav-HTM), mapped as in the module doc.
 
     ``local_inhibition=True`` uses local inhibition whose radius starts at r_inh_ini = 0 and
     follows eq. (6); the default is NuPIC's global inhibition (the OPF SP region of the time).
-    The predictor learns ``predicted_field`` one step ahead (seed 000 predicts one step).
+    The predictors learn both speeds one step ahead (seed 000 predicts one step); the
+    likelihood's metric is the translational speed.
     The likelihood counts only unusually HIGH averaged scores (``upper_tail_only``), so that a
     perfectly learned stream does not read as anomalous against seed 000's 0.90 threshold;
     set it False for NuPIC's two-sided rule.
@@ -171,7 +175,7 @@ def nav_htm(local_inhibition: bool = False, predicted_field: str = 'tran') -> Mo
     return ModelParams(
         name='nav_htm', sp=sp, tm=tm, encoder=nav_htm_encoder_config(),
         predictor=PredictorConfig(steps=(1,), alpha=0.1, num_inputs=2048 * 32),
-        predicted_field=predicted_field,
+        predicted_field=predicted_field, likelihood_field='tran',
         likelihood=AnomalyLikelihoodConfig(upper_tail_only=True),
         source='seed 000 Table 1 and Results (eq. 13); open values: NuPIC TM defaults and the '
                'OPF hotgym template (see module doc)',
@@ -324,7 +328,8 @@ def nab_detector(input_min: float, input_max: float, rows: int,
                                          historic_window_size=8640, reestimation_period=100)
     return ModelParams(
         name=f'nab_detector_{variant}', sp=sp, tm=tm, encoder=enc, predictor=None,
-        predicted_field=None, likelihood=likelihood, sp_seed=1956, tm_seed=1960,
+        predicted_field=None, likelihood=likelihood, likelihood_field='value',
+        sp_seed=1956, tm_seed=1960,
         source='NAB nab/detectors/numenta/.../numenta_detector.py; NuPIC '
                'common_models/cluster_params.py and anomaly_params_random_encoder/'
                f'best_single_metric_anomaly_params_{variant}.json',

@@ -179,12 +179,12 @@ def test_file_whose_arrays_do_not_fit_its_config_is_refused(tmp_path):
     for t in range(5):
         model.compute({'value': sine(t)})
     state = model.get_state()
-    state['predictor/row_of'] = state['predictor/row_of'][:-1]
+    state['predictor.value/row_of'] = state['predictor.value/row_of'][:-1]
     path = tmp_path / 'bad.npz'
     save_state(path, 'HTMModel', 1, model.config.to_json(), state)
     with pytest.raises(ValueError, match='row map'):
         HTMModel.load(path)
-    del state['predictor/row_of']
+    del state['predictor.value/row_of']
     save_state(path, 'HTMModel', 1, model.config.to_json(), state)
     with pytest.raises(ValueError, match='predictor state needs keys'):
         HTMModel.load(path)
@@ -199,3 +199,36 @@ def test_inconsistent_model_configs_raise():
         HTMModel(dataclasses.replace(base, predictor=PredictorConfig(num_inputs=10)))
     with pytest.raises(ValueError, match="no field 'speed'"):
         HTMModel(dataclasses.replace(base, predicted_field='speed'))
+
+
+def demo_record(t):
+    """A 40-step corridor demonstration: slowing down, then turning left near an object."""
+    t %= 40
+    return {'category': t // 10, 'depth': 30.0 if t >= 30 else 120.0,
+            'tran': 30.0 - 0.75 * t, 'rot': 0.0 if t < 20 else 1.5 * (t - 20)}
+
+
+def test_nav_htm_predicts_both_speeds_and_round_trips(tmp_path):
+    model = HTMModel(params.nav_htm().model_config())
+    assert set(model.predictors) == {'tran', 'rot'}
+    for t in range(8 * 40):
+        model.compute(demo_record(t))
+    err = []
+    for t in range(8 * 40, 9 * 40):
+        r = model.compute(demo_record(t))
+        nxt = demo_record(t + 1)
+        err.append(max(abs(r.predicted(1, 'tran') - nxt['tran']),
+                       abs(r.predicted(1, 'rot') - nxt['rot'])))
+    # Table 1's fast SP learning (+-0.05) keeps moving the columns, so a few records per
+    # pass still miss; on average the error stays within 5 % of the [-50, 50] range
+    assert np.mean(err) < 0.05 * 100.0
+    assert np.median(err) < 2.0
+    with pytest.raises(ValueError, match="'depth' is not predicted"):
+        r.predicted(1, 'depth')
+    path = tmp_path / 'nav.npz'
+    model.save(path)
+    again = HTMModel.load(path)
+    for t in range(9 * 40, 9 * 40 + 10):
+        a, b = model.compute(demo_record(t)), again.compute(demo_record(t))
+        for f in ('tran', 'rot'):
+            assert np.array_equal(a.predictions[f].probabilities, b.predictions[f].probabilities)
