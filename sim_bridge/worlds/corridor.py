@@ -50,8 +50,8 @@ Ground-truth ``category``: a 32x24 segmentation render of the central half (widt
 of the view is counted per category, pixels whose line of sight passes through the open
 doorway counting for the open door; the category with most pixels wins if it covers 35 % of
 the region, else 'background'.  Along the route this gives background, open door (from about
-3.8 m), background, closed door (from 3.8 m), background, chair (from 1.6 m), background,
-cabinet (from 3.5 m).
+4 m), background, closed door (from about 3.9 m), background, chair (from about 1.4 m),
+background, cabinet (from about 3.3 m).
 
 Robot: ``sim_bridge/models/turtlebot2.urdf`` (Kobuki base of 0.354 m diameter, wheels of radius
 0.035 m and 0.230 m apart, frictionless casters, Kinect at 0.45 m).  The base is driven
