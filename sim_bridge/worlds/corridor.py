@@ -357,7 +357,11 @@ class CorridorWorld:
         non-finite command or a ``dt`` that is not a positive multiple of 1/physics_rate; the
         world is unchanged then.
         """
-        linear, angular = float(command.linear), float(command.angular)
+        try:
+            linear, angular = float(command.linear), float(command.angular)
+        except (AttributeError, TypeError, ValueError):
+            raise ValueError(f'command must be a BaseCommand of two finite floats, '
+                             f'got {command!r}') from None
         if not (math.isfinite(linear) and math.isfinite(angular)):
             raise ValueError(f'command must be finite, got linear={linear!r} '
                              f'angular={angular!r}')
