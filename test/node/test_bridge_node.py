@@ -253,3 +253,38 @@ def test_out_of_range_parameter_is_rejected_by_rclpy(context, tmp_path):
     from rclpy.exceptions import ParameterException
     with pytest.raises(ParameterException):
         BridgeNode(context=context, cli_args=['--ros-args', '--params-file', str(path)])
+
+
+def test_demonstrator_answers_each_observation_exactly_once(context):
+    from geometry_msgs.msg import PoseStamped
+    from sim_bridge.corridor_demonstrator_node import CorridorDemonstratorNode
+    demo = CorridorDemonstratorNode(context=context, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('seed', value=2)])
+    h = Harness(context, mode='lockstep', max_steps=5, wait_for_command_publishers=2,
+                wait_for_subscribers=2, lockstep_timeout=60.0)
+    h.executor.add_node(demo)
+    commands = []
+    h.node.create_subscription(Twist, topics.CMD_VEL.name, commands.append,
+                               topics.CMD_VEL.qos_profile())
+    fake = h.node.create_publisher(PoseStamped, topics.GROUND_TRUTH_POSE.name,
+                                   topics.GROUND_TRUTH_POSE.qos_profile())
+    try:
+        h.spin_until(lambda: h.bridge.finished, timeout=30.0)
+        h.spin_for(0.5)
+        assert len(h.poses) == 6 and h.bridge.timeouts == 0
+        assert demo.commands == 6 and len(commands) == 6
+        assert any(c.linear.x > 0.05 for c in commands), 'never drove'
+        assert all(0.0 <= c.linear.x <= 0.5 and abs(c.angular.z) <= 0.873 for c in commands)
+        fake.publish(h.poses[-1])           # a repeat of the last observation: ignored
+        h.spin_for(0.5)
+        assert demo.commands == 6
+        later = PoseStamped()
+        later.header.frame_id = 'world'
+        later.header.stamp.sec = h.poses[-1].header.stamp.sec + 1
+        later.pose = h.poses[-1].pose
+        fake.publish(later)                 # a new sample time: answered once
+        h.spin_until(lambda: len(commands) == 7, timeout=5.0)
+        assert demo.commands == 7
+    finally:
+        h.close()
+        demo.destroy_node()
