@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from types import MappingProxyType
 
 from .anomaly_likelihood import AnomalyLikelihoodConfig
 from .predictor import PredictorConfig
@@ -68,7 +69,8 @@ class ModelParams:
     """One named parameter set (see module doc).
 
     name : str            identifier
-    sp, tm : dict         keyword arguments of SpatialPoolerConfig / TemporalMemoryConfig
+    sp, tm : mapping      keyword arguments of SpatialPoolerConfig / TemporalMemoryConfig
+                          (read-only; :meth:`with_changes` makes a modified copy)
     encoder : dict or None  encoder config (None: the model takes SDRs of ``sp['input_size']``)
     predictor : PredictorConfig or None
     predicted_field : str, tuple of str or None   field(s) of ``encoder`` to predict
@@ -91,6 +93,10 @@ class ModelParams:
     source: str = ''
     extras: dict = field(default_factory=dict)
     predictor_bucket_width: int = 1
+
+    def __post_init__(self):
+        object.__setattr__(self, 'sp', MappingProxyType(dict(self.sp)))
+        object.__setattr__(self, 'tm', MappingProxyType(dict(self.tm)))
 
     def sp_config(self):
         """``SpatialPoolerConfig(**sp)`` (imports htm_core.spatial_pooler lazily)."""

@@ -232,3 +232,12 @@ def test_nav_htm_predicts_both_speeds_and_round_trips(tmp_path):
         a, b = model.compute(demo_record(t)), again.compute(demo_record(t))
         for f in ('tran', 'rot'):
             assert np.array_equal(a.predictions[f].probabilities, b.predictions[f].probabilities)
+
+
+def test_parameter_sets_are_read_only_and_copy_on_change():
+    nav = params.nav_htm()
+    with pytest.raises(TypeError):
+        nav.sp['potential_radius'] = 3
+    wider = nav.with_changes(sp={'potential_radius': 32})
+    assert wider.sp_config().potential_radius == 32
+    assert nav.sp_config().potential_radius == 16
