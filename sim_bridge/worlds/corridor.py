@@ -98,6 +98,7 @@ CAMERA_NEAR = 0.20                    # m; beyond the robot's own plates, below 
 CAMERA_FAR = 20.0                     # m; the building is 18 m long
 MAX_IMAGE = (640, 480)
 MAX_SHAPES = 16                       # pybullet's limit of shapes in one shape array
+SOLVER_ITERATIONS = 20
 TILE = 1.0                            # m, side of the floor squares (a checkerboard)
 
 # The central image region whose dominant object gives the ground-truth category: the middle
@@ -528,7 +529,10 @@ class CorridorWorld:
     def _configure_physics(self):
         c = self.client
         pb.setGravity(0.0, 0.0, -9.81, physicsClientId=c)
+        # 20 solver iterations (pybullet's default is 50) suffice for a base on two wheels and
+        # cost a third less per step
         pb.setPhysicsEngineParameter(fixedTimeStep=1.0 / self.physics_rate,
+                                     numSolverIterations=SOLVER_ITERATIONS,
                                      deterministicOverlappingPairs=1, physicsClientId=c)
 
     def _body(self, parts, category, name, collide=True):
