@@ -281,6 +281,26 @@ def print_report(summary: dict, bridge_summary: str):
         print(f'  bridge            {bridge_summary}')
 
 
+def write_summary(path: Path, summary: dict, bridge_summary: str, bag: Path, opts):
+    """The report as JSON (stable keys), written atomically next to the bags."""
+    def clean(value):
+        if isinstance(value, float) and not math.isfinite(value):
+            return None
+        if isinstance(value, dict):
+            return {k: clean(v) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            return [clean(v) for v in value]
+        return value
+    data = clean({'bag': str(bag), 'seed': opts.seed,
+                  'mode': 'realtime' if opts.realtime else 'lockstep',
+                  'world': summary['world'], 'topics': summary['rows'],
+                  'route': summary['route'], 'behaviours': summary['behaviours'],
+                  'categories': summary['categories'], 'bridge': bridge_summary})
+    tmp = path.with_suffix('.json.tmp')
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + '\n')
+    os.replace(tmp, path)
+
+
 def main(argv=None) -> int:
     opts = parse_args(sys.argv[1:] if argv is None else argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -308,6 +328,7 @@ def main(argv=None) -> int:
         print(f'corridor_demo: error: {exc}', file=sys.stderr)
         return 1
     print_report(summary, result['bridge_summary'])
+    write_summary(run_dir / 'summary.json', summary, result['bridge_summary'], bag, opts)
     lost = [r['topic'] for r in summary['rows'] if not r.get('identical', True)]
     if lost:
         print(f'warning: the replay differs on {", ".join(lost)} (best-effort topics may drop '

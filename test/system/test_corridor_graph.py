@@ -159,3 +159,12 @@ def test_corridor_demo_records_and_replays(installed, tmp_path):
     last = poses[-1][2].pose.position
     assert math.hypot(last.x - stop[0], last.y - stop[1]) < 0.3, 'did not end at the cabinet'
     assert 'cabinet' in result.stdout and 'identical' in result.stdout
+    summary = json.loads((Path(bag).parent / 'summary.json').read_text())
+    assert summary['bag'] == bag and summary['seed'] == 1
+    counts = {row['topic']: row['count'] for row in summary['topics']}
+    assert counts[topics.GROUND_TRUTH_POSE.name] == len(poses)
+    for row in summary['topics']:
+        if topics.by_name(row['topic']).qos != topics.SENSOR:   # reliable: nothing may be lost
+            assert row['identical'], row
+        else:                                                   # best effort: allow a few drops
+            assert row['replayed'] >= 0.9 * row['count'], row
