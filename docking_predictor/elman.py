@@ -8,11 +8,16 @@ Reading of the equations (section 3.2, Table 2):
   the previous cube is the current one and the context is zero.
 * eq. 5, logistic hidden units ``s^h(t) = 1 / (1 + exp(-beta y(t)))``, ``beta = 1``.
 * eq. 6, linear output ``s^p(t) = U^O s^h(t) (+ b^o)``: the prediction of the next cube
-  ``s^b(t+1)``.  The biases are an addition (``ElmanParams.use_bias``).
+  ``s^b(t+1)``.  The biases are an addition (``ElmanParams.use_bias``), and so is the optional
+  skip connection ``ElmanParams.residual`` (``s^p(t) = s^b(t) + U^O s^h(t) + b^o``): the network
+  then learns only the change of the cube, starts at the identity baseline and needs far fewer
+  sequences to beat it.
 * Training (section 4.1): back-propagation through time on recorded sequences, gradient descent
-  with learning rate ``eta = 0.1`` on the loss ``L = 1/(2T) sum_t |s^p(t) - s^b(t+1)|^2`` of one
-  sequence (mean over its T steps, sum over the 1000 units), one update per sequence.  The
-  learning curve is the mean squared error per output unit (paper Fig. 4a).
+  with learning rate ``eta = 0.1`` on the loss ``L = 1/(2 T N) sum_t |s^p(t) - s^b(t+1)|^2`` of
+  one sequence (the mean squared error per unit and step, the error of paper Fig. 4a), one
+  update per sequence.  With the sum over the 1000 units instead of the mean, eta = 0.1 diverges
+  at N_h = 1500 (the output layer's step would be eta |s^h|^2 ~ 37 times the error).  Targets
+  may also be k frames ahead (latency compensation, section 4.2.3), see ``targets``.
 
 Two forward paths: :meth:`ElmanNetwork.forward_sequence` (float64 numpy, the reference used by
 training and the gradient check) and :meth:`ElmanNetwork.step` (float32, for the running node),
@@ -90,10 +95,12 @@ class ElmanNetwork:
         self.params = params
         n, h = params.n_input, params.n_hidden
         rng = np.random.default_rng(seed)
-        lim_h = params.init_scale / np.sqrt(2 * n + h)
+        fan_in = params.init_scale / np.sqrt(2 * n + h)
+        lim_i = fan_in if params.input_init is None else params.input_init
+        lim_h = fan_in
         lim_o = params.init_scale / np.sqrt(h)
-        self.w_cur = rng.uniform(-lim_h, lim_h, (h, n))     # U^I
-        self.w_del = rng.uniform(-lim_h, lim_h, (h, n))     # Ubar^I
+        self.w_cur = rng.uniform(-lim_i, lim_i, (h, n))     # U^I
+        self.w_del = rng.uniform(-lim_i, lim_i, (h, n))     # Ubar^I
         self.w_rec = rng.uniform(-lim_h, lim_h, (h, h))     # U^R
         self.b_h = np.zeros(h)
         self.w_out = rng.uniform(-lim_o, lim_o, (n, h))     # U^O
@@ -137,6 +144,8 @@ class ElmanNetwork:
             y = x @ f['w_cur_t'] + prev @ f['w_del_t'] + f['w_rec'] @ self._h + f['b_h']
             h_new = (1.0 / (1.0 + np.exp(-self.params.beta * y))).astype(np.float32)
             out = f['w_out'] @ h_new + f['b_o']
+        if self.params.residual:
+            out = out + x
         self._h = h_new
         self._prev = x
         return out.astype(np.float64)
@@ -165,23 +174,36 @@ class ElmanNetwork:
             h = _logistic(beta * (drive[t] + self.w_rec @ h))
             hidden[t] = h
         pred = hidden @ self.w_out.T + self.b_o
+        if self.params.residual:
+            pred = pred + x
         return pred, hidden
 
-    def loss_and_gradient(self, seq: np.ndarray, h0: np.ndarray | None = None):
-        """BPTT on one sequence: loss L = 1/(2T) sum_t |s^p(t) - s^b(t+1)|^2 and its gradient.
+    def loss_and_gradient(self, seq: np.ndarray, h0: np.ndarray | None = None,
+                          targets: np.ndarray | None = None):
+        """BPTT on one sequence: loss ``L = 1/(2 T N) sum_t |s^p(t) - target(t)|^2``, gradient.
 
-        ``seq`` is (T + 1, N): the network is run on steps 0 .. T-1 and predicts 1 .. T.
+        Without ``targets``, ``seq`` is (T + 1, N): the network is run on steps 0 .. T-1 and the
+        targets are steps 1 .. T (one step ahead).  With ``targets`` (T, N), ``seq`` (T, N) are the
+        inputs and ``targets[t]`` is what the output at t should be (e.g. ``seq[k:]`` for inputs
+        ``seq[:-k]``: k frames ahead, to compensate a latency of k frames).
         Returns ``(loss, grads, hidden)`` with ``grads`` a dict named like the weights and
         ``hidden`` the (T, N_h) activations (the last one is the context to carry on).
         """
-        x = self._check_seq(seq, 2)
-        inputs, targets = x[:-1], x[1:]
+        if targets is None:
+            x = self._check_seq(seq, 2)
+            inputs, targets = x[:-1], x[1:]
+        else:
+            inputs = self._check_seq(seq, 1)
+            targets = self._check_seq(targets, 1)
+            if targets.shape != inputs.shape:
+                raise ValueError(f'targets {targets.shape} must match inputs {inputs.shape}')
         t_len = len(inputs)
+        scale = 1.0 / (t_len * self.params.n_input)
         beta = self.params.beta
         h0 = np.zeros(self.params.n_hidden) if h0 is None else np.asarray(h0, np.float64)
         pred, hidden = self.forward_sequence(inputs, h0)
-        err = (pred - targets) / t_len
-        loss = 0.5 * float(np.sum((pred - targets) ** 2)) / t_len
+        err = (pred - targets) * scale
+        loss = 0.5 * float(np.sum((pred - targets) ** 2)) * scale
         d_hidden_out = err @ self.w_out
         dy = np.empty_like(hidden)
         carry = np.zeros(self.params.n_hidden)
@@ -205,16 +227,20 @@ class ElmanNetwork:
         return loss, grads, hidden
 
     def train(self, sequences, epochs: int, seed: int = 0, eta: float | None = None,
-              validation=None) -> dict:
+              validation=None, targets=None, validation_targets=None) -> dict:
         """Gradient descent by BPTT over recorded sequences (section 4.1).
 
         Parameters
         ----------
-        sequences : list of (T_i + 1, N) cube sequences (T_i >= 1).
+        sequences : list of (T_i + 1, N) cube sequences (T_i >= 1); with ``targets``, the
+            (T_i, N) inputs.
         epochs : passes over all sequences (each pass in a new random order).
         seed : seed of the shuffling.
         eta : learning rate (default: ``params.eta`` = 0.1, Table 2).
         validation : optional list of sequences evaluated after every epoch.
+        targets : optional list of (T_i, N) targets aligned with ``sequences`` (see
+            :meth:`loss_and_gradient`); default: the next frame of each sequence.
+        validation_targets : targets of ``validation`` in the same way.
 
         Returns
         -------
@@ -222,8 +248,8 @@ class ElmanNetwork:
         (E,), the mean squared error per output unit over the training pass, and
         ``val_mse`` (E,) when ``validation`` is given.
         """
-        seqs = [self._check_seq(s, 2) for s in sequences]
-        if not seqs:
+        pairs = self._pairs(sequences, targets)
+        if not pairs:
             raise ValueError('no training sequences')
         if epochs < 1:
             raise ValueError('epochs must be >= 1')
@@ -234,44 +260,85 @@ class ElmanNetwork:
         val = np.empty(epochs)
         for e in range(epochs):
             sq_sum, count = 0.0, 0
-            for i in rng.permutation(len(seqs)):
-                s = seqs[i]
+            for i in rng.permutation(len(pairs)):
+                inputs, target = pairs[i]
                 h0 = None
-                step = len(s) - 1 if chunk is None else chunk
-                for start in range(0, len(s) - 1, step):
-                    part = s[start:start + step + 1]
-                    loss, grads, hidden = self.loss_and_gradient(part, h0)
+                step = len(inputs) if chunk is None else chunk
+                for start in range(0, len(inputs), step):
+                    part_in = inputs[start:start + step]
+                    part_out = target[start:start + step]
+                    h_start = np.zeros(self.params.n_hidden) if h0 is None else h0
+                    loss, grads, hidden = self.loss_and_gradient(part_in, h0, part_out)
+                    if self.params.normalize_step:
+                        self._normalize(grads, part_in, hidden, h_start)
                     h0 = hidden[-1]
-                    n_steps = len(part) - 1
-                    sq_sum += 2.0 * loss * n_steps
-                    count += n_steps * self.params.n_input
+                    n = part_in.size
+                    sq_sum += 2.0 * loss * n
+                    count += n
                     for name, g in grads.items():
                         getattr(self, name)[...] -= eta * g
             mse[e] = sq_sum / count
             if validation is not None:
-                val[e] = self.evaluate(validation)['mse']
+                val[e] = self.evaluate(validation, validation_targets)['mse']
         self._sync()
         curve = {'epoch': np.arange(1, epochs + 1, dtype=np.float64), 'mse': mse}
         if validation is not None:
             curve['val_mse'] = val
         return curve
 
-    def evaluate(self, sequences) -> dict:
+    def evaluate(self, sequences, targets=None) -> dict:
         """Mean squared error per unit of the prediction and of the identity baseline.
 
-        The identity baseline predicts that the next cube equals the current one.
-        Returns ``{'mse': float, 'baseline_mse': float}``.
+        The identity baseline predicts that the target equals the current input cube.
+        ``targets`` as in :meth:`train`.  Returns ``{'mse': float, 'baseline_mse': float}``.
         """
         sq, base, count = 0.0, 0.0, 0
-        for s in sequences:
-            x = self._check_seq(s, 2)
-            pred, _ = self.forward_sequence(x[:-1])
-            sq += float(np.sum((pred - x[1:]) ** 2))
-            base += float(np.sum((x[:-1] - x[1:]) ** 2))
-            count += (len(x) - 1) * self.params.n_input
+        for inputs, target in self._pairs(sequences, targets):
+            pred, _ = self.forward_sequence(inputs)
+            sq += float(np.sum((pred - target) ** 2))
+            base += float(np.sum((inputs - target) ** 2))
+            count += inputs.size
         if count == 0:
             raise ValueError('no sequences to evaluate')
         return {'mse': sq / count, 'baseline_mse': base / count}
+
+    def _normalize(self, grads: dict, inputs: np.ndarray, hidden: np.ndarray,
+                   h0: np.ndarray) -> None:
+        """Scale each layer's gradient to a normalised-LMS step (``ElmanParams.normalize_step``).
+
+        The loss is a mean over the N output units; times N / (mean input power of the layer + 1)
+        a step of eta corrects about the fraction eta of the output error per update, whatever
+        the layer sizes (with the plain gradient eta = 0.1 is far too small at N_h = 1500, and
+        with the sum over units far too large).
+        """
+        n = self.params.n_input
+        prev_in = np.vstack([inputs[:1], inputs[:-1]])
+        prev_h = np.vstack([h0[None, :], hidden[:-1]])
+        p_out = float(np.mean(np.sum(hidden ** 2, axis=1))) + 1.0
+        p_hid = float(np.mean(np.sum(inputs ** 2, axis=1) + np.sum(prev_in ** 2, axis=1)
+                              + np.sum(prev_h ** 2, axis=1))) + 1.0
+        for name in ('w_out', 'b_o'):
+            grads[name] *= n / p_out
+        for name in ('w_cur', 'w_del', 'w_rec', 'b_h'):
+            grads[name] *= n / p_hid
+
+    def _pairs(self, sequences, targets):
+        """(inputs, targets) per sequence, validated."""
+        if targets is None:
+            out = []
+            for s in sequences:
+                x = self._check_seq(s, 2)
+                out.append((x[:-1], x[1:]))
+            return out
+        if len(targets) != len(sequences):
+            raise ValueError(f'{len(targets)} target sequences for {len(sequences)} inputs')
+        out = []
+        for s, t in zip(sequences, targets):
+            x, y = self._check_seq(s, 1), self._check_seq(t, 1)
+            if x.shape != y.shape:
+                raise ValueError(f'targets {y.shape} must match inputs {x.shape}')
+            out.append((x, y))
+        return out
 
     # -- persistence -------------------------------------------------------------------------
     def save(self, path: str, meta: dict | None = None) -> None:

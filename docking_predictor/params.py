@@ -148,9 +148,16 @@ class ElmanParams:
     n_hidden : hidden logistic units N_h (Table 2: 1500).
     eta : learning rate eta of back-propagation through time (Table 2: 0.1).
     beta : slope of the logistic function, eq. 5 (Table 2: 1.0).
-    init_scale : weights start uniform in +-init_scale / sqrt(fan-in).
+    init_scale : hidden-layer weights start uniform in +-init_scale / sqrt(2 N + N_h) (fan-in),
+        output weights in +-init_scale / sqrt(N_h).
+    input_init : if set, the input weights (U^I, Ubar^I) start uniform in +-input_init instead.
     bptt_truncation : steps of back-propagation through time (None = whole sequence).
     use_bias : add hidden and output biases (not in eq. 4 and 6; they only help).
+    residual : add the current cube to the output (s^p = s^b + U^O s^h + b^o), so the network
+        learns the change only; not in eq. 6, off by default.
+    normalize_step : scale each layer's gradient step by N / (its mean input power + 1)
+        (normalised LMS), so that eta is the fraction of the error corrected per update at any
+        layer size; False = plain gradient descent on the per-unit mean squared error.
     """
 
     n_input: int = 1000
@@ -158,8 +165,11 @@ class ElmanParams:
     eta: float = 0.1
     beta: float = 1.0
     init_scale: float = 1.0
+    input_init: float | None = None
     bptt_truncation: int | None = None
     use_bias: bool = True
+    normalize_step: bool = True
+    residual: bool = False
 
 
 @dataclass(frozen=True)

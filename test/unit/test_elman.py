@@ -87,13 +87,60 @@ def test_learns_to_predict_a_moving_blob_better_than_the_identity_baseline():
     test = _moving_blob_sequences(code, rng, 12)
     net = ElmanNetwork(ElmanParams(n_input=216, n_hidden=40), seed=1)
     before = net.evaluate(test)
-    curve = net.train(train, epochs=70, seed=0)
+    curve = net.train(train, epochs=40, seed=0, eta=1.0, validation=test)
     after = net.evaluate(test)
-    assert set(curve) == {'epoch', 'mse'} and curve['mse'].shape == (70,)
-    np.testing.assert_array_equal(curve['epoch'], np.arange(1, 71))
+    assert set(curve) == {'epoch', 'mse', 'val_mse'} and curve['mse'].shape == (40,)
+    np.testing.assert_array_equal(curve['epoch'], np.arange(1, 41))
     assert curve['mse'][-1] < 0.3 * curve['mse'][0]
-    assert after['mse'] < 0.75 * after['baseline_mse'], after
-    assert after['mse'] < before['mse']
+    assert curve['val_mse'][-1] == pytest.approx(after['mse'])
+    assert after['mse'] < 0.8 * after['baseline_mse'], after
+    assert after['mse'] < 0.2 * before['mse']
+
+
+def test_targets_k_frames_ahead():
+    """Latency compensation: inputs seq[:-k], targets seq[k:] (section 4.2.3)."""
+    code = PopulationCode(PopulationCodeParams(shape=(4, 4, 4), truncate_radius=None))
+    rng = np.random.default_rng(3)
+    seqs = [np.stack([code.encode_cells([0.5 * t, 1.5, 1.5 + 0.1 * rng.normal()])
+                      for t in range(7)]) for _ in range(6)]
+    k = 2
+    net = ElmanNetwork(ElmanParams(n_input=64, n_hidden=12), seed=0)
+    inputs, targets = [s[:-k] for s in seqs], [s[k:] for s in seqs]
+    loss, grads, _ = net.loss_and_gradient(inputs[0], None, targets[0])
+    pred, _ = net.forward_sequence(inputs[0])
+    assert loss == pytest.approx(0.5 * np.mean((pred - targets[0]) ** 2))
+    num = _numerical_gradient_targets(net, inputs[0], targets[0], 'w_del')
+    np.testing.assert_allclose(grads['w_del'], num, rtol=1e-5, atol=1e-10)
+    curve = net.train(inputs, epochs=30, eta=1.0, targets=targets)
+    assert curve['mse'][-1] < 0.5 * curve['mse'][0]
+    with pytest.raises(ValueError):
+        net.train(inputs, epochs=1, targets=targets[:-1])
+
+
+def _numerical_gradient_targets(net, inputs, targets, name, eps=1e-6):
+    w = getattr(net, name)
+    num = np.zeros_like(w)
+    for idx in np.ndindex(w.shape):
+        old = w[idx]
+        w[idx] = old + eps
+        up = net.loss_and_gradient(inputs, None, targets)[0]
+        w[idx] = old - eps
+        down = net.loss_and_gradient(inputs, None, targets)[0]
+        w[idx] = old
+        num[idx] = (up - down) / (2 * eps)
+    return num
+
+
+def test_residual_output_starts_at_the_identity_baseline():
+    net = ElmanNetwork(ElmanParams(n_input=8, n_hidden=4, residual=True), seed=0)
+    net.w_out[:] = 0.0
+    net.b_o[:] = 0.0
+    net._sync()
+    x = np.random.default_rng(0).random((5, 8))
+    np.testing.assert_allclose(net.forward_sequence(x)[0], x)
+    net.reset()
+    np.testing.assert_allclose(net.step(x[0]), x[0], atol=1e-6)
+    np.testing.assert_allclose(net.step(x[0], use_kernel=False), x[0], atol=1e-6)
 
 
 def test_save_load_roundtrip_and_refusals(tmp_path):
