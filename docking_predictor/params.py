@@ -27,13 +27,16 @@ radius ``LANDMARK_DISC_RADIUS`` at its centre; between the disc and the ring the
 Choice of the height: the NAO head camera is about 0.45 m above the floor, pitched down by
 ``LANDMARK_DESIGN_CAMERA_PITCH`` (12 deg).  With the landmark centre at 0.40 m the whole landmark
 (outer ring edges included) stays inside the 47.6 deg vertical field of view from a camera-to-
-plane distance of ``LANDMARK_MIN_VIEW_DISTANCE`` (about 0.22 m, facing the landmark) out to well
-beyond 1.5 m (where the landmark is near the image centre, slightly above it).  At the near end the
-top ring limits (pitch larger than about 14 deg cuts it off), at the far end nothing does; the
-circles get small (outer radius ~6 px at 1.5 m), which bounds detection to about 1.6 m.  The
-docking world should therefore keep the camera at least ``LANDMARK_MIN_VIEW_DISTANCE`` from the
-shelf plane in the stopping area (e.g. the shelf board with the goblet protruding in front of the
-landmark panel, or the stopping area's near edge far enough out).
+plane distance of ``LANDMARK_MIN_VIEW_DISTANCE`` = 0.22 m (facing the landmark, lateral offset up
+to +-0.11 m) outwards; far away it sits a little above the image centre.  Measured with the
+synthetic renderer and :class:`docking_predictor.landmark.LandmarkDetector`: seen at every pose
+tried from 0.22 m to 1.45 m (80 of 80 random poses between 1.0 and 1.45 m, lateral offset up to
++-0.45 m, heading +-0.2 rad off the landmark); beyond 1.5 m the circles (outer radius < 6.5 px)
+are missed now and then.  The near limit grows with the pitch: 0.30 m at 14 deg, 0.35 m at
+16 deg; at 18 deg the top circles are cut off up to at least 0.35 m.  The docking world should
+therefore keep the camera at least ``LANDMARK_MIN_VIEW_DISTANCE`` from the shelf plane in the
+stopping area (e.g. a shelf board with the goblet protruding in front of the landmark panel),
+the approach area within about 1.4 m, and the head pitch near 12 deg.
 
 Camera: QVGA 320 x 240, horizontal field of view 60.9 deg (NAO top camera), square pixels, the
 principal point at the image centre: ``(W/2, H/2)`` in continuous image coordinates in which pixel
