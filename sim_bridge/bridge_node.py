@@ -29,7 +29,8 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from sim_bridge.node_parameters import BRIDGE_PARAMETERS, declare
+from sensorimotor_common.parameters import declare
+from sim_bridge.node_parameters import BRIDGE_PARAMETERS
 from sim_bridge.worlds import world_class, WORLDS
 
 NODE_NAME = 'sim_bridge'
