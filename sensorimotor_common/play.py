@@ -25,7 +25,7 @@ import yaml
 from sensorimotor_common import topics as topic_table
 from sensorimotor_common.bags import (BagError, bag_topics, playback_qos, qos_from_dict,
                                       read_messages, RecoveryStats, split_ros_args)
-from sensorimotor_common.record import declare_parameters, Param
+from sensorimotor_common.parameters import declare, ParamSpec, register
 
 
 def parse_remaps(items) -> dict:
@@ -67,17 +67,18 @@ def load_qos_overrides(path: str | None) -> dict:
 
 
 PLAYER_PARAMETERS = (
-    Param('rate', 1.0, 'playback rate: 2.0 plays twice as fast', 1e-3, 1e3),
-    Param('loop', False, 'play the bag again and again'),
-    Param('start_offset', 0.0, 'start this many seconds into the bag', 0.0, 1e7),
-    Param('clock', 0.0, 'publish /clock from bag time at this rate, Hz; 0 = no /clock',
-          0.0, 1000.0),
-    Param('delay', 0.0, 'sleep this many seconds before playing', 0.0, 3600.0),
-    Param('wait_for_subscribers', 0, 'before playing, wait until every played topic has this '
-          'many subscribers', 0, 1000),
-    Param('wait_timeout', 30.0, 'give up waiting for subscribers after this many seconds',
-          0.0, 3600.0),
+    ParamSpec('rate', 1.0, 'playback rate: 2.0 plays twice as fast', 1e-3, 1e3),
+    ParamSpec('loop', False, 'play the bag again and again'),
+    ParamSpec('start_offset', 0.0, 'start this many seconds into the bag', 0.0, 1e7),
+    ParamSpec('clock', 0.0, 'publish /clock from bag time at this rate, Hz; 0 = no /clock',
+              0.0, 1000.0),
+    ParamSpec('delay', 0.0, 'sleep this many seconds before playing', 0.0, 3600.0),
+    ParamSpec('wait_for_subscribers', 0, 'before playing, wait until every played topic has this '
+              'many subscribers', 0, 1000),
+    ParamSpec('wait_timeout', 30.0, 'give up waiting for subscribers after this many seconds',
+              0.0, 3600.0),
 )
+register('bag_player', PLAYER_PARAMETERS, 'bag_play.yaml')
 
 
 class BagPlayer(Node):
@@ -93,7 +94,7 @@ class BagPlayer(Node):
                  wait_for_subscribers: int | None = None, wait_timeout: float | None = None,
                  recover: bool = False, node_name: str = 'bag_player', **node_kwargs):
         super().__init__(node_name, **node_kwargs)
-        p = declare_parameters(self, PLAYER_PARAMETERS, {
+        p = declare(self, PLAYER_PARAMETERS, {
             'rate': rate, 'loop': loop, 'start_offset': start_offset, 'clock': clock_hz,
             'delay': delay, 'wait_for_subscribers': wait_for_subscribers,
             'wait_timeout': wait_timeout})

@@ -14,7 +14,6 @@ cleanly; after SIGKILL the flushed chunks stay recoverable (``bag_info BAG --rec
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
 import os
 import re
 import struct
@@ -30,79 +29,30 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensorimotor_common import topics as topic_table
 from sensorimotor_common.bags import (BagError, BagWriter, message_definition, qos_to_dict,
                                       split_ros_args)
+from sensorimotor_common.parameters import declare, ParamSpec, register
 
 DEFAULT_EXCLUDE = r'^/(rosout|parameter_events)$'
 SUBSCRIPTION_DEPTH = 100
 
 
-@dataclass(frozen=True)
-class Param:
-    """One ROS parameter of a bag node: name, default (its type is the declared type),
-    description, optional limits / choices.  A command-line flag given explicitly wins over
-    the parameter (``--ros-args --params-file config/bag_record.yaml``), which wins over the
-    default."""
-
-    name: str
-    default: object
-    description: str
-    minimum: float | None = None
-    maximum: float | None = None
-    choices: tuple = ()
-
-    def check(self, value) -> None:
-        """Raise ValueError if ``value`` is outside the choices or the range."""
-        if self.choices and value not in self.choices:
-            raise ValueError(f'parameter {self.name!r} must be one of {self.choices}, '
-                             f'got {value!r}')
-        if self.minimum is not None and value < self.minimum:
-            raise ValueError(f'parameter {self.name!r} must be >= {self.minimum}, got {value!r}')
-        if self.maximum is not None and value > self.maximum:
-            raise ValueError(f'parameter {self.name!r} must be <= {self.maximum}, got {value!r}')
-
-
+# A command-line flag given explicitly wins over the parameter (``--ros-args --params-file
+# config/bag_record.yaml``), which wins over the default.
 RECORDER_PARAMETERS = (
-    Param('compression', 'zstd', 'MCAP chunk compression', choices=('zstd', 'lz4', 'none')),
-    Param('flush_period', 1.0, 'close a chunk and flush the file at least this often, s',
-          0.01, 3600.0),
-    Param('flush_bytes', 1 << 20, 'close a chunk at this many bytes', 1024, 1 << 30),
-    Param('flush_messages', 1000, 'close a chunk at this many messages', 1, 10 ** 7),
-    Param('fsync', False, 'fsync the file on every flush (survive power loss)'),
-    Param('discovery_period', 0.5, 'seconds between graph polls for new topics', 0.05, 60.0),
-    Param('header_stamp', False, 'log time = header.stamp of stamped messages, else the '
-          'receive time'),
-    Param('exclude_regex', DEFAULT_EXCLUDE, 'with -a: topics matching this are not recorded'),
-    Param('include_hidden_topics', False, 'with -a: also record hidden topics'),
-    Param('max_duration', 0.0, 'stop after this many seconds; 0 = until SIGINT / SIGTERM',
-          0.0, 1e7),
+    ParamSpec('compression', 'zstd', 'MCAP chunk compression', choices=('zstd', 'lz4', 'none')),
+    ParamSpec('flush_period', 1.0, 'close a chunk and flush the file at least this often, s',
+              0.01, 3600.0),
+    ParamSpec('flush_bytes', 1 << 20, 'close a chunk at this many bytes', 1024, 1 << 30),
+    ParamSpec('flush_messages', 1000, 'close a chunk at this many messages', 1, 10 ** 7),
+    ParamSpec('fsync', False, 'fsync the file on every flush (survive power loss)'),
+    ParamSpec('discovery_period', 0.5, 'seconds between graph polls for new topics', 0.05, 60.0),
+    ParamSpec('header_stamp', False, 'log time = header.stamp of stamped messages, else the '
+              'receive time'),
+    ParamSpec('exclude_regex', DEFAULT_EXCLUDE, 'with -a: topics matching this are not recorded'),
+    ParamSpec('include_hidden_topics', False, 'with -a: also record hidden topics'),
+    ParamSpec('max_duration', 0.0, 'stop after this many seconds; 0 = until SIGINT / SIGTERM',
+              0.0, 1e7),
 )
-
-
-def declare_parameters(node: Node, table, overrides: dict) -> dict:
-    """Declare ``table`` on ``node`` (read-only, with descriptors); return the values in force.
-
-    ``overrides`` maps parameter names to command-line values; None means "not given".
-    """
-    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-    values = {}
-    for spec in table:
-        desc = ParameterDescriptor(description=spec.description, read_only=True,
-                                   additional_constraints=(
-                                       'one of: ' + ', '.join(spec.choices)
-                                       if spec.choices else ''))
-        if spec.minimum is not None and not isinstance(spec.default, bool):
-            if isinstance(spec.default, int):
-                desc.integer_range = [IntegerRange(from_value=int(spec.minimum),
-                                                   to_value=int(spec.maximum), step=1)]
-            else:
-                desc.floating_point_range = [FloatingPointRange(
-                    from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)]
-        value = node.declare_parameter(spec.name, spec.default, desc).value
-        given = overrides.get(spec.name)
-        if given is not None:
-            value = type(spec.default)(given)
-        spec.check(value)
-        values[spec.name] = value
-    return values
+register('bag_recorder', RECORDER_PARAMETERS, 'bag_record.yaml')
 
 
 def recording_qos(name: str, offers: list) -> QoSProfile:
@@ -168,7 +118,7 @@ class BagRecorder(Node):
                  overwrite: bool = False, overrides: dict | None = None,
                  node_name: str = 'bag_recorder', **node_kwargs):
         super().__init__(node_name, **node_kwargs)
-        p = declare_parameters(self, RECORDER_PARAMETERS, overrides or {})
+        p = declare(self, RECORDER_PARAMETERS, overrides)
         self.options = dict(p)
         self._writer = BagWriter(output, overwrite=overwrite, compression=p['compression'],
                                  flush_bytes=p['flush_bytes'],

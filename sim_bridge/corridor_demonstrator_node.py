@@ -20,7 +20,8 @@ from rclpy.node import Node
 
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
-from sim_bridge.node_parameters import declare, DEMONSTRATOR_PARAMETERS
+from sensorimotor_common.parameters import declare
+from sim_bridge.node_parameters import DEMONSTRATOR_PARAMETERS
 
 NODE_NAME = 'corridor_demonstrator'
 WARN_PERIOD = 5.0

@@ -321,27 +321,6 @@ def test_recording_qos_matches_offers():
     assert qos_compatible(recording_qos('/x', [be]), [rel])
 
 
-@pytest.mark.parametrize('node_name,filename,table', [
-    ('bag_recorder', 'bag_record.yaml', 'sensorimotor_common.record:RECORDER_PARAMETERS'),
-    ('bag_player', 'bag_play.yaml', 'sensorimotor_common.play:PLAYER_PARAMETERS'),
-])
-def test_config_yaml_matches_the_declared_parameters(node_name, filename, table):
-    import importlib
-    module, attr = table.split(':')
-    specs = getattr(importlib.import_module(module), attr)
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    with open(os.path.join(root, 'config', filename)) as fh:
-        data = yaml.safe_load(fh)
-    assert list(data) == [node_name] and list(data[node_name]) == ['ros__parameters']
-    params = data[node_name]['ros__parameters']
-    assert set(params) == {s.name for s in specs}
-    for spec in specs:
-        assert type(params[spec.name]) is type(spec.default), spec.name
-        assert params[spec.name] == spec.default, spec.name
-        assert spec.description
-        spec.check(spec.default)
-
-
 def test_corrupt_chunk_stops_a_recovering_read_without_duplicates(tmp_path):
     msgs = _cdr(_messages(10))     # 50 messages, chunks of 7
     w = _write(tmp_path / 'bag', msgs, flush_messages=7)
