@@ -13,6 +13,9 @@ import numpy as np
 from numba import njit
 
 NUMBA_FLAGS = dict(cache=True, nogil=True, fastmath=False)
+# small helpers called per synapse are inlined at the numba IR level, so no array reference
+# counting happens per call
+INLINE_FLAGS = dict(NUMBA_FLAGS, inline='always')
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -30,7 +33,7 @@ BLOCK = 16                        # entries per block of the presynaptic inverte
 # ---------------------------------------------------------------------------------------------
 # Random numbers
 # ---------------------------------------------------------------------------------------------
-@njit(**NUMBA_FLAGS)
+@njit(**INLINE_FLAGS)
 def rng_next(state):
     """SplitMix64 step on ``state[0]`` (uint64); returns the next 64-bit output."""
     state[0] += _GOLDEN
@@ -40,7 +43,7 @@ def rng_next(state):
     return z ^ (z >> _S31)
 
 
-@njit(**NUMBA_FLAGS)
+@njit(**INLINE_FLAGS)
 def rng_below(state, n):
     """Uniform integer in [0, n) for n >= 1."""
     return np.int64(rng_next(state) % np.uint64(n))
@@ -81,7 +84,7 @@ def sp_overlap(active_in, conn, acc, overlaps):
         overlaps[c] = acc[c]
 
 
-@njit(**NUMBA_FLAGS)
+@njit(**INLINE_FLAGS)
 def _greater(key_a, rank_a, key_b, rank_b):
     return key_a > key_b or (key_a == key_b and rank_a > rank_b)
 
@@ -153,7 +156,7 @@ def sp_inhibit_global(overlaps, boosted, tie_rank, stim, k, out):
     return size
 
 
-@njit(**NUMBA_FLAGS)
+@njit(**INLINE_FLAGS)
 def _neighbor(c, dims, off, wrap):
     """Flat index of column c shifted by off (row-major dims); -1 when outside without wrap."""
     nd = dims.shape[0]
@@ -208,64 +211,149 @@ def sp_inhibit_local(overlaps, boosted, tie_rank, stim, density, dims, offsets, 
     return n
 
 
+@njit(**INLINE_FLAGS)
+def _sp_sync(g, c, p, conn_thr, pot_input, syn_conn, conn, conn_count):
+    now = 1 if p >= conn_thr else 0
+    if now != syn_conn[g]:
+        syn_conn[g] = now
+        conn[pot_input[g], c] = now
+        conn_count[c] += 1 if now == 1 else -1
+
+
+@njit(**INLINE_FLAGS)
+def _sp_swap(g1, g2, a, c, pot_input, perm, syn_conn, slot):
+    if g1 == g2:
+        return
+    i1 = pot_input[g1]
+    i2 = pot_input[g2]
+    pot_input[g1] = i2
+    pot_input[g2] = i1
+    p = perm[g1]
+    perm[g1] = perm[g2]
+    perm[g2] = p
+    k = syn_conn[g1]
+    syn_conn[g1] = syn_conn[g2]
+    syn_conn[g2] = k
+    slot[c, i1] = g2 - a
+    slot[c, i2] = g1 - a
+
+
 @njit(**NUMBA_FLAGS)
-def sp_update_column(c, delta, raise_perm, stim, below_inc, conn_thr, trim_thr, col_start,
-                     pot_input, perm, syn_conn, conn, conn_count, scratch):
-    """NuPIC's permanence update of one column: p += delta[input] (eq. 5, or a uniform bump);
-    (raise) clip to [0, 1] and add below_inc to the whole pool until >= stim synapses are
-    connected; trim below trim_thr to 0; clip; bring the connected flags and the input-major
-    connected matrix in line.  The common case (no raise needed) is a single pass; scratch
-    keeps the untrimmed values for the rare raise."""
+def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_thr, col_start,
+                          col_nz, pot_input, perm, syn_conn, conn, conn_count, slot):
+    """NuPIC's permanence update of one column from its new untrimmed values vals[0:pool]
+    (slot order): (raise) clip to [0, 1] and add below_inc to the whole pool until >= stim
+    synapses are connected; trim below trim_thr to 0; clip; bring the connected flags and the
+    input-major connected matrix in line; put the nonzero synapses first again."""
     a = col_start[c]
-    b = col_start[c + 1]
-    n_conn = 0
-    for g in range(a, b):
-        p = perm[g] + delta[pot_input[g]]
-        if raise_perm:
-            if p < F32_ZERO:
-                p = F32_ZERO
-            elif p > F32_ONE:
-                p = F32_ONE
-            scratch[g - a] = p
-        if p < trim_thr:
+    n = col_start[c + 1] - a
+    if raise_perm:
+        cnt = 0
+        for k in range(n):
+            v = vals[k]
+            if v < F32_ZERO:
+                v = F32_ZERO
+            elif v > F32_ONE:
+                v = F32_ONE
+            vals[k] = v
+            if v >= conn_thr:
+                cnt += 1
+        while cnt < stim:
+            cnt = 0
+            for k in range(n):
+                v = vals[k] + below_inc
+                vals[k] = v
+                if v >= conn_thr:
+                    cnt += 1
+    for k in range(n):
+        v = vals[k]
+        if v < trim_thr:
+            v = F32_ZERO
+        elif v > F32_ONE:
+            v = F32_ONE
+        perm[a + k] = v
+        _sp_sync(a + k, c, v, conn_thr, pot_input, syn_conn, conn, conn_count)
+    # partition: nonzero permanences first
+    lo = a
+    hi = a + n - 1
+    while True:
+        while lo <= hi and perm[lo] != F32_ZERO:
+            lo += 1
+        while lo <= hi and perm[hi] == F32_ZERO:
+            hi -= 1
+        if lo >= hi:
+            break
+        _sp_swap(lo, hi, a, c, pot_input, perm, syn_conn, slot)
+    col_nz[c] = lo - a
+
+
+@njit(**INLINE_FLAGS)
+def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_thr, col_start,
+                    col_nz, pot_input, perm, syn_conn, conn, conn_count, slot, rec_inp, rec_val,
+                    vals):
+    """Eq. 5 on one active column, touching only its nonzero synapses and its synapses on
+    active bits (a zero synapse on an inactive bit stays exactly zero: clip(0 - dec) = 0).
+    Identical to NuPIC's dense update: a synapse trimmed to zero keeps its untrimmed value in
+    rec_* so the rare raise-to-stimulus-threshold path can redo the column exactly."""
+    a = col_start[c]
+    end = a + col_nz[c]
+    n_rec = 0
+    g = a
+    while g < end:
+        i = pot_input[g]
+        p = perm[g] + delta[i]
+        if p < F32_ZERO:
             p = F32_ZERO
         elif p > F32_ONE:
             p = F32_ONE
+        if p < trim_thr:
+            rec_inp[n_rec] = i
+            rec_val[n_rec] = p
+            n_rec += 1
+            perm[g] = F32_ZERO
+            _sp_sync(g, c, F32_ZERO, conn_thr, pot_input, syn_conn, conn, conn_count)
+            end -= 1
+            _sp_swap(g, end, a, c, pot_input, perm, syn_conn, slot)
+            continue
         perm[g] = p
-        now = 1 if p >= conn_thr else 0
-        n_conn += now
-        if now != syn_conn[g]:
-            syn_conn[g] = now
-            conn[pot_input[g], c] = now
-    if raise_perm and n_conn < stim:
-        cnt = n_conn
-        while cnt < stim:
-            cnt = 0
-            for g in range(a, b):
-                p = scratch[g - a] + below_inc
-                scratch[g - a] = p
-                if p >= conn_thr:
-                    cnt += 1
-        n_conn = 0
-        for g in range(a, b):
-            p = scratch[g - a]
-            if p < trim_thr:
-                p = F32_ZERO
-            elif p > F32_ONE:
-                p = F32_ONE
-            perm[g] = p
-            now = 1 if p >= conn_thr else 0
-            n_conn += now
-            if now != syn_conn[g]:
-                syn_conn[g] = now
-                conn[pot_input[g], c] = now
-    conn_count[c] = n_conn
+        _sp_sync(g, c, p, conn_thr, pot_input, syn_conn, conn, conn_count)
+        g += 1
+    first_zero = end
+    for k in range(active_in.shape[0]):
+        i = active_in[k]
+        sl = slot[c, i]
+        if sl < 0:
+            continue
+        g = a + sl
+        if g < first_zero:
+            continue          # nonzero before this step: already updated above
+        p = F32_ZERO + inc
+        if p > F32_ONE:
+            p = F32_ONE
+        if p < trim_thr or p == F32_ZERO:
+            rec_inp[n_rec] = i
+            rec_val[n_rec] = p
+            n_rec += 1
+            continue
+        perm[g] = p
+        _sp_sync(g, c, p, conn_thr, pot_input, syn_conn, conn, conn_count)
+        _sp_swap(g, end, a, c, pot_input, perm, syn_conn, slot)
+        end += 1
+    col_nz[c] = end - a
+    if conn_count[c] < stim:
+        n = col_start[c + 1] - a
+        for k in range(n):
+            vals[k] = perm[a + k]
+        for j in range(n_rec):
+            vals[slot[c, rec_inp[j]]] = rec_val[j]
+        sp_full_update_column(c, vals, True, stim, below_inc, conn_thr, trim_thr, col_start,
+                              col_nz, pot_input, perm, syn_conn, conn, conn_count, slot)
 
 
 @njit(**NUMBA_FLAGS)
-def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_start, pot_input,
-            perm, syn_conn, conn, conn_count, acc, overlaps, boosted, bf, odc, adc, min_odc,
-            min_adc, delta, col_mark, scratch, out):
+def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_start, col_nz,
+            pot_input, perm, syn_conn, conn, conn_count, slot, acc, overlaps, boosted, bf, odc,
+            adc, min_odc, min_adc, delta, col_mark, rec_inp, rec_val, vals, out):
     """One whole SP step: overlap, eq. 3 scores, inhibition (eq. 4), and when learning eq. 5,
     duty cycles, bump-up of weak columns and the boost factors.  Returns the number of active
     columns written (sorted) into out.
@@ -291,12 +379,14 @@ def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_sta
     conn_thr = fprm[3]
     trim_thr = fprm[4]
     # eq. 5: Hebbian update of the potential synapses of each active column
-    delta[:] = -dec
     for k in range(active_in.shape[0]):
         delta[active_in[k]] = inc
     for j in range(n):
-        sp_update_column(out[j], delta, True, stim, below_inc, conn_thr, trim_thr, col_start,
-                         pot_input, perm, syn_conn, conn, conn_count, scratch)
+        sp_learn_column(out[j], active_in, delta, inc, stim, below_inc, conn_thr, trim_thr,
+                        col_start, col_nz, pot_input, perm, syn_conn, conn, conn_count, slot,
+                        rec_inp, rec_val, vals)
+    for k in range(active_in.shape[0]):
+        delta[active_in[k]] = -dec
     # duty cycles: moving averages over min(duty_cycle_period, iteration) steps
     period = dprm[1]
     decay = (period - 1.0) / period
@@ -309,14 +399,14 @@ def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_sta
     for j in range(n):
         col_mark[out[j]] = 0
     # bump up the columns whose overlap duty cycle fell below the minimum
-    bumped = False
     for c in range(n_cols):
         if odc[c] < min_odc[c]:
-            if not bumped:
-                delta[:] = below_inc
-                bumped = True
-            sp_update_column(c, delta, False, stim, below_inc, conn_thr, trim_thr, col_start,
-                             pot_input, perm, syn_conn, conn, conn_count, scratch)
+            a = col_start[c]
+            for k in range(col_start[c + 1] - a):
+                vals[k] = perm[a + k] + below_inc
+            sp_full_update_column(c, vals, False, stim, below_inc, conn_thr, trim_thr,
+                                  col_start, col_nz, pot_input, perm, syn_conn, conn,
+                                  conn_count, slot)
     # boost factors (eq. 6 top)
     code = iprm[4]
     if code == 1:
@@ -407,12 +497,13 @@ C_ERROR = 15      # 1 when the kernel ran out of capacity (never expected)
 C_SIZE = 16
 
 # iprm (int64) layout
-P_CPC, P_NCELLS, P_ACT, P_MIN, P_MAXNEW, P_MAXSEG, P_MAXSYN, P_NPRE = range(8)
+P_CPC, P_NCELLS, P_ACT, P_MIN, P_MAXNEW, P_MAXSEG, P_MAXSYN, P_NPRE, P_STRIDE, P_SHIFT = range(10)
 
 
-@njit(**NUMBA_FLAGS)
-def _inv_append(p, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt,
-                ctr):
+@njit(**INLINE_FLAGS)
+def _inv_append(p, g, flag, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail,
+                p_cnt, ctr):
+    """Append synapse g (connected flag in bit 0 of the entry) to presynaptic cell p's list."""
     cnt = p_cnt[p]
     off = cnt % BLOCK
     if off == 0:
@@ -432,20 +523,20 @@ def _inv_append(p, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p
             blk_prev[b] = t
         p_tail[p] = b
     loc = p_tail[p] * BLOCK + off
-    blk_data[loc] = g
+    blk_data[loc] = (g << 1) | flag
     syn_loc[g] = loc
     p_cnt[p] = cnt + 1
 
 
-@njit(**NUMBA_FLAGS)
+@njit(**INLINE_FLAGS)
 def _inv_remove(p, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt,
                 ctr):
     cnt = p_cnt[p] - 1
     loc = syn_loc[g]
     last = p_tail[p] * BLOCK + cnt % BLOCK
-    g2 = blk_data[last]
-    blk_data[loc] = g2
-    syn_loc[g2] = loc
+    ent = blk_data[last]
+    blk_data[loc] = ent
+    syn_loc[ent >> 1] = loc
     p_cnt[p] = cnt
     if cnt % BLOCK == 0:
         b = p_tail[p]
@@ -460,7 +551,7 @@ def _inv_remove(p, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p
             p_tail[p] = t
 
 
-@njit(**NUMBA_FLAGS)
+@njit(**INLINE_FLAGS)
 def _destroy_synapse(s, k, S, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data, blk_next,
                      blk_prev, blk_free, p_head, p_tail, p_cnt, ctr):
     """Remove synapse k of segment s, keeping the order of the others (creation order)."""
@@ -476,7 +567,7 @@ def _destroy_synapse(s, k, S, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data, bl
         syn_perm[dst] = syn_perm[src]
         loc = syn_loc[src]
         syn_loc[dst] = loc
-        blk_data[loc] = dst
+        blk_data[loc] = (dst << 1) | (blk_data[loc] & 1)
     seg_nsyn[s] = n - 1
     ctr[C_NSYN] -= 1
 
@@ -531,10 +622,10 @@ def _create_segment(cell, max_seg, S, seg_cell, seg_nsyn, seg_last, seg_free, ce
     return s
 
 
-@njit(**NUMBA_FLAGS)
-def _adapt_segment(s, inc, dec, S, pa_mark, seg_cell, seg_nsyn, seg_free, cell_nseg, syn_pre,
-                   syn_perm, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail,
-                   p_cnt, ctr):
+@njit(**INLINE_FLAGS)
+def _adapt_segment(s, inc, dec, conn_thr, S, pa_mark, seg_cell, seg_nsyn, seg_free, cell_nseg,
+                   syn_pre, syn_perm, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head,
+                   p_tail, p_cnt, ctr):
     """Synapses to previously active presynaptic cells += inc, others -= dec, clipped to
     [0, 1]; a synapse below TM_EPSILON dies, a segment without synapses dies."""
     base = s * S
@@ -552,16 +643,18 @@ def _adapt_segment(s, inc, dec, S, pa_mark, seg_cell, seg_nsyn, seg_free, cell_n
                              blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
             continue
         syn_perm[g] = p
+        loc = syn_loc[g]
+        blk_data[loc] = (g << 1) | (1 if p >= conn_thr else 0)
         k += 1
     if seg_nsyn[s] == 0:
         _destroy_segment(s, S, seg_cell, seg_nsyn, seg_free, cell_nseg, syn_pre, syn_loc,
                          blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
 
 
-@njit(**NUMBA_FLAGS)
-def _grow_synapses(s, n_desired, prev_win, n_prev_win, pw_mark, seg_mark, cand, init_perm, S,
-                   rng, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data, blk_next, blk_prev,
-                   blk_free, p_head, p_tail, p_cnt, ctr):
+@njit(**INLINE_FLAGS)
+def _grow_synapses(s, n_desired, prev_win, n_prev_win, pw_mark, seg_mark, cand, init_perm,
+                   init_flag, S, S_lim, rng, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data,
+                   blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr):
     """NuPIC's growth: candidates are the previous winner cells not yet on the segment (in
     ascending order); a full segment first loses its weakest synapses not to a previous winner
     (smallest permanence, earliest slot); then draw without replacement: j = rng % len, take
@@ -579,7 +672,7 @@ def _grow_synapses(s, n_desired, prev_win, n_prev_win, pw_mark, seg_mark, cand, 
     for j in range(n):
         seg_mark[syn_pre[base + j]] = 0
     n_actual = min(n_desired, n_cand)
-    overrun = n + n_actual - S
+    overrun = n + n_actual - S_lim
     for _ in range(overrun):
         best = -1
         for j in range(seg_nsyn[s]):
@@ -590,7 +683,7 @@ def _grow_synapses(s, n_desired, prev_win, n_prev_win, pw_mark, seg_mark, cand, 
             break
         _destroy_synapse(s, best, S, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data, blk_next,
                          blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
-    n_actual = min(n_actual, S - seg_nsyn[s])
+    n_actual = min(n_actual, S_lim - seg_nsyn[s])
     for _ in range(n_actual):
         j = rng_below(rng, n_cand)
         c = cand[j]
@@ -600,13 +693,13 @@ def _grow_synapses(s, n_desired, prev_win, n_prev_win, pw_mark, seg_mark, cand, 
         g = base + seg_nsyn[s]
         syn_pre[g] = c
         syn_perm[g] = init_perm
-        _inv_append(c, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail,
-                    p_cnt, ctr)
+        _inv_append(c, g, init_flag, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head,
+                    p_tail, p_cnt, ctr)
         seg_nsyn[s] += 1
         ctr[C_NSYN] += 1
 
 
-@njit(**NUMBA_FLAGS)
+@njit(**INLINE_FLAGS)
 def _least_used_cell(column, cpc, cell_nseg, rng):
     """Cell of the column with the fewest segments; ties by one draw among the tied cells."""
     start = column * cpc
@@ -647,12 +740,15 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
     min_thr = iprm[P_MIN]
     max_new = iprm[P_MAXNEW]
     max_seg = iprm[P_MAXSEG]
-    S = iprm[P_MAXSYN]
+    S_lim = iprm[P_MAXSYN]
+    S = iprm[P_STRIDE]
+    shift = iprm[P_SHIFT]
     init_perm = fprm[0]
     conn_thr = fprm[1]
     inc = fprm[2]
     dec = fprm[3]
     psd = fprm[4]
+    init_flag = 1 if init_perm >= conn_thr else 0
     if not learn:
         rng = rng.copy()        # inference draws tie-breaks without advancing the state
 
@@ -677,14 +773,20 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
     n_aseg = ctr[C_NASEG]
     n_mseg = ctr[C_NMSEG]
     n_cols = cols.shape[0]
+    acol = np.empty(n_aseg, np.int64)      # columns of the previous step's segments
+    for j in range(n_aseg):
+        acol[j] = seg_cell[aseg[j]] // cpc
+    mcol = np.empty(n_mseg, np.int64)
+    for j in range(n_mseg):
+        mcol[j] = seg_cell[mseg[j]] // cpc
     # raw anomaly: active columns that contained a predictive cell
     n_correct = 0
     ja = 0
     for j in range(n_cols):
         col = cols[j]
-        while ja < n_aseg and seg_cell[aseg[ja]] // cpc < col:
+        while ja < n_aseg and acol[ja] < col:
             ja += 1
-        if ja < n_aseg and seg_cell[aseg[ja]] // cpc == col:
+        if ja < n_aseg and acol[ja] == col:
             n_correct += 1
     ctr[C_NCORRECT] = n_correct
 
@@ -698,19 +800,19 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
         if ic < n_cols:
             col = min(col, np.int64(cols[ic]))
         if ia < n_aseg:
-            col = min(col, np.int64(seg_cell[aseg[ia]] // cpc))
+            col = min(col, acol[ia])
         if im < n_mseg:
-            col = min(col, np.int64(seg_cell[mseg[im]] // cpc))
+            col = min(col, mcol[im])
         if col == 1 << 62:
             break
         col_active = ic < n_cols and cols[ic] == col
         if col_active:
             ic += 1
         a0 = ia
-        while ia < n_aseg and seg_cell[aseg[ia]] // cpc == col:
+        while ia < n_aseg and acol[ia] == col:
             ia += 1
         m0 = im
-        while im < n_mseg and seg_cell[mseg[im]] // cpc == col:
+        while im < n_mseg and mcol[im] == col:
             im += 1
         if col_active:
             if ia > a0:
@@ -727,15 +829,15 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
                         last_cell = cell
                     if learn:
                         n_grow = max_new - seg_npot[s]
-                        _adapt_segment(s, inc, dec, S, pa_mark, seg_cell, seg_nsyn, seg_free,
-                                       cell_nseg, syn_pre, syn_perm, syn_loc, blk_data,
+                        _adapt_segment(s, inc, dec, conn_thr, S, pa_mark, seg_cell, seg_nsyn,
+                                       seg_free, cell_nseg, syn_pre, syn_perm, syn_loc, blk_data,
                                        blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt,
                                        ctr)
                         if n_grow > 0:
                             _grow_synapses(s, n_grow, prev_win, n_prev_win, pw_mark, seg_mark,
-                                           cand, init_perm, S, rng, seg_nsyn, syn_pre,
-                                           syn_perm, syn_loc, blk_data, blk_next, blk_prev,
-                                           blk_free, p_head, p_tail, p_cnt, ctr)
+                                           cand, init_perm, init_flag, S, S_lim, rng, seg_nsyn,
+                                           syn_pre, syn_perm, syn_loc, blk_data, blk_next,
+                                           blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
             else:
                 # bursting column: all cells active, one winner
                 start = col * cpc
@@ -750,13 +852,13 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
                     winner = seg_cell[best]
                     if learn:
                         n_grow = max_new - seg_npot[best]
-                        _adapt_segment(best, inc, dec, S, pa_mark, seg_cell, seg_nsyn,
+                        _adapt_segment(best, inc, dec, conn_thr, S, pa_mark, seg_cell, seg_nsyn,
                                        seg_free, cell_nseg, syn_pre, syn_perm, syn_loc,
                                        blk_data, blk_next, blk_prev, blk_free, p_head, p_tail,
                                        p_cnt, ctr)
                         if n_grow > 0:
-                            _grow_synapses(best, n_grow, prev_win, n_prev_win, pw_mark,
-                                           seg_mark, cand, init_perm, S, rng, seg_nsyn,
+                            _grow_synapses(best, n_grow, prev_win, n_prev_win, pw_mark, seg_mark,
+                                           cand, init_perm, init_flag, S, S_lim, rng, seg_nsyn,
                                            syn_pre, syn_perm, syn_loc, blk_data, blk_next,
                                            blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
                 else:
@@ -768,10 +870,10 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
                                             p_cnt, ctr)
                         if s >= 0:
                             _grow_synapses(s, min(max_new, n_prev_win), prev_win, n_prev_win,
-                                           pw_mark, seg_mark, cand, init_perm, S, rng,
-                                           seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data,
-                                           blk_next, blk_prev, blk_free, p_head, p_tail,
-                                           p_cnt, ctr)
+                                           pw_mark, seg_mark, cand, init_perm, init_flag, S, S_lim,
+                                           rng, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data,
+                                           blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt,
+                                           ctr)
                 win_cells[n_win] = winner
                 n_win += 1
         elif learn and psd > F32_ZERO:
@@ -779,7 +881,7 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
             for j in range(m0, im):
                 s = mseg[j]
                 if seg_cell[s] >= 0:
-                    _adapt_segment(s, -psd, F32_ZERO, S, pa_mark, seg_cell, seg_nsyn,
+                    _adapt_segment(s, -psd, F32_ZERO, conn_thr, S, pa_mark, seg_cell, seg_nsyn,
                                    seg_free, cell_nseg, syn_pre, syn_perm, syn_loc, blk_data,
                                    blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
     for j in range(prev_act.shape[0]):
@@ -813,14 +915,13 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
             m = min(rem, BLOCK)
             base = b * BLOCK
             for e in range(base, base + m):
-                g = blk_data[e]
-                s = g // S
+                ent = blk_data[e]
+                s = ent >> (shift + 1)
                 if seg_npot[s] == 0:
                     touched[n_touch] = s
                     n_touch += 1
                 seg_npot[s] += 1
-                if syn_perm[g] >= conn_thr:
-                    seg_nconn[s] += 1
+                seg_nconn[s] += ent & 1
             rem -= m
             b = blk_next[b]
     ctr[C_NTOUCH] = n_touch
@@ -870,13 +971,14 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
 
 
 @njit(**NUMBA_FLAGS)
-def tm_rebuild_index(hw, S, seg_cell, seg_nsyn, syn_pre, syn_loc, blk_data, blk_next, blk_prev,
-                     blk_free, p_head, p_tail, p_cnt, ctr):
+def tm_rebuild_index(hw, S, conn_thr, seg_cell, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data,
+                     blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr):
     """Rebuild the presynaptic inverted index from the segment pools (after loading)."""
     for s in range(hw):
         if seg_cell[s] < 0:
             continue
         for k in range(seg_nsyn[s]):
             g = s * S + k
-            _inv_append(syn_pre[g], g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head,
-                        p_tail, p_cnt, ctr)
+            flag = 1 if syn_perm[g] >= conn_thr else 0
+            _inv_append(syn_pre[g], g, flag, syn_loc, blk_data, blk_next, blk_prev, blk_free,
+                        p_head, p_tail, p_cnt, ctr)

@@ -233,21 +233,26 @@ class SpatialPooler:
             self._boosted = np.zeros(C)
             self._active = np.zeros(0, np.int32)
             self._build_index()
-            zero = np.zeros(self._n_in, np.float32)
-            scratch = np.zeros(int(np.diff(self._col_start).max()), np.float32)
-            for c in range(C):
-                _k.sp_update_column(c, zero, True, self._stim, self._fprm[2], self._conn_thr,
-                                    self._trim_thr, self._col_start, self._pot_input,
-                                    self._perm, self._syn_conn, self._conn,
-                                    self._conn_count, scratch)
+            for c in range(C):      # NuPIC: raise to the stimulus threshold, trim, clip
+                a, b = self._col_start[c], self._col_start[c + 1]
+                vals = self._perm[a:b].copy()
+                _k.sp_full_update_column(c, vals, True, self._stim, self._fprm[2],
+                                         self._conn_thr, self._trim_thr, self._col_start,
+                                         self._col_nz, self._pot_input, self._perm,
+                                         self._syn_conn, self._conn, self._conn_count,
+                                         self._slot)
             self._inh_radius = 0
             self._update_inhibition_radius()
         else:
             self._load(_state)
-        self._delta = np.zeros(self._n_in, np.float32)
+        self._delta = np.full(self._n_in, -np.float32(config.syn_perm_inactive_dec), np.float32)
         self._col_mark = np.zeros(C, np.uint8)
-        self._scratch = np.zeros(int(np.diff(self._col_start).max()), np.float32)
+        pool = int(np.diff(self._col_start).max())
+        self._vals = np.zeros(pool, np.float32)
+        self._rec_inp = np.zeros(pool, np.int32)
+        self._rec_val = np.zeros(pool, np.float32)
         self._no_offsets = np.zeros((0, self._dims.size), np.int64)
+        self._step_key = None
         self._out = np.empty(C, np.int32)
         self._acc = np.zeros(C, np.uint16)
 
@@ -289,14 +294,29 @@ class SpatialPooler:
         self._tie_rank = self._rng.permutation(C).astype(np.int32)
 
     def _build_index(self):
-        """Connected flags per synapse and the input-major connected matrix (uint8)."""
-        col_of = np.repeat(np.arange(self._n_cols, dtype=np.int64),
-                           np.diff(self._col_start).astype(np.int64))
+        """Per column: nonzero permanences first (col_nz of them) and the slot map
+        (column, input) -> position; connected flags; the input-major connected matrix."""
+        C = self._n_cols
+        col_of = np.repeat(np.arange(C, dtype=np.int64), np.diff(self._col_start))
+        order = np.lexsort((self._pot_input, self._perm == 0, col_of))
+        self._pot_input = np.ascontiguousarray(self._pot_input[order])
+        self._perm = np.ascontiguousarray(self._perm[order])
+        nonzero = self._perm != 0
+        self._col_nz = np.bincount(col_of[nonzero], minlength=C).astype(np.int64)
+        self._slot = np.full((C, self._n_in), -1, np.int32)
+        self._slot[col_of, self._pot_input] = (np.arange(col_of.size)
+                                               - self._col_start[col_of]).astype(np.int32)
         conn = self._perm >= self._conn_thr
         self._syn_conn = conn.astype(np.uint8)
-        self._conn = np.zeros((self._n_in, self._n_cols), np.uint8)
+        self._conn = np.zeros((self._n_in, C), np.uint8)
         self._conn[self._pot_input[conn], col_of[conn]] = 1
-        self._conn_count = np.bincount(col_of[conn], minlength=self._n_cols).astype(np.int64)
+        self._conn_count = np.bincount(col_of[conn], minlength=C).astype(np.int64)
+
+    def _canonical(self):
+        """(pot_input, perm) with each column's synapses in ascending input order."""
+        col_of = np.repeat(np.arange(self._n_cols, dtype=np.int64), np.diff(self._col_start))
+        order = np.lexsort((self._pot_input, col_of))
+        return self._pot_input[order], self._perm[order]
 
     # ------------------------------------------------------------------------------ helpers
     def _use_global(self):
@@ -363,6 +383,18 @@ class SpatialPooler:
             return float(cfg.local_area_density)
         return min(cfg.num_active_columns_per_inh_area / min(self._n_cols, self._area()), 0.5)
 
+    def _prepare_step(self):
+        """Per-step kernel parameters; they change only with the inhibition radius."""
+        use_global = self._use_global()
+        self._step_offsets = self._no_offsets if use_global else self._offsets()
+        self._iprm = np.array([self._stim, self._k_global(), use_global, self._cfg.wrap_around,
+                               self._boost_code()], np.int64)
+        period = float(min(self._cfg.duty_cycle_period, max(self._iteration, 1)))
+        self._dprm = np.array([0.0 if use_global else self._density(), period,
+                               self._cfg.max_boost, self._cfg.boost_strength,
+                               self._global_target_density()])
+        self._step_key = self._inh_radius
+
     # ------------------------------------------------------------------------------ compute
     def compute(self, active_input, learn=True):
         """One SP step.
@@ -383,21 +415,22 @@ class SpatialPooler:
         idx = as_index_array(active_input, self._n_in, 'active_input')
         if idx.shape[0] > 65535:
             raise ValueError('active_input: expected at most 65535 active bits')
-        use_global = self._use_global()
-        offsets = self._no_offsets if use_global else self._offsets()
+        if self._step_key != self._inh_radius:
+            self._prepare_step()
+        dprm = self._dprm
         if learn:
             self._iteration += 1
-        period = float(min(self._cfg.duty_cycle_period, max(self._iteration, 1)))
-        iprm = np.array([self._stim, self._k_global(), use_global, self._cfg.wrap_around,
-                         self._boost_code()], np.int64)
-        dprm = np.array([0.0 if use_global else self._density(), period,
-                         self._cfg.max_boost, self._cfg.boost_strength,
-                         self._global_target_density()])
-        n = _k.sp_step(idx, learn, iprm, self._fprm, dprm, self._tie_rank, self._dims, offsets,
-                       self._col_start, self._pot_input, self._perm, self._syn_conn,
-                       self._conn, self._conn_count, self._acc, self._overlaps, self._boosted,
-                       self._bf, self._odc, self._adc, self._min_odc, self._min_adc,
-                       self._delta, self._col_mark, self._scratch, self._out)
+            if self._iteration <= self._cfg.duty_cycle_period:
+                dprm[1] = self._iteration
+        elif self._iteration < self._cfg.duty_cycle_period:
+            dprm[1] = max(self._iteration, 1)
+        n = _k.sp_step(idx, learn, self._iprm, self._fprm, dprm, self._tie_rank, self._dims,
+                       self._step_offsets,
+                       self._col_start, self._col_nz, self._pot_input, self._perm,
+                       self._syn_conn, self._conn, self._conn_count, self._slot, self._acc,
+                       self._overlaps, self._boosted, self._bf, self._odc, self._adc,
+                       self._min_odc, self._min_adc, self._delta, self._col_mark,
+                       self._rec_inp, self._rec_val, self._vals, self._out)
         active = self._out[:n].copy()
         if learn and self._iteration % self._cfg.update_period == 0:
             self._update_inhibition_radius()
@@ -463,7 +496,8 @@ class SpatialPooler:
         if not 0 <= int(column) < self._n_cols:
             raise ValueError(f'column: expected an index in [0, {self._n_cols}), got {column}')
         a, b = self._col_start[column], self._col_start[column + 1]
-        return self._pot_input[a:b].copy(), self._perm[a:b].copy()
+        order = np.argsort(self._pot_input[a:b], kind='stable')
+        return self._pot_input[a:b][order], self._perm[a:b][order]
 
     def connected_counts(self):
         """Connected synapses per column, int64."""
@@ -478,10 +512,11 @@ class SpatialPooler:
         words = []
         for v in (st['state']['state'], st['state']['inc']):
             words += [v >> 64, v & _MASK64]
+        pot_input, perm = self._canonical()
         return {
             'col_start': self._col_start.copy(),
-            'pot_input': self._pot_input.copy(),
-            'perm': self._perm.copy(),
+            'pot_input': pot_input,
+            'perm': perm,
             'tie_rank': self._tie_rank.copy(),
             'overlap_duty_cycles': self._odc.copy(),
             'active_duty_cycles': self._adc.copy(),

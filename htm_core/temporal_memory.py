@@ -121,10 +121,13 @@ class TemporalMemory:
         self._n_cells = cfg.cell_count
         self._n_ext = int(cfg.external_input_size)
         self._n_pre = self._n_cells + self._n_ext
-        self._S = int(cfg.max_synapses_per_segment)
+        # synapse slots per segment: a power of two (segment = slot >> shift, no division)
+        shift = int(np.ceil(np.log2(cfg.max_synapses_per_segment)))
+        self._S = 1 << shift
         self._iprm = np.array([cfg.cells_per_column, self._n_cells, cfg.activation_threshold,
                                cfg.min_threshold, cfg.max_new_synapse_count,
-                               cfg.max_segments_per_cell, self._S, self._n_pre], np.int64)
+                               cfg.max_segments_per_cell, cfg.max_synapses_per_segment,
+                               self._n_pre, self._S, shift], np.int64)
         self._fprm = np.array([cfg.initial_permanence,
                                np.float32(cfg.connected_permanence - _CONNECTED_EPSILON),
                                cfg.permanence_increment, cfg.permanence_decrement,
@@ -416,9 +419,10 @@ class TemporalMemory:
         self._p_head[:] = -1
         self._p_tail[:] = -1
         self._p_cnt[:] = 0
-        _k.tm_rebuild_index(hw, S, self._seg_cell, self._seg_nsyn, self._syn_pre,
-                            self._syn_loc, self._blk_data, self._blk_next, self._blk_prev,
-                            self._blk_free, self._p_head, self._p_tail, self._p_cnt, ctr)
+        _k.tm_rebuild_index(hw, S, self._fprm[1], self._seg_cell, self._seg_nsyn,
+                            self._syn_pre, self._syn_perm, self._syn_loc, self._blk_data,
+                            self._blk_next, self._blk_prev, self._blk_free, self._p_head,
+                            self._p_tail, self._p_cnt, ctr)
         if ctr[_k.C_ERROR]:
             self._blk_next = None
             self._alloc_blocks(2 * (n_syn + self._n_pre))
@@ -426,8 +430,9 @@ class TemporalMemory:
             self._p_head[:] = -1
             self._p_tail[:] = -1
             self._p_cnt[:] = 0
-            _k.tm_rebuild_index(hw, S, self._seg_cell, self._seg_nsyn, self._syn_pre,
-                                self._syn_loc, self._blk_data, self._blk_next, self._blk_prev,
+            _k.tm_rebuild_index(hw, S, self._fprm[1], self._seg_cell, self._seg_nsyn,
+                                self._syn_pre, self._syn_perm, self._syn_loc,
+                                self._blk_data, self._blk_next, self._blk_prev,
                                 self._blk_free, self._p_head, self._p_tail, self._p_cnt, ctr)
         self._rng = np.array(st['rng'], np.uint64).reshape(1)
 
