@@ -18,3 +18,6 @@ sim_bridge:
     wait_for_command_publishers: 1  # lockstep: first observation once a commander is there
     wait_for_subscribers: 0      # lockstep: ... and this many ground-truth pose subscribers
     discovery_timeout: 30.0      # wall s
+    latency: none                # docking only: none | lan | wifi (paper Table 1)
+    camera_share: 0.5            # docking only: share of each cycle latency on the camera
+    command_share: -1.0          # docking only: share on the commands; negative = 1 - camera_share

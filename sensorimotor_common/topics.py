@@ -90,6 +90,22 @@ GROUND_TRUTH_CATEGORY = Topic('/sim/ground_truth/image_category', 'std_msgs/msg/
 WORLD_INFO = Topic('/sim/world_info', 'std_msgs/msg/String', LATCHED,
                    'JSON description of the loaded world (name, seed, objects)')
 
+# --- NAO docking (seed 001; sim_bridge/docking_io.py).  The walk command reuses CMD_VEL as a
+# torso-frame velocity: linear.x m/s forward, linear.y m/s to the left, angular.z rad/s.  One
+# 30 mm step per 0.3 s, so speed fraction = hypot(linear.x, linear.y) / 0.1 m/s (clamped to 1),
+# walking direction = atan2(linear.y, linear.x), torso turn per step = angular.z * 0.3 s
+# (clamped to +-0.1 rad): WalkCommand.from_velocity.  GROUND_TRUTH_POSE, WORLD_INFO and CLOCK
+# are shared with the corridor.
+HEAD_IMAGE = Topic('/nao/camera/image_raw', 'sensor_msgs/msg/Image', SENSOR,
+                   'NAO head camera (QVGA), rgb8, stamped with its capture time (delayed)')
+HEAD_CAMERA_INFO = Topic('/nao/camera/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR,
+                         'head camera intrinsics, same stamp as the image')
+GRASP = Topic('/nao/grasp', 'std_msgs/msg/Bool', RELIABLE,
+              'grasp signal: true makes the next /cmd_vel a halting grasp step')
+DOCKING_STATE = Topic('/sim/docking/state', 'std_msgs/msg/String', RELIABLE,
+                      'JSON ground truth of a docking step (in_stopping_area, grasp_reached, '
+                      'grasp_executed, halted, collision, pose, commands); never for control')
+
 ALL_TOPICS = tuple(v for v in list(globals().values()) if isinstance(v, Topic))
 
 

@@ -35,7 +35,7 @@ from sim_bridge.worlds import world_class, WORLDS
 
 NODE_NAME = 'sim_bridge'
 # name of a world -> module turning its observations into messages and messages into commands
-WORLD_IO = {'corridor': 'sim_bridge.corridor_io'}
+WORLD_IO = {'corridor': 'sim_bridge.corridor_io', 'docking': 'sim_bridge.docking_io'}
 WARN_PERIOD = 5.0  # s between repeats of a throttled warning
 # lockstep: wall seconds of quiet after discovery before the first observation goes out
 SETTLE_TIME = 0.3
@@ -68,7 +68,9 @@ class BridgeNode(Node):
             self._client = pybullet.connect(pybullet.DIRECT)
         try:
             self.world = cls(self._client, seed=p['seed'], image_width=p['image_width'],
-                             image_height=p['image_height'])
+                             image_height=p['image_height'],
+                             # world-specific parameters (docking: latency), only for their world
+                             **getattr(self._io, 'world_arguments', lambda _: {})(p))
             self.control_period = p['control_period'] or float(self.world.control_period)
             substeps = self.control_period * float(self.world.physics_rate)
             if abs(substeps - round(substeps)) > 1e-6:
@@ -87,6 +89,11 @@ class BridgeNode(Node):
         cmd = self._io.COMMAND_TOPIC
         self._cmd_sub = self.create_subscription(cmd.message_class(), cmd.name,
                                                  self._on_command, cmd.qos_profile())
+        # worlds with a grasp signal (docking): the last Bool is latched into the next command
+        grasp = getattr(self._io, 'GRASP_TOPIC', None)
+        self._grasp = False
+        self._grasp_sub = None if grasp is None else self.create_subscription(
+            grasp.message_class(), grasp.name, self._on_grasp, grasp.qos_profile())
         self._command = self._io.zero_command()
         self._command_time = None     # wall time of the last finite command (realtime timeout)
         self.steps = 0
@@ -117,7 +124,11 @@ class BridgeNode(Node):
     # --- commands -----------------------------------------------------------------------------
     def _on_command(self, msg):
         """Store the command (stop on NaN/inf); in lockstep it releases the waiting step."""
-        command = self._io.command_from_message(msg)
+        if self._grasp_sub is not None:
+            command = self._io.command_from_message(msg, grasp=self._grasp)
+            self._grasp = False
+        else:
+            command = self._io.command_from_message(msg)
         if command is None:
             self.get_logger().warning('Non-finite command on /cmd_vel: stopping the robot.',
                                       throttle_duration_sec=WARN_PERIOD)
@@ -127,6 +138,10 @@ class BridgeNode(Node):
         if self.params['mode'] == 'lockstep' and self._awaiting and not self.finished:
             self.round_trips.append(self._command_time - self._wait_start)
             self._lockstep_step()
+
+    def _on_grasp(self, msg):
+        """Latch the grasp signal; the next command carries it (it never releases a step)."""
+        self._grasp = bool(msg.data)
 
     # --- lockstep -----------------------------------------------------------------------------
     def _lockstep_tick(self):

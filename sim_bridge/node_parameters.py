@@ -39,6 +39,14 @@ BRIDGE_PARAMETERS = (
               'this many matched subscribers', 0, 100),
     ParamSpec('discovery_timeout', 30.0, 'lockstep: wall seconds to wait for those matches '
               'before starting anyway', 0.0, 600.0),
+    # docking world only (sim_bridge/docking_io.py WORLD_PARAMETERS; other worlds ignore them)
+    ParamSpec('latency', 'none', 'docking: sensorimotor cycle latency of paper Table 1 (lan '
+              '366.0 +- 84.5 ms, wifi 797.7 +- 187.1 ms) or none',
+              choices=('none', 'lan', 'wifi')),   # = sim_bridge.latency.LATENCY_NAMES
+    ParamSpec('camera_share', 0.5, 'docking: fraction of each cycle latency that delays the '
+              'camera frames', 0.0, 1.0),
+    ParamSpec('command_share', -1.0, 'docking: fraction of each cycle latency that delays the '
+              'walk commands; negative = 1 - camera_share', -1.0, 1.0),
 )
 register('sim_bridge', BRIDGE_PARAMETERS, 'sim_bridge.yaml')
 
