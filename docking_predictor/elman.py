@@ -10,8 +10,8 @@ Reading of the equations (section 3.2, Table 2):
 * eq. 6, linear output ``s^p(t) = U^O s^h(t) (+ b^o)``: the prediction of the next cube
   ``s^b(t+1)``.  The biases are an addition (``ElmanParams.use_bias``), and so is the optional
   skip connection ``ElmanParams.residual`` (``s^p(t) = s^b(t) + U^O s^h(t) + b^o``): the network
-  then learns only the change of the cube, starts at the identity baseline and needs far fewer
-  sequences to beat it.
+  then learns only the change of the cube, starts exactly at the identity baseline (output
+  weights zero) and needs far fewer sequences to beat it.
 * Training (section 4.1): back-propagation through time on recorded sequences, gradient descent
   with learning rate ``eta = 0.1`` on the loss ``L = 1/(2 T N) sum_t |s^p(t) - s^b(t+1)|^2`` of
   one sequence (the mean squared error per unit and step, the error of paper Fig. 4a), one
@@ -104,6 +104,8 @@ class ElmanNetwork:
         self.w_rec = rng.uniform(-lim_h, lim_h, (h, h))     # U^R
         self.b_h = np.zeros(h)
         self.w_out = rng.uniform(-lim_o, lim_o, (n, h))     # U^O
+        if params.residual:
+            self.w_out[:] = 0.0       # start exactly at the identity baseline
         self.b_o = np.zeros(n)
         self._sync()
         self.reset()
