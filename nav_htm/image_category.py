@@ -1,0 +1,446 @@
+"""Image category classifier: the stand-in for the paper's vision HTM (VHTM).
+
+Seed 000, Results (Fig. 5, Table 2): a four-region "vision HTM" recognises what the camera
+sees, and its output category is encoded into the 16 category bits of eq. (13); the paper's
+Discussion calls the VHTM "not an image encoder but rather a classifier system".  Here it is a
+small, deterministic classifier learned from labelled frames of a demonstration:
+
+1. **Colour words** (a bag of visual words over colour): each frame is resized to
+   ``work_size`` (cv2.resize, INTER_AREA) and converted to CIE L*a*b* (cv2.cvtColor); k-means
+   (k-means++ seeding from ``seed``, Lloyd iterations, numpy) over pixels of the training
+   frames gives ``n_words`` colour centres.
+2. **Features**: every pixel takes its nearest colour word; per image region the histogram of
+   words is normalised to shares and square-rooted (Hellinger map).  The regions are the
+   central half of width and height (the region the simulator's ground truth looks at, and
+   where the paper's ROI lies), its four quadrants, the whole image and the left and right
+   eighths (door frames and leaves at the image edges).  The plain shares of the central
+   region, times ``centre_share_scale``, are appended: the ground truth is a threshold on the
+   share of the central region an object covers, which is linear in these.
+3. **Classifier**: multinomial logistic regression (softmax) on the centred features with an
+   L2 penalty, fitted by full-batch gradient descent from zero weights.  The confidence of a
+   prediction is its softmax probability.
+
+The category order is the encoder's (:data:`nav_htm.encoding.CATEGORIES`), so the predicted
+index is the category number of eq. (13).  Models are saved to one ``.npz`` (no pickle) by
+writing a temporary file and renaming it over the target.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+import json
+import math
+import os
+from pathlib import Path
+import tempfile
+from typing import Sequence
+
+import cv2
+import numpy as np
+
+from .encoding import CATEGORIES
+
+__all__ = ['ImageCategoryConfig', 'ImageCategoryClassifier', 'MODEL_KIND', 'MODEL_VERSION',
+           'REGIONS']
+
+MODEL_KIND = 'nav_htm.ImageCategoryClassifier'
+MODEL_VERSION = 1
+
+REGIONS = {
+    # name: (x0, x1, y0, y1) as fractions of width and height
+    'centre': (0.25, 0.75, 0.25, 0.75),
+    'centre_top_left': (0.25, 0.50, 0.25, 0.50),
+    'centre_top_right': (0.50, 0.75, 0.25, 0.50),
+    'centre_bottom_left': (0.25, 0.50, 0.50, 0.75),
+    'centre_bottom_right': (0.50, 0.75, 0.50, 0.75),
+    'whole': (0.0, 1.0, 0.0, 1.0),
+    'left_edge': (0.0, 0.125, 0.0, 1.0),
+    'right_edge': (0.875, 1.0, 0.0, 1.0),
+}
+"""Feature regions of an image, as fractions (x0, x1, y0, y1) of its width and height."""
+
+
+@dataclass(frozen=True)
+class ImageCategoryConfig:
+    """Parameters of :class:`ImageCategoryClassifier`.
+
+    categories : tuple of str, class labels in category-number order.
+    n_words : int, colour words (k-means centres) (32).
+    work_size : (int, int), width x height the frames are resized to before the features
+        (80, 60).
+    regions : tuple of str, names in :data:`REGIONS`.
+    pixel_step : int, every ``pixel_step``-th pixel of each training frame feeds k-means (7).
+    kmeans_iterations : int, Lloyd iterations (30).
+    centre_share_scale : float, weight of the plain central-region shares appended to the
+        features (10; 0 = none).
+    l2 : float, L2 penalty of the softmax weights (1e-3).
+    iterations : int, gradient-descent steps (1000).  learning_rate : float (0.5).
+    seed : int, seed of the k-means++ initialisation.
+    """
+
+    categories: tuple = CATEGORIES
+    n_words: int = 32
+    work_size: tuple = (80, 60)
+    regions: tuple = tuple(REGIONS)
+    pixel_step: int = 7
+    kmeans_iterations: int = 30
+    centre_share_scale: float = 10.0
+    l2: float = 1e-3
+    iterations: int = 1000
+    learning_rate: float = 0.5
+    seed: int = 0
+
+    def __post_init__(self):
+        cats = tuple(self.categories)
+        if len(cats) < 2 or len(set(cats)) != len(cats) or not all(isinstance(c, str)
+                                                                   for c in cats):
+            raise ValueError(f'categories must be at least two distinct strings, got '
+                             f'{self.categories!r}')
+        object.__setattr__(self, 'categories', cats)
+        regs = tuple(self.regions)
+        unknown = [r for r in regs if r not in REGIONS]
+        if not regs or unknown:
+            raise ValueError(f'regions must be names in {sorted(REGIONS)}, got {regs!r}')
+        object.__setattr__(self, 'regions', regs)
+        size = tuple(int(v) for v in self.work_size)
+        if len(size) != 2 or min(size) < 8:
+            raise ValueError(f'work_size must be (width, height) >= 8, got {self.work_size!r}')
+        object.__setattr__(self, 'work_size', size)
+        for name in ('n_words', 'pixel_step', 'kmeans_iterations', 'iterations'):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or v < 1:
+                raise ValueError(f'{name} must be a positive integer, got {v!r}')
+        if not (math.isfinite(self.centre_share_scale) and self.centre_share_scale >= 0):
+            raise ValueError(f'centre_share_scale must be finite and >= 0, got '
+                             f'{self.centre_share_scale!r}')
+        if not (math.isfinite(self.l2) and self.l2 >= 0):
+            raise ValueError(f'l2 must be finite and >= 0, got {self.l2!r}')
+        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0):
+            raise ValueError(f'learning_rate must be > 0, got {self.learning_rate!r}')
+
+    def to_json(self) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_json(cls, d: dict) -> 'ImageCategoryConfig':
+        try:
+            return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+        except TypeError as exc:
+            raise ValueError(f'bad ImageCategoryConfig: {exc}') from None
+
+
+def _check_frame(frame, what: str = 'frame') -> np.ndarray:
+    arr = np.asarray(frame)
+    if arr.ndim != 3 or arr.shape[2] != 3:
+        raise ValueError(f'{what} must be an (H, W, 3) colour image, got shape {arr.shape}')
+    if arr.dtype != np.uint8:
+        raise ValueError(f'{what} must be uint8 (8 bits per channel), got dtype {arr.dtype}')
+    if arr.shape[0] < 8 or arr.shape[1] < 8:
+        raise ValueError(f'{what} is too small: {arr.shape[1]}x{arr.shape[0]} (< 8x8)')
+    return arr
+
+
+def _softmax(z: np.ndarray) -> np.ndarray:
+    z = z - z.max(axis=1, keepdims=True)
+    e = np.exp(z)
+    return e / e.sum(axis=1, keepdims=True)
+
+
+def kmeans(points: np.ndarray, k: int, iterations: int, rng: np.random.Generator) -> np.ndarray:
+    """k-means++ seeding then Lloyd iterations; (k, dim) float32 centres (deterministic)."""
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.shape[0] < k:
+        raise ValueError(f'need at least {k} pixels for {k} colour words, got {pts.shape[0]}')
+    centres = [pts[rng.integers(pts.shape[0])]]
+    d2 = ((pts - centres[0]) ** 2).sum(axis=1)
+    for _ in range(1, k):
+        total = d2.sum()
+        if total <= 0:                     # fewer distinct colours than words: repeat one
+            centres.append(centres[-1])
+            continue
+        i = int(np.searchsorted(np.cumsum(d2), rng.random() * total))
+        centres.append(pts[min(i, pts.shape[0] - 1)])
+        d2 = np.minimum(d2, ((pts - centres[-1]) ** 2).sum(axis=1))
+    c = np.array(centres)
+    for _ in range(iterations):
+        assign = _nearest(pts, c)
+        new = c.copy()
+        for j in range(k):
+            members = pts[assign == j]
+            if members.size:
+                new[j] = members.mean(axis=0)
+        if np.allclose(new, c):
+            break
+        c = new
+    return c.astype(np.float32)
+
+
+def _nearest(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    d = (points * points).sum(1)[:, None] - 2.0 * points @ centres.T \
+        + (centres * centres).sum(1)[None, :]
+    return np.argmin(d, axis=1)
+
+
+class ImageCategoryClassifier:
+    """Learns image categories from labelled frames; predicts (label, confidence) per frame.
+
+    Parameters
+    ----------
+    config : ImageCategoryConfig, optional
+
+    Use::
+
+        clf = ImageCategoryClassifier().fit(frames, labels)    # (N, H, W, 3) uint8, N labels
+        label, confidence = clf.predict(frame)
+        clf.save('category.npz'); clf = ImageCategoryClassifier.load('category.npz')
+    """
+
+    def __init__(self, config: ImageCategoryConfig | None = None):
+        self.config = ImageCategoryConfig() if config is None else config
+        if not isinstance(self.config, ImageCategoryConfig):
+            raise ValueError(f'config must be an ImageCategoryConfig, got '
+                             f'{type(self.config).__name__}')
+        self.words = None          # (n_words, 3) float32, L*a*b* colour centres
+        self.mean = None           # (n_features,) float64, training feature mean
+        self.weights = None        # (n_features, n_classes) float64
+        self.bias = None           # (n_classes,) float64
+        self.image_shape = None    # (H, W) of the training frames
+        self.train_counts = None   # (n_classes,) int64, training frames per class
+
+    # ---- features -----------------------------------------------------------------------
+    @property
+    def fitted(self) -> bool:
+        return self.weights is not None
+
+    @property
+    def categories(self) -> tuple:
+        return self.config.categories
+
+    def _lab_pixels(self, frame: np.ndarray) -> np.ndarray:
+        w, h = self.config.work_size
+        small = cv2.resize(frame, (w, h), interpolation=cv2.INTER_AREA)
+        return cv2.cvtColor(small, cv2.COLOR_RGB2Lab).reshape(-1, 3).astype(np.float64)
+
+    @property
+    def n_features(self) -> int:
+        """Feature length: n_words per region, plus n_words central shares if scaled."""
+        cfg = self.config
+        return cfg.n_words * (len(cfg.regions) + (cfg.centre_share_scale > 0))
+
+    def _region_slices(self):
+        w, h = self.config.work_size
+        out = []
+        for name in self.config.regions + (('centre',) if self.config.centre_share_scale
+                                           else ()):
+            x0, x1, y0, y1 = REGIONS[name]
+            out.append((slice(int(round(y0 * h)), int(round(y1 * h))),
+                        slice(int(round(x0 * w)), int(round(x1 * w)))))
+        return out
+
+    def features(self, frame) -> np.ndarray:
+        """Hellinger-mapped colour-word shares per region of one RGB frame, then the plain
+        central shares times ``centre_share_scale`` (uncentred, :attr:`n_features`)."""
+        if self.words is None:
+            raise ValueError('classifier is not fitted: call fit() or load() first')
+        arr = _check_frame(frame)
+        w, h = self.config.work_size
+        words = _nearest(self._lab_pixels(arr), self.words.astype(np.float64)).reshape(h, w)
+        k = self.words.shape[0]
+        parts = []
+        slices = self._region_slices()
+        for i, (ys, xs) in enumerate(slices):
+            counts = np.bincount(words[ys, xs].ravel(), minlength=k).astype(np.float64)
+            share = counts / max(counts.sum(), 1.0)
+            if i < len(self.config.regions):
+                parts.append(np.sqrt(share))
+            else:
+                parts.append(self.config.centre_share_scale * share)
+        return np.concatenate(parts)
+
+    # ---- training -----------------------------------------------------------------------
+    def _label_indices(self, labels, n: int) -> np.ndarray:
+        cats = self.config.categories
+        out = np.empty(n, dtype=np.int64)
+        seq = list(labels)
+        if len(seq) != n:
+            raise ValueError(f'{n} frames but {len(seq)} labels')
+        for i, lab in enumerate(seq):
+            if isinstance(lab, (str, np.str_)):
+                if str(lab) not in cats:
+                    raise ValueError(f'unknown label {lab!r}: expected one of {cats}')
+                out[i] = cats.index(str(lab))
+            elif isinstance(lab, (int, np.integer)) and not isinstance(lab, bool):
+                if not 0 <= int(lab) < len(cats):
+                    raise ValueError(f'label index {lab} out of range 0..{len(cats) - 1}')
+                out[i] = int(lab)
+            else:
+                raise ValueError(f'labels must be category names or indices, got {lab!r}')
+        return out
+
+    def fit(self, frames, labels: Sequence) -> 'ImageCategoryClassifier':
+        """Learn colour words and the softmax from labelled frames.
+
+        Parameters
+        ----------
+        frames : ndarray uint8, shape (N, H, W, 3)
+            RGB frames of one size.
+        labels : sequence of N category names or category numbers
+
+        Returns
+        -------
+        self
+        """
+        arr = np.asarray(frames)
+        if arr.ndim != 4 or arr.shape[0] < 1:
+            raise ValueError(f'frames must be an (N, H, W, 3) array, got shape {arr.shape}')
+        _check_frame(arr[0], 'each frame')
+        y = self._label_indices(labels, arr.shape[0])
+        if np.unique(y).size < 2:
+            raise ValueError('training frames must cover at least two categories')
+        cfg = self.config
+        rng = np.random.default_rng(cfg.seed)
+        pixels = np.concatenate([self._lab_pixels(f)[::cfg.pixel_step] for f in arr])
+        self.words = kmeans(pixels, cfg.n_words, cfg.kmeans_iterations, rng)
+        x = np.stack([self.features(f) for f in arr])
+        self.mean = x.mean(axis=0)
+        x = x - self.mean
+        n, d = x.shape
+        kc = len(cfg.categories)
+        onehot = np.eye(kc)[y]
+        w = np.zeros((d, kc))
+        b = np.zeros(kc)
+        for _ in range(cfg.iterations):
+            g = (_softmax(x @ w + b) - onehot) / n
+            w -= cfg.learning_rate * (x.T @ g + cfg.l2 * w)
+            b -= cfg.learning_rate * g.sum(axis=0)
+        self.weights, self.bias = w, b
+        self.image_shape = (int(arr.shape[1]), int(arr.shape[2]))
+        self.train_counts = np.bincount(y, minlength=kc).astype(np.int64)
+        return self
+
+    # ---- prediction ---------------------------------------------------------------------
+    def _checked_input(self, frame, encoding: str) -> np.ndarray:
+        if not self.fitted:
+            raise ValueError('classifier is not fitted: call fit() or load() first')
+        if encoding not in ('rgb8', 'bgr8'):
+            raise ValueError(f"encoding must be 'rgb8' or 'bgr8', got {encoding!r}")
+        arr = _check_frame(frame)
+        if arr.shape[:2] != self.image_shape:
+            raise ValueError(f'frame is {arr.shape[1]}x{arr.shape[0]}, the classifier was '
+                             f'trained on {self.image_shape[1]}x{self.image_shape[0]}')
+        return arr[:, :, ::-1] if encoding == 'bgr8' else arr
+
+    def probabilities(self, frame, encoding: str = 'rgb8') -> np.ndarray:
+        """(n_classes,) softmax probabilities of one frame, in category order."""
+        arr = self._checked_input(frame, encoding)
+        z = (self.features(arr) - self.mean) @ self.weights + self.bias
+        return _softmax(z[None, :])[0]
+
+    def predict_index(self, frame, encoding: str = 'rgb8') -> tuple:
+        """(category number, confidence) of one frame."""
+        p = self.probabilities(frame, encoding)
+        k = int(np.argmax(p))
+        return k, float(p[k])
+
+    def predict(self, frame, encoding: str = 'rgb8') -> tuple:
+        """(category label, confidence in [0, 1]) of one (H, W, 3) uint8 frame.
+
+        Raises ValueError for an unfitted classifier, a frame that is not (H, W, 3) uint8 of
+        the training size, or an encoding other than 'rgb8' / 'bgr8'.
+        """
+        k, conf = self.predict_index(frame, encoding)
+        return self.config.categories[k], conf
+
+    def predict_batch(self, frames) -> tuple:
+        """(N,) category numbers and (N,) confidences of an (N, H, W, 3) stack."""
+        arr = np.asarray(frames)
+        if arr.ndim != 4:
+            raise ValueError(f'frames must be an (N, H, W, 3) array, got shape {arr.shape}')
+        out = [self.predict_index(f) for f in arr]
+        return (np.array([o[0] for o in out], dtype=np.int64),
+                np.array([o[1] for o in out], dtype=np.float64))
+
+    def evaluate(self, frames, labels) -> dict:
+        """Accuracy overall and per category (recall), with counts, and the predictions."""
+        arr = np.asarray(frames)
+        y = self._label_indices(labels, arr.shape[0])
+        pred, conf = self.predict_batch(arr)
+        per = {}
+        for k, name in enumerate(self.config.categories):
+            m = y == k
+            per[name] = {'frames': int(m.sum()),
+                         'correct': int((pred[m] == k).sum()),
+                         'accuracy': float((pred[m] == k).mean()) if m.any() else float('nan')}
+        return {'accuracy': float((pred == y).mean()), 'frames': int(y.size),
+                'per_class': per, 'predicted': pred, 'confidence': conf}
+
+    # ---- persistence --------------------------------------------------------------------
+    def save(self, path) -> None:
+        """Write the model to ``path`` (.npz, no pickle) atomically: temp file + rename."""
+        if not self.fitted:
+            raise ValueError('cannot save an unfitted classifier')
+        path = Path(path)
+        header = {'kind': MODEL_KIND, 'version': MODEL_VERSION,
+                  'config': self.config.to_json(), 'image_shape': list(self.image_shape)}
+        arrays = {
+            'header': np.frombuffer(json.dumps(header, sort_keys=True).encode('utf-8'),
+                                    dtype=np.uint8),
+            'words': self.words, 'mean': self.mean, 'weights': self.weights,
+            'bias': self.bias, 'train_counts': self.train_counts,
+        }
+        fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp',
+                                   dir=path.parent if str(path.parent) else '.')
+        try:
+            with os.fdopen(fd, 'wb') as f:
+                np.savez(f, **arrays)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+
+    @classmethod
+    def load(cls, path) -> 'ImageCategoryClassifier':
+        """Read a model written by :meth:`save`; ValueError if it is not one."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                data = {k: z[k] for k in z.files}
+        except FileNotFoundError:
+            raise
+        except Exception as exc:                 # not a zip / truncated / pickled content
+            raise ValueError(f'{path}: not a readable classifier file ({exc})') from None
+        missing = {'header', 'words', 'mean', 'weights', 'bias', 'train_counts'} - set(data)
+        if missing:
+            raise ValueError(f'{path}: not a classifier file, missing {sorted(missing)}')
+        try:
+            header = json.loads(data['header'].tobytes().decode('utf-8'))
+        except (UnicodeDecodeError, ValueError) as exc:
+            raise ValueError(f'{path}: unreadable header ({exc})') from None
+        if header.get('kind') != MODEL_KIND:
+            raise ValueError(f'{path}: holds {header.get("kind")!r}, not {MODEL_KIND}')
+        if header.get('version') != MODEL_VERSION:
+            raise ValueError(f'{path}: version {header.get("version")}, expected '
+                             f'{MODEL_VERSION}')
+        clf = cls(ImageCategoryConfig.from_json(header['config']))
+        cfg = clf.config
+        kc = len(cfg.categories)
+        d = clf.n_features
+        shapes = {'words': (cfg.n_words, 3), 'mean': (d,), 'weights': (d, kc),
+                  'bias': (kc,), 'train_counts': (kc,)}
+        for key, shape in shapes.items():
+            if data[key].shape != shape:
+                raise ValueError(f'{path}: {key} has shape {data[key].shape}, expected {shape}')
+            if data[key].dtype.kind == 'f' and not np.all(np.isfinite(data[key])):
+                raise ValueError(f'{path}: {key} holds non-finite values')
+        clf.words = data['words'].astype(np.float32)
+        clf.mean = data['mean'].astype(np.float64)
+        clf.weights = data['weights'].astype(np.float64)
+        clf.bias = data['bias'].astype(np.float64)
+        clf.train_counts = data['train_counts'].astype(np.int64)
+        shape = header.get('image_shape')
+        if not (isinstance(shape, list) and len(shape) == 2):
+            raise ValueError(f'{path}: bad image_shape {shape!r}')
+        clf.image_shape = (int(shape[0]), int(shape[1]))
+        return clf
