@@ -13,7 +13,9 @@ and applies the commands it receives.  Two modes:
     Same seed, same commands -> same run, as fast as the machine allows.
 
 Bad input never stops the node: a non-finite command stops the robot, an over-limit command is
-clamped by the world; both with a throttled warning.
+clamped by the world; both with a throttled warning.  A world with a grasp signal (docking,
+``sim_bridge/docking_io.py``) also subscribes its Bool: the last one received is latched into the
+next command and never releases a lockstep step by itself.
 """
 from __future__ import annotations
 

@@ -261,3 +261,28 @@ def test_latency_parameters_reach_only_the_docking_world(context):
     with pytest.raises(Exception, match='latency'):
         BridgeNode(context=context, parameter_overrides=[
             Parameter('world', value='docking'), Parameter('latency', value='moon')])
+
+
+def test_realtime_walks_and_frames_come_at_the_camera_rate(context):
+    h = Harness(context, world='docking', mode='realtime', image_width=80, image_height=60,
+                latency='lan', camera_rate=5.0, odom_rate=10.0)
+    try:
+        msg = Twist()
+        msg.linear.x = 0.1
+        deadline = time.monotonic() + 30.0
+        while not h.states or h.states[-1]['time'] < 1.5:
+            assert time.monotonic() < deadline, 'timed out'
+            h.cmd.publish(msg)
+            h.spin_for(0.05)
+        states = h.states
+        assert [s['stamp_ns'] for s in states] == [
+            k * 100_000_000 for k in range(states[0]['stamp_ns'] // 100_000_000,
+                                           states[-1]['stamp_ns'] // 100_000_000 + 1)]
+        framed = [s for s in states if s['image_stamp_ns'] is not None]
+        # 5 Hz camera on a 10 Hz tick: every other state carries a frame
+        assert 0.3 < len(framed) / len(states) < 0.7
+        assert all(s['image_stamp_ns'] <= s['stamp_ns'] for s in framed)
+        first, last = states[0]['pose'], states[-1]['pose']
+        assert math.hypot(last[0] - first[0], last[1] - first[1]) > 0.03, 'did not walk'
+    finally:
+        h.close()
