@@ -286,3 +286,23 @@ def test_realtime_walks_and_frames_come_at_the_camera_rate(context):
         assert math.hypot(last[0] - first[0], last[1] - first[1]) > 0.03, 'did not walk'
     finally:
         h.close()
+
+
+def test_state_json_stays_strict_when_the_landmark_is_behind_the_camera():
+    import pybullet
+    from sim_bridge.docking_io import observation_messages, message_arguments, state_dict
+    from sim_bridge.worlds.docking import DockingWorld
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        world = DockingWorld(client, seed=0, image_width=32, image_height=24)
+        obs = world.reset(start_pose=(0.8, 0.0, 0.0))   # facing away from the shelf
+        assert np.isnan(obs.landmark_px).all()
+        state = state_dict(obs)
+        assert state['landmark_px'] == [[None, None]] * 4
+        out = dict((t.name, m) for t, m in observation_messages(
+            obs, *message_arguments(world.describe())))
+        assert json.loads(out[topics.DOCKING_STATE.name].data) == state
+        assert out[topics.HEAD_IMAGE.name].header.stamp == out[topics.CLOCK.name].clock
+        world.close()
+    finally:
+        pybullet.disconnect(physicsClientId=client)
