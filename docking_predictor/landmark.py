@@ -4,13 +4,18 @@ Pipeline for one RGB frame (QVGA, uint8):
 
 1. Per-colour maps: ``blue = B - max(R, G)`` and ``yellow = min(R, G) - B`` (saturating at 0),
    each smoothed by a 2D Gaussian filter (the paper's "2D Gaussian Fourier filters in RGB
-   channels").  Colour differences are unchanged when lighting scales all channels together.
-2. Hough circle detection (``cv2.HoughCircles``, gradient method) on the blue map within a
-   radius range [35]; the concentric ring edges vote for the circle centre.
+   channels") inside the bounding box of the coloured pixels.  Colour differences are unchanged
+   when lighting scales all channels together.
+2. Hough circle detection (``cv2.HoughCircles``, gradient method) on the thresholded blue map
+   within a radius range [35]; the concentric ring edges vote for the circle centre.  (Weak
+   colour such as noise is cut by the threshold, so it gives no edges and costs no time.)
 3. Each candidate is verified and refined: the yellow disc must sit at its centre, the blue ring
    around it and the white gap between them; the centre is refined to sub-pixel precision as the
-   weighted centroid of the (thresholded) blue and yellow maps, the outer radius estimated from
-   the blue ring's area.  Circles touching the image border (partial views) are rejected.
+   weighted centroid of the (thresholded) blue and yellow maps, then of the yellow disc alone
+   (smaller perspective bias), the outer radius estimated from the blue ring's area.  Circles
+   touching the image border (partial views) are rejected.  The refinement runs in a numba
+   kernel (:func:`_refine_kernel`), tested against the numpy reference
+   :func:`_refine_reference`.
 4. Exactly four verified circles must form a plausible perspective view of the square (ordered
    top-left, top-right, bottom-left, bottom-right; similar radii; edges in proportion to the radii;
    opposite edges of similar length).  Otherwise the result is *not seen*: the detector never
@@ -21,7 +26,7 @@ The identities of eq. 1 (as printed: ``I1 = (d_l + d_r) / 2``, ``I2 = (d_l - d_r
 vertical edges (distance between the top and bottom circle centres on each side, Fig. 2):
 
 * ``I1`` proximity, px: the mean vertical edge length, ``~ fy * 0.12 m / depth``; it grows as the
-  robot approaches (about 22 px at 1.5 m, 150 px at 0.22 m).
+  robot approaches (about 22 px at 1.5 m, 140 px at 0.22 m).
 * ``I2`` angle, dimensionless: the perspective asymmetry ``(d_l - d_r) / I1``.  For a pinhole
   camera ``d_l / d_r = Z_r / Z_l`` (depths of the two edges), so ``I2 ~ -0.12 m * sin(psi) / Z``
   with ``psi`` the robot's heading relative to the shelf normal; while the robot faces the
@@ -33,8 +38,8 @@ vertical edges (distance between the top and bottom circle centres on each side,
   i.e. the robot is turned to the left of the direction to the landmark); range +-4 * 160 px.
   The paper sums raw pixel columns; ours differs by the constant 4 * cx, which eq. 2 removes.
 
-The task brief's "typical reading" swaps I2 and I3 (bearing as I2, edge ratio as I3); eq. 1 and
-the sentence after it are unambiguous, so the paper's order is kept.
+Another reading one meets swaps I2 and I3 (bearing as I2, edge ratio as I3); eq. 1 and the
+sentence after it are unambiguous, so the paper's order is kept.
 """
 from __future__ import annotations
 

@@ -23,14 +23,14 @@ def _truth(pose):
     return identities_from_centres(true_centres(pose))
 
 
-def _assert_close(obs, pose):
+def _assert_close(obs, pose, centre_tol=1.0):
     assert obs.seen, obs.reason
     truth = _truth(pose)
     i1, i2, i3 = obs.identities
     assert abs(i1 - truth[0]) <= TOL_I1_REL * truth[0], (obs.identities, truth)
     assert abs(i2 - truth[1]) <= TOL_I2, (obs.identities, truth)
     assert abs(i3 - truth[2]) <= TOL_I3, (obs.identities, truth)
-    np.testing.assert_allclose(obs.centres, true_centres(pose), atol=1.0)
+    np.testing.assert_allclose(obs.centres, true_centres(pose), atol=centre_tol)
 
 
 @pytest.mark.parametrize('pose', [
@@ -208,3 +208,26 @@ def test_refine_kernel_matches_the_numpy_reference():
     fast = LandmarkDetector().detect(render(pose))
     slow = LandmarkDetector(use_kernel=False).detect(render(pose))
     np.testing.assert_allclose(fast.identities, slow.identities, rtol=1e-9)
+
+
+def test_frames_of_the_pybullet_docking_world_give_the_contract_identities():
+    """The contract holds across renderers: pybullet frames match the exact projection."""
+    pb = pytest.importorskip('pybullet')
+    docking = pytest.importorskip('sim_bridge.worlds.docking')
+    world_cls = getattr(docking, 'DockingWorld', None)
+    facing = getattr(docking, 'facing_landmark_yaw', None)
+    if world_cls is None or facing is None or not hasattr(world_cls, 'camera_pose'):
+        pytest.skip('docking world without render/camera_pose')
+    cid = pb.connect(pb.DIRECT)
+    try:
+        world = world_cls(cid, seed=0)
+        detector = LandmarkDetector()
+        for x, y, off in [(0.9, 0.2, 0.1), (0.7, -0.25, -0.1), (0.5, 0.0, 0.0),
+                          (0.35, 0.08, 0.05)]:
+            torso = np.array([x, y, facing(x, y) + off])
+            cam = world.camera_pose(torso)
+            pose = CameraPose(cam['x'], cam['y'], cam['psi'], cam['height'], cam['pitch'])
+            # pybullet shades the yellow disc (a lit cylinder cap): centres within 1.5 px
+            _assert_close(detector.detect(world.render(torso)), pose, centre_tol=1.5)
+    finally:
+        pb.disconnect(cid)
