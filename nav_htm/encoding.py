@@ -371,7 +371,7 @@ class NavEncoder:
     def _as_indices(self, sdr) -> np.ndarray:
         arr = np.asarray(getattr(sdr, 'sparse', sdr))
         if arr.ndim == 1 and (arr.dtype == np.bool_ or (
-                arr.size == self.width and arr.dtype.kind in 'iu'
+                arr.size == self.width and arr.dtype.kind in 'iuf'
                 and bool(np.all((arr == 0) | (arr == 1))))):
             if arr.size != self.width:
                 raise ValueError(f'dense SDR must have {self.width} bits, got {arr.size}')
@@ -384,15 +384,27 @@ class NavEncoder:
 
     def decode_motion(self, sdr) -> MotionDecoding:
         """(v m/s, w rad/s) of the motion fields of an SDR: the centre of the bucket whose
-        run overlaps each field's active bits most.
+        run overlaps each field's active bits most (ties: the middle of the first tied run).
 
         Parameters
         ----------
         sdr : array_like
             Sorted or unsorted active bit indices of a ``total_bits`` SDR, an
-            :class:`htm_core.sdr.SDR`, or a dense uint8/bool vector of ``total_bits``; e.g.
-            the encoding of a sample, or input bits predicted for the next sample.
+            :class:`htm_core.sdr.SDR`, a dense uint8/bool vector of ``total_bits``; e.g. the
+            encoding of a sample, or input bits predicted for the next sample.  A dense
+            float vector of ``total_bits`` non-negative scores (e.g. a reconstruction of
+            predicted columns onto the input bits) picks the run of the largest score sum.
+
+        Returns
+        -------
+        MotionDecoding
+            ``v_match`` / ``w_match``: for bits, the share of the chosen run that is active;
+            for scores, the run's score sum over ``w`` times the field's largest score.
         """
+        arr = np.asarray(getattr(sdr, 'sparse', sdr))
+        if arr.ndim == 1 and arr.dtype.kind == 'f' and arr.size == self.width \
+                and not np.all((arr == 0) | (arr == 1)):
+            return self._decode_motion_scores(arr)
         parts = self.split(sdr)
         w = self._speed.w
         out = []
@@ -405,6 +417,25 @@ class NavEncoder:
             first = self.multi.field(name).bucket_index(value)
             found = np.count_nonzero((bits >= first) & (bits < first + w))
             out += [value / to_si, float(found) / w]
+        return MotionDecoding(v=out[0], w=out[2], v_match=out[1], w_match=out[3])
+
+    def _decode_motion_scores(self, scores: np.ndarray) -> MotionDecoding:
+        if not np.all(np.isfinite(scores)) or np.any(scores < 0):
+            raise ValueError('motion scores must be finite and non-negative')
+        w = self._speed.w
+        out = []
+        for name, to_si in (('tran', _M_TO_CM), ('rot', _RAD_TO_DEG)):
+            enc = self.multi.field(name)
+            field = scores[self.multi.field_slice(name)].astype(np.float64)
+            top = field.max()
+            if top <= 0:
+                out += [float('nan'), 0.0]
+                continue
+            runs = np.convolve(field, np.ones(w), 'valid')       # one sum per bucket
+            best = np.flatnonzero(runs >= runs.max() * (1 - 1e-12))
+            first_tied = best[: np.argmax(np.diff(np.append(best, best[-1] + 2)) != 1) + 1]
+            k = int(first_tied[(first_tied.size - 1) // 2])
+            out += [enc.bucket_value(k) / to_si, float(runs[k] / (w * top))]
         return MotionDecoding(v=out[0], w=out[2], v_match=out[1], w_match=out[3])
 
     def decode_category(self, sdr) -> int:

@@ -191,6 +191,22 @@ def test_decode_motion_of_a_partial_or_dense_or_empty_prediction(enc):
     assert enc.decode_near(enc.encode('cabinet', 0.2, 0, 0))
 
 
+def test_decode_motion_of_scores_over_the_input_bits(enc):
+    bits = enc.encode(0, FAR, -0.15, math.radians(30.0))
+    scores = dense(bits).astype(np.float64)
+    assert enc.decode_motion(scores) == enc.decode_motion(bits)      # 0/1 floats = bits
+    rng = np.random.default_rng(11)
+    noisy = scores * rng.uniform(0.5, 1.0, 1024) + rng.uniform(0.0, 0.3, 1024)
+    m = enc.decode_motion(noisy)
+    ref = enc.decode_motion(bits)
+    dv, dw = enc.speed_resolution
+    assert abs(m.v - ref.v) <= 2 * dv and abs(m.w - ref.w) <= 2 * dw
+    assert 0.3 < m.v_match < 1.0
+    assert math.isnan(enc.decode_motion(np.zeros(1024)).v)
+    with pytest.raises(ValueError, match='non-negative'):
+        enc.decode_motion(-noisy)
+
+
 def test_bad_input_raises_clear_errors(enc):
     with pytest.raises(ValueError, match='unknown category'):
         enc.encode('sofa', FAR, 0, 0)
