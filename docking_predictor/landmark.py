@@ -32,10 +32,11 @@ vertical edges (distance between the top and bottom circle centres on each side,
   with ``psi`` the robot's heading relative to the shelf normal; while the robot faces the
   landmark ``psi`` equals its position angle ``atan2(y, x)``, which is what the paper says ``I2``
   correlates with.  Negative when the robot stands to the right of the shelf normal (``y > 0``)
-  facing the landmark; range about +-0.35 in the approach area.
+  facing the landmark; about -0.28 .. 0.26 in the docking world (approach to stopping area).
 * ``I3`` orientation, px: the sum of the x coordinates of the four centres, measured from the
   principal point (so 0 = landmark straight ahead, positive = landmark right of the image centre,
-  i.e. the robot is turned to the left of the direction to the landmark); range +-4 * 160 px.
+  i.e. the robot is turned to the left of the direction to the landmark); at most +-4 * 160 px,
+  about +-340 px in the docking world.
   The paper sums raw pixel columns; ours differs by the constant 4 * cx, which eq. 2 removes.
 
 Another reading one meets swaps I2 and I3 (bearing as I2, edge ratio as I3); eq. 1 and the

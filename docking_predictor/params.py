@@ -127,8 +127,11 @@ class PopulationCodeParams:
     shape : (N1, N2, N3), neurons per dimension (Table 2: 10 x 10 x 10).
     delta_s : variance of the Gaussian activation blob, in cells squared (Table 2: 1.0).
     ranges : ((I1min, I1max), (I2min, I2max), (I3min, I3max)) of eq. 2, the identities' units
-        (px, dimensionless, px).  Defaults cover the approach area of the docking world; fit them
-        to recorded data with :func:`docking_predictor.population_code.fit_ranges`.
+        (px, dimensionless, px).  The defaults cover the docking world's approach and stopping
+        areas (camera 0.24 .. 0.95 m from the shelf, lateral +-0.3 m, heading +-0.25 rad off
+        the landmark: I1 36 .. 132 px, I2 -0.28 .. 0.26, I3 -338 .. 346 px by exact
+        projection); fit them to recorded data with
+        :func:`docking_predictor.population_code.fit_ranges`.
     truncate_radius : activations of cells farther than this from the blob centre (in cells) are
         set to zero, which makes the cube sparse (about 120 of 1000 cells) and the Elman step
         cheaper; ``None`` keeps the full Gaussian of eq. 3.  The default 3.0 drops values below
@@ -137,7 +140,7 @@ class PopulationCodeParams:
 
     shape: tuple[int, int, int] = (10, 10, 10)
     delta_s: float = 1.0
-    ranges: tuple[tuple[float, float], ...] = ((20.0, 140.0), (-0.35, 0.35), (-560.0, 560.0))
+    ranges: tuple[tuple[float, float], ...] = ((30.0, 140.0), (-0.3, 0.3), (-400.0, 400.0))
     truncate_radius: float | None = 3.0
 
 
