@@ -34,6 +34,9 @@ CONSOLE_SCRIPTS = [
     'bag_info = sensorimotor_common.bag_info:main',
     # HTM core: SP + TM speed benchmark (issue 3)
     'htm_benchmark = htm_core.benchmark:main',
+    # HTM anomaly detector on the Numenta Anomaly Benchmark (issue 3 item 9)
+    'nab_detector = htm_core.nab_detector:main',
+    'nab_corpus = htm_core.nab_corpus:main',
     'docking_benchmark = docking_predictor.benchmark:main',
 ]
 

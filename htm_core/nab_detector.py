@@ -1,0 +1,290 @@
+"""Streaming HTM anomaly detector for the Numenta Anomaly Benchmark (NAB).
+
+The detector reproduces the set-up of Numenta's own NAB detector ("numenta", NAB
+``nab/detectors/numenta/numenta_detector.py``, facts read from numenta/NAB and NuPIC's
+``getScalarMetricWithTimeOfDayAnomalyParams``; no code copied):
+
+* Input SDR: a Random Distributed Scalar Encoder of the value (n = 400, w = 21, seed 42) whose
+  resolution is ``max(0.001, (max - min) / 130)`` over the file's value range widened by 20 %
+  on each side, and a periodic time-of-day encoder (w = 21, radius 9.49 h, 54 bits).  The
+  file's min/max are an input NAB hands every detector (``AnomalyDetector.inputMin/inputMax``);
+  Numenta's detector reads them, and so does this one.
+* Spatial Pooler (2048 columns, 40 active, global inhibition, potential pool = whole input at
+  80 %, connected 0.2, +0.003 / -0.0005, no boosting) and Temporal Memory (32 cells per column)
+  learning on every row; the raw anomaly is the fraction of active columns not predicted at the
+  previous row.
+* Anomaly likelihood (NuPIC's rules) with learning period ``floor(P / 2)``, estimation samples
+  ``P - floor(P / 2)`` and re-estimation every 100 rows, where ``P = min(floor(0.15 rows), 750)``
+  is NAB's probationary period (NAB gives detectors the file length); the output score is the
+  log-likelihood ``log(1.0000000001 - L) / log(1e-10)``.
+* Numenta's "spatial anomaly" rule: a value more than 5 % of the running range beyond the
+  running min/max seen so far scores 1.
+
+Row ``t`` is scored from rows ``0..t`` only (the file's min/max excepted, as above).
+
+Command line: ``nab_detector input.csv output.csv`` reads ``timestamp,value`` and writes
+``timestamp,value,anomaly_score`` with the same rows in the same order.
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import datetime
+import math
+import os
+import sys
+import tempfile
+import time
+from typing import NamedTuple
+
+import numpy as np
+
+PROBATIONARY_PERCENT = 0.15     # NAB config: probationaryPercent
+PROBATIONARY_CAP = 750          # NAB util.getProbationPeriod: min(floor(.15 n), .15 * 5000)
+DEFAULT_RAW_RULE = 'confidence'
+
+
+class Series(NamedTuple):
+    """One NAB series as read from its CSV.
+
+    ``timestamp_text`` / ``value_text``: the fields as written in the file (echoed to the
+    output); ``timestamps``: ``datetime.datetime`` per row; ``values``: float64 array (rows,).
+    """
+
+    timestamp_text: list
+    value_text: list
+    timestamps: list
+    values: np.ndarray
+
+
+def probationary_rows(rows: int) -> int:
+    """NAB's probationary period: ``min(floor(0.15 rows), 750)`` rows (NAB ``util.py``)."""
+    if rows < 0:
+        raise ValueError(f'row count must be >= 0, got {rows}')
+    return int(min(math.floor(PROBATIONARY_PERCENT * rows), PROBATIONARY_CAP))
+
+
+def read_series(path) -> Series:
+    """Read a NAB data CSV (header ``timestamp,value``; CRLF or LF; final newline optional).
+
+    Raises
+    ------
+    ValueError
+        Missing file, wrong header, a row without exactly two fields, a timestamp that is not
+        ``YYYY-MM-DD HH:MM:SS`` (ISO 8601), a value that is not a finite number, or no rows.
+    """
+    try:
+        f = open(path, newline='')
+    except OSError as e:
+        raise ValueError(f'cannot open {path}: {e.strerror}') from None
+    ts_text, val_text, stamps, values = [], [], [], []
+    with f:
+        reader = csv.reader(f)
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise ValueError(f'{path}: empty file, expected a header timestamp,value') from None
+        except csv.Error as e:
+            raise ValueError(f'{path}: not a CSV file ({e})') from None
+        if header != ['timestamp', 'value']:
+            raise ValueError(f'{path}: header is {",".join(header)!r}, expected '
+                             "'timestamp,value'")
+        try:
+            for row in reader:
+                line = reader.line_num
+                if not row or (len(row) == 1 and not row[0].strip()):
+                    continue
+                if len(row) != 2:
+                    raise ValueError(f'{path}: line {line} has {len(row)} fields, expected 2 '
+                                     '(timestamp,value)')
+                t_text, v_text = row[0].strip(), row[1].strip()
+                try:
+                    stamp = datetime.datetime.fromisoformat(t_text)
+                except ValueError:
+                    raise ValueError(f'{path}: line {line}: timestamp {t_text!r} is not '
+                                     "'YYYY-MM-DD HH:MM:SS'") from None
+                try:
+                    value = float(v_text)
+                except ValueError:
+                    raise ValueError(f'{path}: line {line}: value {v_text!r} is not a '
+                                     'number') from None
+                if not math.isfinite(value):
+                    raise ValueError(f'{path}: line {line}: value {v_text!r} is not finite')
+                ts_text.append(t_text)
+                val_text.append(v_text)
+                stamps.append(stamp)
+                values.append(value)
+        except csv.Error as e:
+            raise ValueError(f'{path}: malformed CSV ({e})') from None
+    if not values:
+        raise ValueError(f'{path}: no data rows after the header')
+    return Series(ts_text, val_text, stamps, np.asarray(values, dtype=np.float64))
+
+
+def write_scores(path, series: Series, scores, labels=None) -> None:
+    """Write ``timestamp,value,anomaly_score[,label]`` atomically (temporary file + rename).
+
+    ``scores``: (rows,) floats in [0, 1]; ``labels``: optional (rows,) ints.
+    """
+    scores = np.asarray(scores, dtype=np.float64)
+    n = len(series.values)
+    if scores.shape != (n,):
+        raise ValueError(f'expected {n} scores, got shape {scores.shape}')
+    if labels is not None and len(labels) != n:
+        raise ValueError(f'expected {n} labels, got {len(labels)}')
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix='.nab-', suffix='.csv.tmp', dir=folder)
+    try:
+        with os.fdopen(fd, 'w', newline='') as f:
+            w = csv.writer(f, lineterminator='\n')
+            header = ['timestamp', 'value', 'anomaly_score']
+            w.writerow(header + ['label'] if labels is not None else header)
+            for i in range(n):
+                row = [series.timestamp_text[i], series.value_text[i], f'{scores[i]:.12g}']
+                if labels is not None:
+                    row.append(int(labels[i]))
+                w.writerow(row)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+class NabDetector:
+    """Numenta's NAB detector, one record at a time (see module doc).
+
+    Parameters
+    ----------
+    input_min, input_max : float
+        The file's value range (NAB's ``inputMin`` / ``inputMax``), widened by 20 % for the
+        value encoder.
+    rows : int
+        The file's length; fixes the probationary period P and the likelihood's periods.
+    variant : str
+        Temporal Memory parameter set of :func:`htm_core.params.nab_detector`: ``'cpp'``
+        (the set NAB's numenta detector ran) or ``'tm_cpp'``.
+    raw_rule : str
+        Which previous-step prediction the raw anomaly compares the active columns with.
+        ``'predictive'``: columns holding a predictive cell (a segment with at least
+        ``activation_threshold`` active *connected* synapses; the Temporal Memory's own
+        anomaly).  ``'confidence'``: columns holding a segment with at least
+        ``activation_threshold`` active synapses of *any* permanence -- the columns of
+        non-zero "column confidence" of NuPIC's backtracking TM, whose ``topDownCompute``
+        NuPIC's TM region used as the previous prediction in the numenta detector.
+    """
+
+    RAW_RULES = ('predictive', 'confidence')
+
+    def __init__(self, input_min: float, input_max: float, rows: int, variant: str = 'cpp',
+                 raw_rule: str = DEFAULT_RAW_RULE):
+        from htm_core.anomaly_likelihood import AnomalyLikelihood
+        from htm_core.params import nab_detector as nab_params
+        from htm_core.pipeline import HTMModel
+        if raw_rule not in self.RAW_RULES:
+            raise ValueError(f'raw_rule must be one of {self.RAW_RULES}, got {raw_rule!r}')
+        self.params = nab_params(input_min, input_max, rows, variant=variant)
+        self.model = HTMModel(dataclasses.replace(self.params.model_config(), likelihood=None))
+        self.likelihood = AnomalyLikelihood(self.params.likelihood)
+        self.spatial_tolerance = float(self.params.extras['spatial_tolerance'])
+        self.raw_rule = raw_rule
+        self._confident = np.zeros(0, dtype=np.int32)   # columns predicted for this step
+        self._min = None
+        self._max = None
+
+    def _confident_columns(self):
+        """Columns with a segment of >= activation_threshold active potential synapses."""
+        tm = self.model.tm
+        segs = np.asarray(tm.matching_segments)
+        if segs.size == 0:
+            return np.zeros(0, dtype=np.int32)
+        npot = tm._seg_npot[segs]          # active potential synapses, from the last compute
+        cells = tm._seg_cell[segs[npot >= tm.config.activation_threshold]]
+        return np.unique(cells // tm.config.cells_per_column).astype(np.int32)
+
+    def handle_record(self, timestamp: datetime.datetime, value: float):
+        """Score one record; returns ``(score, raw_anomaly)``, score in [0, 1].
+
+        ``score`` is the log-likelihood, or 1.0 for a spatial anomaly: a value more than
+        ``spatial_tolerance`` (5 %) of the running range beyond the running min/max of the
+        records before it (once that range is not empty).
+        """
+        from htm_core.anomaly_likelihood import log_likelihood
+        result = self.model.compute({'timestamp': timestamp, 'value': value})
+        if self.raw_rule == 'predictive':
+            raw = result.raw_anomaly
+        else:
+            cols = result.active_columns
+            hit = np.isin(cols, self._confident, assume_unique=True).sum()
+            raw = 0.0 if cols.size == 0 else 1.0 - hit / cols.size
+            self._confident = self._confident_columns()
+        likelihood = self.likelihood.compute(raw, value)
+        spatial = False
+        if self._min is not None and self._min != self._max:
+            tol = (self._max - self._min) * self.spatial_tolerance
+            spatial = value > self._max + tol or value < self._min - tol
+        if self._max is None or value > self._max:
+            self._max = value
+        if self._min is None or value < self._min:
+            self._min = value
+        score = 1.0 if spatial else min(1.0, max(0.0, log_likelihood(likelihood)))
+        return score, raw
+
+
+def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RULE,
+           return_raw: bool = False):
+    """Anomaly scores of a whole series, computed row by row in streaming order.
+
+    Returns
+    -------
+    scores : (rows,) float64 in [0, 1]
+    raw : (rows,) float64, only with ``return_raw``: the raw anomaly per row.
+    """
+    values = series.values
+    n = len(values)
+    det = NabDetector(float(values.min()), float(values.max()), n, variant=variant,
+                      raw_rule=raw_rule)
+    scores = np.empty(n)
+    raw = np.empty(n)
+    for i in range(n):
+        scores[i], raw[i] = det.handle_record(series.timestamps[i], float(values[i]))
+    return (scores, raw) if return_raw else scores
+
+
+def run_file(input_csv, output_csv, variant: str = 'cpp',
+             raw_rule: str = DEFAULT_RAW_RULE) -> int:
+    """``nab_detector`` on one file: read, score, write; returns the number of rows."""
+    series = read_series(input_csv)
+    write_scores(output_csv, series, detect(series, variant=variant, raw_rule=raw_rule))
+    return len(series.values)
+
+
+def main(argv=None) -> int:
+    import argparse
+    ap = argparse.ArgumentParser(
+        prog='nab_detector',
+        description='Numenta-style HTM anomaly detector for one NAB CSV (timestamp,value) -> '
+                    'timestamp,value,anomaly_score (streaming).')
+    ap.add_argument('input_csv')
+    ap.add_argument('output_csv')
+    ap.add_argument('--variant', choices=('cpp', 'tm_cpp'), default='cpp',
+                    help="TM parameter set of Numenta's detector (default: %(default)s)")
+    ap.add_argument('--raw-rule', choices=NabDetector.RAW_RULES, default=DEFAULT_RAW_RULE,
+                    help='previous prediction the raw anomaly uses (default: %(default)s)')
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    try:
+        rows = run_file(args.input_csv, args.output_csv, variant=args.variant,
+                        raw_rule=args.raw_rule)
+    except ValueError as e:
+        print(f'nab_detector: error: {e}', file=sys.stderr)
+        return 2
+    secs = time.perf_counter() - t0
+    print(f'nab_detector: {rows} rows in {secs:.1f} s ({1e6 * secs / rows:.0f} us/row)',
+          file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

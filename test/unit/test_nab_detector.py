@@ -1,0 +1,205 @@
+"""NAB detector and corpus runner on small synthetic series (no ROS, no NAB code)."""
+import csv
+import datetime
+import json
+import math
+
+import numpy as np
+import pytest
+
+from htm_core import nab_corpus, nab_detector
+
+START = datetime.datetime(2015, 3, 2, 0, 0, 0)
+STEP = datetime.timedelta(minutes=5)
+DAY = 288                                   # 5-minute rows per day
+LOG_HALF = math.log(1.0000000001 - 0.5) / math.log(1e-10)   # score of likelihood 0.5
+
+
+def periodic_values(rows, period=48, seed=0):
+    """A clean repeating ramp-and-sine pattern in [10, 90] with a little noise."""
+    rng = np.random.default_rng(seed)
+    phase = np.arange(rows) % period
+    base = 50 + 40 * np.sin(2 * np.pi * phase / period)
+    return np.round(base + rng.normal(0, 0.3, rows), 3)
+
+
+def write_csv(path, values, start=START, crlf=False, final_newline=True):
+    end = '\r\n' if crlf else '\n'
+    lines = ['timestamp,value'] + [
+        f'{(start + i * STEP):%Y-%m-%d %H:%M:%S},{v:g}' for i, v in enumerate(values)]
+    path.write_text(end.join(lines) + (end if final_newline else ''), newline='')
+    return path
+
+
+def read_out(path):
+    with open(path, newline='') as f:
+        return list(csv.reader(f))
+
+
+def test_probationary_rows_follow_nab():
+    assert nab_detector.probationary_rows(100) == 15
+    assert nab_detector.probationary_rows(4032) == 604
+    assert nab_detector.probationary_rows(4999) == 749
+    assert nab_detector.probationary_rows(5000) == 750
+    assert nab_detector.probationary_rows(22695) == 750
+
+
+def test_reads_crlf_without_final_newline(tmp_path):
+    p = write_csv(tmp_path / 'a.csv', [1.5, 2, 3.25], crlf=True, final_newline=False)
+    s = nab_detector.read_series(p)
+    assert s.timestamp_text == ['2015-03-02 00:00:00', '2015-03-02 00:05:00',
+                                '2015-03-02 00:10:00']
+    assert s.value_text == ['1.5', '2', '3.25']
+    np.testing.assert_array_equal(s.values, [1.5, 2.0, 3.25])
+    assert s.timestamps[1] == START + STEP
+
+
+@pytest.mark.parametrize('text, what', [
+    ('', 'empty file'),
+    ('time,value\n2015-01-01 00:00:00,1\n', 'header'),
+    ('timestamp,value\n2015-01-01 00:00:00,1,2\n', 'fields'),
+    ('timestamp,value\n01/02/2015 10:00,1\n', 'timestamp'),
+    ('timestamp,value\n2015-01-01 00:00:00,abc\n', 'not a number'),
+    ('timestamp,value\n2015-01-01 00:00:00,nan\n', 'not finite'),
+    ('timestamp,value\n', 'no data rows'),
+])
+def test_bad_csv_raises_clear_error(tmp_path, text, what):
+    p = tmp_path / 'bad.csv'
+    p.write_text(text)
+    with pytest.raises(ValueError, match=what):
+        nab_detector.read_series(p)
+
+
+def test_missing_file_raises(tmp_path):
+    with pytest.raises(ValueError, match='cannot open'):
+        nab_detector.read_series(tmp_path / 'nope.csv')
+
+
+def test_command_exits_2_on_bad_input(tmp_path, capsys):
+    p = tmp_path / 'bad.csv'
+    p.write_text('timestamp,value\n2015-01-01 00:00:00,x\n')
+    assert nab_detector.main([str(p), str(tmp_path / 'out.csv')]) == 2
+    assert 'not a number' in capsys.readouterr().err
+    assert not (tmp_path / 'out.csv').exists()
+
+
+def test_output_layout_same_rows_scores_in_unit_range(tmp_path):
+    values = periodic_values(600)
+    inp = write_csv(tmp_path / 'in.csv', values, crlf=True)
+    out = tmp_path / 'out.csv'
+    assert nab_detector.main([str(inp), str(out)]) == 0
+    rows = read_out(out)
+    assert rows[0] == ['timestamp', 'value', 'anomaly_score']
+    src = read_out(inp)
+    assert len(rows) == len(src) == 601
+    for got, want in zip(rows[1:], src[1:]):
+        assert got[:2] == want            # timestamp and value echoed exactly, same order
+        assert 0.0 <= float(got[2]) <= 1.0
+    # During the likelihood's warm-up every score is that of likelihood 0.5 (NuPIC's rule),
+    # unless the value leaves the running range (the spatial-anomaly rule).
+    p = nab_detector.probationary_rows(600)
+    scores = np.array([float(r[2]) for r in rows[1:]])
+    running_max = np.maximum.accumulate(values)
+    running_min = np.minimum.accumulate(values)
+    quiet = np.ones(600, bool)
+    quiet[1:] = (values[1:] <= running_max[:-1]) & (values[1:] >= running_min[:-1])
+    assert np.allclose(scores[:p][quiet[:p]], LOG_HALF, atol=1e-9)
+
+
+def test_scores_are_streaming(tmp_path):
+    """Rows after t never change the score of row t (same length and range, so same P)."""
+    a = periodic_values(700, seed=1)
+    b = a.copy()
+    rng = np.random.default_rng(5)
+    b[400:] = rng.permutation(b[400:])
+    b[450], b[460] = a.min(), a.max()     # keep min/max (the encoder range) identical
+    b[np.argmin(a)], b[np.argmax(a)] = a.min(), a.max()
+    assert b.min() == a.min() and b.max() == a.max()
+    sa = nab_detector.detect(nab_detector.read_series(write_csv(tmp_path / 'a.csv', a)))
+    sb = nab_detector.detect(nab_detector.read_series(write_csv(tmp_path / 'b.csv', b)))
+    np.testing.assert_array_equal(sa[:400], sb[:400])
+    assert not np.array_equal(sa[400:], sb[400:])
+
+
+def test_detector_is_deterministic(tmp_path):
+    s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', periodic_values(300)))
+    np.testing.assert_array_equal(nab_detector.detect(s), nab_detector.detect(s))
+
+
+def test_pattern_break_scores_high_after_probation(tmp_path):
+    """An in-range break of a learned periodic pattern (no spatial rule) scores high."""
+    rows, start = 3000, 2600
+    values = periodic_values(rows, period=48, seed=2)
+    # 20 rows of random values inside the range: no spatial anomaly, but no learned sequence.
+    values[start:start + 20] = np.random.default_rng(7).uniform(15, 85, 20).round(3)
+    s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', values))
+    scores, raw = nab_detector.detect(s, return_raw=True)
+    assert nab_detector.probationary_rows(rows) == 450
+    # Learned by then: the raw anomaly of the clean stretch before the break is low ...
+    assert raw[2000:start].mean() < 0.1
+    # ... the break is a raw anomaly and a likelihood anomaly well above the clean stretch.
+    assert raw[start:start + 20].mean() > 4 * raw[2000:start].mean()
+    assert scores[start:start + 25].max() > 0.5
+    assert scores[start:start + 25].max() > scores[1500:start].max() + 0.3
+
+
+def test_confidence_rule_predicts_a_superset_of_predictive_cells(tmp_path):
+    """Column confidence counts synapses of any permanence, so with the same learning (the
+    rule does not change learning) it predicts every column the predictive cells predict:
+    its raw anomaly is never higher, and on a periodic stream clearly lower."""
+    s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', periodic_values(1200, seed=6)))
+    _, conf = nab_detector.detect(s, raw_rule='confidence', return_raw=True)
+    _, pred = nab_detector.detect(s, raw_rule='predictive', return_raw=True)
+    assert np.all(conf <= pred + 1e-12)
+    assert conf[600:].mean() < 0.5 * pred[600:].mean()
+
+
+def test_unknown_raw_rule_raises():
+    with pytest.raises(ValueError, match='raw_rule'):
+        nab_detector.NabDetector(0.0, 1.0, 100, raw_rule='backtracking')
+
+
+def test_spatial_anomaly_rule_scores_one(tmp_path):
+    values = periodic_values(800, seed=3)
+    values[700] = 200.0                   # > running max + 5 % of the running range
+    s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', values))
+    scores = nab_detector.detect(s)
+    assert scores[700] == 1.0
+    assert scores[600:700].max() < 1.0
+
+
+def test_corpus_layout_and_labels(tmp_path):
+    data = tmp_path / 'data'
+    (data / 'catA').mkdir(parents=True)
+    (data / 'catB').mkdir(parents=True)
+    write_csv(data / 'catA' / 'one.csv', periodic_values(120, seed=4))
+    write_csv(data / 'catB' / 'two.csv', periodic_values(90, seed=5), crlf=True)
+    w0, w1 = START + 20 * STEP, START + 30 * STEP
+    windows = {'catA/one.csv': [[f'{w0:%Y-%m-%d %H:%M:%S}.000000',
+                                 f'{w1:%Y-%m-%d %H:%M:%S}.000000']],
+               'catB/two.csv': []}
+    wfile = tmp_path / 'combined_windows.json'
+    wfile.write_text(json.dumps(windows))
+    results = tmp_path / 'results'
+    rc = nab_corpus.main(['--data', str(data), '--windows', str(wfile),
+                          '--results', str(results), '-d', 'htmcore'])
+    assert rc == 0
+    one = read_out(results / 'htmcore' / 'catA' / 'htmcore_one.csv')
+    two = read_out(results / 'htmcore' / 'catB' / 'htmcore_two.csv')
+    assert one[0] == two[0] == ['timestamp', 'value', 'anomaly_score', 'label']
+    assert len(one) == 121 and len(two) == 91
+    labels = [int(r[3]) for r in one[1:]]
+    assert labels == [1 if 20 <= i <= 30 else 0 for i in range(120)]   # window ends included
+    assert all(r[3] == '0' for r in two[1:])
+    # Same scores as running the detector command on the file alone.
+    alone = nab_detector.detect(nab_detector.read_series(data / 'catA' / 'one.csv'))
+    np.testing.assert_allclose([float(r[2]) for r in one[1:]], alone, rtol=1e-11)
+
+
+def test_corpus_reports_missing_file(tmp_path, capsys):
+    wfile = tmp_path / 'w.json'
+    wfile.write_text(json.dumps({'catA/none.csv': []}))
+    rc = nab_corpus.main(['--data', str(tmp_path), '--windows', str(wfile),
+                          '--results', str(tmp_path / 'r')])
+    assert rc == 2
+    assert 'missing' in capsys.readouterr().err
