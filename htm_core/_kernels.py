@@ -24,6 +24,8 @@ _S30 = np.uint64(30)
 _S27 = np.uint64(27)
 _S31 = np.uint64(31)
 
+ONE16 = np.int16(1)
+NOT1_16 = np.int16(-2)
 F32_ZERO = np.float32(0.0)
 F32_ONE = np.float32(1.0)
 TM_EPSILON = np.float32(1e-5)     # a distal synapse whose permanence falls below this dies
@@ -70,16 +72,17 @@ def check_indices(idx, n):
 # Spatial Pooler
 # ---------------------------------------------------------------------------------------------
 @njit(**NUMBA_FLAGS)
-def sp_overlap(active_in, conn, acc, overlaps):
+def sp_overlap(active_in, posm, acc, overlaps):
     """Overlap (seed 000 eq. 3, before boosting): connected synapses on active input bits.
 
-    conn is the input-major connected matrix (uint8, input_size x n_cols); the overlap is the
-    sum of the active inputs' rows, accumulated in uint16 (acc) so the loop vectorises."""
+    posm is the input-major pool matrix (input_size x n_cols): 0 when the input is not in the
+    column's potential pool, else ((position in the pool + 1) << 1) | connected.  The overlap
+    is the sum of the active inputs' rows' low bits (a vectorised loop over columns)."""
     acc[:] = 0
     for k in range(active_in.shape[0]):
-        row = conn[active_in[k]]
+        row = posm[active_in[k]]
         for c in range(row.shape[0]):
-            acc[c] += row[c]
+            acc[c] += row[c] & ONE16
     for c in range(acc.shape[0]):
         overlaps[c] = acc[c]
 
@@ -211,40 +214,13 @@ def sp_inhibit_local(overlaps, boosted, tie_rank, stim, density, dims, offsets, 
     return n
 
 
-@njit(**INLINE_FLAGS)
-def _sp_sync(g, c, p, conn_thr, pot_input, syn_conn, conn, conn_count):
-    now = 1 if p >= conn_thr else 0
-    if now != syn_conn[g]:
-        syn_conn[g] = now
-        conn[pot_input[g], c] = now
-        conn_count[c] += 1 if now == 1 else -1
-
-
-@njit(**INLINE_FLAGS)
-def _sp_swap(g1, g2, a, c, pot_input, perm, syn_conn, slot):
-    if g1 == g2:
-        return
-    i1 = pot_input[g1]
-    i2 = pot_input[g2]
-    pot_input[g1] = i2
-    pot_input[g2] = i1
-    p = perm[g1]
-    perm[g1] = perm[g2]
-    perm[g2] = p
-    k = syn_conn[g1]
-    syn_conn[g1] = syn_conn[g2]
-    syn_conn[g2] = k
-    slot[c, i1] = g2 - a
-    slot[c, i2] = g1 - a
-
-
 @njit(**NUMBA_FLAGS)
 def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_thr, col_start,
-                          col_nz, pot_input, perm, syn_conn, conn, conn_count, slot):
+                          col_nz, nz, pot_input, perm, syn_conn, posm, conn_count):
     """NuPIC's permanence update of one column from its new untrimmed values vals[0:pool]
-    (slot order): (raise) clip to [0, 1] and add below_inc to the whole pool until >= stim
+    (pool order): (raise) clip to [0, 1] and add below_inc to the whole pool until >= stim
     synapses are connected; trim below trim_thr to 0; clip; bring the connected flags and the
-    input-major connected matrix in line; put the nonzero synapses first again."""
+    input-major connected matrix in line; rebuild the column's list of nonzero synapses."""
     a = col_start[c]
     n = col_start[c + 1] - a
     if raise_perm:
@@ -265,41 +241,45 @@ def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_t
                 vals[k] = v
                 if v >= conn_thr:
                     cnt += 1
+    n_nz = 0
+    n_conn = 0
     for k in range(n):
         v = vals[k]
         if v < trim_thr:
             v = F32_ZERO
         elif v > F32_ONE:
             v = F32_ONE
-        perm[a + k] = v
-        _sp_sync(a + k, c, v, conn_thr, pot_input, syn_conn, conn, conn_count)
-    # partition: nonzero permanences first
-    lo = a
-    hi = a + n - 1
-    while True:
-        while lo <= hi and perm[lo] != F32_ZERO:
-            lo += 1
-        while lo <= hi and perm[hi] == F32_ZERO:
-            hi -= 1
-        if lo >= hi:
-            break
-        _sp_swap(lo, hi, a, c, pot_input, perm, syn_conn, slot)
-    col_nz[c] = lo - a
+        g = a + k
+        perm[g] = v
+        if v != F32_ZERO:
+            nz[a + n_nz] = k
+            n_nz += 1
+        now = 1 if v >= conn_thr else 0
+        n_conn += now
+        if now != syn_conn[g]:
+            syn_conn[g] = now
+            i = pot_input[g]
+            posm[i, c] = (posm[i, c] & NOT1_16) | now
+    col_nz[c] = n_nz
+    conn_count[c] = n_conn
 
 
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_thr, col_start,
-                    col_nz, pot_input, perm, syn_conn, conn, conn_count, slot, rec_inp, rec_val,
+                    col_nz, nz, pot_input, perm, syn_conn, posm, conn_count, rec_inp, rec_val,
                     vals):
-    """Eq. 5 on one active column, touching only its nonzero synapses and its synapses on
-    active bits (a zero synapse on an inactive bit stays exactly zero: clip(0 - dec) = 0).
-    Identical to NuPIC's dense update: a synapse trimmed to zero keeps its untrimmed value in
-    rec_* so the rare raise-to-stimulus-threshold path can redo the column exactly."""
+    """Eq. 5 on one active column, touching only its nonzero synapses (listed in nz) and its
+    synapses on active bits (found by binary search in the sorted pool): a zero synapse on an
+    inactive bit stays exactly zero, clip(0 - dec) = 0.  Identical to NuPIC's dense update;
+    a synapse trimmed to zero keeps its untrimmed value in rec_* so the rare
+    raise-to-stimulus-threshold path can redo the column exactly."""
     a = col_start[c]
-    end = a + col_nz[c]
+    b = col_start[c + 1]
+    n_nz = col_nz[c]
     n_rec = 0
-    g = a
-    while g < end:
+    k = 0
+    while k < n_nz:
+        g = a + nz[a + k]
         i = pot_input[g]
         p = perm[g] + delta[i]
         if p < F32_ZERO:
@@ -311,48 +291,58 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
             rec_val[n_rec] = p
             n_rec += 1
             perm[g] = F32_ZERO
-            _sp_sync(g, c, F32_ZERO, conn_thr, pot_input, syn_conn, conn, conn_count)
-            end -= 1
-            _sp_swap(g, end, a, c, pot_input, perm, syn_conn, slot)
+            if syn_conn[g] == 1:
+                syn_conn[g] = 0
+                posm[i, c] = posm[i, c] & NOT1_16
+                conn_count[c] -= 1
+            n_nz -= 1
+            nz[a + k] = nz[a + n_nz]
             continue
         perm[g] = p
-        _sp_sync(g, c, p, conn_thr, pot_input, syn_conn, conn, conn_count)
-        g += 1
-    first_zero = end
-    for k in range(active_in.shape[0]):
-        i = active_in[k]
-        sl = slot[c, i]
-        if sl < 0:
-            continue
-        g = a + sl
-        if g < first_zero:
-            continue          # nonzero before this step: already updated above
-        p = F32_ZERO + inc
-        if p > F32_ONE:
-            p = F32_ONE
-        if p < trim_thr or p == F32_ZERO:
+        now = 1 if p >= conn_thr else 0
+        if now != syn_conn[g]:
+            syn_conn[g] = now
+            posm[i, c] = (posm[i, c] & NOT1_16) | now
+            conn_count[c] += 1 if now == 1 else -1
+        k += 1
+    p_new = F32_ZERO + inc
+    if p_new > F32_ONE:
+        p_new = F32_ONE
+    grows = not (p_new < trim_thr or p_new == F32_ZERO)
+    now_new = 1 if p_new >= conn_thr else 0
+    for j in range(active_in.shape[0]):
+        i = active_in[j]
+        v = posm[i, c]
+        if v == 0:
+            continue          # not in the pool
+        g = a + (v >> 1) - 1
+        if perm[g] != F32_ZERO:
+            continue          # nonzero before this step: updated above
+        if not grows:
             rec_inp[n_rec] = i
-            rec_val[n_rec] = p
+            rec_val[n_rec] = p_new
             n_rec += 1
             continue
-        perm[g] = p
-        _sp_sync(g, c, p, conn_thr, pot_input, syn_conn, conn, conn_count)
-        _sp_swap(g, end, a, c, pot_input, perm, syn_conn, slot)
-        end += 1
-    col_nz[c] = end - a
+        perm[g] = p_new
+        nz[a + n_nz] = g - a
+        n_nz += 1
+        if now_new == 1:
+            syn_conn[g] = 1
+            posm[i, c] = posm[i, c] | ONE16
+            conn_count[c] += 1
+    col_nz[c] = n_nz
     if conn_count[c] < stim:
-        n = col_start[c + 1] - a
-        for k in range(n):
+        for k in range(b - a):
             vals[k] = perm[a + k]
         for j in range(n_rec):
-            vals[slot[c, rec_inp[j]]] = rec_val[j]
+            vals[(posm[rec_inp[j], c] >> 1) - 1] = rec_val[j]
         sp_full_update_column(c, vals, True, stim, below_inc, conn_thr, trim_thr, col_start,
-                              col_nz, pot_input, perm, syn_conn, conn, conn_count, slot)
+                              col_nz, nz, pot_input, perm, syn_conn, posm, conn_count)
 
 
 @njit(**NUMBA_FLAGS)
 def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_start, col_nz,
-            pot_input, perm, syn_conn, conn, conn_count, slot, acc, overlaps, boosted, bf, odc,
+            nz, pot_input, perm, syn_conn, posm, conn_count, acc, overlaps, boosted, bf, odc,
             adc, min_odc, min_adc, delta, col_mark, rec_inp, rec_val, vals, out):
     """One whole SP step: overlap, eq. 3 scores, inhibition (eq. 4), and when learning eq. 5,
     duty cycles, bump-up of weak columns and the boost factors.  Returns the number of active
@@ -364,7 +354,7 @@ def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_sta
     dprm = (local density, period, max_boost, boost_strength, global target density)."""
     stim = iprm[0]
     n_cols = overlaps.shape[0]
-    sp_overlap(active_in, conn, acc, overlaps)
+    sp_overlap(active_in, posm, acc, overlaps)
     sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
     if iprm[2] == 1:
         n = sp_inhibit_global(overlaps, boosted, tie_rank, stim, iprm[1], out)
@@ -383,7 +373,7 @@ def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_sta
         delta[active_in[k]] = inc
     for j in range(n):
         sp_learn_column(out[j], active_in, delta, inc, stim, below_inc, conn_thr, trim_thr,
-                        col_start, col_nz, pot_input, perm, syn_conn, conn, conn_count, slot,
+                        col_start, col_nz, nz, pot_input, perm, syn_conn, posm, conn_count,
                         rec_inp, rec_val, vals)
     for k in range(active_in.shape[0]):
         delta[active_in[k]] = -dec
@@ -405,8 +395,8 @@ def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_sta
             for k in range(col_start[c + 1] - a):
                 vals[k] = perm[a + k] + below_inc
             sp_full_update_column(c, vals, False, stim, below_inc, conn_thr, trim_thr,
-                                  col_start, col_nz, pot_input, perm, syn_conn, conn,
-                                  conn_count, slot)
+                                  col_start, col_nz, nz, pot_input, perm, syn_conn, posm,
+                                  conn_count)
     # boost factors (eq. 6 top)
     code = iprm[4]
     if code == 1:

@@ -41,14 +41,19 @@ def make_stream(n_patterns=50, n_bits=1024, n_active=41, n_moved=4, seed=0):
     return step
 
 
-def run_config(name, warmup=500, steps=3000, seed=42):
+def run_config(name, warmup=500, steps=3000, seed=42, paper=False):
     from htm_core.spatial_pooler import SpatialPooler, SpatialPoolerConfig
     from htm_core.temporal_memory import TemporalMemory, TemporalMemoryConfig
     radius = -1 if name == 'A' else 16
+    # knobs the issue leaves open: htm.core's defaults (no stimulus threshold, no boosting),
+    # or with --paper seed 000 Table 1 (minimum overlap 5, linear boosting up to 2)
+    extra = (dict(stimulus_threshold=5, boost_mode='linear', max_boost=2.0) if paper else
+             dict(stimulus_threshold=0, boost_mode='none'))
     sp_cfg = SpatialPoolerConfig(input_size=1024, column_dimensions=(64, 32),
                                  potential_radius=radius, potential_pct=0.8,
                                  global_inhibition=True, num_active_columns_per_inh_area=40,
-                                 syn_perm_connected=0.2)
+                                 syn_perm_connected=0.2, syn_perm_active_inc=0.05,
+                                 syn_perm_inactive_dec=0.05, **extra)
     tm_cfg = TemporalMemoryConfig(column_count=2048, cells_per_column=32,
                                   activation_threshold=14, min_threshold=10,
                                   max_new_synapse_count=20, permanence_increment=0.1,
@@ -104,8 +109,11 @@ def run_config(name, warmup=500, steps=3000, seed=42):
     return result
 
 
-def _print_table(results):
+def _print_table(results, paper):
     print('HTM SP+TM benchmark: microseconds per step (median / p90), one core')
+    print('SP knobs: ' + ('seed 000 Table 1 (minimum overlap 5, linear boost up to 2)' if paper
+                          else "htm.core defaults (stimulus threshold 0, no boosting)")
+          + '; SP inc/dec 0.05')
     print('stream: 50 SDRs x 41/1024 bits, 4 bits moved per presentation; 500 warm-up, '
           '3000 learn, 3000 infer')
     print(f'{"config":<28}{"phase":<7}{"SP":>16}{"TM":>16}{"SP+TM":>16}{"htm.core":>10}')
@@ -130,10 +138,13 @@ def main(argv=None):
     parser.add_argument('--config', choices=('A', 'B', 'both'), default='both')
     parser.add_argument('--warmup', type=int, default=500)
     parser.add_argument('--steps', type=int, default=3000)
+    parser.add_argument('--paper', action='store_true',
+                        help='seed 000 Table 1 SP knobs (minimum overlap 5, linear boost 2) '
+                             'instead of htm.core defaults (0, no boost)')
     parser.add_argument('--json', action='store_true', help='print one JSON result (child)')
     args = parser.parse_args(argv)
     if args.json:
-        print(json.dumps(run_config(args.config, args.warmup, args.steps)))
+        print(json.dumps(run_config(args.config, args.warmup, args.steps, paper=args.paper)))
         return 0
     names = ['A', 'B'] if args.config == 'both' else [args.config]
     env = os.environ.copy()
@@ -142,13 +153,14 @@ def main(argv=None):
     results = []
     for name in names:
         out = subprocess.run([sys.executable, '-m', 'htm_core.benchmark', '--json', '--config',
-                              name, '--warmup', str(args.warmup), '--steps', str(args.steps)],
+                              name, '--warmup', str(args.warmup), '--steps', str(args.steps)]
+                             + (['--paper'] if args.paper else []),
                              capture_output=True, text=True, env=env, check=False)
         if out.returncode != 0:
             sys.stderr.write(out.stderr)
             return out.returncode
         results.append(json.loads(out.stdout.strip().splitlines()[-1]))
-    _print_table(results)
+    _print_table(results, args.paper)
     main_r = results[0]
     print(f'htm_step learn_us={main_r["learn"]["sum_median"]:.1f} '
           f'infer_us={main_r["infer"]["sum_median"]:.1f}')

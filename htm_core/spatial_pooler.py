@@ -238,9 +238,8 @@ class SpatialPooler:
                 vals = self._perm[a:b].copy()
                 _k.sp_full_update_column(c, vals, True, self._stim, self._fprm[2],
                                          self._conn_thr, self._trim_thr, self._col_start,
-                                         self._col_nz, self._pot_input, self._perm,
-                                         self._syn_conn, self._conn, self._conn_count,
-                                         self._slot)
+                                         self._col_nz, self._nz, self._pot_input, self._perm,
+                                         self._syn_conn, self._posm, self._conn_count)
             self._inh_radius = 0
             self._update_inhibition_radius()
         else:
@@ -254,7 +253,6 @@ class SpatialPooler:
         self._no_offsets = np.zeros((0, self._dims.size), np.int64)
         self._step_key = None
         self._out = np.empty(C, np.int32)
-        self._acc = np.zeros(C, np.uint16)
 
     # ----------------------------------------------------------------------------- building
     def _init_pools(self):
@@ -294,22 +292,28 @@ class SpatialPooler:
         self._tie_rank = self._rng.permutation(C).astype(np.int32)
 
     def _build_index(self):
-        """Per column: nonzero permanences first (col_nz of them) and the slot map
-        (column, input) -> position; connected flags; the input-major connected matrix."""
+        """Connected flags, the input-major connected matrix and, per column, the list of
+        nonzero-permanence synapses (positions in the column's input-sorted pool)."""
         C = self._n_cols
         col_of = np.repeat(np.arange(C, dtype=np.int64), np.diff(self._col_start))
-        order = np.lexsort((self._pot_input, self._perm == 0, col_of))
+        order = np.lexsort((self._pot_input, col_of))
         self._pot_input = np.ascontiguousarray(self._pot_input[order])
         self._perm = np.ascontiguousarray(self._perm[order])
         nonzero = self._perm != 0
         self._col_nz = np.bincount(col_of[nonzero], minlength=C).astype(np.int64)
-        self._slot = np.full((C, self._n_in), -1, np.int32)
-        self._slot[col_of, self._pot_input] = (np.arange(col_of.size)
-                                               - self._col_start[col_of]).astype(np.int32)
+        offset = np.arange(col_of.size) - self._col_start[col_of]
+        idx = np.flatnonzero(nonzero)                 # ascending, grouped by column
+        first = np.concatenate([[0], np.cumsum(self._col_nz)[:-1]])
+        rank = np.arange(idx.size) - first[col_of[idx]]
+        self._nz = np.zeros(col_of.size, np.int32)
+        self._nz[self._col_start[col_of[idx]] + rank] = offset[idx]
         conn = self._perm >= self._conn_thr
         self._syn_conn = conn.astype(np.uint8)
-        self._conn = np.zeros((self._n_in, C), np.uint8)
-        self._conn[self._pot_input[conn], col_of[conn]] = 1
+        pool = int(np.diff(self._col_start).max())
+        dtype = np.int16 if pool < 16383 else np.int32
+        self._posm = np.zeros((self._n_in, C), dtype)
+        self._posm[self._pot_input, col_of] = ((offset + 1) << 1) | conn
+        self._acc = np.zeros(C, dtype)
         self._conn_count = np.bincount(col_of[conn], minlength=C).astype(np.int64)
 
     def _canonical(self):
@@ -413,8 +417,8 @@ class SpatialPooler:
             Sorted indices of the active columns.
         """
         idx = as_index_array(active_input, self._n_in, 'active_input')
-        if idx.shape[0] > 65535:
-            raise ValueError('active_input: expected at most 65535 active bits')
+        if idx.shape[0] > 32767:
+            raise ValueError('active_input: expected at most 32767 active bits')
         if self._step_key != self._inh_radius:
             self._prepare_step()
         dprm = self._dprm
@@ -426,8 +430,8 @@ class SpatialPooler:
             dprm[1] = max(self._iteration, 1)
         n = _k.sp_step(idx, learn, self._iprm, self._fprm, dprm, self._tie_rank, self._dims,
                        self._step_offsets,
-                       self._col_start, self._col_nz, self._pot_input, self._perm,
-                       self._syn_conn, self._conn, self._conn_count, self._slot, self._acc,
+                       self._col_start, self._col_nz, self._nz, self._pot_input, self._perm,
+                       self._syn_conn, self._posm, self._conn_count, self._acc,
                        self._overlaps, self._boosted, self._bf, self._odc, self._adc,
                        self._min_odc, self._min_adc, self._delta, self._col_mark,
                        self._rec_inp, self._rec_val, self._vals, self._out)
