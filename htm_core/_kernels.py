@@ -13,9 +13,6 @@ import numpy as np
 from numba import njit
 
 NUMBA_FLAGS = dict(cache=True, nogil=True, fastmath=False)
-# small helpers called per synapse are inlined at the numba IR level, so no array reference
-# counting happens per call
-INLINE_FLAGS = dict(NUMBA_FLAGS, inline='always')
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -35,7 +32,7 @@ BLOCK = 16                        # entries per block of the presynaptic inverte
 # ---------------------------------------------------------------------------------------------
 # Random numbers
 # ---------------------------------------------------------------------------------------------
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def rng_next(state):
     """SplitMix64 step on ``state[0]`` (uint64); returns the next 64-bit output."""
     state[0] += _GOLDEN
@@ -45,7 +42,7 @@ def rng_next(state):
     return z ^ (z >> _S31)
 
 
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def rng_below(state, n):
     """Uniform integer in [0, n) for n >= 1."""
     return np.int64(rng_next(state) % np.uint64(n))
@@ -87,7 +84,7 @@ def sp_overlap(active_in, posm, acc, overlaps):
         overlaps[c] = acc[c]
 
 
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def _greater(key_a, rank_a, key_b, rank_b):
     return key_a > key_b or (key_a == key_b and rank_a > rank_b)
 
@@ -159,7 +156,7 @@ def sp_inhibit_global(overlaps, boosted, tie_rank, stim, k, out):
     return size
 
 
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def _neighbor(c, dims, off, wrap):
     """Flat index of column c shifted by off (row-major dims); -1 when outside without wrap."""
     nd = dims.shape[0]
@@ -490,7 +487,7 @@ C_SIZE = 16
 P_CPC, P_NCELLS, P_ACT, P_MIN, P_MAXNEW, P_MAXSEG, P_MAXSYN, P_NPRE, P_STRIDE, P_SHIFT = range(10)
 
 
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def _inv_append(p, g, flag, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail,
                 p_cnt, ctr):
     """Append synapse g (connected flag in bit 0 of the entry) to presynaptic cell p's list."""
@@ -518,7 +515,7 @@ def _inv_append(p, g, flag, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_h
     p_cnt[p] = cnt + 1
 
 
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def _inv_remove(p, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt,
                 ctr):
     cnt = p_cnt[p] - 1
@@ -541,7 +538,7 @@ def _inv_remove(p, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p
             p_tail[p] = t
 
 
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def _destroy_synapse(s, k, S, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data, blk_next,
                      blk_prev, blk_free, p_head, p_tail, p_cnt, ctr):
     """Remove synapse k of segment s, keeping the order of the others (creation order)."""
@@ -612,7 +609,7 @@ def _create_segment(cell, max_seg, S, seg_cell, seg_nsyn, seg_last, seg_free, ce
     return s
 
 
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def _adapt_segment(s, inc, dec, conn_thr, S, pa_mark, seg_cell, seg_nsyn, seg_free, cell_nseg,
                    syn_pre, syn_perm, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head,
                    p_tail, p_cnt, ctr):
@@ -641,7 +638,7 @@ def _adapt_segment(s, inc, dec, conn_thr, S, pa_mark, seg_cell, seg_nsyn, seg_fr
                          blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
 
 
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def _grow_synapses(s, n_desired, prev_win, n_prev_win, pw_mark, seg_mark, cand, init_perm,
                    init_flag, S, S_lim, rng, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data,
                    blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr):
@@ -689,7 +686,7 @@ def _grow_synapses(s, n_desired, prev_win, n_prev_win, pw_mark, seg_mark, cand, 
         ctr[C_NSYN] += 1
 
 
-@njit(**INLINE_FLAGS)
+@njit(**NUMBA_FLAGS)
 def _least_used_cell(column, cpc, cell_nseg, rng):
     """Cell of the column with the fewest segments; ties by one draw among the tied cells."""
     start = column * cpc
@@ -715,15 +712,42 @@ def _least_used_cell(column, cpc, cell_nseg, rng):
 
 
 @njit(**NUMBA_FLAGS)
-def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
-               seg_cell, seg_nsyn, seg_last, seg_free, seg_npot, seg_nconn, cell_nseg,
-               syn_pre, syn_perm, syn_loc, blk_data, blk_next, blk_prev, blk_free,
-               p_head, p_tail, p_cnt,
-               act_cells, win_cells, ext_act_prev, ext_win_prev, aseg, mseg, touched, pred,
-               pa_mark, pw_mark, seg_mark):
+def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_last, syni,
+               syn_perm, blk_data, blki, prei, marks, celli, exti):
     """One Temporal Memory step (NuPIC/BAMI): activate cells of the sorted active columns
     against the previous step's segment activity, learn, then compute the segment activity
-    that predicts the next step.  All state lives in the arrays passed in."""
+    that predicts the next step.  All state lives in the arrays passed in, packed by row to
+    keep the call cheap: segi = (cell, n_synapses, free stack, active potential, active
+    connected, active list, matching list, touched list) per segment; syni = (presynaptic
+    cell, index location) per synapse slot; blki = (next, prev, free stack) per block;
+    prei = (head, tail, count) and marks = (previously active, previous winner, scratch) per
+    presynaptic input; celli = (segment count, active, winner, predictive) per cell;
+    exti = (active, winner) external inputs of the last step."""
+    seg_cell = segi[0]
+    seg_nsyn = segi[1]
+    seg_free = segi[2]
+    seg_npot = segi[3]
+    seg_nconn = segi[4]
+    aseg = segi[5]
+    mseg = segi[6]
+    touched = segi[7]
+    syn_pre = syni[0]
+    syn_loc = syni[1]
+    blk_next = blki[0]
+    blk_prev = blki[1]
+    blk_free = blki[2]
+    p_head = prei[0]
+    p_tail = prei[1]
+    p_cnt = prei[2]
+    pa_mark = marks[0]
+    pw_mark = marks[1]
+    seg_mark = marks[2]
+    cell_nseg = celli[0]
+    act_cells = celli[1]
+    win_cells = celli[2]
+    pred = celli[3]
+    ext_act_prev = exti[0]
+    ext_win_prev = exti[1]
     cpc = iprm[P_CPC]
     n_cells = iprm[P_NCELLS]
     act_thr = iprm[P_ACT]
@@ -961,9 +985,18 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr,
 
 
 @njit(**NUMBA_FLAGS)
-def tm_rebuild_index(hw, S, conn_thr, seg_cell, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data,
-                     blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr):
+def tm_rebuild_index(hw, S, conn_thr, segi, syni, syn_perm, blk_data, blki, prei, ctr):
     """Rebuild the presynaptic inverted index from the segment pools (after loading)."""
+    seg_cell = segi[0]
+    seg_nsyn = segi[1]
+    syn_pre = syni[0]
+    syn_loc = syni[1]
+    blk_next = blki[0]
+    blk_prev = blki[1]
+    blk_free = blki[2]
+    p_head = prei[0]
+    p_tail = prei[1]
+    p_cnt = prei[2]
     for s in range(hw):
         if seg_cell[s] < 0:
             continue

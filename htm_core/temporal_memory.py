@@ -133,18 +133,15 @@ class TemporalMemory:
                                cfg.permanence_increment, cfg.permanence_decrement,
                                cfg.predicted_segment_decrement], np.float32)
         n_pre = self._n_pre
-        self._cell_nseg = np.zeros(self._n_cells, np.int32)
-        self._p_head = np.full(n_pre, -1, np.int32)
-        self._p_tail = np.full(n_pre, -1, np.int32)
-        self._p_cnt = np.zeros(n_pre, np.int32)
-        self._act = np.zeros(self._n_cells, np.int32)
-        self._win = np.zeros(self._n_cells, np.int32)
-        self._pred = np.zeros(self._n_cells, np.int32)
-        self._ext_act_prev = np.zeros(self._n_ext, np.int32)
-        self._ext_win_prev = np.zeros(self._n_ext, np.int32)
-        self._pa_mark = np.zeros(n_pre, np.uint8)
-        self._pw_mark = np.zeros(n_pre, np.uint8)
-        self._seg_mark = np.zeros(n_pre, np.uint8)
+        # arrays are packed by row (few kernel arguments = cheap calls); names are row views
+        self._celli = np.zeros((4, self._n_cells), np.int32)
+        self._cell_nseg, self._act, self._win, self._pred = self._celli
+        self._prei = np.zeros((3, n_pre), np.int32)
+        self._prei[:2] = -1
+        self._p_head, self._p_tail, self._p_cnt = self._prei
+        self._exti = np.zeros((2, max(self._n_ext, 1)), np.int32)
+        self._ext_act_prev, self._ext_win_prev = self._exti
+        self._marks = np.zeros((3, n_pre), np.uint8)
         self._ctr = np.zeros(_k.C_SIZE, np.int64)
         self._empty = np.zeros(0, np.int32)
         self._anomaly = 0.0
@@ -160,55 +157,49 @@ class TemporalMemory:
     def _alloc_segments(self, cap):
         """(Re)allocate the segment pools with capacity cap, keeping the contents."""
         S = self._S
-        old = getattr(self, '_seg_cell', None)
-        n_old = 0 if old is None else old.shape[0]
-
-        def grow(name, shape_per, dtype, fill):
-            new = np.full((cap * shape_per,), fill, dtype)
-            if n_old:
-                new[:n_old * shape_per] = getattr(self, name)
-            setattr(self, name, new)
-        grow('_seg_cell', 1, np.int32, -1)
-        grow('_seg_nsyn', 1, np.int32, 0)
-        grow('_seg_last', 1, np.int64, 0)
-        grow('_seg_npot', 1, np.int32, 0)
-        grow('_seg_nconn', 1, np.int32, 0)
-        grow('_seg_free', 1, np.int32, 0)
-        grow('_aseg', 1, np.int32, 0)
-        grow('_mseg', 1, np.int32, 0)
-        grow('_touched', 1, np.int32, 0)
-        grow('_syn_pre', S, np.int32, 0)
-        grow('_syn_perm', S, np.float32, 0)
-        grow('_syn_loc', S, np.int32, 0)
+        old = getattr(self, '_segi', None)
+        n_old = 0 if old is None else old.shape[1]
+        segi = np.zeros((8, cap), np.int32)
+        segi[0] = -1
+        seg_last = np.zeros(cap, np.int64)
+        syni = np.zeros((2, cap * S), np.int32)
+        syn_perm = np.zeros(cap * S, np.float32)
+        if n_old:
+            segi[:, :n_old] = self._segi
+            seg_last[:n_old] = self._seg_last
+            syni[:, :n_old * S] = self._syni
+            syn_perm[:n_old * S] = self._syn_perm
+        self._segi, self._seg_last, self._syni, self._syn_perm = segi, seg_last, syni, syn_perm
+        (self._seg_cell, self._seg_nsyn, self._seg_free, self._seg_npot, self._seg_nconn,
+         self._aseg, self._mseg, self._touched) = segi
+        self._syn_pre, self._syn_loc = syni
 
     def _alloc_blocks(self, nblk):
-        old = getattr(self, '_blk_next', None)
-        n_old = 0 if old is None else old.shape[0]
+        old = getattr(self, '_blki', None)
+        n_old = 0 if old is None else old.shape[1]
         data = np.zeros(nblk * _k.BLOCK, np.int32)
-        nxt = np.full(nblk, -1, np.int32)
-        prv = np.full(nblk, -1, np.int32)
-        free = np.zeros(nblk, np.int32)
+        blki = np.full((3, nblk), -1, np.int32)
         if n_old:
             data[:n_old * _k.BLOCK] = self._blk_data
-            nxt[:n_old] = self._blk_next
-            prv[:n_old] = self._blk_prev
+            blki[:2, :n_old] = self._blki[:2]
             nfree = int(self._ctr[_k.C_NBLKFREE])
-            free[:nfree] = self._blk_free[:nfree]
+            blki[2, :nfree] = self._blki[2, :nfree]
         else:
             nfree = 0
         added = np.arange(nblk - 1, n_old - 1, -1, dtype=np.int32)
-        free[nfree:nfree + added.size] = added
+        blki[2, nfree:nfree + added.size] = added
         self._ctr[_k.C_NBLKFREE] = nfree + added.size
-        self._blk_data, self._blk_next, self._blk_prev, self._blk_free = data, nxt, prv, free
+        self._blk_data, self._blki = data, blki
+        self._blk_next, self._blk_prev, self._blk_free = blki
 
     def _ensure_capacity(self, n_cols):
         ctr = self._ctr
-        cap = self._seg_cell.shape[0]
+        cap = self._segi.shape[1]
         if cap - ctr[_k.C_HW] + ctr[_k.C_NSEGFREE] < n_cols:
             self._alloc_segments(max(2 * cap, int(ctr[_k.C_HW]) + n_cols))
         need_blk = (int(ctr[_k.C_NASEG]) + n_cols) * self._cfg.max_new_synapse_count
         if ctr[_k.C_NBLKFREE] < need_blk:
-            nblk = self._blk_next.shape[0]
+            nblk = self._blki.shape[1]
             self._alloc_blocks(max(2 * nblk, nblk + need_blk))
 
     # -------------------------------------------------------------------------- compute
@@ -244,14 +235,8 @@ class TemporalMemory:
         if learn:
             self._ensure_capacity(cols.shape[0])
         _k.tm_compute(cols, learn, ext_a, ext_w, self._iprm, self._fprm, self._rng, self._ctr,
-                      self._seg_cell, self._seg_nsyn, self._seg_last, self._seg_free,
-                      self._seg_npot, self._seg_nconn, self._cell_nseg,
-                      self._syn_pre, self._syn_perm, self._syn_loc, self._blk_data,
-                      self._blk_next, self._blk_prev, self._blk_free,
-                      self._p_head, self._p_tail, self._p_cnt,
-                      self._act, self._win, self._ext_act_prev, self._ext_win_prev,
-                      self._aseg, self._mseg, self._touched, self._pred,
-                      self._pa_mark, self._pw_mark, self._seg_mark)
+                      self._segi, self._seg_last, self._syni, self._syn_perm, self._blk_data,
+                      self._blki, self._prei, self._marks, self._celli, self._exti)
         if self._ctr[_k.C_ERROR]:
             raise RuntimeError('TemporalMemory: internal capacity exceeded (a bug)')
         n = cols.shape[0]
@@ -395,7 +380,7 @@ class TemporalMemory:
             if pres[used].size and pres[used].max() >= self._n_pre:
                 raise ValueError(f'TM state: expected presynaptic cells < {self._n_pre}')
         cap = max(self._SEG_INIT, 1 << int(np.ceil(np.log2(max(hw, 1)))))
-        self._seg_cell = None
+        self._segi = None
         self._alloc_segments(cap)
         self._seg_cell[:hw] = seg_cell
         self._seg_nsyn[:hw] = seg_nsyn
@@ -414,26 +399,22 @@ class TemporalMemory:
         self._cell_nseg[:] = np.bincount(seg_cell[live], minlength=self._n_cells)
         # presynaptic inverted index, rebuilt (its order does not affect any result)
         n_syn = int(ctr[_k.C_NSYN])
-        self._blk_next = None
+        self._blki = None
         self._alloc_blocks(max(self._BLK_INIT, 2 * (n_syn // _k.BLOCK + self._n_pre // 64)))
         self._p_head[:] = -1
         self._p_tail[:] = -1
         self._p_cnt[:] = 0
-        _k.tm_rebuild_index(hw, S, self._fprm[1], self._seg_cell, self._seg_nsyn,
-                            self._syn_pre, self._syn_perm, self._syn_loc, self._blk_data,
-                            self._blk_next, self._blk_prev, self._blk_free, self._p_head,
-                            self._p_tail, self._p_cnt, ctr)
+        _k.tm_rebuild_index(hw, S, self._fprm[1], self._segi, self._syni, self._syn_perm,
+                            self._blk_data, self._blki, self._prei, ctr)
         if ctr[_k.C_ERROR]:
-            self._blk_next = None
+            self._blki = None
             self._alloc_blocks(2 * (n_syn + self._n_pre))
             ctr[_k.C_ERROR] = 0
             self._p_head[:] = -1
             self._p_tail[:] = -1
             self._p_cnt[:] = 0
-            _k.tm_rebuild_index(hw, S, self._fprm[1], self._seg_cell, self._seg_nsyn,
-                                self._syn_pre, self._syn_perm, self._syn_loc,
-                                self._blk_data, self._blk_next, self._blk_prev,
-                                self._blk_free, self._p_head, self._p_tail, self._p_cnt, ctr)
+            _k.tm_rebuild_index(hw, S, self._fprm[1], self._segi, self._syni, self._syn_perm,
+                                self._blk_data, self._blki, self._prei, ctr)
         self._rng = np.array(st['rng'], np.uint64).reshape(1)
 
         def put(name, buf, ckey, offset=0):
