@@ -157,6 +157,53 @@ def sp_inhibit_global(overlaps, boosted, tie_rank, stim, k, out):
 
 
 @njit(**NUMBA_FLAGS)
+def sp_inhibit_global_raw(overlaps, tie_rank, stim, k, out):
+    """sp_inhibit_global when the scores are the integer overlaps themselves (no boosting):
+    a histogram gives the k-th largest overlap t; columns above t win, and the ties at t with
+    the highest ranks fill up to k.  Same result as the heap, in two linear passes."""
+    n_cols = overlaps.shape[0]
+    lo = max(stim, 1)
+    maxo = 0
+    for c in range(n_cols):
+        if overlaps[c] > maxo:
+            maxo = overlaps[c]
+    if maxo < lo:
+        return 0
+    hist = np.zeros(maxo + 1, np.int64)
+    for c in range(n_cols):
+        o = overlaps[c]
+        if o >= lo:
+            hist[o] += 1
+    t = maxo
+    above = 0
+    while t > lo and above + hist[t] < k:
+        above += hist[t]
+        t -= 1
+    need = k - above                       # winners wanted among the ties at t
+    n = 0
+    if hist[t] <= need:
+        for c in range(n_cols):
+            if overlaps[c] >= t:
+                out[n] = c
+                n += 1
+        return n
+    ties = np.empty(hist[t], np.int64)
+    m = 0
+    for c in range(n_cols):
+        if overlaps[c] == t:
+            ties[m] = tie_rank[c]
+            m += 1
+    ties.sort()
+    rank_cut = ties[m - need]              # the need highest ranks are >= rank_cut
+    for c in range(n_cols):
+        o = overlaps[c]
+        if o > t or (o == t and tie_rank[c] >= rank_cut):
+            out[n] = c
+            n += 1
+    return n
+
+
+@njit(**NUMBA_FLAGS)
 def _neighbor(c, dims, off, wrap):
     """Flat index of column c shifted by off (row-major dims); -1 when outside without wrap."""
     nd = dims.shape[0]
@@ -354,7 +401,10 @@ def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_sta
     sp_overlap(active_in, posm, acc, overlaps)
     sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
     if iprm[2] == 1:
-        n = sp_inhibit_global(overlaps, boosted, tie_rank, stim, iprm[1], out)
+        if learn and iprm[4] != 0:
+            n = sp_inhibit_global(overlaps, boosted, tie_rank, stim, iprm[1], out)
+        else:
+            n = sp_inhibit_global_raw(overlaps, tie_rank, stim, iprm[1], out)
     else:
         n = sp_inhibit_local(overlaps, boosted, tie_rank, stim, dprm[0], dims, offsets,
                              iprm[3] == 1, out)

@@ -137,13 +137,13 @@ def as_index_array(values, size, name):
     size, or an SDR-like object with ``sparse`` and a width (``size``/``width``).
 
     Raises ValueError naming what was expected."""
-    if hasattr(values, 'sparse') and not isinstance(values, np.ndarray):
+    if type(values) is np.ndarray and values.dtype == np.int32 and values.ndim == 1:
+        arr = values
+    elif not isinstance(values, np.ndarray) and hasattr(values, 'sparse'):
         width = getattr(values, 'size', getattr(values, 'width', size))
         if int(width) != size:
             raise ValueError(f'{name}: expected an SDR of width {size}, got width {width}')
-        values = values.sparse
-    if isinstance(values, np.ndarray) and values.dtype == np.int32 and values.ndim == 1:
-        arr = values
+        return as_index_array(values.sparse, size, name)
     else:
         arr = np.asarray(values)
         if arr.dtype == np.bool_:
