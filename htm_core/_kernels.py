@@ -385,17 +385,36 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
 
 
 @njit(**NUMBA_FLAGS)
-def sp_step(active_in, learn, iprm, fprm, dprm, tie_rank, dims, offsets, col_start, col_nz,
-            nz, pot_input, perm, syn_conn, posm, conn_count, acc, overlaps, boosted, bf, odc,
-            adc, min_odc, min_adc, delta, col_mark, rec_inp, rec_val, vals, out):
+def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf, syni, perm,
+            syn_conn, posm, acc, delta, col_mark, rec_inp, scratch):
     """One whole SP step: overlap, eq. 3 scores, inhibition (eq. 4), and when learning eq. 5,
     duty cycles, bump-up of weak columns and the boost factors.  Returns the number of active
-    columns written (sorted) into out.
+    columns written (sorted) into colk[2].
 
+    Arrays packed by row to keep the call cheap: coli = (pool start, nonzero count, connected
+    count) per column (int64, n_cols + 1); colk = (overlap, tie rank, output) (int32); colf =
+    (score, boost factor, overlap duty cycle, active duty cycle, their minima) (float64);
+    syni = (nonzero list, potential input) per synapse; scratch = (recorded values, values).
     iprm = (stim, k_global, use_global, wrap, boost_code) with boost_code 0 none, 1 linear,
     2 exponential with a global target, 3 exponential with the neighbourhood mean as target;
     fprm = (inc, dec, below_inc, conn_thr, trim_thr) float32;
     dprm = (local density, period, max_boost, boost_strength, global target density)."""
+    col_start = coli[0]
+    col_nz = coli[1]
+    conn_count = coli[2]
+    overlaps = colk[0]
+    tie_rank = colk[1]
+    out = colk[2]
+    boosted = colf[0]
+    bf = colf[1]
+    odc = colf[2]
+    adc = colf[3]
+    min_odc = colf[4]
+    min_adc = colf[5]
+    nz = syni[0]
+    pot_input = syni[1]
+    rec_val = scratch[0]
+    vals = scratch[1]
     stim = iprm[0]
     n_cols = overlaps.shape[0]
     sp_overlap(active_in, posm, acc, overlaps)

@@ -250,9 +250,9 @@ class SpatialPooler:
         self._vals = np.zeros(pool, np.float32)
         self._rec_inp = np.zeros(pool, np.int32)
         self._rec_val = np.zeros(pool, np.float32)
+        self._pack()
         self._no_offsets = np.zeros((0, self._dims.size), np.int64)
         self._step_key = None
-        self._out = np.empty(C, np.int32)
 
     # ----------------------------------------------------------------------------- building
     def _init_pools(self):
@@ -315,6 +315,28 @@ class SpatialPooler:
         self._posm[self._pot_input, col_of] = ((offset + 1) << 1) | conn
         self._acc = np.zeros(C, dtype)
         self._conn_count = np.bincount(col_of[conn], minlength=C).astype(np.int64)
+
+    def _pack(self):
+        """Pack the per-column and per-synapse arrays by row (few kernel arguments = cheap
+        calls); the attribute names stay as row views."""
+        C = self._n_cols
+        self._coli = np.zeros((3, C + 1), np.int64)
+        self._coli[0] = self._col_start
+        self._coli[1, :C] = self._col_nz
+        self._coli[2, :C] = self._conn_count
+        self._col_start, self._col_nz, self._conn_count = self._coli
+        self._colk = np.zeros((3, C), np.int32)
+        self._colk[0] = self._overlaps
+        self._colk[1] = self._tie_rank
+        self._overlaps, self._tie_rank, self._out = self._colk
+        self._colf = np.stack([self._boosted, self._bf, self._odc, self._adc, self._min_odc,
+                               self._min_adc]).astype(np.float64)
+        (self._boosted, self._bf, self._odc, self._adc, self._min_odc,
+         self._min_adc) = self._colf
+        self._syni = np.stack([self._nz, self._pot_input]).astype(np.int32)
+        self._nz, self._pot_input = self._syni
+        self._scratchf = np.stack([self._rec_val, self._vals]).astype(np.float32)
+        self._rec_val, self._vals = self._scratchf
 
     def _canonical(self):
         """(pot_input, perm) with each column's synapses in ascending input order."""
@@ -428,13 +450,10 @@ class SpatialPooler:
                 dprm[1] = self._iteration
         elif self._iteration < self._cfg.duty_cycle_period:
             dprm[1] = max(self._iteration, 1)
-        n = _k.sp_step(idx, learn, self._iprm, self._fprm, dprm, self._tie_rank, self._dims,
-                       self._step_offsets,
-                       self._col_start, self._col_nz, self._nz, self._pot_input, self._perm,
-                       self._syn_conn, self._posm, self._conn_count, self._acc,
-                       self._overlaps, self._boosted, self._bf, self._odc, self._adc,
-                       self._min_odc, self._min_adc, self._delta, self._col_mark,
-                       self._rec_inp, self._rec_val, self._vals, self._out)
+        n = _k.sp_step(idx, learn, self._iprm, self._fprm, dprm, self._dims,
+                       self._step_offsets, self._coli, self._colk, self._colf, self._syni,
+                       self._perm, self._syn_conn, self._posm, self._acc, self._delta,
+                       self._col_mark, self._rec_inp, self._scratchf)
         active = self._out[:n].copy()
         if learn and self._iteration % self._cfg.update_period == 0:
             self._update_inhibition_radius()
@@ -505,7 +524,7 @@ class SpatialPooler:
 
     def connected_counts(self):
         """Connected synapses per column, int64."""
-        return self._conn_count.copy()
+        return self._conn_count[:self._n_cols].copy()
 
     # -------------------------------------------------------------------------- persistence
     def get_state(self):
