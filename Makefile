@@ -46,5 +46,11 @@ lint: venv
 demo: build
 	$(RUN)/corridor_demo
 
+# Benchmarks print figures (never asserted in tests); run on an otherwise idle machine.
+bench: build
+	$(RUN)/htm_benchmark --config both
+	$(RUN)/docking_benchmark
+	$(VENV)/bin/python -m sensorimotor_common.bags
+
 clean:
 	rm -rf build install log
