@@ -1000,14 +1000,19 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
             for e in range(base, base + m):
                 ent = blk_data[e]
                 s = ent >> (shift + 1)
-                if seg_npot[s] == 0:
+                v = seg_nconn[s]       # packed: potential count + (connected count << 16)
+                if v == 0:
                     touched[n_touch] = s
                     n_touch += 1
-                seg_npot[s] += 1
-                seg_nconn[s] += ent & 1
+                seg_nconn[s] = v + 1 + ((ent & 1) << 16)
             rem -= m
             b = blk_next[b]
     ctr[C_NTOUCH] = n_touch
+    for j in range(n_touch):
+        s = touched[j]
+        v = seg_nconn[s]
+        seg_npot[s] = v & 0xFFFF
+        seg_nconn[s] = v >> 16
     cap = np.int64(seg_cell.shape[0])
     n_a = 0
     n_m = 0

@@ -90,6 +90,8 @@ class TemporalMemoryConfig:
              f'({self.activation_threshold})')
         need(self.column_count * self.cells_per_column + self.external_input_size < 2 ** 31,
              'fewer than 2**31 cells')
+        need(self.max_synapses_per_segment < 2 ** 15,
+             f'max_synapses_per_segment < 32768, got {self.max_synapses_per_segment}')
         for name in ('initial_permanence', 'connected_permanence', 'permanence_increment',
                      'permanence_decrement', 'predicted_segment_decrement'):
             v = getattr(self, name)
