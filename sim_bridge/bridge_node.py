@@ -25,12 +25,10 @@ import os
 import sys
 import time
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
+from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare
 from sim_bridge.node_parameters import BRIDGE_PARAMETERS
 from sim_bridge.worlds import world_class, WORLDS
@@ -284,33 +282,12 @@ def _world_io(name: str):
 
 def main(args=None):
     """Entry point: ``sim_bridge --ros-args -p world:=corridor -p mode:=lockstep ...``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = BridgeNode()
-        except (ValueError, ParameterException) as exc:
-            rclpy.logging.get_logger(NODE_NAME).fatal(f'Cannot start: {exc}')
-            return 1
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.finished:
-            try:
-                executor.spin_once(timeout_sec=0.1)
-            except Exception:  # noqa: BLE001
-                if rclpy.ok():
-                    raise
-                break  # SIGTERM shut the context down in the middle of a callback
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            word = 'done' if node.finished else 'stopped'
-            # print, not the logger: the context may be shut down already
-            print(f'sim_bridge {word}: {node.rate_summary()}.', file=sys.stderr, flush=True)
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    def summary(node):
+        word = 'done' if node.finished else 'stopped'
+        # print, not the logger: the context may be shut down already
+        print(f'sim_bridge {word}: {node.rate_summary()}.', file=sys.stderr, flush=True)
+    return run_node(BridgeNode, NODE_NAME, args=args, until=lambda node: node.finished,
+                    on_exit=summary)
 
 
 if __name__ == '__main__':

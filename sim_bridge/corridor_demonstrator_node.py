@@ -13,13 +13,11 @@ from __future__ import annotations
 import json
 import sys
 
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
+from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare
 from sim_bridge.node_parameters import DEMONSTRATOR_PARAMETERS
 
@@ -136,32 +134,12 @@ class CorridorDemonstratorNode(Node):
 
 def main(args=None):
     """Entry point: ``corridor_demonstrator --ros-args -p use_sim_time:=true -p seed:=0``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        try:
-            node = CorridorDemonstratorNode()
-        except (ValueError, ParameterException) as exc:
-            rclpy.logging.get_logger(NODE_NAME).fatal(f'Cannot start: {exc}')
-            return 1
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not node.done:
-            try:
-                executor.spin_once(timeout_sec=0.1)
-            except Exception:  # noqa: BLE001
-                if rclpy.ok():
-                    raise
-                break  # SIGTERM shut the context down in the middle of a callback
+    def farewell(node):
         if node.done:
-            node.get_logger().info(f'corridor_demonstrator done after {node.commands} commands.')
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+            print(f'corridor_demonstrator done after {node.commands} commands.',
+                  file=sys.stderr, flush=True)
+    return run_node(CorridorDemonstratorNode, NODE_NAME, args=args,
+                    until=lambda node: node.done, on_exit=farewell)
 
 
 if __name__ == '__main__':

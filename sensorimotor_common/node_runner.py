@@ -1,0 +1,54 @@
+"""The ``main()`` of every node of the package, in the Jazzy form, written once.
+
+    def main(args=None):
+        return run_node(MyNode, 'my_node', args=args, until=lambda node: node.done)
+
+init, construct, spin until done or shut down, catch KeyboardInterrupt and
+ExternalShutdownException, and in ``finally`` destroy the node and ``rclpy.try_shutdown()``.
+A node that cannot start (a bad parameter, an unloadable model: ``ValueError``, ``OSError`` or
+rclpy's ``ParameterException`` from its constructor) logs one FATAL line and the process exits
+with 1, without a traceback.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+
+def run_node(make_node: Callable[[], object], name: str, *, args=None,
+             until: Callable[[object], bool] | None = None,
+             on_exit: Callable[[object], None] | None = None) -> int:
+    """Run one node until ``until(node)`` is true or the context shuts down; the exit code.
+
+    ``on_exit(node)`` runs in ``finally`` before the node is destroyed (the context may be shut
+    down by then: print rather than log there).
+    """
+    import rclpy
+    from rclpy.exceptions import ParameterException
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    rclpy.init(args=args)
+    node = None
+    try:
+        try:
+            node = make_node()
+        except (ValueError, OSError, ParameterException) as exc:
+            rclpy.logging.get_logger(name).fatal(f'Cannot start: {exc}')
+            return 1
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not (until is not None and until(node)):
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:  # noqa: BLE001
+                if rclpy.ok():
+                    raise
+                break  # SIGTERM shut the context down in the middle of a callback
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            if on_exit is not None:
+                on_exit(node)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
