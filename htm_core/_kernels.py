@@ -259,6 +259,35 @@ def sp_inhibit_local(overlaps, boosted, tie_rank, stim, density, dims, offsets, 
 
 
 @njit(**NUMBA_FLAGS)
+def sp_build_index(col_start, pot_input, perm, conn_thr, nz, col_nz, syn_conn, posm,
+                   conn_count):
+    """Build the nonzero lists, connected flags, connected counts and the input-major pool
+    matrix from (col_start, pot_input, perm).  False when a pool is not strictly increasing."""
+    for c in range(col_start.shape[0] - 1):
+        a = col_start[c]
+        n_nz = 0
+        n_conn = 0
+        prev = -1
+        for k in range(col_start[c + 1] - a):
+            g = a + k
+            i = pot_input[g]
+            if i <= prev:
+                return False
+            prev = i
+            p = perm[g]
+            if p != F32_ZERO:
+                nz[a + n_nz] = k
+                n_nz += 1
+            conn = 1 if p >= conn_thr else 0
+            syn_conn[g] = conn
+            n_conn += conn
+            posm[i, c] = ((k + 1) << 1) | conn
+        col_nz[c] = n_nz
+        conn_count[c] = n_conn
+    return True
+
+
+@njit(**NUMBA_FLAGS)
 def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_thr, col_start,
                           col_nz, nz, pot_input, perm, syn_conn, posm, conn_count):
     """NuPIC's permanence update of one column from its new untrimmed values vals[0:pool]

@@ -255,66 +255,62 @@ class SpatialPooler:
         self._step_key = None
 
     # ----------------------------------------------------------------------------- building
+    def _hood(self, c):
+        """Input bits within the potential radius of column c's centre (sorted)."""
+        cfg = self._cfg
+        N, r = self._n_in, int(cfg.potential_radius)
+        if r < 0 or 2 * r + 1 >= N:
+            return np.arange(N)
+        center = int(np.floor((c + 0.5) * N / self._n_cols))
+        if cfg.wrap_around:
+            return np.unique((center + np.arange(-r, r + 1)) % N)
+        return np.arange(max(0, center - r), min(N - 1, center + r) + 1)
+
     def _init_pools(self):
         cfg = self._cfg
-        C, N = self._n_cols, self._n_in
-        r = int(cfg.potential_radius)
-        whole = r < 0 or 2 * r + 1 >= N
-        starts = [0]
-        inputs = []
-        perms = []
+        C = self._n_cols
+        sizes = np.array([int(self._hood(c).size * cfg.potential_pct + 0.5) for c in range(C)],
+                         np.int64)
+        if sizes.min() < self._stim:
+            c = int(np.argmin(sizes))
+            raise ValueError(f'SpatialPoolerConfig: expected stimulus_threshold '
+                             f'({self._stim}) <= potential pool size ({sizes[c]}) of column '
+                             f'{c}; raise potential_radius or potential_pct')
+        self._col_start = np.zeros(C + 1, np.int64)
+        np.cumsum(sizes, out=self._col_start[1:])
+        n_syn = int(self._col_start[-1])
+        self._pot_input = np.empty(n_syn, np.int32)
+        self._perm = np.empty(n_syn, np.float32)
         thr = cfg.syn_perm_connected
         for c in range(C):
-            center = int(np.floor((c + 0.5) * N / C))
-            if whole:
-                hood = np.arange(N)
-            elif cfg.wrap_around:
-                hood = np.unique((center + np.arange(-r, r + 1)) % N)
-            else:
-                hood = np.arange(max(0, center - r), min(N - 1, center + r) + 1)
-            n_pot = int(hood.size * cfg.potential_pct + 0.5)
-            if n_pot < self._stim:
-                raise ValueError(f'SpatialPoolerConfig: expected stimulus_threshold '
-                                 f'({self._stim}) <= potential pool size ({n_pot}) of column '
-                                 f'{c}; raise potential_radius or potential_pct')
-            pot = np.sort(self._rng.choice(hood, size=n_pot, replace=False))
+            a, n_pot = self._col_start[c], sizes[c]
+            pot = np.sort(self._rng.choice(self._hood(c), size=n_pot, replace=False))
             u = self._rng.random(n_pot)
             v = self._rng.random(n_pot)
             p = np.where(u <= 0.5, thr + (1.0 - thr) * v, thr * v)
             p = np.floor(p * 100000.0) / 100000.0
             p[p < cfg.syn_perm_active_inc / 2.0] = 0.0
-            inputs.append(pot)
-            perms.append(p)
-            starts.append(starts[-1] + n_pot)
-        self._col_start = np.asarray(starts, dtype=np.int64)
-        self._pot_input = np.concatenate(inputs).astype(np.int32)
-        self._perm = np.concatenate(perms).astype(np.float32)
+            self._pot_input[a:a + n_pot] = pot
+            self._perm[a:a + n_pot] = p
         self._tie_rank = self._rng.permutation(C).astype(np.int32)
 
     def _build_index(self):
-        """Connected flags, the input-major connected matrix and, per column, the list of
+        """Connected flags, the input-major pool matrix and, per column, the list of
         nonzero-permanence synapses (positions in the column's input-sorted pool)."""
         C = self._n_cols
-        col_of = np.repeat(np.arange(C, dtype=np.int64), np.diff(self._col_start))
-        order = np.lexsort((self._pot_input, col_of))
-        self._pot_input = np.ascontiguousarray(self._pot_input[order])
-        self._perm = np.ascontiguousarray(self._perm[order])
-        nonzero = self._perm != 0
-        self._col_nz = np.bincount(col_of[nonzero], minlength=C).astype(np.int64)
-        offset = np.arange(col_of.size) - self._col_start[col_of]
-        idx = np.flatnonzero(nonzero)                 # ascending, grouped by column
-        first = np.concatenate([[0], np.cumsum(self._col_nz)[:-1]])
-        rank = np.arange(idx.size) - first[col_of[idx]]
-        self._nz = np.zeros(col_of.size, np.int32)
-        self._nz[self._col_start[col_of[idx]] + rank] = offset[idx]
-        conn = self._perm >= self._conn_thr
-        self._syn_conn = conn.astype(np.uint8)
         pool = int(np.diff(self._col_start).max())
         dtype = np.int16 if pool < 16383 else np.int32
         self._posm = np.zeros((self._n_in, C), dtype)
-        self._posm[self._pot_input, col_of] = ((offset + 1) << 1) | conn
         self._acc = np.zeros(C, dtype)
-        self._conn_count = np.bincount(col_of[conn], minlength=C).astype(np.int64)
+        self._nz = np.zeros(self._pot_input.shape[0], np.int32)
+        self._col_nz = np.zeros(C, np.int64)
+        self._syn_conn = np.zeros(self._pot_input.shape[0], np.uint8)
+        self._conn_count = np.zeros(C, np.int64)
+        if not _k.sp_build_index(self._col_start, self._pot_input, self._perm, self._conn_thr,
+                                 self._nz, self._col_nz, self._syn_conn, self._posm,
+                                 self._conn_count):
+            raise ValueError('SP state: expected each column\'s potential inputs strictly '
+                             'increasing')
 
     def _pack(self):
         """Pack the per-column and per-synapse arrays by row (few kernel arguments = cheap
@@ -339,10 +335,8 @@ class SpatialPooler:
         self._rec_val, self._vals = self._scratchf
 
     def _canonical(self):
-        """(pot_input, perm) with each column's synapses in ascending input order."""
-        col_of = np.repeat(np.arange(self._n_cols, dtype=np.int64), np.diff(self._col_start))
-        order = np.lexsort((self._pot_input, col_of))
-        return self._pot_input[order], self._perm[order]
+        """(pot_input, perm) copies; each column's pool is kept in ascending input order."""
+        return self._pot_input.copy(), self._perm.copy()
 
     # ------------------------------------------------------------------------------ helpers
     def _use_global(self):
@@ -519,8 +513,7 @@ class SpatialPooler:
         if not 0 <= int(column) < self._n_cols:
             raise ValueError(f'column: expected an index in [0, {self._n_cols}), got {column}')
         a, b = self._col_start[column], self._col_start[column + 1]
-        order = np.argsort(self._pot_input[a:b], kind='stable')
-        return self._pot_input[a:b][order], self._perm[a:b][order]
+        return self._pot_input[a:b].copy(), self._perm[a:b].copy()
 
     def connected_counts(self):
         """Connected synapses per column, int64."""
