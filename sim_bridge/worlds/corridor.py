@@ -68,18 +68,15 @@ control period.
 """
 from __future__ import annotations
 
-from contextlib import contextmanager
-import ctypes
 from dataclasses import dataclass
 import math
-import os
 from pathlib import Path
-import sys
 
 import numpy as np
 import pybullet as pb
 
-_LIBC = ctypes.CDLL(None)             # to flush C stdio buffers (pybullet's prints)
+from sim_bridge.worlds._pybullet import quiet_stdout, wrap_angle
+
 
 MODEL_DIR = Path(__file__).resolve().parents[1] / 'models'
 URDF_PATH = MODEL_DIR / 'turtlebot2.urdf'
@@ -221,30 +218,6 @@ class CorridorObservation:
     true_pose: tuple[float, float, float]
     category: str
     applied: BaseCommand
-
-
-@contextmanager
-def quiet_stdout():
-    """Send file descriptor 1 to /dev/null: pybullet's C code prints there (toolchain.md 8)."""
-    try:
-        sys.stdout.flush()
-    except (AttributeError, ValueError):
-        pass
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        yield
-    finally:
-        _LIBC.fflush(None)            # C stdio buffers still hold pybullet's text
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
-
-
-def wrap_angle(a: float) -> float:
-    """Angle in rad wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def depth_buffer_to_metric(buffer: np.ndarray, near: float, far: float) -> np.ndarray:

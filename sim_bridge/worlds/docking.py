@@ -75,20 +75,16 @@ owns the loop: the bridge (or a trial, :mod:`sim_bridge.docking_trials`) calls :
 from __future__ import annotations
 
 from bisect import bisect_right
-from contextlib import contextmanager
-import ctypes
 from dataclasses import dataclass, field
 import math
-import os
 from pathlib import Path
-import sys
 
 import numpy as np
 import pybullet as pb
 
 from sim_bridge.latency import CommandDelayLine, FrameDelay, FrameHistory, LatencyModel
+from sim_bridge.worlds._pybullet import quiet_stdout, wrap_angle
 
-_LIBC = ctypes.CDLL(None)
 
 MODEL_DIR = Path(__file__).resolve().parents[1] / 'models'
 URDF_PATH = MODEL_DIR / 'nao_standin.urdf'
@@ -323,30 +319,6 @@ class _Step:
     command: WalkCommand
     halting: bool
     moved: np.ndarray = field(default_factory=lambda: np.zeros(2, bool))
-
-
-@contextmanager
-def quiet_stdout():
-    """Send file descriptor 1 to /dev/null around pybullet calls that print (toolchain.md 8)."""
-    try:
-        sys.stdout.flush()
-    except (AttributeError, ValueError):
-        pass
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        yield
-    finally:
-        _LIBC.fflush(None)
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(devnull)
-
-
-def wrap_angle(a: float) -> float:
-    """Angle in rad wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _compose(pose: np.ndarray, local_xy, dyaw: float = 0.0) -> np.ndarray:
