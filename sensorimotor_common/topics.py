@@ -106,6 +106,26 @@ DOCKING_STATE = Topic('/sim/docking/state', 'std_msgs/msg/String', RELIABLE,
                       'JSON ground truth of a docking step (in_stopping_area, grasp_reached, '
                       'grasp_executed, halted, collision, pose, commands); never for control')
 
+# --- Nav-HTM (seed 000; nav_htm/encoder_node.py, nav_htm/nav_htm_node.py) -----------------------
+NAV_SDR = Topic('/nav_htm/sdr', 'std_msgs/msg/UInt32MultiArray', RELIABLE,
+                'eq. (13) SDR of one sample: sorted active bits, width in layout.dim[0].size')
+NAV_RECORD = Topic('/nav_htm/record', 'std_msgs/msg/String', RELIABLE,
+                   'JSON of the same sample: stamp_ns, seq, bits, category, min_depth_m, near, '
+                   'v_mps, w_radps and input flags (the Nav-HTM node input)')
+PREDICTED_CMD = Topic('/nav_htm/predicted_cmd', 'geometry_msgs/msg/TwistStamped', RELIABLE,
+                      'next motion command predicted by Nav-HTM (m/s, rad/s), observation stamp')
+ANOMALY_LIKELIHOOD = Topic('/nav_htm/anomaly_likelihood', 'std_msgs/msg/String', RELIABLE,
+                           'JSON per step: stamp_ns, step, raw, likelihood, log_likelihood, '
+                           'retrieved')
+RETRIEVAL_EVENT = Topic('/nav_htm/retrieval', 'std_msgs/msg/String', RELIABLE,
+                        'JSON when a prediction above P_th is replaced by the remembered action')
+
+# --- docking node (seed 001; docking_predictor/docking_node.py) and docking trials ------------
+DOCKING_ESTIMATE = Topic('/docking/estimate', 'std_msgs/msg/String', RELIABLE,
+                         'JSON per answered frame: stamp_ns (capture), percept and predicted '
+                         'identities (I1 px, I2, I3 px; null when none), command, stop_reason')
+SIM_RESET_SERVICE = '/sim/reset'   # std_srvs/Trigger on the sim bridge: the next trial
+
 ALL_TOPICS = tuple(v for v in list(globals().values()) if isinstance(v, Topic))
 
 

@@ -1,0 +1,313 @@
+"""nav_htm_encoder: RGB-D image and motion -> the eq. (13) SDR of seed 000, once per sample.
+
+Subscribes the colour image, the depth image and ``/odom`` (the measured twist, the paper's
+"motion data"; ``motion_source:=cmd_vel`` takes the last ``/cmd_vel`` instead).  A sample is
+the colour frame, the depth frame and the odometry of one stamp (exact stamps in lockstep;
+within ``sync_tolerance`` otherwise), taken at most once per ``sample_period`` of sim time (the
+paper samples at 1 Hz; in lockstep every observation whose stamp is a sample period after the
+last one).  The image category comes from the
+:class:`~nav_htm.image_category.ImageCategoryClassifier` in ``model_dir``; the SDR from
+:class:`~nav_htm.encoding.NavEncoder`.
+
+Each sample is published twice: the SDR on ``/nav_htm/sdr`` (UInt32MultiArray, header-less:
+:func:`sensorimotor_common.conversions.sdr_to_msg`) and its decoded record on
+``/nav_htm/record`` (JSON: ``stamp_ns``, ``seq``, ``bits``, ``category``, ``label``,
+``confidence``, ``min_depth_m`` (null = missing), ``near``, ``v_mps``, ``w_radps``, and the
+flags ``depth_missing``, ``v_clipped``, ``w_clipped``), which the Nav-HTM node reads: it
+carries the stamp the SDR lacks and the exact ROI minimum.
+
+Bad input never stops the node (throttled warnings): an image of the wrong size or encoding is
+dropped; a depth frame that has not arrived ``depth_wait`` wall seconds after its colour frame
+and odometry makes a sample with the depth missing (near bit off, flagged); a duplicate or
+out-of-order stamp is dropped; speeds outside [-50, 50] cm/s or deg/s are clipped and flagged.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+import sys
+import time
+
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from nav_htm.encoding import NavEncoder
+from nav_htm.image_category import ImageCategoryClassifier
+from sensorimotor_common import topics
+from sensorimotor_common.conversions import (finite_twist, image_to_array, sdr_to_msg,
+                                             stamp_to_ns)
+from sensorimotor_common.node_runner import run_node
+from sensorimotor_common.parameters import declare, ParamSpec, register
+
+NODE_NAME = 'nav_htm_encoder'
+WARN_PERIOD = 5.0
+CLASSIFIER_FILE = 'image_category.npz'
+_BUFFER = 8  # stamps kept per stream while waiting for the other streams
+
+PARAMETERS = register(NODE_NAME, (
+    ParamSpec('model_dir', '', 'folder of the trained model (holds the image category '
+              'classifier); required'),
+    ParamSpec('classifier_file', CLASSIFIER_FILE, 'file name of the classifier in model_dir'),
+    ParamSpec('sample_period', 1.0, 'sim seconds between samples (seed 000: 1 Hz); in '
+              'lockstep keep it <= the bridge control period', 0.001, 60.0),
+    ParamSpec('motion_source', 'odom', 'motion input: odom (measured twist, the paper) or '
+              'cmd_vel (last command)', choices=('odom', 'cmd_vel')),
+    ParamSpec('sync_tolerance', 0.0, 'largest stamp difference, s, between colour, depth and '
+              'odometry of one sample; 0 = exact stamps (lockstep)', 0.0, 1.0),
+    ParamSpec('depth_wait', 0.5, 'wall seconds to wait for the depth frame of a sample before '
+              'encoding it with the depth missing', 0.0, 60.0),
+), 'nav_htm_encoder.yaml')
+
+
+def record_json(stamp_ns: int, seq: int, enc, label: str, confidence: float,
+                speed_range=(-50.0, 50.0)) -> str:
+    """The JSON record of one :class:`~nav_htm.encoding.NavEncoding` (speeds as encoded:
+    clipped to ``speed_range`` cm/s and deg/s, in m/s and rad/s)."""
+    lo, hi = speed_range
+    tran = min(max(float(enc.record['tran']), lo), hi)
+    rot = min(max(float(enc.record['rot']), lo), hi)
+    return json.dumps({
+        'stamp_ns': int(stamp_ns), 'seq': int(seq), 'bits': enc.indices.tolist(),
+        'category': int(enc.record['category']), 'label': label,
+        'confidence': float(confidence),
+        'min_depth_m': None if enc.depth_missing else float(enc.min_depth),
+        'near': bool(enc.near), 'depth_missing': bool(enc.depth_missing),
+        'v_mps': tran / 100.0, 'w_radps': math.radians(rot),
+        'v_clipped': bool(enc.v_clipped), 'w_clipped': bool(enc.w_clipped)})
+
+
+def load_classifier(model_dir: str, filename: str = CLASSIFIER_FILE) -> ImageCategoryClassifier:
+    """The classifier of a model folder; ValueError naming the problem."""
+    if not model_dir:
+        raise ValueError('parameter model_dir is not set (the folder written by nav_htm_train)')
+    path = Path(model_dir) / filename
+    if not path.is_file():
+        raise ValueError(f'no image category classifier at {path}')
+    try:
+        return ImageCategoryClassifier.load(path)
+    except (ValueError, OSError, KeyError) as exc:
+        raise ValueError(f'cannot load the image category classifier {path}: {exc}') from None
+
+
+class NavEncoderNode(Node):
+    """Colour + depth + odometry of one stamp in, SDR and record out."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.params = p = declare(self, PARAMETERS)
+        self.classifier = load_classifier(p['model_dir'], p['classifier_file'])
+        self.encoder = NavEncoder()
+        h, w = self.classifier.image_shape
+        self.image_size = (w, h)
+        self.samples = 0
+        self.warnings = {}            # warning key -> count (tests and the final log line)
+        self._color = {}              # stamp ns -> (H, W, 3) uint8 rgb frame
+        self._color_enc = {}
+        self._depth = {}              # stamp ns -> (H, W) depth array
+        self._odom = {}               # stamp ns -> (v, w)
+        self._last = {'color': None, 'depth': None, 'odom': None}
+        self._pending_since = {}      # colour stamp -> wall time it had colour and odometry
+        self._last_sample_ns = None
+        self._cmd = (0.0, 0.0)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._sdr_pub = self.create_publisher(topics.NAV_SDR.message_class(), topics.NAV_SDR.name,
+                                              topics.NAV_SDR.qos_profile())
+        self._rec_pub = self.create_publisher(topics.NAV_RECORD.message_class(),
+                                              topics.NAV_RECORD.name,
+                                              topics.NAV_RECORD.qos_profile())
+        for topic, cb in ((topics.COLOR_IMAGE, self._on_color), (topics.DEPTH_IMAGE,
+                                                                   self._on_depth),
+                          (topics.ODOM, self._on_odom), (topics.CMD_VEL, self._on_cmd)):
+            self.create_subscription(topic.message_class(), topic.name, cb, topic.qos_profile())
+        self.create_timer(0.02, self._check_pending, clock=self._steady)
+        self.get_logger().info(
+            f'nav_htm_encoder ready: classifier {len(self.classifier.categories)} categories at '
+            f'{w}x{h}, SDR {self.encoder.width} bits, sample period {p["sample_period"]:g} s, '
+            f'motion from {p["motion_source"]}')
+
+    # --- helpers ------------------------------------------------------------------------------
+    def _warn(self, key: str, text: str):
+        self.warnings[key] = self.warnings.get(key, 0) + 1
+        self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+
+    def _fresh(self, stream: str, ns: int) -> bool:
+        """False (with a warning) for a stamp not newer than the last one of ``stream``."""
+        last = self._last[stream]
+        if last is not None and ns <= last:
+            kind = 'Duplicate' if ns == last else 'Out-of-order'
+            self._warn('stamp', f'{kind} {stream} stamp {ns * 1e-9:.3f} s (last '
+                       f'{last * 1e-9:.3f} s): dropped.')
+            return False
+        self._last[stream] = ns
+        return True
+
+    @staticmethod
+    def _keep(buffer: dict, ns: int, value):
+        buffer[ns] = value
+        while len(buffer) > _BUFFER:
+            del buffer[min(buffer)]
+
+    def _match(self, buffer: dict, ns: int):
+        """The stamp in ``buffer`` nearest ``ns`` within sync_tolerance, or None."""
+        if ns in buffer:
+            return ns
+        tol = int(round(self.params['sync_tolerance'] * 1e9))
+        if not buffer or tol == 0:
+            return None
+        best = min(buffer, key=lambda k: abs(k - ns))
+        return best if abs(best - ns) <= tol else None
+
+    # --- subscriptions ------------------------------------------------------------------------
+    def _on_color(self, msg):
+        ns = stamp_to_ns(msg.header.stamp)
+        if msg.encoding not in ('rgb8', 'bgr8'):
+            self._warn('encoding', f'Colour image encoding {msg.encoding!r} is not rgb8/bgr8: '
+                       'dropped.')
+            return
+        try:
+            frame = image_to_array(msg)
+        except ValueError as exc:
+            self._warn('image', f'Malformed colour image: {exc}; dropped.')
+            return
+        if (frame.shape[1], frame.shape[0]) != self.image_size:
+            self._warn('size', f'Colour image is {frame.shape[1]}x{frame.shape[0]}, the '
+                       f'classifier needs {self.image_size[0]}x{self.image_size[1]}: dropped.')
+            return
+        if not self._fresh('color', ns):
+            return
+        self._keep(self._color, ns, frame)
+        self._color_enc[ns] = msg.encoding
+        self._try_sample(ns)
+
+    def _on_depth(self, msg):
+        ns = stamp_to_ns(msg.header.stamp)
+        if msg.encoding not in ('32FC1', '16UC1'):
+            self._warn('encoding', f'Depth image encoding {msg.encoding!r} is not 32FC1/16UC1: '
+                       'dropped.')
+            return
+        try:
+            depth = image_to_array(msg)
+        except ValueError as exc:
+            self._warn('image', f'Malformed depth image: {exc}; dropped.')
+            return
+        if (depth.shape[1], depth.shape[0]) != self.image_size:
+            self._warn('size', f'Depth image is {depth.shape[1]}x{depth.shape[0]}, expected '
+                       f'{self.image_size[0]}x{self.image_size[1]}: dropped.')
+            return
+        if not self._fresh('depth', ns):
+            return
+        self._keep(self._depth, ns, depth)
+        match = self._match(self._color, ns)
+        if match is not None:
+            self._try_sample(match)
+
+    def _on_odom(self, msg):
+        ns = stamp_to_ns(msg.header.stamp)
+        twist = finite_twist(msg.twist.twist)
+        if twist is None:
+            self._warn('motion', 'Non-finite odometry twist: dropped.')
+            return
+        if not self._fresh('odom', ns):
+            return
+        self._keep(self._odom, ns, twist)
+        match = self._match(self._color, ns)
+        if match is not None:
+            self._try_sample(match)
+
+    def _on_cmd(self, msg):
+        twist = finite_twist(msg)
+        if twist is None:
+            self._warn('motion', 'Non-finite /cmd_vel: ignored.')
+            return
+        self._cmd = twist
+
+    # --- sampling -----------------------------------------------------------------------------
+    def _due(self, ns: int) -> bool:
+        period = int(round(self.params['sample_period'] * 1e9))
+        return self._last_sample_ns is None or ns - self._last_sample_ns >= period - 1000
+
+    def _try_sample(self, ns: int):
+        """Encode the sample of colour stamp ``ns`` once its depth and odometry are in."""
+        if ns not in self._color or not self._due(ns):
+            return
+        odom = self._match(self._odom, ns)
+        if odom is None and self.params['motion_source'] == 'odom':
+            return
+        depth = self._match(self._depth, ns)
+        if depth is None:
+            self._pending_since.setdefault(ns, time.monotonic())
+            return
+        self._sample(ns, self._depth[depth], odom)
+
+    def _check_pending(self):
+        """Encode samples whose depth frame did not come within depth_wait (depth missing)."""
+        now = time.monotonic()
+        for ns, since in sorted(self._pending_since.items()):
+            if ns not in self._color or not self._due(ns):
+                del self._pending_since[ns]
+            elif now - since >= self.params['depth_wait']:
+                self._warn('depth', f'No depth frame for the sample at {ns * 1e-9:.3f} s: '
+                           'encoded with the depth missing.')
+                self._sample(ns, float('nan'), self._match(self._odom, ns))
+
+    def _sample(self, ns: int, depth, odom_ns):
+        self._pending_since.pop(ns, None)
+        frame = self._color.pop(ns)
+        encoding = self._color_enc.pop(ns, 'rgb8')
+        for old in [k for k in self._color if k < ns]:
+            del self._color[old]
+            self._color_enc.pop(old, None)
+        v, w = self._odom[odom_ns] if self.params['motion_source'] == 'odom' else self._cmd
+        k, confidence = self.classifier.predict_index(frame, encoding)
+        enc = self.encoder.encode_detailed(k, depth, v, w)
+        if enc.v_clipped or enc.w_clipped:
+            self._warn('range', f'Speed ({v:.3f} m/s, {w:.3f} rad/s) is outside '
+                       f'[-50, 50] cm/s or deg/s: clipped.')
+        if enc.depth_missing and not isinstance(depth, float):
+            self._warn('depth', f'No valid depth pixel in the ROI at {ns * 1e-9:.3f} s: depth '
+                       'missing.')
+        self._last_sample_ns = ns
+        self.samples += 1
+        label = self.classifier.categories[k]
+        self._rec_pub.publish(topics.NAV_RECORD.message_class()(
+            data=record_json(ns, self.samples, enc, label, confidence,
+                             self.encoder.config.speed_range)))
+        self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
+
+
+def decode_record(text: str, width: int = 1024) -> dict:
+    """Parse and check a /nav_htm/record JSON; ValueError naming what is wrong."""
+    try:
+        rec = json.loads(text)
+    except ValueError as exc:
+        raise ValueError(f'record is not JSON ({exc})') from None
+    if not isinstance(rec, dict):
+        raise ValueError('record must be a JSON object')
+    for key in ('stamp_ns', 'category', 'v_mps', 'w_radps'):
+        if key not in rec:
+            raise ValueError(f'record has no {key!r}')
+    for key in ('v_mps', 'w_radps'):
+        if not isinstance(rec[key], (int, float)) or not math.isfinite(rec[key]):
+            raise ValueError(f'record {key} must be a finite number, got {rec[key]!r}')
+    d = rec.get('min_depth_m')
+    rec['min_depth_m'] = float('nan') if d is None else float(d)
+    bits = np.asarray(rec.get('bits', []), dtype=np.int64)
+    if bits.size and (bits.min() < 0 or bits.max() >= width):
+        raise ValueError(f'record bits outside [0, {width})')
+    return rec
+
+
+__all__ = ['NavEncoderNode', 'PARAMETERS', 'decode_record', 'load_classifier', 'record_json']
+
+
+def main(args=None):
+    """Entry point: ``nav_htm_encoder --ros-args -p model_dir:=MODEL -p use_sim_time:=true``."""
+    return run_node(NavEncoderNode, NODE_NAME, args=args, on_exit=lambda node: print(
+        f'nav_htm_encoder stopped after {node.samples} samples, warnings {node.warnings}.',
+        file=sys.stderr, flush=True))
+
+
+if __name__ == '__main__':
+    sys.exit(main())

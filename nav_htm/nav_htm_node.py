@@ -1,0 +1,311 @@
+"""nav_htm: the Nav-HTM node of seed 000, predicting the next motion command one step ahead.
+
+Design: the encoder node (``nav_htm_encoder``) publishes each sample twice, the eq. (13) SDR on
+``/nav_htm/sdr`` and its decoded record on ``/nav_htm/record``; this node reads the record
+(JSON: stamp, category, ROI minimum depth, motion, flags).  The record carries what the
+header-less SDR message cannot (the stamp, the exact minimum depth), and in closed loop the
+motion part of the input is replaced by this node's own previous command, which needs the
+fields, not the bits: :meth:`nav_htm.model.NavHTM.step` encodes them again with the same
+:class:`~nav_htm.encoding.NavEncoder`, so the model sees the SDR the encoder published (open
+loop) or that SDR with the fed-back motion bits (closed loop).
+
+Per record: ``model.step(category, min_depth, v, w, learn)`` (SP + TM + predictor + anomaly
+likelihood with the action retrieval above P_th = 0.90, seed 000 "Anomaly detection"), then
+the predicted command on ``/nav_htm/predicted_cmd`` (TwistStamped, m/s and rad/s, stamped with
+the observation), the likelihood on ``/nav_htm/anomaly_likelihood`` (JSON) and, when the
+prediction was replaced by the remembered action, an event on ``/nav_htm/retrieval`` (JSON).
+
+Closed loop (``closed_loop:=true``, the paper's online experiment): the motion of the first
+sample comes from the sensors; from then on the node's own predicted command is fed back as
+the motion input, and it is published on ``/cmd_vel`` (which releases the lockstep bridge).
+``impulse_step``/``impulse_amplitude`` add the paper's impulse (cm/s on the translational speed)
+to that prediction: it is driven and fed back, and the next step's likelihood sees it.
+
+Services: ``~/set_learning`` (std_srvs/SetBool, same as the ``learn`` parameter),
+``~/save_model`` (std_srvs/Trigger: the model files are written into a temporary folder and
+moved over the old ones one by one with ``os.replace``, so a crash leaves a loadable model),
+``~/reset`` (std_srvs/Trigger: sequence reset; in closed loop the next motion comes from the
+sensors again).  A model that does not load is a one-line refusal to start (exit 1); the model
+folder is never written except through ``~/save_model``.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+import shutil
+import sys
+import tempfile
+import time
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from nav_htm.encoder_node import decode_record
+from sensorimotor_common import topics
+from sensorimotor_common.conversions import ns_to_stamp
+from sensorimotor_common.node_runner import run_node
+from sensorimotor_common.parameters import declare, ParamSpec, register
+
+NODE_NAME = 'nav_htm'
+WARN_PERIOD = 5.0
+
+PARAMETERS = register(NODE_NAME, (
+    ParamSpec('model_dir', '', 'folder of the trained model written by nav_htm_train; '
+              'required'),
+    ParamSpec('save_dir', '', 'folder ~/save_model writes to; empty = model_dir',
+              read_only=False),
+    ParamSpec('closed_loop', False, 'drive /cmd_vel with the predictions and feed them back '
+              'as the motion input (seed 000 online experiment)'),
+    ParamSpec('learn', False, 'learn online from the input stream (SP and TM)',
+              read_only=False),
+    ParamSpec('p_threshold', 0.90, 'anomaly likelihood above which the prediction is replaced '
+              'by the remembered action (seed 000: P_th = 0.90)', 0.0, 1.0),
+    ParamSpec('impulse_step', 0, 'add the impulse to this prediction (1-based; seed 000: 65); '
+              '0 = none', 0, 10**9),
+    ParamSpec('impulse_amplitude', 15.0, 'impulse on the predicted translational speed, cm/s '
+              '(seed 000: 15)', -100.0, 100.0),
+    ParamSpec('warm_up', True, 'compile the kernels on a throw-away copy of the model before '
+              'the first sample (keeps the first lockstep step fast)'),
+), 'nav_htm.yaml')
+
+
+def load_model(model_dir: str):
+    """The NavHTM of a model folder; ValueError with one line naming the problem."""
+    if not model_dir:
+        raise ValueError('parameter model_dir is not set (the folder written by nav_htm_train)')
+    if not Path(model_dir).is_dir():
+        raise ValueError(f'model folder {model_dir} does not exist')
+    from nav_htm.model import NavHTM
+    try:
+        return NavHTM.load(model_dir)
+    except Exception as exc:  # noqa: BLE001 - any failure to load is a refusal to start
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(f'cannot load the Nav-HTM model in {model_dir}: {text}') from None
+
+
+def set_threshold(model, p_threshold: float):
+    """Set P_th on a NavHTM (its ``p_threshold`` attribute or ``set_p_threshold``)."""
+    if hasattr(model, 'set_p_threshold'):
+        model.set_p_threshold(p_threshold)
+    elif hasattr(model, 'p_threshold'):
+        model.p_threshold = p_threshold
+
+
+def save_atomically(model, target: str) -> list[str]:
+    """``model.save`` into a temporary sibling folder, then ``os.replace`` each file into
+    ``target`` (other files there, e.g. the classifier, stay); the file names moved."""
+    target_path = Path(target)
+    target_path.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix='.save-', dir=target_path))
+    try:
+        model.save(tmp)
+        moved = []
+        for path in sorted(tmp.rglob('*')):
+            if path.is_file():
+                dest = target_path / path.relative_to(tmp)
+                dest.parent.mkdir(parents=True, exist_ok=True)
+                os.replace(path, dest)
+                moved.append(str(path.relative_to(tmp)))
+        return moved
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+class NavHTMNode(Node):
+    """Records in, predicted commands (and in closed loop /cmd_vel) out."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.params = p = declare(self, PARAMETERS)
+        self.model = load_model(p['model_dir'])
+        set_threshold(self.model, p['p_threshold'])
+        if p['warm_up']:
+            self._warm_up(p['model_dir'])
+        self.learn = bool(p['learn'])
+        self.steps = 0
+        self.retrievals = 0
+        self.max_likelihood = 0.0
+        self.step_times = []          # wall s of each model step (the core, not DDS)
+        self.warnings = {}
+        self.last_prediction = None
+        self._feedback = None         # closed loop: (v, w) fed back as the next motion input
+        self._last_ns = None
+        msg = topics.PREDICTED_CMD.message_class()
+        self._pred_pub = self.create_publisher(msg, topics.PREDICTED_CMD.name,
+                                               topics.PREDICTED_CMD.qos_profile())
+        self._lik_pub = self.create_publisher(topics.ANOMALY_LIKELIHOOD.message_class(),
+                                              topics.ANOMALY_LIKELIHOOD.name,
+                                              topics.ANOMALY_LIKELIHOOD.qos_profile())
+        self._ret_pub = self.create_publisher(topics.RETRIEVAL_EVENT.message_class(),
+                                              topics.RETRIEVAL_EVENT.name,
+                                              topics.RETRIEVAL_EVENT.qos_profile())
+        self._cmd_pub = None
+        if p['closed_loop']:
+            self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
+                                                  topics.CMD_VEL.name,
+                                                  topics.CMD_VEL.qos_profile())
+        self.create_subscription(topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name,
+                                 self._on_record, topics.NAV_RECORD.qos_profile())
+        from std_srvs.srv import SetBool, Trigger
+        self.create_service(SetBool, '~/set_learning', self._on_set_learning)
+        self.create_service(Trigger, '~/save_model', self._on_save)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.add_on_set_parameters_callback(self._on_parameters)
+        self.get_logger().info(
+            f'nav_htm ready: model {p["model_dir"]}, '
+            f'{"closed" if p["closed_loop"] else "open"} loop, learning '
+            f'{"on" if self.learn else "off"}, P_th {p["p_threshold"]:g}')
+
+    def _warm_up(self, model_dir: str):
+        """One step of each kind on a second copy, so numba compiles before the first sample."""
+        copy = load_model(model_dir)
+        set_threshold(copy, self.params['p_threshold'])
+        for learn in (False, True):
+            copy.step(0, 2.0, 0.0, 0.0, learn=learn)
+        copy.reset()
+
+    def _warn(self, key: str, text: str):
+        self.warnings[key] = self.warnings.get(key, 0) + 1
+        self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+
+    # --- parameters and services --------------------------------------------------------------
+    def _on_parameters(self, params):
+        for param in params:
+            if param.name == 'learn':
+                if param.type_ != Parameter.Type.BOOL:
+                    return SetParametersResult(successful=False, reason='learn must be a bool')
+                self.learn = bool(param.value)
+                self.get_logger().info(f'Learning {"on" if self.learn else "off"}.')
+        return SetParametersResult(successful=True)
+
+    def _on_set_learning(self, request, response):
+        result = self.set_parameters([Parameter('learn', value=bool(request.data))])[0]
+        response.success = bool(result.successful)
+        response.message = f'learning {"on" if self.learn else "off"}'
+        return response
+
+    def _on_save(self, request, response):
+        target = self.get_parameter('save_dir').value or self.params['model_dir']
+        try:
+            files = save_atomically(self.model, target)
+        except (OSError, ValueError) as exc:
+            response.success = False
+            response.message = f'cannot save the model into {target}: {exc}'
+            self.get_logger().error(response.message)
+            return response
+        response.success = True
+        response.message = f'saved {", ".join(files)} into {target}'
+        self.get_logger().info(f'Model saved: {response.message}.')
+        return response
+
+    def _on_reset(self, request, response):
+        self.model.reset()
+        self._feedback = None
+        response.success = True
+        response.message = 'sequence reset'
+        self.get_logger().info('Sequence reset.')
+        return response
+
+    # --- the step -----------------------------------------------------------------------------
+    def _on_record(self, msg):
+        try:
+            rec = decode_record(msg.data)
+        except ValueError as exc:
+            self._warn('record', f'Bad record on {topics.NAV_RECORD.name}: {exc}; ignored.')
+            return
+        ns = int(rec['stamp_ns'])
+        if self._last_ns is not None and ns <= self._last_ns:
+            self._warn('stamp', f'Record stamp {ns * 1e-9:.3f} s not after the last one '
+                       f'({self._last_ns * 1e-9:.3f} s): ignored.')
+            return
+        self._last_ns = ns
+        if self._feedback is not None:
+            v_in, w_in = self._feedback
+        else:
+            v_in, w_in = float(rec['v_mps']), float(rec['w_radps'])
+        t0 = time.perf_counter()
+        try:
+            pred = self.model.step(int(rec['category']), rec['min_depth_m'], v_in, w_in,
+                                   learn=self.learn)
+        except ValueError as exc:
+            self._warn('step', f'Nav-HTM rejected the sample at {ns * 1e-9:.3f} s: {exc}')
+            return
+        self.step_times.append(time.perf_counter() - t0)
+        self.steps += 1
+        self.last_prediction = pred
+        v, w = float(pred.v_mps), float(pred.w_radps)
+        if not (math.isfinite(v) and math.isfinite(w)):
+            self._warn('prediction', 'Nav-HTM predicted no command (NaN): sending stop.')
+            v, w = 0.0, 0.0
+        impulse = self.steps == self.params['impulse_step']
+        if impulse:
+            v += self.params['impulse_amplitude'] / 100.0
+            self.get_logger().info(f'Impulse of {self.params["impulse_amplitude"]:g} cm/s on '
+                                   f'prediction {self.steps}.')
+        stamp = ns_to_stamp(ns)
+        out = topics.PREDICTED_CMD.message_class()()
+        out.header.stamp = stamp
+        out.header.frame_id = 'base_footprint'
+        out.twist.linear.x, out.twist.angular.z = v, w
+        likelihood = float(pred.likelihood)
+        self.max_likelihood = max(self.max_likelihood, likelihood) if math.isfinite(
+            likelihood) else self.max_likelihood
+        self._lik_pub.publish(topics.ANOMALY_LIKELIHOOD.message_class()(data=json.dumps({
+            'stamp_ns': ns, 'step': self.steps, 'raw': _num(pred.raw_anomaly),
+            'likelihood': _num(likelihood), 'log_likelihood': _num(pred.log_likelihood),
+            'retrieved': bool(pred.retrieved), 'impulse': impulse,
+            'input_v_mps': v_in, 'input_w_radps': w_in, 'v_mps': v, 'w_radps': w})))
+        if pred.retrieved:
+            self.retrievals += 1
+            self._ret_pub.publish(topics.RETRIEVAL_EVENT.message_class()(data=json.dumps({
+                'stamp_ns': ns, 'step': self.steps, 'likelihood': _num(likelihood),
+                'p_threshold': self.params['p_threshold'], 'v_mps': v, 'w_radps': w,
+                'retrieved_from': _jsonable(pred.retrieved_from)})))
+        self._pred_pub.publish(out)
+        if self._cmd_pub is not None:
+            self._feedback = (v, w)
+            self._cmd_pub.publish(out.twist)
+
+    def summary(self) -> str:
+        """Steps, retrievals, likelihood and step time, as a log sentence."""
+        text = (f'{self.steps} steps, {self.retrievals} retrievals, max likelihood '
+                f'{self.max_likelihood:.3f}')
+        if self.step_times:
+            st = sorted(self.step_times)
+            text += (f', model step median {st[len(st) // 2] * 1e3:.2f} ms, p90 '
+                     f'{st[min(len(st) - 1, int(0.9 * len(st)))] * 1e3:.2f} ms')
+        return text
+
+
+def _num(x):
+    """A float for JSON (None for NaN/inf: strict JSON)."""
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def _jsonable(x):
+    if x is None or isinstance(x, (bool, int, str)):
+        return x
+    if isinstance(x, float):
+        return _num(x)
+    if hasattr(x, 'tolist'):
+        return x.tolist()
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    return str(x)
+
+
+def main(args=None):
+    """Entry point: ``nav_htm --ros-args -p model_dir:=MODEL -p closed_loop:=true``."""
+    return run_node(NavHTMNode, NODE_NAME, args=args, on_exit=lambda node: print(
+        f'nav_htm stopped: {node.summary()}.', file=sys.stderr, flush=True))
+
+
+if __name__ == '__main__':
+    sys.exit(main())

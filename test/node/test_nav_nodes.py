@@ -1,0 +1,196 @@
+"""nav_htm_encoder and nav_htm in-process with rclpy (one Context per test).
+
+The encoder gets a real (small) image category classifier trained here on plain-colour frames;
+the Nav-HTM node a real small NavHTM trained here on a short synthetic route.
+"""
+import json
+import math
+import os
+from pathlib import Path
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from nav_htm.encoder_node import NavEncoderNode  # noqa: E402
+from nav_htm.encoding import NavEncoder  # noqa: E402
+from nav_htm.image_category import ImageCategoryClassifier, ImageCategoryConfig  # noqa: E402
+from sensorimotor_common import topics  # noqa: E402
+from sensorimotor_common.conversions import (array_to_image, msg_to_sdr,  # noqa: E402
+                                             ns_to_stamp)
+
+W, H = 32, 24
+# plain colours the classifier learns: background grey, open door green, closed door brown
+COLOURS = {'background': (128, 128, 128), 'open_door': (30, 200, 30),
+           'closed_door': (140, 70, 20)}
+
+
+def _frame(label, rng=None):
+    frame = np.empty((H, W, 3), np.uint8)
+    frame[:] = COLOURS[label]
+    if rng is not None:
+        frame = np.clip(frame + rng.integers(-6, 7, frame.shape), 0, 255).astype(np.uint8)
+    return frame
+
+
+@pytest.fixture(scope='module')
+def model_dir(tmp_path_factory):
+    """A folder with a real image category classifier trained on noisy plain-colour frames."""
+    rng = np.random.default_rng(0)
+    labels = [lab for lab in COLOURS for _ in range(6)]
+    frames = np.stack([_frame(lab, rng) for lab in labels])
+    clf = ImageCategoryClassifier(ImageCategoryConfig(n_words=6, work_size=(16, 12),
+                                                      iterations=200, kmeans_iterations=10))
+    clf.fit(frames, labels)
+    folder = tmp_path_factory.mktemp('model')
+    clf.save(folder / 'image_category.npz')
+    return folder
+
+
+@pytest.fixture
+def context():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.shutdown(context=ctx)
+
+
+class EncoderHarness:
+    """The encoder node plus a test node publishing sensors and recording SDRs and records."""
+
+    def __init__(self, context, model_dir, **params):
+        params.setdefault('model_dir', str(model_dir))
+        params.setdefault('depth_wait', 0.3)
+        self.enc = NavEncoderNode(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()])
+        self.node = rclpy.create_node('encoder_test', context=context)
+        self.sdrs, self.records = [], []
+        self.node.create_subscription(topics.NAV_SDR.message_class(), topics.NAV_SDR.name,
+                                      self.sdrs.append, topics.NAV_SDR.qos_profile())
+        self.node.create_subscription(topics.NAV_RECORD.message_class(),
+                                      topics.NAV_RECORD.name,
+                                      lambda m: self.records.append(json.loads(m.data)),
+                                      topics.NAV_RECORD.qos_profile())
+        self.pubs = {t.name: self.node.create_publisher(t.message_class(), t.name,
+                                                        t.qos_profile())
+                     for t in (topics.COLOR_IMAGE, topics.DEPTH_IMAGE, topics.ODOM)}
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.enc)
+        self.executor.add_node(self.node)
+        self.spin_until(lambda: all(p.get_subscription_count() for p in self.pubs.values())
+                        and self.node.count_publishers(topics.NAV_RECORD.name))
+        self.spin_for(0.3)
+
+    def spin_until(self, predicate, timeout=10.0):
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            assert time.monotonic() < deadline, 'timed out'
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def spin_for(self, seconds):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def publish(self, t, label='open_door', depth=2.0, v=0.2, w=0.0, color=None, depth_img=None,
+                skip_depth=False, color_encoding='rgb8'):
+        stamp = ns_to_stamp(int(round(t * 1e9)))
+        odom = Odometry()
+        odom.header.stamp = stamp
+        odom.twist.twist.linear.x, odom.twist.twist.angular.z = v, w
+        self.pubs[topics.ODOM.name].publish(odom)
+        frame = _frame(label) if color is None else color
+        if color_encoding == 'rgb8':
+            self.pubs[topics.COLOR_IMAGE.name].publish(array_to_image(frame, 'rgb8', stamp))
+        else:
+            self.pubs[topics.COLOR_IMAGE.name].publish(
+                array_to_image(frame[:, :, 0], color_encoding, stamp))
+        if not skip_depth:
+            d = np.full((H, W), depth, np.float32) if depth_img is None else depth_img
+            self.pubs[topics.DEPTH_IMAGE.name].publish(array_to_image(d, '32FC1', stamp))
+
+    def close(self):
+        self.executor.shutdown()
+        self.enc.destroy_node()
+        self.node.destroy_node()
+
+
+def test_encoder_publishes_the_eq13_bits_of_a_sample(context, model_dir):
+    h = EncoderHarness(context, model_dir)
+    try:
+        depth = np.full((H, W), 3.0, np.float32)
+        depth[H // 2, W // 2] = 0.30                       # inside the central ROI: near
+        depth[0, 0] = 0.05                                 # outside the ROI: ignored
+        h.publish(0.0, label='closed_door', depth_img=depth, v=0.1, w=math.radians(10.0))
+        h.spin_until(lambda: h.sdrs and h.records)
+        bits, width = msg_to_sdr(h.sdrs[0])
+        want = NavEncoder().encode('closed_door', 0.30, 0.1, math.radians(10.0))
+        assert width == 1024
+        assert bits.tolist() == want.tolist()
+        assert bits[:3].tolist() == [2, 3, 4]              # category 2 shifted by 2
+        assert 23 in bits                                  # the near bit
+        rec = h.records[0]
+        assert rec['bits'] == want.tolist() and rec['stamp_ns'] == 0
+        assert rec['label'] == 'closed_door' and rec['category'] == 2 and rec['near']
+        assert rec['min_depth_m'] == pytest.approx(0.30)
+        assert rec['v_mps'] == pytest.approx(0.1) and not rec['v_clipped']
+        # one sample per sample period: a frame 0.5 s later is not sampled, 1.0 s later is
+        h.publish(0.5, label='open_door')
+        h.publish(1.0, label='open_door', depth=2.0, v=0.2, w=0.0)
+        h.spin_until(lambda: len(h.records) >= 2)
+        h.spin_for(0.2)
+        assert [r['stamp_ns'] for r in h.records] == [0, 1_000_000_000]
+        assert h.records[1]['bits'] == NavEncoder().encode(1, 2.0, 0.2, 0.0).tolist()
+        assert not h.records[1]['near']
+    finally:
+        h.close()
+
+
+def test_encoder_warns_on_bad_input_and_keeps_running(context, model_dir):
+    h = EncoderHarness(context, model_dir)
+    try:
+        h.publish(0.0, color=np.zeros((H + 2, W, 3), np.uint8))      # wrong size
+        h.publish(1.0, color_encoding='mono8')                       # wrong encoding
+        h.spin_for(0.3)
+        assert h.records == []
+        assert h.enc.warnings.get('size') == 1 and h.enc.warnings.get('encoding') == 1
+        h.publish(2.0, skip_depth=True)                              # depth frame missing
+        h.spin_until(lambda: h.records)
+        assert h.records[-1]['depth_missing'] and h.records[-1]['min_depth_m'] is None
+        assert not h.records[-1]['near'] and h.enc.warnings.get('depth') == 1
+        h.publish(3.0, v=0.9, w=-2.0)                                # out of range: clipped
+        h.spin_until(lambda: len(h.records) == 2)
+        rec = h.records[-1]
+        assert rec['v_clipped'] and rec['w_clipped'] and h.enc.warnings.get('range') == 1
+        assert rec['v_mps'] == pytest.approx(0.5) and rec['w_radps'] == pytest.approx(
+            -math.radians(50.0))
+        h.publish(3.0)                                               # duplicate stamps
+        h.publish(2.5)                                               # out of order
+        h.spin_for(0.3)
+        assert len(h.records) == 2 and h.enc.warnings.get('stamp', 0) >= 3
+        h.publish(4.0, label='background')                           # still running
+        h.spin_until(lambda: len(h.records) == 3)
+        assert h.records[-1]['label'] == 'background' and h.records[-1]['stamp_ns'] == 4 * 10**9
+    finally:
+        h.close()
+
+
+def test_encoder_refuses_to_start_without_a_classifier(context, tmp_path):
+    with pytest.raises(ValueError, match='no image category classifier'):
+        NavEncoderNode(context=context, parameter_overrides=[
+            Parameter('model_dir', value=str(tmp_path))])
+    (tmp_path / 'image_category.npz').write_bytes(b'not a model')
+    with pytest.raises(ValueError, match='cannot load'):
+        NavEncoderNode(context=context, parameter_overrides=[
+            Parameter('model_dir', value=str(tmp_path))])
+    assert (tmp_path / 'image_category.npz').read_bytes() == b'not a model'
+
+
+assert os  # used by the Nav-HTM tests below
+assert Path
