@@ -126,6 +126,12 @@ DOCKING_ESTIMATE = Topic('/docking/estimate', 'std_msgs/msg/String', RELIABLE,
                          'identities (I1 px, I2, I3 px; null when none), command, stop_reason')
 SIM_RESET_SERVICE = '/sim/reset'   # std_srvs/Trigger on the sim bridge: the next trial
 
+# --- docking node (seed 001; docking_predictor/docking_node.py) and docking trials ------------
+DOCKING_ESTIMATE = Topic('/docking/estimate', 'std_msgs/msg/String', RELIABLE,
+                         'JSON per answered frame: stamp_ns (capture), percept and predicted '
+                         'identities (I1 px, I2, I3 px; null when none), command, stop_reason')
+SIM_RESET_SERVICE = '/sim/reset'   # std_srvs/Trigger on the sim bridge: the next trial
+
 ALL_TOPICS = tuple(v for v in list(globals().values()) if isinstance(v, Topic))
 
 

@@ -16,18 +16,28 @@ Bad input never stops the node: a non-finite command stops the robot, an over-li
 clamped by the world; both with a throttled warning.  A world with a grasp signal (docking,
 ``sim_bridge/docking_io.py``) also subscribes its Bool: the last one received is latched into the
 next command and never releases a lockstep step by itself.
+
+``/sim/reset`` (std_srvs/Trigger) starts the next trial in the same graph: the world is reset
+with the seed ``trial_seed`` (negative: ``seed`` + the number of resets so far) and, for worlds
+whose ``reset`` takes one (docking), the start pose ``start_pose`` ('x, y, yaw'; empty = the
+world's random start); both are read at the reset.  World info is republished, and the next
+observation is the new trial's first (sim time restarts at 0).  In lockstep the reset takes the
+place of the next step: the command answering the old trial's last observation is dropped.
 """
 from __future__ import annotations
 
 import importlib
 import math
+import inspect
 import os
 import sys
 import time
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from std_srvs.srv import Trigger
 
+from sensorimotor_common import topics
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare
 from sim_bridge.node_parameters import BRIDGE_PARAMETERS
@@ -86,19 +96,25 @@ class BridgeNode(Node):
 
         self._pubs = {t.name: self.create_publisher(t.message_class(), t.name, t.qos_profile())
                       for t in self._io.PUBLISHED_TOPICS}
-        cmd = self._io.COMMAND_TOPIC
-        self._cmd_sub = self.create_subscription(cmd.message_class(), cmd.name,
-                                                 self._on_command, cmd.qos_profile())
-        # worlds with a grasp signal (docking): the last Bool is latched into the next command
+        # worlds with a grasp signal (docking): the last Bool is latched into the next command.
+        # Created before the command subscription: the executor serves ready subscriptions in
+        # creation order, so a Bool and a Twist that arrive together are taken Bool first.
         grasp = getattr(self._io, 'GRASP_TOPIC', None)
         self._grasp = False
         self._grasp_sub = None if grasp is None else self.create_subscription(
             grasp.message_class(), grasp.name, self._on_grasp, grasp.qos_profile())
+        cmd = self._io.COMMAND_TOPIC
+        self._cmd_sub = self.create_subscription(cmd.message_class(), cmd.name,
+                                                 self._on_command, cmd.qos_profile())
         self._command = self._io.zero_command()
         self._command_time = None     # wall time of the last finite command (realtime timeout)
         self.steps = 0
         self.timeouts = 0
         self.round_trips = []         # lockstep: wall s from observation out to command in
+        self.resets = 0               # /sim/reset calls that took effect
+        self.trial_seed = p['seed']
+        self._reset_pending = None    # lockstep: (seed, start pose) to apply instead of a step
+        self._reset_srv = self.create_service(Trigger, topics.SIM_RESET_SERVICE, self._on_reset)
         self._obs = self.world.reset(seed=p['seed'])
         self._publish_world_info()
 
@@ -181,6 +197,10 @@ class BridgeNode(Node):
     def _lockstep_step(self):
         """Advance one control period under the current command and publish the result."""
         self._awaiting = False
+        if self._reset_pending is not None:
+            self._reset_world(*self._reset_pending)
+            self._publish_step()
+            return
         self._advance(self.control_period, render=True)
         if not self._limit_reached():
             self._publish_step()
@@ -208,6 +228,49 @@ class BridgeNode(Node):
         self._advance(self._tick_dt, render=render)
         self._publish_observation(self._obs)
         self._limit_reached()
+
+    # --- trials -------------------------------------------------------------------------------
+    def _on_reset(self, request, response):
+        """/sim/reset: re-seed and restart the world (deferred to the next step in lockstep)."""
+        try:
+            if self.finished:
+                raise ValueError('the run has ended (max_steps or duration reached)')
+            seed = self.get_parameter('trial_seed').value
+            seed = self.params['seed'] + self.resets + 1 if seed < 0 else int(seed)
+            start = parse_start_pose(self.get_parameter('start_pose').value)
+            if start is not None and 'start_pose' not in inspect.signature(
+                    self.world.reset).parameters:
+                raise ValueError(f'world {self.params["world"]} takes no start_pose')
+        except ValueError as exc:
+            self.get_logger().warning(f'/sim/reset refused: {exc}')
+            response.success, response.message = False, str(exc)
+            return response
+        if self.params['mode'] == 'lockstep' and self._started and self._awaiting:
+            self._reset_pending = (seed, start)
+            response.message = f'trial seed {seed}: reset in place of the next step'
+        else:
+            self._reset_world(seed, start)
+            if self.params['mode'] != 'lockstep':
+                self._next_frame = self._obs.time
+                self._publish_observation(self._obs)
+            response.message = f'trial seed {seed}: reset'
+        response.success = True
+        return response
+
+    def _reset_world(self, seed: int, start):
+        """Reset the world for a new trial; stop the robot; republish the world info."""
+        self._reset_pending = None
+        kwargs = {} if start is None else {'start_pose': start}
+        self._obs = self.world.reset(seed=seed, **kwargs)
+        self.trial_seed = seed
+        self.resets += 1
+        self._command = self._io.zero_command()
+        self._command_time = None
+        self._grasp = False
+        self.description = self.world.describe()
+        self._publish_world_info()
+        self.get_logger().info(f'Trial {self.resets}: reset with seed {seed}'
+                               + ('' if start is None else f', start pose {list(start)}'))
 
     # --- common -------------------------------------------------------------------------------
     def _advance(self, dt: float, render: bool):
@@ -239,7 +302,8 @@ class BridgeNode(Node):
     def _publish_world_info(self):
         p = self.params
         bridge = {'mode': p['mode'], 'seed': p['seed'], 'control_period': self.control_period,
-                  'image_width': p['image_width'], 'image_height': p['image_height']}
+                  'image_width': p['image_width'], 'image_height': p['image_height'],
+                  'trial_seed': self.trial_seed, 'resets': self.resets}
         topic = self._io.WORLD_INFO_TOPIC
         self._pubs[topic.name].publish(self._io.world_info(self.description, bridge))
 
@@ -270,6 +334,23 @@ class BridgeNode(Node):
                 pass
             self._client = None
         return super().destroy_node()
+
+
+def parse_start_pose(text: str):
+    """'x, y, yaw' (m, m, rad; brackets and spaces allowed) -> (x, y, yaw); '' -> None.
+
+    ValueError unless it is three finite numbers.
+    """
+    body = str(text).strip().strip('[]()').replace(',', ' ').split()
+    if not body:
+        return None
+    try:
+        values = tuple(float(v) for v in body)
+    except ValueError:
+        raise ValueError(f"start_pose must be 'x, y, yaw', got {text!r}") from None
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"start_pose must be three finite numbers 'x, y, yaw', got {text!r}")
+    return values
 
 
 def _world_io(name: str):

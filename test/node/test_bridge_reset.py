@@ -1,0 +1,190 @@
+"""sim_bridge /sim/reset in-process (one Context per test): trials back to back in one graph."""
+import json
+import math
+import time
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+pytest.importorskip('pybullet')
+
+from geometry_msgs.msg import Twist  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from sensorimotor_common import topics  # noqa: E402
+from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns  # noqa: E402
+from sim_bridge.bridge_node import BridgeNode, parse_start_pose  # noqa: E402
+
+
+@pytest.fixture
+def context():
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.shutdown(context=ctx)
+
+
+class Graph:
+    """The bridge plus a test node: records states, poses, world info; sends Twists, resets."""
+
+    def __init__(self, context, **params):
+        self.bridge = BridgeNode(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()])
+        self.node = rclpy.create_node('reset_test', context=context)
+        self.got = {t.name: [] for t in (topics.DOCKING_STATE, topics.GROUND_TRUTH_POSE,
+                                         topics.WORLD_INFO, topics.CLOCK)}
+        for t in (topics.DOCKING_STATE, topics.GROUND_TRUTH_POSE, topics.WORLD_INFO,
+                  topics.CLOCK):
+            self.node.create_subscription(t.message_class(), t.name,
+                                          lambda m, n=t.name: self.got[n].append(m),
+                                          t.qos_profile())
+        self.cmd = self.node.create_publisher(Twist, topics.CMD_VEL.name,
+                                              topics.CMD_VEL.qos_profile())
+        self.reset_client = self.node.create_client(Trigger, topics.SIM_RESET_SERVICE)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.bridge)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, predicate, timeout=20.0):
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            assert time.monotonic() < deadline, 'timed out'
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def spin_for(self, seconds):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    @property
+    def states(self):
+        return [json.loads(m.data) for m in self.got[topics.DOCKING_STATE.name]]
+
+    def count(self, topic):
+        return len(self.got[topic.name])
+
+    def command(self, vx=0.0):
+        msg = Twist()
+        msg.linear.x = vx
+        self.cmd.publish(msg)
+
+    def step(self, vx=0.0):
+        n = self.count(topics.DOCKING_STATE)
+        self.command(vx)
+        self.spin_until(lambda: self.count(topics.DOCKING_STATE) > n)
+        return self.states[-1]
+
+    def reset(self, **params):
+        self.bridge.set_parameters([Parameter(k, value=v) for k, v in params.items()])
+        assert self.reset_client.wait_for_service(timeout_sec=5.0)
+        future = self.reset_client.call_async(Trigger.Request())
+        self.spin_until(future.done, timeout=10.0)
+        return future.result()
+
+    def close(self):
+        self.executor.shutdown()
+        self.bridge.destroy_node()
+        self.node.destroy_node()
+
+
+def _docking(context, **extra):
+    params = dict(world='docking', mode='lockstep', image_width=80, image_height=60, seed=3,
+                  wait_for_command_publishers=1, wait_for_subscribers=1, lockstep_timeout=60.0)
+    params.update(extra)
+    g = Graph(context, **params)
+    g.spin_until(lambda: g.count(topics.DOCKING_STATE) == 1)
+    return g
+
+
+def test_parse_start_pose():
+    assert parse_start_pose('') is None and parse_start_pose('  ') is None
+    assert parse_start_pose('0.8, -0.1, 3.0') == (0.8, -0.1, 3.0)
+    assert parse_start_pose('[0.8 -0.1 3]') == (0.8, -0.1, 3.0)
+    for bad in ('0.8, 0.1', 'a, b, c', '1, 2, nan', '1, 2, 3, 4'):
+        with pytest.raises(ValueError, match='start_pose'):
+            parse_start_pose(bad)
+
+
+def test_lockstep_reset_replaces_the_next_step_with_the_seeded_start(context):
+    g = _docking(context)
+    try:
+        for _ in range(3):
+            g.step(0.1)
+        assert g.states[-1]['stamp_ns'] == 900_000_000
+        n_states, n_info = g.count(topics.DOCKING_STATE), g.count(topics.WORLD_INFO)
+        reply = g.reset(trial_seed=11, start_pose='0.8, 0.1, 3.0')
+        assert reply.success, reply.message
+        g.spin_for(0.3)
+        assert g.count(topics.DOCKING_STATE) == n_states, 'reset published before the step'
+        # the command answering the old trial's last observation is dropped: the reset takes
+        # the place of that step, and the next observation is the new trial's first
+        g.command(0.1)
+        g.spin_until(lambda: g.count(topics.DOCKING_STATE) > n_states)
+        g.spin_for(0.2)
+        assert g.count(topics.DOCKING_STATE) == n_states + 1
+        first = g.states[-1]
+        assert first['stamp_ns'] == 0 and first['time'] == 0.0
+        assert first['pose'] == pytest.approx([0.8, 0.1, 3.0], abs=1e-12)
+        assert first['applied']['speed'] == 0.0, 'the dropped command drove the new trial'
+        pose = g.got[topics.GROUND_TRUTH_POSE.name][-1]
+        assert stamp_to_ns(pose.header.stamp) == 0
+        q = pose.pose.orientation
+        assert quaternion_to_yaw(q.x, q.y, q.z, q.w) == pytest.approx(3.0, abs=1e-9)
+        assert stamp_to_ns(g.got[topics.CLOCK.name][-1].clock) == 0
+        g.spin_until(lambda: g.count(topics.WORLD_INFO) > n_info, timeout=5.0)
+        info = json.loads(g.got[topics.WORLD_INFO.name][-1].data)
+        assert info['seed'] == 11 and info['bridge']['trial_seed'] == 11
+        assert info['bridge']['resets'] == 1
+        assert info['robot']['start_pose'] == pytest.approx([0.8, 0.1, 3.0])
+        s = g.step(0.1)                              # the new trial walks from its start
+        assert s['stamp_ns'] == 300_000_000
+        assert math.hypot(s['pose'][0] - 0.8, s['pose'][1] - 0.1) > 0.0
+    finally:
+        g.close()
+
+
+def test_reset_seeds_the_random_start_and_refuses_bad_input(context):
+    g = _docking(context)
+    try:
+        starts = []
+        for seed in (21, 22, 21):
+            reply = g.reset(trial_seed=seed, start_pose='')
+            assert reply.success, reply.message
+            n = g.count(topics.DOCKING_STATE)
+            g.command(0.0)
+            g.spin_until(lambda: g.count(topics.DOCKING_STATE) > n)
+            assert g.states[-1]['stamp_ns'] == 0
+            starts.append(g.states[-1]['pose'])
+        assert starts[0] == starts[2] and starts[0] != starts[1]
+        x, y, _ = starts[1]
+        assert 0.65 <= x <= 0.95 and -0.30 <= y <= 0.30      # the approach area
+        # a negative trial_seed counts: seed 3 + 3 resets so far + 1
+        reply = g.reset(trial_seed=-1)
+        assert reply.success and 'seed 7' in reply.message
+        reply = g.reset(start_pose='0.8, oops')
+        assert not reply.success and 'start_pose' in reply.message
+        n = g.count(topics.DOCKING_STATE)
+        s = g.step(0.1)                              # still alive, the refused reset did nothing
+        assert g.count(topics.DOCKING_STATE) == n + 1 and s['stamp_ns'] == 0
+    finally:
+        g.close()
+
+
+def test_corridor_reset_takes_a_seed_but_no_start_pose(context):
+    g = Graph(context, world='corridor', mode='lockstep', image_width=32, image_height=24,
+              seed=1, wait_for_command_publishers=1, wait_for_subscribers=1,
+              lockstep_timeout=60.0)
+    try:
+        g.spin_until(lambda: g.count(topics.GROUND_TRUTH_POSE) == 1)
+        reply = g.reset(start_pose='1, 2, 3')
+        assert not reply.success and 'takes no start_pose' in reply.message
+        reply = g.reset(trial_seed=5, start_pose='')
+        assert reply.success, reply.message
+        n = g.count(topics.GROUND_TRUTH_POSE)
+        g.command(0.2)
+        g.spin_until(lambda: g.count(topics.GROUND_TRUTH_POSE) > n)
+        assert stamp_to_ns(g.got[topics.GROUND_TRUTH_POSE.name][-1].header.stamp) == 0
+    finally:
+        g.close()
