@@ -1,0 +1,574 @@
+"""Nav-HTM: the pure (ROS-free) learning-from-demonstration model of seed 000.
+
+Seed 000, Results: every sampling time (1 Hz) the image category, the minimum depth of the
+central ROI and the motion (translational and rotational speed) are encoded into the 1024-bit
+SDR of eq. (13) (:class:`nav_htm.encoding.NavEncoder`); an SP + TM with Table 1's parameters
+(:func:`htm_core.params.nav_htm`) learns the sequence of a demonstration and predicts the
+motion one sampling time ahead ("the Nav-HTM outputs the predicted inputs at t_i+1; the
+motion commands can be split from these predictions").
+
+API (used by ``nav_htm.encoder_node`` / ``nav_htm.nav_htm_node`` / ``nav_htm_online``)::
+
+    model = NavHTM(NavHTMConfig(), seed=0)
+    model.train(samples, passes=8)        # samples: (category, min_depth_m, v_mps, w_radps)
+    model.reset()                          # start of a sequence (a route)
+    p = model.step(category, depth_image_or_min_depth_m, v_mps, w_radps)   # learn=False
+    p.v_mps, p.w_radps                     # the predicted NEXT command
+    p.likelihood, p.retrieved              # anomaly guard of the INPUT action (see below)
+    model.save('model_dir'); model = NavHTM.load('model_dir')
+
+Inputs of a step: the motion fields carry the command in force at that sampling time (the
+demonstrator's ``/cmd_vel`` when training and offline; in closed loop the action predicted at
+the previous step, fed back, as in seed 000's online experiment).
+
+Anomaly-guarded action retrieval (seed 000, Discussion "Anomaly detection"; issue 4 item 4).
+Reading: the likelihood of a *predicted action* is NuPIC's anomaly likelihood of the record
+made of the next perception and that action once it is fed back as the next input, i.e. how
+well the TM predicted that record.  In :meth:`NavHTM.step`, before the record is committed,
+its raw anomaly is computed on trial (SP without learning, compared with the TM's predicted
+columns; nothing changes), and its likelihood is evaluated on a copy of the likelihood
+state.  Above ``likelihood_threshold`` (P_th = 0.90) the fed-back action is replaced by the
+remembered demonstration action, retrieved from a memory of the demonstration's
+(perception at t + command at t-1 -> command at t) pairs by the best overlap with the present
+perception + previously fed command (ties: the entry nearest the present position along the
+route), and the replaced record is what the TM sees.  The likelihood history always receives
+the raw anomaly of the committed record, so one replaced impulse does not keep the moving
+average high.  The likelihood's distribution is fitted on a calibration pass over the
+demonstration after training (no learning), so a 140-sample demonstration needs no 388-record
+probation (NuPIC's defaults).
+
+Persistence: a model directory holds ``nav_htm.json`` (manifest) naming ``htm-<token>.npz``
+(:meth:`htm_core.HTMModel.save`) and ``nav-<token>.npz`` (memory, likelihood, config;
+:func:`htm_core.persistence.save_state`).  The files are written first, the manifest is
+replaced atomically last, then the old files are deleted: a crash leaves the old model or the
+new one.  No pickle.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict, dataclass, field
+import json
+import math
+import os
+from pathlib import Path
+import secrets
+import tempfile
+import time
+from typing import Sequence
+
+import numpy as np
+
+from htm_core.anomaly_likelihood import (AnomalyLikelihood, AnomalyLikelihoodConfig,
+                                         log_likelihood)
+from htm_core.params import nav_htm as nav_htm_params
+from htm_core.persistence import load_state, save_state
+
+from .encoding import NavEncoder, NavEncodingConfig
+
+__all__ = ['NavHTMConfig', 'NavPrediction', 'NavHTM', 'TrainReport', 'MODEL_KIND',
+           'MODEL_VERSION', 'MANIFEST']
+
+MODEL_KIND = 'nav_htm.NavHTM'
+MODEL_VERSION = 1
+MANIFEST = 'nav_htm.json'
+
+_M_TO_CM = 100.0
+_RAD_TO_DEG = 180.0 / math.pi
+
+
+def _default_likelihood() -> AnomalyLikelihoodConfig:
+    # No learning period (the calibration pass runs on a trained model), 100 estimation
+    # records (less than one 140-sample demonstration), NuPIC's averaging window of 10 and
+    # re-estimation every 100 records; only unusually HIGH averages count (params.nav_htm).
+    return AnomalyLikelihoodConfig(learning_period=0, estimation_samples=100,
+                                   historic_window_size=8640, reestimation_period=100,
+                                   averaging_window=10, upper_tail_only=True)
+
+
+@dataclass(frozen=True)
+class NavHTMConfig:
+    """Parameters of :class:`NavHTM`.
+
+    encoding : NavEncodingConfig
+        Eq. (13) layout (defaults: seed 000).
+    likelihood : AnomalyLikelihoodConfig
+        Likelihood of the input records (see module doc).
+    likelihood_threshold : float
+        P_th of seed 000's action retrieval (0.90).
+    guard : bool
+        Apply the anomaly-guarded retrieval in :meth:`NavHTM.step` when not learning.
+    local_inhibition : bool
+        ``htm_core.params.nav_htm(local_inhibition=...)`` (default global, NuPIC's OPF).
+    predictor_alpha : float
+        Learning rate of the next-command predictors (0.1, as params.nav_htm).
+    sp_seed, tm_seed : int or None
+        Seeds of SP and TM; None = derived from the model seed.
+    """
+
+    encoding: NavEncodingConfig = field(default_factory=NavEncodingConfig)
+    likelihood: AnomalyLikelihoodConfig = field(default_factory=_default_likelihood)
+    likelihood_threshold: float = 0.90
+    guard: bool = True
+    local_inhibition: bool = False
+    predictor_alpha: float = 0.1
+    sp_seed: int = None
+    tm_seed: int = None
+
+    def __post_init__(self):
+        if not isinstance(self.encoding, NavEncodingConfig):
+            raise ValueError('encoding must be a NavEncodingConfig')
+        if not isinstance(self.likelihood, AnomalyLikelihoodConfig):
+            raise ValueError('likelihood must be an AnomalyLikelihoodConfig')
+        t = self.likelihood_threshold
+        if not (isinstance(t, (int, float)) and 0.0 < float(t) < 1.0):
+            raise ValueError(f'likelihood_threshold must be in (0, 1), got {t!r}')
+        a = self.predictor_alpha
+        if not (isinstance(a, (int, float)) and math.isfinite(a) and a > 0):
+            raise ValueError(f'predictor_alpha must be > 0, got {a!r}')
+
+    def to_json(self) -> dict:
+        return {'encoding': self.encoding.to_dict(), 'likelihood': asdict(self.likelihood),
+                'likelihood_threshold': float(self.likelihood_threshold),
+                'guard': bool(self.guard), 'local_inhibition': bool(self.local_inhibition),
+                'predictor_alpha': float(self.predictor_alpha), 'sp_seed': self.sp_seed,
+                'tm_seed': self.tm_seed}
+
+    @classmethod
+    def from_json(cls, d: dict) -> 'NavHTMConfig':
+        try:
+            enc = {k: tuple(v) if isinstance(v, list) else v for k, v in d['encoding'].items()}
+            return cls(encoding=NavEncodingConfig(**enc),
+                       likelihood=AnomalyLikelihoodConfig(**d['likelihood']),
+                       likelihood_threshold=float(d['likelihood_threshold']),
+                       guard=bool(d['guard']), local_inhibition=bool(d['local_inhibition']),
+                       predictor_alpha=float(d['predictor_alpha']), sp_seed=d['sp_seed'],
+                       tm_seed=d['tm_seed'])
+        except (KeyError, TypeError, AttributeError) as exc:
+            raise ValueError(f'bad NavHTMConfig: {exc!r}') from None
+
+
+@dataclass(frozen=True)
+class NavPrediction:
+    """Output of one :meth:`NavHTM.step`.
+
+    v_mps, w_radps : float
+        The predicted NEXT command (m/s, rad/s); NaN before anything was learned.
+    raw_anomaly : float
+        TM raw anomaly of the committed record (fraction of active columns not predicted).
+    likelihood, log_likelihood : float
+        Anomaly likelihood of the input record as it came in (the fed-back action with the
+        present perception), evaluated before the guard acted; 0.5 in probation.
+    retrieved : bool
+        The input action was replaced by the remembered demonstration action.
+    retrieved_from : int or None
+        Index (sample number of the demonstration) of the memory entry used.
+    input_v_mps, input_w_radps : float
+        The action the TM actually received (the remembered one when ``retrieved``).
+    candidate_raw_anomaly : float
+        Trial raw anomaly of the input record before the guard (NaN when not evaluated).
+    v_probability, w_probability : float
+        Predictor probability of the predicted buckets.
+    step : int
+        Records since the last :meth:`NavHTM.reset` (0 = first).
+    """
+
+    v_mps: float
+    w_radps: float
+    raw_anomaly: float
+    likelihood: float
+    log_likelihood: float
+    retrieved: bool = False
+    retrieved_from: int = None
+    input_v_mps: float = math.nan
+    input_w_radps: float = math.nan
+    candidate_raw_anomaly: float = math.nan
+    v_probability: float = math.nan
+    w_probability: float = math.nan
+    step: int = 0
+
+
+@dataclass(frozen=True)
+class TrainReport:
+    """What :meth:`NavHTM.train` did: passes run, exact next-command share after each pass
+    (evaluated without learning), samples, wall time in s (training + calibration)."""
+
+    passes: int
+    exact_after_pass: tuple
+    samples: int
+    seconds: float
+
+
+def _as_records(samples) -> list:
+    """(category, min_depth m, v m/s, w rad/s) tuples from tuples or a dataset object."""
+    if hasattr(samples, 'records') and callable(samples.records):
+        samples = samples.records()
+    out = []
+    for i, s in enumerate(samples):
+        try:
+            cat, depth, v, w = s
+        except (TypeError, ValueError):
+            raise ValueError(f'sample {i}: expected (category, depth, v_mps, w_radps), got '
+                             f'{s!r}') from None
+        out.append((cat, depth, v, w))
+    return out
+
+
+class NavHTM:
+    """Encoder (eq. 13) -> SP -> TM -> next-command predictors, with the anomaly guard.
+
+    Parameters
+    ----------
+    config : NavHTMConfig, optional
+    seed : int
+        Seeds SP and TM (``sp_seed = 1956 + seed``, ``tm_seed = 1960 + seed`` unless the
+        config gives them).
+    """
+
+    def __init__(self, config: NavHTMConfig | None = None, seed: int = 0, _htm=None):
+        from htm_core.pipeline import HTMModel, HTMModelConfig
+        self.config = NavHTMConfig() if config is None else config
+        if not isinstance(self.config, NavHTMConfig):
+            raise ValueError(f'config must be a NavHTMConfig, got {type(config).__name__}')
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+            raise ValueError(f'seed must be an int, got {seed!r}')
+        self.seed = int(seed)
+        self.encoder = NavEncoder(self.config.encoding)
+        if _htm is not None:
+            self.htm = _htm
+        else:
+            params = nav_htm_params(local_inhibition=self.config.local_inhibition)
+            base = params.model_config()
+            pred = type(base.predictor)(steps=(1,), alpha=float(self.config.predictor_alpha),
+                                        act_value_alpha=base.predictor.act_value_alpha,
+                                        num_inputs=base.predictor.num_inputs)
+            cfg = self.config
+            htm_cfg = HTMModelConfig(
+                encoder=self.encoder.encoder_config(), sp=base.sp, tm=base.tm, predictor=pred,
+                predicted_field=('tran', 'rot'), likelihood=None,
+                sp_seed=cfg.sp_seed if cfg.sp_seed is not None else 1956 + self.seed,
+                tm_seed=cfg.tm_seed if cfg.tm_seed is not None else 1960 + self.seed)
+            self.htm = HTMModel(htm_cfg)
+        self.likelihood = AnomalyLikelihood(self.config.likelihood)
+        n = self.encoder.width
+        self.memory_keys = np.zeros((0, n), dtype=np.uint8)   # (M, n) context SDRs
+        self.memory_actions = np.zeros((0, 2))                # (M, 2) v m/s, w rad/s
+        self.memory_index = np.zeros(0, dtype=np.int64)       # (M,) sample number
+        self.trained_samples = 0
+        self._step = 0
+        self._prev_action = None
+        self._perception_mask = np.zeros(n, dtype=bool)
+        off = self.config.encoding.offsets
+        self._perception_mask[:off['tran']] = True
+        self._action_mask = np.zeros(n, dtype=bool)
+        self._action_mask[off['tran']:off['reserved']] = True
+
+    # ---- helpers ----------------------------------------------------------------------------
+    @property
+    def trained(self) -> bool:
+        return self.trained_samples > 0
+
+    def encode(self, category, depth, v_mps, w_radps) -> np.ndarray:
+        """Active bits of one sample (eq. 13; see :meth:`NavEncoder.encode`)."""
+        return self.encoder.encode(category, depth, v_mps, w_radps)
+
+    def _record(self, category, depth, v_mps, w_radps) -> dict:
+        return self.encoder.record(category, depth, v_mps, w_radps)
+
+    def _context_key(self, bits: np.ndarray, prev_action) -> np.ndarray:
+        """Dense key: perception bits of ``bits`` + action bits of the previous command."""
+        key = np.zeros(self.encoder.width, dtype=np.uint8)
+        pb = bits[self._perception_mask[bits]]
+        key[pb] = 1
+        if prev_action is not None:
+            ab = self.encoder.encode(0, math.nan, prev_action[0], prev_action[1])
+            ab = ab[self._action_mask[ab]]
+            key[ab] = 1
+        return key
+
+    def _trial_anomaly(self, bits: np.ndarray) -> float:
+        """Raw anomaly the record ``bits`` would get now (SP without learning; no change)."""
+        sp = self.htm.sp
+        saved = sp._active
+        cols = sp.compute(bits, learn=False)
+        sp._active = saved
+        if cols.size == 0:
+            return 0.0
+        predicted = self.htm.tm.predicted_columns
+        hit = np.count_nonzero(np.isin(cols, predicted, assume_unique=True))
+        return 1.0 - hit / cols.size
+
+    def _peek_likelihood(self, raw: float) -> float:
+        trial = copy.deepcopy(self.likelihood)
+        return float(trial.compute(raw))
+
+    def retrieve(self, bits: np.ndarray, prev_action=None) -> tuple:
+        """(index into memory, (v m/s, w rad/s)) of the remembered demonstration action for
+        the perception of ``bits`` after the command ``prev_action``; (None, None) without a
+        memory.  Best overlap (eq. 1) of the context key; ties go to the entry nearest the
+        present step since the last reset."""
+        if self.memory_keys.shape[0] == 0:
+            return None, None
+        key = self._context_key(np.asarray(bits, dtype=np.int64), prev_action)
+        overlap = self.memory_keys.astype(np.int32) @ key.astype(np.int32)
+        best = np.flatnonzero(overlap == overlap.max())
+        j = int(best[np.argmin(np.abs(self.memory_index[best] - self._step))])
+        v, w = self.memory_actions[j]
+        return j, (float(v), float(w))
+
+    # ---- stepping ---------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Start of a new sequence (route): TM and predictor histories are cleared; learned
+        connections, memory and the likelihood's history stay."""
+        self.htm.reset()
+        self._step = 0
+        self._prev_action = None
+
+    def step(self, category, depth_or_min_depth, v_mps: float, w_radps: float,
+             learn: bool = False, guard: bool | None = None) -> NavPrediction:
+        """One sampling time: encode, (guard), SP, TM, predict the next command.
+
+        Parameters
+        ----------
+        category : int or str
+            Image category (number or label of ``config.encoding.categories``).
+        depth_or_min_depth : ndarray (H, W) or float
+            Depth image (float m / uint16 mm) or the ROI minimum in m (NaN = missing).
+        v_mps, w_radps : float
+            The command in force now (demonstration) or the action fed back (closed loop).
+        learn : bool
+            Learn SP, TM and predictors from this record (the guard is then off).
+        guard : bool, optional
+            Anomaly-guarded retrieval (default ``config.guard``; never while learning).
+
+        Returns
+        -------
+        NavPrediction
+        """
+        guard = self.config.guard if guard is None else bool(guard)
+        guard = guard and not learn
+        bits = self.encode(category, depth_or_min_depth, v_mps, w_radps)
+        action = (float(v_mps), float(w_radps))
+        cand_raw = math.nan
+        like = math.nan
+        retrieved, source = False, None
+        if not learn:
+            cand_raw = self._trial_anomaly(bits)
+            like = self._peek_likelihood(cand_raw)
+            if guard and like > self.config.likelihood_threshold and self._step > 0:
+                j, remembered = self.retrieve(bits, self._prev_action)
+                if j is not None:
+                    retrieved, source = True, int(self.memory_index[j])
+                    action = remembered
+                    bits = self.encode(category, depth_or_min_depth, *action)
+        record = self._record(category, depth_or_min_depth, *action)
+        result = self.htm.compute(record, learn=learn)
+        raw = float(result.raw_anomaly)
+        committed_like = float(self.likelihood.compute(raw))
+        if learn:
+            like = committed_like
+        pv, pw = result.predictions['tran'], result.predictions['rot']
+        v_next = pv.for_step(1) / _M_TO_CM
+        w_next = pw.for_step(1) / _RAD_TO_DEG
+        prob_v = float(pv.probabilities[0, pv.bucket[0]]) if pv.bucket[0] >= 0 else math.nan
+        prob_w = float(pw.probabilities[0, pw.bucket[0]]) if pw.bucket[0] >= 0 else math.nan
+        out = NavPrediction(v_mps=float(v_next), w_radps=float(w_next), raw_anomaly=raw,
+                            likelihood=float(like), log_likelihood=float(log_likelihood(like))
+                            if math.isfinite(like) else math.nan,
+                            retrieved=retrieved, retrieved_from=source,
+                            input_v_mps=action[0], input_w_radps=action[1],
+                            candidate_raw_anomaly=cand_raw, v_probability=prob_v,
+                            w_probability=prob_w, step=self._step)
+        self._step += 1
+        self._prev_action = action
+        return out
+
+    # ---- training ---------------------------------------------------------------------------
+    def predict_sequence(self, samples, guard: bool = False) -> list:
+        """Offline batch one-step-ahead prediction (seed 000's offline validation): reset,
+        then one :meth:`step` per sample without learning; prediction i is for sample i+1."""
+        self.reset()
+        out = [self.step(*s, learn=False, guard=guard) for s in _as_records(samples)]
+        self.reset()
+        return out
+
+    def _exact_share(self, recs) -> float:
+        preds = self.predict_sequence(recs)
+        ok = 0
+        for p, nxt in zip(preds[:-1], recs[1:]):
+            ok += self.same_command((p.v_mps, p.w_radps), (nxt[2], nxt[3]))
+        return ok / max(1, len(recs) - 1)
+
+    def same_command(self, a, b) -> bool:
+        """Same bucket of both speed fields (the encoder's resolution, ~0.43 cm/s)."""
+        if not all(math.isfinite(float(x)) for x in (*a, *b)):
+            return False
+        f_v, f_w = self.encoder.multi.field('tran'), self.encoder.multi.field('rot')
+        same_v = f_v.bucket_index(float(a[0]) * _M_TO_CM) == \
+            f_v.bucket_index(float(b[0]) * _M_TO_CM)
+        return same_v and f_w.bucket_index(float(a[1]) * _RAD_TO_DEG) == \
+            f_w.bucket_index(float(b[1]) * _RAD_TO_DEG)
+
+    def train(self, samples, passes: int = 8, stop_when_exact: bool = True) -> TrainReport:
+        """Learn one demonstration: up to ``passes`` passes (reset before each), then the
+        demonstration memory and a calibration pass of the likelihood.
+
+        A single pass only grows the first segments (every column bursts once); the TM
+        predicts the sequence, and the predictors' softmax (alpha 0.1) settles, after a few
+        passes over the same 140 samples.  With ``stop_when_exact`` training stops after the
+        first pass after which every next command of the demonstration is predicted exactly
+        (checked without learning), and after at least 2 passes.
+
+        Parameters
+        ----------
+        samples : sequence of (category, min_depth m, v m/s, w rad/s), or an object with
+            ``records()`` (e.g. :class:`nav_htm.dataset.Demonstration`)
+        passes : int
+            Maximum number of passes.
+        """
+        if isinstance(passes, bool) or not isinstance(passes, (int, np.integer)) or passes < 1:
+            raise ValueError(f'passes must be an int >= 1, got {passes!r}')
+        recs = _as_records(samples)
+        if len(recs) < 2:
+            raise ValueError(f'a demonstration needs at least 2 samples, got {len(recs)}')
+        t0 = time.perf_counter()
+        exact = []
+        for k in range(int(passes)):
+            self.reset()
+            for r in recs:
+                self.step(*r, learn=True)
+            self.reset()
+            exact.append(self._exact_share(recs))
+            if stop_when_exact and k >= 1 and exact[-1] == 1.0:
+                break
+        keys, acts, idx = [], [], []
+        prev = None
+        for i, r in enumerate(recs):
+            bits = self.encode(*r)
+            keys.append(self._context_key(bits, prev))
+            acts.append((float(r[2]), float(r[3])))
+            idx.append(i)
+            prev = (float(r[2]), float(r[3]))
+        self.memory_keys = np.asarray(keys, dtype=np.uint8)
+        self.memory_actions = np.asarray(acts, dtype=np.float64)
+        self.memory_index = np.asarray(idx, dtype=np.int64)
+        self.trained_samples = len(recs)
+        # calibration: the likelihood's distribution from the trained model's own scores
+        self.likelihood = AnomalyLikelihood(self.config.likelihood)
+        self.reset()
+        while self.likelihood.iteration < self.config.likelihood.probationary_period:
+            for r in recs:
+                self.step(*r, learn=False, guard=False)
+            self.reset()
+        return TrainReport(passes=len(exact), exact_after_pass=tuple(exact),
+                           samples=len(recs), seconds=time.perf_counter() - t0)
+
+    # ---- persistence ------------------------------------------------------------------------
+    def _nav_arrays(self) -> dict:
+        arrays = {'memory_keys': self.memory_keys, 'memory_actions': self.memory_actions,
+                  'memory_index': self.memory_index}
+        for k, v in self.likelihood.get_state().items():
+            arrays[f'likelihood/{k}'] = np.asarray(v)
+        return arrays
+
+    def save(self, directory, overwrite: bool = False) -> Path:
+        """Write the model into ``directory`` (created if needed) atomically (module doc).
+
+        Refuses (ValueError) to write over a manifest that is not a NavHTM manifest of this
+        version unless ``overwrite``.
+        """
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        man = d / MANIFEST
+        old = None
+        if man.exists():
+            try:
+                old = _read_manifest(man)
+            except ValueError as exc:
+                if not overwrite:
+                    raise ValueError(f'refusing to overwrite {man}: {exc}; pass '
+                                     'overwrite=True') from None
+        token = secrets.token_hex(6)
+        htm_name, nav_name = f'htm-{token}.npz', f'nav-{token}.npz'
+        try:
+            self.htm.save(d / htm_name)
+            save_state(d / nav_name, MODEL_KIND, MODEL_VERSION,
+                       {'config': self.config.to_json(), 'seed': self.seed,
+                        'trained_samples': self.trained_samples}, self._nav_arrays())
+            manifest = {'kind': MODEL_KIND, 'version': MODEL_VERSION, 'htm': htm_name,
+                        'nav': nav_name}
+            fd, tmp = tempfile.mkstemp(prefix='.' + MANIFEST + '.', suffix='.tmp', dir=d)
+            with os.fdopen(fd, 'w') as fh:
+                json.dump(manifest, fh, sort_keys=True)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, man)
+        except BaseException:
+            for name in (htm_name, nav_name):
+                try:
+                    os.unlink(d / name)
+                except OSError:
+                    pass
+            raise
+        if old is not None:
+            for key in ('htm', 'nav'):
+                if old[key] not in (htm_name, nav_name):
+                    try:
+                        os.unlink(d / old[key])
+                    except OSError:
+                        pass
+        return d
+
+    @classmethod
+    def load(cls, directory) -> 'NavHTM':
+        """Read a model written by :meth:`save`; ValueError for anything else."""
+        from htm_core.pipeline import HTMModel
+        d = Path(directory)
+        man = _read_manifest(d / MANIFEST)
+        htm = HTMModel.load(d / man['htm'])
+        cfg_json, arrays = load_state(d / man['nav'], MODEL_KIND, MODEL_VERSION)
+        try:
+            config = NavHTMConfig.from_json(cfg_json['config'])
+            self = cls(config, seed=int(cfg_json['seed']), _htm=htm)
+            self.trained_samples = int(cfg_json['trained_samples'])
+            keys = np.asarray(arrays['memory_keys'], dtype=np.uint8)
+            acts = np.asarray(arrays['memory_actions'], dtype=np.float64)
+            idx = np.asarray(arrays['memory_index'], dtype=np.int64)
+            lk = {k.split('/', 1)[1]: v for k, v in arrays.items()
+                  if k.startswith('likelihood/')}
+            self.likelihood = AnomalyLikelihood.from_state(config.likelihood, lk)
+        except (KeyError, TypeError, IndexError) as exc:
+            raise ValueError(f'{d}: model state does not fit ({exc!r})') from None
+        m = keys.shape[0]
+        if keys.ndim != 2 or keys.shape[1] != self.encoder.width or acts.shape != (m, 2) \
+                or idx.shape != (m,) or not np.all(np.isfinite(acts)):
+            raise ValueError(f'{d}: memory arrays have wrong shapes or values')
+        self.memory_keys, self.memory_actions, self.memory_index = keys, acts, idx
+        if htm.config.sp.input_size != self.encoder.width:
+            raise ValueError(f'{d}: HTM input size differs from the encoder width')
+        return self
+
+
+def _read_manifest(path: Path) -> dict:
+    try:
+        data = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise ValueError(f'{path}: no such model manifest') from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f'{path}: not a NavHTM manifest ({exc})') from None
+    if not isinstance(data, dict) or data.get('kind') != MODEL_KIND:
+        raise ValueError(f'{path}: not a NavHTM manifest')
+    if data.get('version') != MODEL_VERSION:
+        raise ValueError(f'{path}: NavHTM version {data.get("version")}, this code reads '
+                         f'{MODEL_VERSION}')
+    for key in ('htm', 'nav'):
+        name = data.get(key)
+        if not isinstance(name, str) or '/' in name or not name.endswith('.npz'):
+            raise ValueError(f'{path}: bad {key!r} entry {name!r}')
+    return data
+
+
+def exact_share(predictions: Sequence[NavPrediction], commands, model: NavHTM) -> float:
+    """Share of predictions i equal (same buckets) to command i+1."""
+    ok = [model.same_command((p.v_mps, p.w_radps), c)
+          for p, c in zip(predictions[:-1], list(commands)[1:])]
+    return float(np.mean(ok)) if ok else math.nan
