@@ -259,41 +259,65 @@ def sp_inhibit_local(overlaps, boosted, tie_rank, stim, density, dims, offsets, 
 
 
 @njit(**NUMBA_FLAGS)
-def sp_build_index(col_start, pot_input, perm, conn_thr, nz, col_nz, syn_conn, posm,
+def sp_build_index(col_start, pot_input, perm_full, conn_thr, col_nz, cinp, cperm, cconn, posm,
                    conn_count):
-    """Build the nonzero lists, connected flags, connected counts and the input-major pool
-    matrix from (col_start, pot_input, perm).  False when a pool is not strictly increasing."""
+    """From the pools (col_start, pot_input) and their permanences perm_full (pool order)
+    build each column's compact list of nonzero synapses (cinp, cperm, cconn in
+    [col_start[c], col_start[c] + col_nz[c])), the connected counts and the input-major pool
+    matrix.  False when a pool is not strictly increasing."""
     for c in range(col_start.shape[0] - 1):
         a = col_start[c]
         n_nz = 0
         n_conn = 0
         prev = -1
         for k in range(col_start[c + 1] - a):
-            g = a + k
-            i = pot_input[g]
+            i = pot_input[a + k]
             if i <= prev:
                 return False
             prev = i
-            p = perm[g]
-            if p != F32_ZERO:
-                nz[a + n_nz] = k
-                n_nz += 1
+            p = perm_full[a + k]
             conn = 1 if p >= conn_thr else 0
-            syn_conn[g] = conn
-            n_conn += conn
             posm[i, c] = ((k + 1) << 1) | conn
+            n_conn += conn
+            if p != F32_ZERO:
+                e = a + n_nz
+                cinp[e] = i
+                cperm[e] = p
+                cconn[e] = conn
+                n_nz += 1
         col_nz[c] = n_nz
         conn_count[c] = n_conn
     return True
 
 
 @njit(**NUMBA_FLAGS)
+def sp_column_values(c, col_start, col_nz, cinp, cperm, posm, vals):
+    """Column c's permanences in pool order into vals[0:pool] (zeros where not listed)."""
+    a = col_start[c]
+    for k in range(col_start[c + 1] - a):
+        vals[k] = F32_ZERO
+    for e in range(a, a + col_nz[c]):
+        vals[(posm[cinp[e], c] >> 1) - 1] = cperm[e]
+
+
+@njit(**NUMBA_FLAGS)
+def sp_full_permanences(col_start, col_nz, cinp, cperm, posm, out):
+    """All permanences in pool order (the layout of the saved state)."""
+    for c in range(col_start.shape[0] - 1):
+        a = col_start[c]
+        for k in range(col_start[c + 1] - a):
+            out[a + k] = F32_ZERO
+        for e in range(a, a + col_nz[c]):
+            out[a + (posm[cinp[e], c] >> 1) - 1] = cperm[e]
+
+
+@njit(**NUMBA_FLAGS)
 def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_thr, col_start,
-                          col_nz, nz, pot_input, perm, syn_conn, posm, conn_count):
+                          col_nz, pot_input, cinp, cperm, cconn, posm, conn_count):
     """NuPIC's permanence update of one column from its new untrimmed values vals[0:pool]
     (pool order): (raise) clip to [0, 1] and add below_inc to the whole pool until >= stim
-    synapses are connected; trim below trim_thr to 0; clip; bring the connected flags and the
-    input-major connected matrix in line; rebuild the column's list of nonzero synapses."""
+    synapses are connected; trim below trim_thr to 0; clip; rebuild the column's compact list,
+    connected count and pool-matrix entries."""
     a = col_start[c]
     n = col_start[c + 1] - a
     if raise_perm:
@@ -322,39 +346,41 @@ def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_t
             v = F32_ZERO
         elif v > F32_ONE:
             v = F32_ONE
-        g = a + k
-        perm[g] = v
+        i = pot_input[a + k]
+        conn = 1 if v >= conn_thr else 0
+        posm[i, c] = ((k + 1) << 1) | conn
+        n_conn += conn
         if v != F32_ZERO:
-            nz[a + n_nz] = k
+            e = a + n_nz
+            cinp[e] = i
+            cperm[e] = v
+            cconn[e] = conn
             n_nz += 1
-        now = 1 if v >= conn_thr else 0
-        n_conn += now
-        if now != syn_conn[g]:
-            syn_conn[g] = now
-            i = pot_input[g]
-            posm[i, c] = (posm[i, c] & NOT1_16) | now
     col_nz[c] = n_nz
     conn_count[c] = n_conn
 
 
 @njit(**NUMBA_FLAGS)
 def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_thr, col_start,
-                    col_nz, nz, pot_input, perm, syn_conn, posm, conn_count, rec_inp, rec_val,
-                    vals):
-    """Eq. 5 on one active column, touching only its nonzero synapses (listed in nz) and its
-    synapses on active bits (found by binary search in the sorted pool): a zero synapse on an
-    inactive bit stays exactly zero, clip(0 - dec) = 0.  Identical to NuPIC's dense update;
-    a synapse trimmed to zero keeps its untrimmed value in rec_* so the rare
-    raise-to-stimulus-threshold path can redo the column exactly."""
+                    col_nz, pot_input, cinp, cperm, cconn, posm, conn_count, seen, rec_inp,
+                    rec_val, vals):
+    """Eq. 5 on one active column, touching only its compact list of nonzero synapses (a
+    contiguous stream) and its synapses on active bits (found through the pool matrix rows of
+    the active bits, which the overlap has just read): a zero synapse on an inactive bit
+    stays exactly zero, clip(0 - dec) = 0.  Identical to NuPIC's dense update; a synapse
+    trimmed to zero keeps its untrimmed value in rec_* so the rare raise-to-stimulus-threshold
+    path can redo the column exactly."""
     a = col_start[c]
-    b = col_start[c + 1]
     n_nz = col_nz[c]
     n_rec = 0
     k = 0
     while k < n_nz:
-        g = a + nz[a + k]
-        i = pot_input[g]
-        p = perm[g] + delta[i]
+        e = a + k
+        i = cinp[e]
+        d = delta[i]
+        if d > F32_ZERO:
+            seen[i] = 1
+        p = cperm[e] + d
         if p < F32_ZERO:
             p = F32_ZERO
         elif p > F32_ONE:
@@ -363,18 +389,19 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
             rec_inp[n_rec] = i
             rec_val[n_rec] = p
             n_rec += 1
-            perm[g] = F32_ZERO
-            if syn_conn[g] == 1:
-                syn_conn[g] = 0
+            if cconn[e] == 1:
                 posm[i, c] = posm[i, c] & NOT1_16
                 conn_count[c] -= 1
             n_nz -= 1
-            nz[a + k] = nz[a + n_nz]
+            last = a + n_nz
+            cinp[e] = cinp[last]
+            cperm[e] = cperm[last]
+            cconn[e] = cconn[last]
             continue
-        perm[g] = p
+        cperm[e] = p
         now = 1 if p >= conn_thr else 0
-        if now != syn_conn[g]:
-            syn_conn[g] = now
+        if now != cconn[e]:
+            cconn[e] = now
             posm[i, c] = (posm[i, c] & NOT1_16) | now
             conn_count[c] += 1 if now == 1 else -1
         k += 1
@@ -385,37 +412,36 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
     now_new = 1 if p_new >= conn_thr else 0
     for j in range(active_in.shape[0]):
         i = active_in[j]
-        v = posm[i, c]
-        if v == 0:
-            continue          # not in the pool
-        g = a + (v >> 1) - 1
-        if perm[g] != F32_ZERO:
+        if seen[i] == 1:
+            seen[i] = 0
             continue          # nonzero before this step: updated above
+        if posm[i, c] == 0:
+            continue          # not in the pool
         if not grows:
             rec_inp[n_rec] = i
             rec_val[n_rec] = p_new
             n_rec += 1
             continue
-        perm[g] = p_new
-        nz[a + n_nz] = g - a
+        e = a + n_nz
+        cinp[e] = i
+        cperm[e] = p_new
+        cconn[e] = now_new
         n_nz += 1
         if now_new == 1:
-            syn_conn[g] = 1
             posm[i, c] = posm[i, c] | ONE16
             conn_count[c] += 1
     col_nz[c] = n_nz
     if conn_count[c] < stim:
-        for k in range(b - a):
-            vals[k] = perm[a + k]
+        sp_column_values(c, col_start, col_nz, cinp, cperm, posm, vals)
         for j in range(n_rec):
             vals[(posm[rec_inp[j], c] >> 1) - 1] = rec_val[j]
         sp_full_update_column(c, vals, True, stim, below_inc, conn_thr, trim_thr, col_start,
-                              col_nz, nz, pot_input, perm, syn_conn, posm, conn_count)
+                              col_nz, pot_input, cinp, cperm, cconn, posm, conn_count)
 
 
 @njit(**NUMBA_FLAGS)
-def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf, syni, perm,
-            syn_conn, posm, acc, delta, col_mark, rec_inp, scratch):
+def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf, syni, cperm,
+            cconn, posm, acc, delta, marks, rec_inp, scratch):
     """One whole SP step: overlap, eq. 3 scores, inhibition (eq. 4), and when learning eq. 5,
     duty cycles, bump-up of weak columns and the boost factors.  Returns the number of active
     columns written (sorted) into colk[2].
@@ -423,7 +449,9 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     Arrays packed by row to keep the call cheap: coli = (pool start, nonzero count, connected
     count) per column (int64, n_cols + 1); colk = (overlap, tie rank, output) (int32); colf =
     (score, boost factor, overlap duty cycle, active duty cycle, their minima) (float64);
-    syni = (nonzero list, potential input) per synapse; scratch = (recorded values, values).
+    syni = (compact-list input, pool input) per synapse slot; cperm / cconn the compact-list
+    permanences and connected flags; marks = (column scratch, input scratch) uint8;
+    scratch = (recorded values, values).
     iprm = (stim, k_global, use_global, wrap, boost_code) with boost_code 0 none, 1 linear,
     2 exponential with a global target, 3 exponential with the neighbourhood mean as target;
     fprm = (inc, dec, below_inc, conn_thr, trim_thr) float32;
@@ -440,8 +468,10 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     adc = colf[3]
     min_odc = colf[4]
     min_adc = colf[5]
-    nz = syni[0]
+    cinp = syni[0]
     pot_input = syni[1]
+    col_mark = marks[0]
+    seen = marks[1]
     rec_val = scratch[0]
     vals = scratch[1]
     stim = iprm[0]
@@ -468,8 +498,8 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
         delta[active_in[k]] = inc
     for j in range(n):
         sp_learn_column(out[j], active_in, delta, inc, stim, below_inc, conn_thr, trim_thr,
-                        col_start, col_nz, nz, pot_input, perm, syn_conn, posm, conn_count,
-                        rec_inp, rec_val, vals)
+                        col_start, col_nz, pot_input, cinp, cperm, cconn, posm, conn_count,
+                        seen, rec_inp, rec_val, vals)
     for k in range(active_in.shape[0]):
         delta[active_in[k]] = -dec
     # duty cycles: moving averages over min(duty_cycle_period, iteration) steps
@@ -486,11 +516,11 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     # bump up the columns whose overlap duty cycle fell below the minimum
     for c in range(n_cols):
         if odc[c] < min_odc[c]:
-            a = col_start[c]
-            for k in range(col_start[c + 1] - a):
-                vals[k] = perm[a + k] + below_inc
+            sp_column_values(c, col_start, col_nz, cinp, cperm, posm, vals)
+            for k in range(col_start[c + 1] - col_start[c]):
+                vals[k] += below_inc
             sp_full_update_column(c, vals, False, stim, below_inc, conn_thr, trim_thr,
-                                  col_start, col_nz, nz, pot_input, perm, syn_conn, posm,
+                                  col_start, col_nz, pot_input, cinp, cperm, cconn, posm,
                                   conn_count)
     # boost factors (eq. 6 top)
     code = iprm[4]
@@ -540,16 +570,17 @@ def sp_neighborhood_reduce(values, dims, offsets, wrap, mode, out):
 
 
 @njit(**NUMBA_FLAGS)
-def sp_avg_connected_span(col_start, pot_input, syn_conn):
+def sp_avg_connected_span(col_start, col_nz, cinp, cconn):
     """Mean over columns of (max - min + 1) of connected input indices (0 when none)."""
     n_cols = col_start.shape[0] - 1
     total = 0.0
     for c in range(n_cols):
         lo = -1
         hi = -1
-        for g in range(col_start[c], col_start[c + 1]):
-            if syn_conn[g] == 1:
-                i = pot_input[g]
+        a = col_start[c]
+        for e in range(a, a + col_nz[c]):
+            if cconn[e] == 1:
+                i = cinp[e]
                 if lo < 0 or i < lo:
                     lo = i
                 if i > hi:

@@ -235,17 +235,19 @@ class SpatialPooler:
             self._build_index()
             for c in range(C):      # NuPIC: raise to the stimulus threshold, trim, clip
                 a, b = self._col_start[c], self._col_start[c + 1]
-                vals = self._perm[a:b].copy()
+                vals = self._perm_full[a:b].copy()
                 _k.sp_full_update_column(c, vals, True, self._stim, self._fprm[2],
                                          self._conn_thr, self._trim_thr, self._col_start,
-                                         self._col_nz, self._nz, self._pot_input, self._perm,
-                                         self._syn_conn, self._posm, self._conn_count)
+                                         self._col_nz, self._pot_input, self._cinp,
+                                         self._cperm, self._cconn, self._posm,
+                                         self._conn_count)
+            del self._perm_full
             self._inh_radius = 0
             self._update_inhibition_radius()
         else:
             self._load(_state)
         self._delta = np.full(self._n_in, -np.float32(config.syn_perm_inactive_dec), np.float32)
-        self._col_mark = np.zeros(C, np.uint8)
+        self._marks = np.zeros((2, max(C, self._n_in)), np.uint8)   # column / input scratch
         pool = int(np.diff(self._col_start).max())
         self._vals = np.zeros(pool, np.float32)
         self._rec_inp = np.zeros(pool, np.int32)
@@ -280,7 +282,7 @@ class SpatialPooler:
         np.cumsum(sizes, out=self._col_start[1:])
         n_syn = int(self._col_start[-1])
         self._pot_input = np.empty(n_syn, np.int32)
-        self._perm = np.empty(n_syn, np.float32)
+        self._perm_full = np.empty(n_syn, np.float32)
         thr = cfg.syn_perm_connected
         for c in range(C):
             a, n_pot = self._col_start[c], sizes[c]
@@ -291,7 +293,7 @@ class SpatialPooler:
             p = np.floor(p * 100000.0) / 100000.0
             p[p < cfg.syn_perm_active_inc / 2.0] = 0.0
             self._pot_input[a:a + n_pot] = pot
-            self._perm[a:a + n_pot] = p
+            self._perm_full[a:a + n_pot] = p
         self._tie_rank = self._rng.permutation(C).astype(np.int32)
 
     def _build_index(self):
@@ -302,12 +304,15 @@ class SpatialPooler:
         dtype = np.int16 if pool < 16383 else np.int32
         self._posm = np.zeros((self._n_in, C), dtype)
         self._acc = np.zeros(C, dtype)
-        self._nz = np.zeros(self._pot_input.shape[0], np.int32)
+        n_syn = self._pot_input.shape[0]
+        self._cinp = np.zeros(n_syn, np.int32)       # compact lists of nonzero synapses
+        self._cperm = np.zeros(n_syn, np.float32)
+        self._cconn = np.zeros(n_syn, np.uint8)
         self._col_nz = np.zeros(C, np.int64)
-        self._syn_conn = np.zeros(self._pot_input.shape[0], np.uint8)
         self._conn_count = np.zeros(C, np.int64)
-        if not _k.sp_build_index(self._col_start, self._pot_input, self._perm, self._conn_thr,
-                                 self._nz, self._col_nz, self._syn_conn, self._posm,
+        if not _k.sp_build_index(self._col_start, self._pot_input, self._perm_full,
+                                 self._conn_thr, self._col_nz, self._cinp, self._cperm,
+                                 self._cconn, self._posm,
                                  self._conn_count):
             raise ValueError('SP state: expected each column\'s potential inputs strictly '
                              'increasing')
@@ -329,14 +334,17 @@ class SpatialPooler:
                                self._min_adc]).astype(np.float64)
         (self._boosted, self._bf, self._odc, self._adc, self._min_odc,
          self._min_adc) = self._colf
-        self._syni = np.stack([self._nz, self._pot_input]).astype(np.int32)
-        self._nz, self._pot_input = self._syni
+        self._syni = np.stack([self._cinp, self._pot_input]).astype(np.int32)
+        self._cinp, self._pot_input = self._syni
         self._scratchf = np.stack([self._rec_val, self._vals]).astype(np.float32)
         self._rec_val, self._vals = self._scratchf
 
     def _canonical(self):
-        """(pot_input, perm) copies; each column's pool is kept in ascending input order."""
-        return self._pot_input.copy(), self._perm.copy()
+        """(pot_input, perm) in pool order (each column's pool in ascending input order)."""
+        perm = np.empty(self._pot_input.shape[0], np.float32)
+        _k.sp_full_permanences(self._col_start, self._col_nz, self._cinp, self._cperm,
+                               self._posm, perm)
+        return self._pot_input.copy(), perm
 
     # ------------------------------------------------------------------------------ helpers
     def _use_global(self):
@@ -369,7 +377,7 @@ class SpatialPooler:
         if self._cfg.global_inhibition:
             self._inh_radius = int(self._dims.max())
             return
-        span = _k.sp_avg_connected_span(self._col_start, self._pot_input, self._syn_conn)
+        span = _k.sp_avg_connected_span(self._col_start, self._col_nz, self._cinp, self._cconn)
         diameter = span * self._n_cols / self._n_in
         side = diameter ** (1.0 / self._dims.size) if diameter > 0 else 0.0
         radius = max(1.0, (side - 1.0) / 2.0)
@@ -446,8 +454,8 @@ class SpatialPooler:
             dprm[1] = max(self._iteration, 1)
         n = _k.sp_step(idx, learn, self._iprm, self._fprm, dprm, self._dims,
                        self._step_offsets, self._coli, self._colk, self._colf, self._syni,
-                       self._perm, self._syn_conn, self._posm, self._acc, self._delta,
-                       self._col_mark, self._rec_inp, self._scratchf)
+                       self._cperm, self._cconn, self._posm, self._acc, self._delta,
+                       self._marks, self._rec_inp, self._scratchf)
         active = self._out[:n].copy()
         if learn and self._iteration % self._cfg.update_period == 0:
             self._update_inhibition_radius()
@@ -513,7 +521,10 @@ class SpatialPooler:
         if not 0 <= int(column) < self._n_cols:
             raise ValueError(f'column: expected an index in [0, {self._n_cols}), got {column}')
         a, b = self._col_start[column], self._col_start[column + 1]
-        return self._pot_input[a:b].copy(), self._perm[a:b].copy()
+        vals = np.zeros(b - a, np.float32)
+        _k.sp_column_values(int(column), self._col_start, self._col_nz, self._cinp, self._cperm,
+                            self._posm, vals)
+        return self._pot_input[a:b].copy(), vals
 
     def connected_counts(self):
         """Connected synapses per column, int64."""
@@ -570,9 +581,9 @@ class SpatialPooler:
                 raise ValueError(f'SP state: expected key {key!r}')
         self._col_start = np.array(state['col_start'], np.int64)
         self._pot_input = np.array(state['pot_input'], np.int32)
-        self._perm = np.array(state['perm'], np.float32)
+        self._perm_full = np.array(state['perm'], np.float32)
         n_syn = int(self._col_start[-1])
-        if self._pot_input.shape != (n_syn,) or self._perm.shape != (n_syn,):
+        if self._pot_input.shape != (n_syn,) or self._perm_full.shape != (n_syn,):
             raise ValueError(f'SP state: expected {n_syn} potential synapses')
         if n_syn and (self._pot_input.min() < 0 or self._pot_input.max() >= self._n_in):
             raise ValueError(f'SP state: expected potential inputs < {self._n_in}')
@@ -594,3 +605,4 @@ class SpatialPooler:
                         'has_uint32': extra[0], 'uinteger': extra[1]}
         self._rng = np.random.Generator(bitgen)
         self._build_index()
+        del self._perm_full

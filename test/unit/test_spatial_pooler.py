@@ -30,7 +30,10 @@ def random_sdr(rng, n, w):
     dict(global_inhibition=False),
     dict(global_inhibition=False, wrap_around=False),
     dict(global_inhibition=True, boost_mode='exponential', boost_strength=3.0),
-], ids=['global-linear', 'global-whole-pool', 'local-wrap', 'local-clip', 'global-exp'])
+    dict(global_inhibition=True, stimulus_threshold=6, syn_perm_inactive_dec=0.2,
+         syn_perm_below_stimulus_inc=0.05),
+], ids=['global-linear', 'global-whole-pool', 'local-wrap', 'local-clip', 'global-exp',
+        'fast-decay'])
 def test_matches_reference(kw):
     cfg = small_config(**kw)
     sp = SpatialPooler(cfg, seed=2)
