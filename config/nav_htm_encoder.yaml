@@ -5,6 +5,6 @@ nav_htm_encoder:
     model_dir: ''                     # folder written by nav_htm_train (required)
     classifier_file: image_category.npz
     sample_period: 1.0                # s of sim time between samples (paper: 1 Hz)
-    motion_source: odom               # odom (measured twist) or cmd_vel
+    motion_source: cmd_vel            # cmd_vel (command in force) or odom (measured twist)
     sync_tolerance: 0.0               # s; 0 = exact stamps (lockstep)
     depth_wait: 0.5                   # wall s to wait for a depth frame, then depth missing

@@ -1,8 +1,11 @@
 """nav_htm_encoder: RGB-D image and motion -> the eq. (13) SDR of seed 000, once per sample.
 
-Subscribes the colour image, the depth image and ``/odom`` (the measured twist, the paper's
-"motion data"; ``motion_source:=cmd_vel`` takes the last ``/cmd_vel`` instead).  A sample is
-the colour frame, the depth frame and the odometry of one stamp (exact stamps in lockstep;
+Subscribes the colour image, the depth image, ``/odom`` and ``/cmd_vel``.  The motion fields
+take the command in force at the sample (the last ``/cmd_vel``, as the model is trained), or
+with ``motion_source:=odom`` the measured twist of the sample's odometry (the paper's "motion
+data from the motion sensors"; in lockstep /cmd_vel and the next observation come from two
+publishers, so ``odom`` is the race-free choice there).  A sample is the colour frame, the
+depth frame and (with ``odom``) the odometry of one stamp (exact stamps in lockstep;
 within ``sync_tolerance`` otherwise), taken at most once per ``sample_period`` of sim time (the
 paper samples at 1 Hz; in lockstep every observation whose stamp is a sample period after the
 last one).  The image category comes from the
@@ -52,8 +55,9 @@ PARAMETERS = register(NODE_NAME, (
     ParamSpec('classifier_file', CLASSIFIER_FILE, 'file name of the classifier in model_dir'),
     ParamSpec('sample_period', 1.0, 'sim seconds between samples (seed 000: 1 Hz); in '
               'lockstep keep it <= the bridge control period', 0.001, 60.0),
-    ParamSpec('motion_source', 'odom', 'motion input: odom (measured twist, the paper) or '
-              'cmd_vel (last command)', choices=('odom', 'cmd_vel')),
+    ParamSpec('motion_source', 'cmd_vel', 'motion input: cmd_vel (the last command, i.e. the '
+              'command in force at the sample, what nav_htm_train learns from) or odom (the '
+              'measured twist)', choices=('cmd_vel', 'odom')),
     ParamSpec('sync_tolerance', 0.0, 'largest stamp difference, s, between colour, depth and '
               'odometry of one sample; 0 = exact stamps (lockstep)', 0.0, 1.0),
     ParamSpec('depth_wait', 0.5, 'wall seconds to wait for the depth frame of a sample before '

@@ -22,21 +22,19 @@ the motion input, and it is published on ``/cmd_vel`` (which releases the lockst
 to that prediction: it is driven and fed back, and the next step's likelihood sees it.
 
 Services: ``~/set_learning`` (std_srvs/SetBool, same as the ``learn`` parameter),
-``~/save_model`` (std_srvs/Trigger: the model files are written into a temporary folder and
-moved over the old ones one by one with ``os.replace``, so a crash leaves a loadable model),
+``~/save_model`` (std_srvs/Trigger: :meth:`NavHTM.save` into ``save_dir`` or ``model_dir``,
+new files first and the manifest replaced last, so a crash leaves a loadable model),
 ``~/reset`` (std_srvs/Trigger: sequence reset; in closed loop the next motion comes from the
 sensors again).  A model that does not load is a one-line refusal to start (exit 1); the model
 folder is never written except through ``~/save_model``.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
-import os
 from pathlib import Path
-import shutil
 import sys
-import tempfile
 import time
 
 from rcl_interfaces.msg import SetParametersResult
@@ -61,8 +59,8 @@ PARAMETERS = register(NODE_NAME, (
               'as the motion input (seed 000 online experiment)'),
     ParamSpec('learn', False, 'learn online from the input stream (SP and TM)',
               read_only=False),
-    ParamSpec('p_threshold', 0.90, 'anomaly likelihood above which the prediction is replaced '
-              'by the remembered action (seed 000: P_th = 0.90)', 0.0, 1.0),
+    ParamSpec('p_threshold', 0.90, 'anomaly likelihood above which the fed-back action is '
+              'replaced by the remembered one (seed 000: P_th = 0.90)', 0.001, 0.999),
     ParamSpec('impulse_step', 0, 'add the impulse to this prediction (1-based; seed 000: 65); '
               '0 = none', 0, 10**9),
     ParamSpec('impulse_amplitude', 15.0, 'impulse on the predicted translational speed, cm/s '
@@ -87,31 +85,8 @@ def load_model(model_dir: str):
 
 
 def set_threshold(model, p_threshold: float):
-    """Set P_th on a NavHTM (its ``p_threshold`` attribute or ``set_p_threshold``)."""
-    if hasattr(model, 'set_p_threshold'):
-        model.set_p_threshold(p_threshold)
-    elif hasattr(model, 'p_threshold'):
-        model.p_threshold = p_threshold
-
-
-def save_atomically(model, target: str) -> list[str]:
-    """``model.save`` into a temporary sibling folder, then ``os.replace`` each file into
-    ``target`` (other files there, e.g. the classifier, stay); the file names moved."""
-    target_path = Path(target)
-    target_path.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix='.save-', dir=target_path))
-    try:
-        model.save(tmp)
-        moved = []
-        for path in sorted(tmp.rglob('*')):
-            if path.is_file():
-                dest = target_path / path.relative_to(tmp)
-                dest.parent.mkdir(parents=True, exist_ok=True)
-                os.replace(path, dest)
-                moved.append(str(path.relative_to(tmp)))
-        return moved
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    """Set P_th (``NavHTMConfig.likelihood_threshold``) on a NavHTM."""
+    model.config = dataclasses.replace(model.config, likelihood_threshold=float(p_threshold))
 
 
 class NavHTMNode(Node):
@@ -190,14 +165,14 @@ class NavHTMNode(Node):
     def _on_save(self, request, response):
         target = self.get_parameter('save_dir').value or self.params['model_dir']
         try:
-            files = save_atomically(self.model, target)
+            self.model.save(target)
         except (OSError, ValueError) as exc:
             response.success = False
             response.message = f'cannot save the model into {target}: {exc}'
             self.get_logger().error(response.message)
             return response
         response.success = True
-        response.message = f'saved {", ".join(files)} into {target}'
+        response.message = f'saved into {target}'
         self.get_logger().info(f'Model saved: {response.message}.')
         return response
 

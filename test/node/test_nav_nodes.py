@@ -7,6 +7,8 @@ import json
 import math
 import os
 from pathlib import Path
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -67,6 +69,7 @@ class EncoderHarness:
     def __init__(self, context, model_dir, **params):
         params.setdefault('model_dir', str(model_dir))
         params.setdefault('depth_wait', 0.3)
+        params.setdefault('motion_source', 'odom')
         self.enc = NavEncoderNode(context=context, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
         self.node = rclpy.create_node('encoder_test', context=context)
@@ -192,5 +195,177 @@ def test_encoder_refuses_to_start_without_a_classifier(context, tmp_path):
     assert (tmp_path / 'image_category.npz').read_bytes() == b'not a model'
 
 
-assert os  # used by the Nav-HTM tests below
-assert Path
+
+
+# --- nav_htm ------------------------------------------------------------------------------------
+def route():
+    """A short corridor-like route: (category, min depth m, v m/s, w rad/s) per second."""
+    turn = math.radians(20.0)
+    return ([(0, 3.0, 0.2, 0.0)] * 6 + [(1, 2.0, 0.2, 0.0)] * 3 + [(2, 0.3, 0.0, 0.0)] * 2
+            + [(2, 0.3, 0.0, turn)] * 3 + [(0, 3.0, 0.1, 0.0)] * 3)
+
+
+@pytest.fixture(scope='module')
+def nav_model_dir(tmp_path_factory):
+    """A folder with a real small NavHTM trained on :func:`route`."""
+    from nav_htm.model import NavHTM
+    model = NavHTM(seed=0)
+    model.train(route(), passes=3)
+    folder = tmp_path_factory.mktemp('nav_model')
+    model.save(folder)
+    return folder
+
+
+def _learned(model) -> dict:
+    """The learned arrays of a NavHTM (SP permanences, TM segments and synapses)."""
+    state = model.htm.get_state()
+    return {k: state[k].copy() for k in ('sp/perm', 'tm/seg_cell', 'tm/seg_nsyn',
+                                         'tm/syn_perm', 'tm/syn_pre')}
+
+
+def _record(t, category, depth, v, w):
+    return json.dumps({'stamp_ns': int(round(t * 1e9)), 'seq': int(t), 'category': category,
+                       'min_depth_m': depth, 'v_mps': v, 'w_radps': w})
+
+
+class NavHarness:
+    """The Nav-HTM node plus a test node publishing records and recording its outputs."""
+
+    def __init__(self, context, model_dir, **params):
+        from nav_htm.nav_htm_node import NavHTMNode
+        params.setdefault('model_dir', str(model_dir))
+        params.setdefault('warm_up', False)
+        self.nav = NavHTMNode(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()])
+        self.node = rclpy.create_node('nav_test', context=context)
+        self.got = {t.name: [] for t in (topics.PREDICTED_CMD, topics.ANOMALY_LIKELIHOOD,
+                                         topics.RETRIEVAL_EVENT, topics.CMD_VEL)}
+        for t in (topics.PREDICTED_CMD, topics.ANOMALY_LIKELIHOOD, topics.RETRIEVAL_EVENT,
+                  topics.CMD_VEL):
+            self.node.create_subscription(t.message_class(), t.name, self.got[t.name].append,
+                                          t.qos_profile())
+        self.pub = self.node.create_publisher(topics.NAV_RECORD.message_class(),
+                                              topics.NAV_RECORD.name,
+                                              topics.NAV_RECORD.qos_profile())
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.nav)
+        self.executor.add_node(self.node)
+        self.spin_until(lambda: self.pub.get_subscription_count() > 0
+                        and self.node.count_publishers(topics.PREDICTED_CMD.name))
+        self.spin_for(0.3)
+
+    spin_until = EncoderHarness.spin_until
+    spin_for = EncoderHarness.spin_for
+
+    @property
+    def predictions(self):
+        return self.got[topics.PREDICTED_CMD.name]
+
+    def send(self, t, sample):
+        n = len(self.predictions)
+        self.pub.publish(topics.NAV_RECORD.message_class()(data=_record(t, *sample)))
+        self.spin_until(lambda: len(self.predictions) > n)
+        return self.predictions[-1]
+
+    def call(self, srv_type, name, request):
+        client = self.node.create_client(srv_type, f'/nav_htm/{name}')
+        assert client.wait_for_service(timeout_sec=5.0)
+        future = client.call_async(request)
+        self.spin_until(future.done)
+        return future.result()
+
+    def close(self):
+        self.executor.shutdown()
+        self.nav.destroy_node()
+        self.node.destroy_node()
+
+
+def test_nav_htm_predicts_what_the_model_predicts(context, nav_model_dir):
+    from nav_htm.model import NavHTM
+    reference = NavHTM.load(nav_model_dir)
+    h = NavHarness(context, nav_model_dir)
+    try:
+        for k, sample in enumerate(route()[:8]):
+            msg = h.send(float(k), sample)
+            want = reference.step(*sample, learn=False)
+            assert msg.header.stamp.sec == k
+            assert (msg.twist.linear.x, msg.twist.angular.z) == pytest.approx(
+                (want.v_mps, want.w_radps))
+        h.spin_until(lambda: len(h.got[topics.ANOMALY_LIKELIHOOD.name]) == 8)
+        likes = [json.loads(m.data) for m in h.got[topics.ANOMALY_LIKELIHOOD.name]]
+        assert [d['step'] for d in likes] == list(range(1, 9))
+        assert h.got[topics.CMD_VEL.name] == []          # open loop: never drives
+    finally:
+        h.close()
+
+
+def test_closed_loop_feeds_its_own_prediction_back_and_drives(context, nav_model_dir):
+    h = NavHarness(context, nav_model_dir, closed_loop=True)
+    try:
+        first = h.send(0.0, route()[0])
+        h.send(1.0, (0, 3.0, 0.45, -0.5))   # the sensors' motion is ignored from now on
+        h.spin_until(lambda: len(h.got[topics.ANOMALY_LIKELIHOOD.name]) == 2)
+        likes = [json.loads(m.data) for m in h.got[topics.ANOMALY_LIKELIHOOD.name]]
+        assert likes[0]['input_v_mps'] == pytest.approx(route()[0][2])
+        # the fed-back action is the first prediction (or the retrieved remembered one)
+        if not likes[1]['retrieved']:
+            assert likes[1]['input_v_mps'] == pytest.approx(first.twist.linear.x)
+            assert likes[1]['input_w_radps'] == pytest.approx(first.twist.angular.z)
+        h.spin_until(lambda: len(h.got[topics.CMD_VEL.name]) == 2)
+        assert [c.linear.x for c in h.got[topics.CMD_VEL.name]] == [
+            p.twist.linear.x for p in h.predictions]
+    finally:
+        h.close()
+
+
+def test_set_learning_freezes_the_model_and_save_writes_a_loadable_model(context, nav_model_dir,
+                                                                        tmp_path):
+    from std_srvs.srv import SetBool, Trigger
+    from nav_htm.model import NavHTM
+    h = NavHarness(context, nav_model_dir)
+    try:
+        before = _learned(h.nav.model)
+        for k, sample in enumerate(route()[:5]):
+            h.send(float(k), sample)
+        after = _learned(h.nav.model)
+        assert all(np.array_equal(before[k], after[k]) for k in before), 'learned while off'
+        assert h.call(SetBool, 'set_learning', SetBool.Request(data=True)).success
+        assert h.nav.get_parameter('learn').value is True
+        for k, sample in enumerate(route()[5:], start=5):
+            h.send(float(k), sample)
+        learned = _learned(h.nav.model)
+        assert not all(np.array_equal(after[k], learned[k]) for k in after), 'did not learn'
+        assert h.call(SetBool, 'set_learning', SetBool.Request(data=False)).success
+        h.send(100.0, route()[0])
+        assert all(np.array_equal(learned[k], v) for k, v in _learned(h.nav.model).items())
+        h.nav.set_parameters([Parameter('save_dir', value=str(tmp_path / 'saved'))])
+        res = h.call(Trigger, 'save_model', Trigger.Request())
+        assert res.success, res.message
+        loaded = NavHTM.load(tmp_path / 'saved')
+        assert all(np.array_equal(v, _learned(loaded)[k]) for k, v in learned.items())
+        assert h.call(Trigger, 'reset', Trigger.Request()).success
+        assert h.nav.model._step == 0
+    finally:
+        h.close()
+
+
+def test_nav_htm_refuses_a_bad_model_and_never_overwrites_it(context, tmp_path):
+    from nav_htm.nav_htm_node import NavHTMNode
+    bad = tmp_path / 'bad'
+    bad.mkdir()
+    (bad / 'nav_htm.json').write_text('{"kind": "something else"')
+    stat = (bad / 'nav_htm.json').stat()
+    with pytest.raises(ValueError, match='cannot load the Nav-HTM model'):
+        NavHTMNode(context=context, parameter_overrides=[Parameter('model_dir',
+                                                                   value=str(bad))])
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
+    proc = subprocess.run([sys.executable, '-c', 'import sys; from nav_htm.nav_htm_node '
+                           'import main; sys.exit(main())', '--ros-args', '-p',
+                           f'model_dir:={bad}'], capture_output=True, text=True, timeout=60,
+                          env=env)
+    assert proc.returncode == 1
+    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if ln.strip()]
+    assert len(lines) == 1 and 'Cannot start' in lines[0] and 'Traceback' not in proc.stderr
+    assert sorted(p.name for p in bad.iterdir()) == ['nav_htm.json']
+    assert (bad / 'nav_htm.json').read_text() == '{"kind": "something else"'
+    assert (bad / 'nav_htm.json').stat().st_mtime_ns == stat.st_mtime_ns
