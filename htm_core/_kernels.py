@@ -5,6 +5,11 @@ Nothing here validates its arguments: the public wrappers in ``spatial_pooler.py
 kernels implement are documented in those modules; the plain references they are tested against
 live in ``test/unit/reference_sp.py`` and ``test/unit/reference_tm.py``.
 
+Speed notes: kernels take few arguments (arrays packed by row) because numba's call cost grows
+with their number; the hot loops avoid integer division by runtime values (power-of-two synapse
+stride, shifts) and random access into large arrays (compact per-column synapse lists in the
+SP, the connected flag folded into the TM's presynaptic index entries).
+
 Random numbers for the Temporal Memory come from SplitMix64 (Steele, Lea & Flood 2014) on one
 ``uint64`` word, so that the pure-Python reference can draw exactly the same sequence; a bounded
 draw is ``next() % n`` (bias < n / 2**64, irrelevant here).

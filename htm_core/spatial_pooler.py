@@ -3,8 +3,9 @@
 One step, ``compute(active_input, learn)``:
 
 1. Overlap (eq. 3): for each column, the number of *connected* potential synapses (permanence
-   >= ``syn_perm_connected``) on active input bits.  Computed from an input -> connected-column
-   inverted index kept in step with the permanences, so a step costs the active bits' lists only.
+   >= ``syn_perm_connected``) on active input bits: the sum of the active bits' rows of an
+   input-major pool matrix (bit 0 = connected; the rest = position in the column's pool),
+   a vectorised loop, so a step costs the active rows only.
 2. Eq. 3 again: a column with overlap < ``stimulus_threshold`` (ol_min) or 0 scores 0, otherwise
    ``bf_c * overlap`` while learning (NuPIC boosts during learning only; inference uses the raw
    overlap, so a frozen SP maps an input to one output).
@@ -35,6 +36,15 @@ Inhibition neighbourhoods are hypercubes in ``column_dimensions``.  Eq. 6's radi
 ``(CS_avg * PI_col - 1) / 2`` uses the mean connected span CS_avg (input bits) and
 PI_col = num_columns / input_size; with D column dimensions the CS_avg * PI_col columns are read
 as a hypercube of side ``(CS_avg * PI_col) ** (1 / D)`` (identical to NuPIC for D = 1).
+
+Data layout (for speed; results are exactly those of NuPIC's dense update, checked against
+``test/unit/reference_sp.py``): each column keeps a compact contiguous list of its nonzero
+synapses (input, float32 permanence, connected flag); zero synapses are implicit, because eq. 5
+leaves a zero synapse on an inactive bit at exactly zero.  Learning a column therefore streams
+its nonzero list and looks its active bits up in the pool matrix rows the overlap just read.
+With the stimulus threshold as the eligibility rule a winning column always keeps >= threshold
+connected synapses, so the raise-to-threshold step acts at construction (and stays in place
+for exactness).
 
 Seed 000 Table 1 reading: Th_per = 0.2 ("threshold for the permanence of potential synapse") is
 ``syn_perm_connected``, the value the issue's benchmark also uses; Th_syn_per = 0.1 equals

@@ -21,8 +21,9 @@ One step, ``compute(active_columns, learn)``, with the segment activity of the p
    that would exceed ``max_synapses_per_segment`` first loses its weakest synapses not to a
    previous winner (smallest permanence, then oldest).  Matching segments in columns that did
    not become active are punished: synapses to previously active cells
-   ``-predicted_segment_decrement`` (NuPIC default 0.0 = off; NuPIC advises roughly the column
-   sparsity times the increment, e.g. 0.004 for 2 % and 0.1 ... the seeds' configs may set it).
+   ``-predicted_segment_decrement`` (NuPIC default 0.0 = off; NuPIC suggests a little more
+   than column sparsity x increment, about 0.004 for 2 % sparsity and increment 0.1; without
+   it, a transition learned once keeps being predicted -- see the high-order test).
    A synapse whose permanence falls below 1e-5 is destroyed, a segment left without synapses too.
 3. Predict (phase 2).  From this step's active cells (plus the external active inputs) compute
    every segment's active connected and potential synapse counts, through an inverted index
