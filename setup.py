@@ -38,6 +38,8 @@ CONSOLE_SCRIPTS = [
     'nab_detector = htm_core.nab_detector:main',
     'nab_corpus = htm_core.nab_corpus:main',
     'docking_benchmark = docking_predictor.benchmark:main',
+    # docking node (seed 001): camera in, walk command and grasp out
+    'docking = docking_predictor.docking_node:main',
     # Nav-HTM nodes (seed 000): encoder, Nav-HTM, closed-loop run, DDS step benchmark
     'nav_htm_encoder = nav_htm.encoder_node:main',
     'nav_htm = nav_htm.nav_htm_node:main',

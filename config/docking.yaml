@@ -1,0 +1,13 @@
+# docking node defaults (ros2 run sensorimotor_prediction docking --ros-args --params-file THIS).
+# Checked against the node's declarations by test/unit/test_params_yaml.py.
+docking:
+  ros__parameters:
+    model_dir: ''                # required: folder of the trained DockingAgent (agent.json)
+    save_dir: ''                 # ~/save_model target; '' = model_dir
+    mode: predictive             # predictive | reactive (seed 001 section 4.2.2)
+    learning: false              # trial learning from /sim/docking/state rewards
+    seed: 0                      # exploration noise
+    image_width: 320             # px, QVGA
+    image_height: 240            # px
+    reward_timeout: 1.0          # wall s a frame waits for its step's state (learning)
+    warm_up: true                # compile the kernels before the first frame

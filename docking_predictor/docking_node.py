@@ -1,0 +1,409 @@
+"""docking: the NAO docking behaviour of seed 001 as a node (camera in, walk command out).
+
+Per head-camera frame (``/nao/camera/image_raw``, rgb8, stamped with its capture time) one
+:meth:`~docking_predictor.agent.DockingAgent.step`: landmark identities (section 3.1), population
+code (eq. 2-3), Elman prediction (eq. 4-6), CACLA actor (eq. 7-8).  Mode (section 4.2.2):
+
+``predictive``
+    direction and torso units read the average of the predicted and the observed identities,
+    the grasp unit the prediction alone;
+``reactive``
+    every unit reads the observation.
+
+Out, for every frame exactly once (so a lockstep bridge advances one step per frame): a grasp
+Bool on ``/nao/grasp`` (only when the grasp unit fires, published before the Twist, which is
+then a halting step) and the walk command on ``/cmd_vel`` as a Twist in the docking mapping
+(``linear.x, linear.y = speed * 0.1 m/s * (cos, sin)(direction)``, ``angular.z = turn / 0.3 s``).
+Then the estimate for plotting on ``/docking/estimate`` (JSON: capture ``stamp_ns``, ``percept``
+and ``predicted`` identities (I1 px, I2, I3 px; null when none), the command, ``stop_reason``,
+``step_ms`` = wall time of the step inside the node).
+
+Bad input never crashes the node and never lets the robot walk blind: a frame of the wrong
+size or encoding, a frame without the landmark, NaN anywhere in the decision, or an error in
+the core gives a throttled warning and the STOP command (zero Twist).
+
+Learning (``learning`` parameter, or ``~/set_learning``): the agent explores (CACLA's Gaussian)
+and learns (eq. 10-13) from the reward of each step, read from the simulator's
+``/sim/docking/state`` (1 when a grasp took effect in the stopping area with the goblet in
+reach, terminal; 0 and terminal on a missed grasp or a collision; 0 otherwise).  That topic is
+the environment's reward channel only: it is subscribed while learning and never steers.  A
+frame waits (at most ``reward_timeout`` s) for the state of its step, so that the reward of the
+previous decision is given before the next one.
+
+Services: ``~/reset`` (std_srvs/Trigger: trial start, Elman context cleared), ``~/save_model``
+(Trigger: :meth:`DockingAgent.save` into ``save_dir`` or ``model_dir``, atomically),
+``~/set_learning`` (SetBool).  A frame stamped before the previous one (the bridge's
+``/sim/reset`` restarts sim time) also starts a new trial.  A model that does not load is a
+one-line refusal to start (exit 1); the model folder is written only by ``~/save_model``.
+"""
+from __future__ import annotations
+
+from collections import deque
+import json
+import math
+from pathlib import Path
+import time
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from sensorimotor_common import topics
+from sensorimotor_common.conversions import image_to_array, stamp_to_ns
+from sensorimotor_common.node_runner import run_node
+from sensorimotor_common.parameters import declare, ParamSpec, register
+
+NODE_NAME = 'docking'
+MODES = ('predictive', 'reactive')
+WARN_PERIOD = 5.0               # s between repeats of a throttled warning
+# walk mapping of the docking world (sim_bridge/docking_io.py): one 30 mm step per 0.3 s
+STEP_LENGTH = 0.030             # m, a full step (speed 1)
+STEP_PERIOD = 0.3               # s per step
+FULL_SPEED = STEP_LENGTH / STEP_PERIOD   # m/s of speed 1
+
+PARAMETERS = register(NODE_NAME, (
+    ParamSpec('model_dir', '', 'folder of the DockingAgent model (agent.json + weights, '
+              'written by the docking training); required'),
+    ParamSpec('save_dir', '', 'folder ~/save_model writes to; empty = model_dir',
+              read_only=False),
+    ParamSpec('mode', 'predictive', 'predictive: motor units on the mean of prediction and '
+              'observation, grasp on the prediction (section 4.2.2); reactive: observation only',
+              choices=MODES),
+    ParamSpec('learning', False, 'trial learning: explore and update CACLA from the reward on '
+              '/sim/docking/state', read_only=False),
+    ParamSpec('seed', 0, 'seed of the exploration noise', 0, 2**31 - 1),
+    ParamSpec('image_width', 320, 'expected camera width, px (QVGA)', 16, 640),
+    ParamSpec('image_height', 240, 'expected camera height, px (QVGA)', 16, 480),
+    ParamSpec('reward_timeout', 1.0, 'learning: wall s a frame waits for the state of its step '
+              'before it is answered without a reward', 0.0, 60.0, read_only=False),
+    ParamSpec('warm_up', True, 'compile the kernels on a throw-away copy of the model before '
+              'the first frame (keeps the first lockstep step fast)'),
+), 'docking.yaml')
+
+
+def load_agent(model_dir: str, seed: int = 0):
+    """The DockingAgent of a model folder; ValueError with one line naming the problem."""
+    if not model_dir:
+        raise ValueError('parameter model_dir is not set (the folder of a trained docking '
+                         'model)')
+    if not Path(model_dir).is_dir():
+        raise ValueError(f'model folder {model_dir} does not exist')
+    from docking_predictor.agent import DockingAgent
+    try:
+        return DockingAgent.load(model_dir, seed=seed)
+    except Exception as exc:  # noqa: BLE001 - any failure to load is a refusal to start
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(f'cannot load the docking model in {model_dir}: {text}') from None
+
+
+def decision_velocity(direction: float, speed: float, turn: float) -> tuple[float, float, float]:
+    """Walk command -> (vx m/s, vy m/s, wz rad/s) of the docking Twist mapping."""
+    v = speed * FULL_SPEED
+    return v * math.cos(direction), v * math.sin(direction), turn / STEP_PERIOD
+
+
+def reward_from_state(state: dict) -> tuple[float, bool]:
+    """(reward, terminal) of one docking step from its ground-truth state (seed 001, eq. 12).
+
+    1 and terminal when a grasp took effect inside the stopping area with the goblet in reach
+    (docked); 0 and terminal on a missed grasp or a collision; 0 otherwise.
+    """
+    if state.get('collision'):
+        return 0.0, True
+    if state.get('grasp_executed'):
+        ok = bool(state.get('in_stopping_area')) and bool(state.get('grasp_reached'))
+        return (1.0 if ok else 0.0), True
+    return 0.0, False
+
+
+def _clean(values) -> list | None:
+    """(3,) identities -> JSON list, None entries for NaN; None when all are NaN."""
+    if values is None:
+        return None
+    out = [float(v) if math.isfinite(float(v)) else None for v in values]
+    return None if all(v is None for v in out) else out
+
+
+class DockingNode(Node):
+    """Head-camera frames in; walk command, grasp and estimate out (see the module docstring)."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.params = p = declare(self, PARAMETERS)
+        self.agent = load_agent(p['model_dir'], seed=p['seed'])
+        self.predictive = p['mode'] == 'predictive'
+        if self.predictive and self.agent.elman is None:
+            raise ValueError(f'the model in {p["model_dir"]} has no Elman network: it cannot '
+                             'run in predictive mode (use mode:=reactive)')
+        if p['warm_up']:
+            self._warm_up(p['model_dir'])
+        self.learning = bool(p['learning'])
+        self.frames = 0               # frames answered
+        self.stops = {}               # stop_reason -> count
+        self.warnings = {}            # warning key -> count
+        self.step_times = []          # wall s inside the node per answered frame
+        self.trials = 1
+        self._last_stamp = None
+        self._episode_over = False    # learning: terminal reward given, until the next trial
+        self._held = None             # learning: (msg, wall time) waiting for its state
+        self._states = deque(maxlen=32)
+        self._state_sub = None
+        self._grasp_pub = self.create_publisher(topics.GRASP.message_class(), topics.GRASP.name,
+                                                topics.GRASP.qos_profile())
+        self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
+                                              topics.CMD_VEL.name, topics.CMD_VEL.qos_profile())
+        self._est_pub = self.create_publisher(topics.DOCKING_ESTIMATE.message_class(),
+                                              topics.DOCKING_ESTIMATE.name,
+                                              topics.DOCKING_ESTIMATE.qos_profile())
+        self._twist = topics.CMD_VEL.message_class()
+        self._bool = topics.GRASP.message_class()
+        self._string = topics.DOCKING_ESTIMATE.message_class()   # message classes
+        self.create_subscription(topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name,
+                                 self._on_image, topics.HEAD_IMAGE.qos_profile())
+        self._set_state_subscription(self.learning)
+        self._hold_timer = self.create_timer(0.05, self._release_held)
+        from std_srvs.srv import SetBool, Trigger
+        self.create_service(SetBool, '~/set_learning', self._on_set_learning)
+        self.create_service(Trigger, '~/save_model', self._on_save)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.add_on_set_parameters_callback(self._on_parameters)
+        self.get_logger().info(
+            f'docking ready: model {p["model_dir"]}, mode {p["mode"]}, learning '
+            f'{"on" if self.learning else "off"}, {p["image_width"]}x{p["image_height"]} rgb8')
+
+    def _warm_up(self, model_dir: str):
+        """Steps on a synthetic landmark frame with a second copy (numba compiles now)."""
+        from docking_predictor.landmark_render import CameraPose, render
+        copy = load_agent(model_dir)
+        frame = render(CameraPose.facing(0.8, 0.0, 0.0), supersample=1)
+        for _ in range(2):
+            copy.step(frame, predictive=self.predictive and copy.elman is not None)
+
+    def _warn(self, key: str, text: str):
+        """Count and log a warning, throttled per kind."""
+        self.warnings[key] = self.warnings.get(key, 0) + 1
+        log = self.get_logger()
+        # one call site per kind: rclpy throttles per call site
+        if key == 'frame':
+            log.warning(text, throttle_duration_sec=WARN_PERIOD)
+        elif key == 'not_seen':
+            log.warning(text, throttle_duration_sec=WARN_PERIOD)
+        elif key == 'nan':
+            log.warning(text, throttle_duration_sec=WARN_PERIOD)
+        elif key == 'error':
+            log.warning(text, throttle_duration_sec=WARN_PERIOD)
+        else:
+            log.warning(text, throttle_duration_sec=WARN_PERIOD)
+
+    # --- parameters and services --------------------------------------------------------------
+    def _set_state_subscription(self, on: bool):
+        if on and self._state_sub is None:
+            t = topics.DOCKING_STATE
+            self._state_sub = self.create_subscription(t.message_class(), t.name,
+                                                       self._on_state, t.qos_profile())
+        elif not on and self._state_sub is not None:
+            self.destroy_subscription(self._state_sub)
+            self._state_sub = None
+            self._states.clear()
+
+    def _on_parameters(self, params):
+        for param in params:
+            if param.name == 'learning':
+                if param.type_ != Parameter.Type.BOOL:
+                    return SetParametersResult(successful=False,
+                                               reason='learning must be a bool')
+                self.learning = bool(param.value)
+                self._set_state_subscription(self.learning)
+                self.get_logger().info(f'Learning {"on" if self.learning else "off"}.')
+        return SetParametersResult(successful=True)
+
+    def _on_set_learning(self, request, response):
+        result = self.set_parameters([Parameter('learning', value=bool(request.data))])[0]
+        response.success = bool(result.successful)
+        response.message = f'learning {"on" if self.learning else "off"}'
+        return response
+
+    def _on_save(self, request, response):
+        target = self.get_parameter('save_dir').value or self.params['model_dir']
+        try:
+            self.agent.save(target)
+        except (OSError, ValueError) as exc:
+            response.success = False
+            response.message = f'cannot save the model into {target}: {exc}'
+            self.get_logger().error(response.message)
+            return response
+        response.success = True
+        response.message = f'saved into {target}'
+        self.get_logger().info(f'Model saved: {response.message}.')
+        return response
+
+    def _on_reset(self, request, response):
+        self._new_trial('~/reset')
+        response.success = True
+        response.message = f'trial {self.trials}: Elman context cleared'
+        return response
+
+    def _new_trial(self, why: str):
+        self.agent.reset()
+        self.trials += 1
+        self._episode_over = False
+        self._last_stamp = None
+        self.get_logger().info(f'Trial {self.trials} ({why}): Elman context cleared.')
+
+    # --- learning: the reward of a frame's step -----------------------------------------------
+    def _on_state(self, msg):
+        try:
+            state = json.loads(msg.data)
+            key = state.get('image_stamp_ns')
+        except (ValueError, AttributeError):
+            self._warn('state', f'Bad JSON on {topics.DOCKING_STATE.name}: ignored.')
+            return
+        if key is None:
+            return                     # a step without a frame (realtime): no decision to pair
+        self._states.append((int(key), state))
+        if self._held is not None and stamp_to_ns(self._held[0].header.stamp) == int(key):
+            msg, _ = self._held
+            self._held = None
+            self._answer(msg, self._pop_state(int(key)))
+
+    def _pop_state(self, stamp_ns: int):
+        for i, (key, state) in enumerate(self._states):
+            if key == stamp_ns:
+                del self._states[i]
+                return state
+        return None
+
+    def _release_held(self):
+        """A frame waited reward_timeout for its state: answer it without a reward."""
+        if self._held is None:
+            return
+        msg, since = self._held
+        if time.monotonic() - since >= self.get_parameter('reward_timeout').value:
+            self._held = None
+            self._warn('reward', 'No /sim/docking/state for a frame within reward_timeout: '
+                       'answered without a reward.')
+            self._answer(msg, None)
+
+    # --- the step -----------------------------------------------------------------------------
+    def _on_image(self, msg):
+        """One frame -> exactly one answer (in learning mode once the step's state is in)."""
+        if self._held is not None:     # the next frame came first: answer the held one now
+            held, _ = self._held
+            self._held = None
+            self._answer(held, None)
+        if self.learning:
+            state = self._pop_state(stamp_to_ns(msg.header.stamp))
+            if state is None:
+                self._held = (msg, time.monotonic())
+                return
+            self._answer(msg, state)
+            return
+        self._answer(msg, None)
+
+    def _answer(self, msg, state):
+        t0 = time.perf_counter()
+        stamp_ns = stamp_to_ns(msg.header.stamp)
+        if self._last_stamp is not None and stamp_ns < self._last_stamp:
+            self._new_trial('sim time went back')
+        self._last_stamp = stamp_ns
+        if state is not None and self.learning and not self._episode_over:
+            reward, terminal = reward_from_state(state)
+            try:
+                self.agent.learn(reward, terminal)
+            except ValueError as exc:
+                self._warn('error', f'Learning step failed: {exc}')
+            self._episode_over = terminal
+        decision, reason = None, ''
+        frame, problem = self._frame(msg)
+        if problem:
+            reason = 'bad_frame'
+            self._warn('frame', f'{problem}: stopping the robot.')
+        else:
+            try:
+                decision = self.agent.step(frame, self.predictive,
+                                           explore=self.learning and not self._episode_over)
+                reason = decision.stop_reason
+            except Exception as exc:  # noqa: BLE001 - never crash, never walk blind
+                decision, reason = None, 'error'
+                self._warn('error', f'Docking step failed ({type(exc).__name__}: {exc}): '
+                           'stopping the robot.')
+        direction = speed = turn = 0.0
+        grasp = False
+        if decision is not None:
+            values = (decision.direction, decision.speed, decision.turn)
+            if not all(math.isfinite(float(v)) for v in values):
+                reason = 'nan'
+            elif reason == 'grasp' or decision.grasp:
+                grasp, reason = True, 'grasp'
+            elif reason == '':
+                direction, speed, turn = (float(v) for v in values)
+            if reason == 'not_seen':
+                self._warn('not_seen', 'No landmark in the frame: stopping the robot.')
+            elif reason == 'nan':
+                self._warn('nan', 'NaN in the docking state or command: stopping the robot.')
+        self._publish(grasp, direction, speed, turn)
+        if reason:
+            self.stops[reason] = self.stops.get(reason, 0) + 1
+        elapsed = time.perf_counter() - t0
+        self.frames += 1
+        self.step_times.append(elapsed)
+        self._publish_estimate(stamp_ns, decision, grasp, direction, speed, turn, reason,
+                               elapsed)
+
+    def _frame(self, msg):
+        """Image message -> ((H, W, 3) uint8 array, '') or (None, problem sentence)."""
+        p = self.params
+        if msg.encoding != 'rgb8':
+            return None, f'Frame encoding {msg.encoding!r}, expected rgb8'
+        if (msg.width, msg.height) != (p['image_width'], p['image_height']):
+            return None, (f'Frame {msg.width}x{msg.height}, expected '
+                          f'{p["image_width"]}x{p["image_height"]}')
+        try:
+            return image_to_array(msg, 'rgb8'), ''
+        except ValueError as exc:
+            return None, f'Malformed frame ({exc})'
+
+    def _publish(self, grasp: bool, direction: float, speed: float, turn: float):
+        """Grasp Bool first (it is latched into the next Twist), then the Twist."""
+        if grasp:
+            self._grasp_pub.publish(self._bool(data=True))
+        vx, vy, wz = decision_velocity(direction, speed, turn)
+        t = self._twist()
+        t.linear.x, t.linear.y, t.angular.z = vx, vy, wz
+        self._cmd_pub.publish(t)
+
+    def _publish_estimate(self, stamp_ns, decision, grasp, direction, speed, turn, reason,
+                          elapsed):
+        body = {'stamp_ns': stamp_ns, 'trial': self.trials,
+                'mode': self.params['mode'], 'learning': self.learning,
+                'seen': bool(decision.seen) if decision is not None else False,
+                'percept': _clean(decision.percept) if decision is not None else None,
+                'predicted': _clean(decision.predicted) if decision is not None else None,
+                'command': {'direction': direction, 'speed': speed, 'turn': turn,
+                            'grasp': grasp},
+                'stop_reason': reason, 'step_ms': elapsed * 1e3}
+        if decision is not None and math.isfinite(decision.grasp_prob):
+            body['grasp_prob'] = float(decision.grasp_prob)
+        self._est_pub.publish(self._string(data=json.dumps(body, allow_nan=False)))
+
+    def summary(self) -> str:
+        """Frames answered, stops by reason and step times, as a log sentence."""
+        text = f'{self.frames} frames answered, {self.trials} trial(s)'
+        if self.stops:
+            text += ', stops ' + ', '.join(f'{k} {v}' for k, v in sorted(self.stops.items()))
+        if self.step_times:
+            t = sorted(self.step_times)
+            text += (f'; step median {t[len(t) // 2] * 1e3:.2f} ms, p90 '
+                     f'{t[min(len(t) - 1, int(0.9 * len(t)))] * 1e3:.2f} ms')
+        return text
+
+
+def main(args=None):
+    """Entry point: ``docking --ros-args -p model_dir:=M -p mode:=predictive``."""
+    def bye(node):
+        print(f'docking stopped: {node.summary()}.', flush=True)
+    return run_node(DockingNode, NODE_NAME, args=args, on_exit=bye)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
