@@ -10,13 +10,20 @@ The detector reproduces the set-up of Numenta's own NAB detector ("numenta", NAB
   file's min/max are an input NAB hands every detector (``AnomalyDetector.inputMin/inputMax``);
   Numenta's detector reads them, and so does this one.
 * Spatial Pooler (2048 columns, 40 active, global inhibition, potential pool = whole input at
-  80 %, connected 0.2, +0.003 / -0.0005, no boosting) and Temporal Memory (32 cells per column)
-  learning on every row; the raw anomaly is the fraction of active columns not predicted at the
-  previous row.
+  80 %, connected 0.2, +0.003 / -0.0005, no boosting) and Temporal Memory (32 cells per column,
+  :func:`htm_core.params.nab_detector` ``variant='cpp'``: the parameters NAB's detector gave
+  NuPIC's backtracking TM) learning on every row.
+* Raw anomaly: the fraction of active columns not predicted at the previous row.  NuPIC's TM
+  region took the previous prediction from the backtracking TM's column confidences, which
+  are non-zero for every column holding a segment with at least ``activation_threshold``
+  active synapses *of any permanence*; ``raw_rule='confidence'`` (default) uses that set on
+  this package's Temporal Memory, ``raw_rule='predictive'`` the TM's own predictive cells
+  (connected synapses only).  The backtracking itself is not reproduced.
 * Anomaly likelihood (NuPIC's rules) with learning period ``floor(P / 2)``, estimation samples
   ``P - floor(P / 2)`` and re-estimation every 100 rows, where ``P = min(floor(0.15 rows), 750)``
-  is NAB's probationary period (NAB gives detectors the file length); the output score is the
-  log-likelihood ``log(1.0000000001 - L) / log(1e-10)``.
+  is NAB's probationary period (NAB gives detectors the file length); the tail probability is
+  the upper one (NuPIC's rule of 2016, which made NAB's shipped numenta results); the output
+  score is the log-likelihood ``log(1.0000000001 - L) / log(1e-10)``.
 * Numenta's "spatial anomaly" rule: a value more than 5 % of the running range beyond the
   running min/max seen so far scores 1.
 
@@ -186,7 +193,13 @@ class NabDetector:
             raise ValueError(f'raw_rule must be one of {self.RAW_RULES}, got {raw_rule!r}')
         self.params = nab_params(input_min, input_max, rows, variant=variant)
         self.model = HTMModel(dataclasses.replace(self.params.model_config(), likelihood=None))
-        self.likelihood = AnomalyLikelihood(self.params.likelihood)
+        # The likelihood as NuPIC computed it when NAB's numenta results were made: an
+        # averaged score below the fitted mean gets the *upper* tail probability (> 0.5), so
+        # a well-predicted stretch reads as likely (score 0.0018 for a raw score of 0 against
+        # mean 0.03, sd 0.0173: the most frequent value in NAB's results/numenta files).
+        # NuPIC reflected such values instead only from 2016-09 (commit f664d40).
+        self.likelihood = AnomalyLikelihood(
+            dataclasses.replace(self.params.likelihood, upper_tail_only=True))
         self.spatial_tolerance = float(self.params.extras['spatial_tolerance'])
         self.raw_rule = raw_rule
         self._confident = np.zeros(0, dtype=np.int32)   # columns predicted for this step
