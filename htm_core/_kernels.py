@@ -31,7 +31,7 @@ NOT1_16 = np.int16(-2)
 F32_ZERO = np.float32(0.0)
 F32_ONE = np.float32(1.0)
 TM_EPSILON = np.float32(1e-5)     # a distal synapse whose permanence falls below this dies
-BLOCK = 16                        # entries per block of the presynaptic inverted index
+BLOCK = 32                        # entries per block of the presynaptic inverted index
 
 
 # ---------------------------------------------------------------------------------------------
