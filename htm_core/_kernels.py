@@ -753,10 +753,11 @@ def _adapt_segment(s, inc, dec, conn_thr, S, pa_mark, seg_cell, seg_nsyn, seg_fr
     k = 0
     while k < seg_nsyn[s]:
         g = base + k
+        old = syn_perm[g]
         if pa_mark[syn_pre[g]] == 1:
-            p = syn_perm[g] + inc
+            p = old + inc
         else:
-            p = syn_perm[g] - dec
+            p = old - dec
         if p > F32_ONE:
             p = F32_ONE
         if p < TM_EPSILON:
@@ -764,8 +765,9 @@ def _adapt_segment(s, inc, dec, conn_thr, S, pa_mark, seg_cell, seg_nsyn, seg_fr
                              blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
             continue
         syn_perm[g] = p
-        loc = syn_loc[g]
-        blk_data[loc] = (g << 1) | (1 if p >= conn_thr else 0)
+        now = p >= conn_thr
+        if now != (old >= conn_thr):     # the index entry's flag only when it flips
+            blk_data[syn_loc[g]] = (g << 1) | (1 if now else 0)
         k += 1
     if seg_nsyn[s] == 0:
         _destroy_segment(s, S, seg_cell, seg_nsyn, seg_free, cell_nseg, syn_pre, syn_loc,
