@@ -40,6 +40,8 @@ CONSOLE_SCRIPTS = [
     'docking_benchmark = docking_predictor.benchmark:main',
     # docking node (seed 001): camera in, walk command and grasp out
     'docking = docking_predictor.docking_node:main',
+    'docking_trials_dds = docking_predictor.trials_dds:main',
+    'docking_benchmark_dds = docking_predictor.benchmark_dds:main',
     # Nav-HTM nodes (seed 000): encoder, Nav-HTM, closed-loop run, DDS step benchmark
     'nav_htm_encoder = nav_htm.encoder_node:main',
     'nav_htm = nav_htm.nav_htm_node:main',

@@ -1,0 +1,419 @@
+"""docking_trials_dds: the paper's docking trials (seed 001, section 4.2) over DDS, back to back.
+
+Starts the docking graph as separate processes (``sensorimotor_common.process_graph``): the
+``docking`` node (``--model-dir``, ``--mode``) and the ``sim_bridge`` (world docking, lockstep,
+QVGA 320x240, ``--latency``).  Then runs ``--trials`` trials in that one graph, each started by
+``/sim/reset`` with the trial's seed (``--seed`` + index) and a start pose drawn from that seed
+in the world's approach area (uniform in x and y, heading at the landmark +- the tolerance, all
+read from ``/sim/world_info``), and ends each trial by the rules of
+:mod:`sim_bridge.docking_trials`, applied to ``/sim/docking/state``:
+
+* ``docked`` (success): a grasp took effect with both feet in the stopping area and the goblet
+  in reach; the docking time is the sim time of that step (paper Tables 3 and 4, "Avg. Time");
+* ``grasp_missed``: the grasp took effect anywhere else; ``collision``; ``time_limit``
+  (``--time-limit`` s of sim time).
+
+Per trial it records the true torso pose (``/sim/ground_truth/pose``) and the node's percept
+and predicted identities (``/docking/estimate``, stamped with the frame's capture time) for the
+paper's Fig. 5.  ``--out FILE.json`` gets, under stable keys: ``trials`` [{seed, start_pose,
+success, outcome, time_s, steps, trajectory_true [[t s, x m, y m, yaw rad]], percept and
+predicted [[capture t s, I1, I2, I3] or [t, null, null, null]]}], ``n_trials``, ``n_success``,
+``success_rate``, ``success_ci95`` (Wilson), ``mean_time_s`` and ``var_time_s`` (over the
+successful trials; sample variance), ``step_latency`` (node step and bridge observation ->
+command round trip, median / p90 ms) and ``config``.  The last line printed is the file name.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+import re
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from sensorimotor_common import topics
+from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
+
+OUTCOMES = ('docked', 'grasp_missed', 'collision', 'time_limit')
+LATENCIES = ('none', 'lan', 'wifi')
+MODES = ('predictive', 'reactive')
+IMAGE_WIDTH, IMAGE_HEIGHT = 320, 240
+POSE_TOLERANCE = 1e-9          # m / rad: the first state of a trial stands at the start pose
+
+
+class TrialError(RuntimeError):
+    """The graph did not answer (a node died, a service was missing, no state in time)."""
+
+
+# --- pure parts (no ROS) ---------------------------------------------------------------------
+def outcome_from_state(state: dict, time_limit_s: float) -> str | None:
+    """The trial's outcome at this docking state, or None while it goes on.
+
+    The rules of :class:`sim_bridge.docking_trials.DockingTrial` (grasp required), on the JSON
+    of ``/sim/docking/state``.
+    """
+    if state['collision']:
+        return 'collision'
+    if state['grasp_executed']:
+        return 'docked' if (state['in_stopping_area'] and state['grasp_reached']) \
+            else 'grasp_missed'
+    if state['time'] >= time_limit_s - 1e-9:
+        return 'time_limit'
+    return None
+
+
+def start_pose(seed: int, approach: dict) -> tuple[float, float, float]:
+    """Start (x m, y m, yaw rad) of the trial with this seed, in the world's approach area.
+
+    ``approach`` is the ``approach_area`` of the world info: x and y ranges (uniform) and the
+    heading tolerance around facing the landmark centre (at the origin of the landmark frame).
+    """
+    rng = np.random.default_rng(int(seed))
+    (x0, x1), (y0, y1) = approach['x'], approach['y']
+    tol = float(approach['heading_tolerance'])
+    x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
+    yaw = math.atan2(-y, -x) + float(rng.uniform(-tol, tol))
+    return (x, y, math.remainder(yaw, 2.0 * math.pi))
+
+
+def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float] | None:
+    """95 % Wilson score interval of a success rate k / n (None for n = 0)."""
+    if n == 0:
+        return None
+    p = k / n
+    d = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / d
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def summarize(trials: list[dict]) -> dict:
+    """Success rate with its interval, mean and variance of the docking time (successes)."""
+    n = len(trials)
+    times = [t['time_s'] for t in trials if t['success']]
+    k = len(times)
+    ci = wilson_interval(k, n)
+    return {'n_trials': n, 'n_success': k,
+            'success_rate': k / n if n else None,
+            'success_ci95': list(ci) if ci else None,
+            'mean_time_s': float(np.mean(times)) if times else None,
+            'var_time_s': float(np.var(times, ddof=1)) if k > 1 else None,
+            'outcomes': {o: sum(t['outcome'] == o for t in trials) for o in OUTCOMES}}
+
+
+def quantiles_ms(values_s) -> dict | None:
+    """{'median', 'p90', 'n'} in ms of wall times in s (None when empty)."""
+    v = np.sort(np.asarray(list(values_s), dtype=np.float64)) * 1e3
+    if v.size == 0:
+        return None
+    return {'median': float(np.median(v)), 'p90': float(np.quantile(v, 0.9)), 'n': int(v.size)}
+
+
+ROUND_TRIP = re.compile(r'round trip median ([0-9.]+) ms, p90 ([0-9.]+) ms, p99 ([0-9.]+) ms, '
+                        r'max ([0-9.]+) ms over ([0-9]+) steps, ([0-9]+) timeouts')
+
+
+def bridge_round_trip(log_text: str) -> dict | None:
+    """The bridge's closing observation -> command round trip figures (ms) from its log."""
+    m = None
+    for m in ROUND_TRIP.finditer(log_text):
+        pass
+    if m is None:
+        return None
+    keys = ('median', 'p90', 'p99', 'max')
+    out = {k: float(m.group(i + 1)) for i, k in enumerate(keys)}
+    out.update(steps=int(m.group(5)), timeouts=int(m.group(6)))
+    return out
+
+
+def write_json(path: str, payload: dict) -> None:
+    """Write ``payload`` to ``path`` atomically (tmp file in the same folder + os.replace)."""
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix='.tmp-', suffix='.json', dir=folder)
+    try:
+        with os.fdopen(fd, 'w', encoding='utf-8') as fh:
+            json.dump(payload, fh, indent=1, sort_keys=True, allow_nan=False)
+            fh.write('\n')
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+# --- the trial manager (an rclpy participant in this process) -------------------------------
+class TrialManager:
+    """Resets, watches and records docking trials in a running graph (own rclpy Context)."""
+
+    def __init__(self, time_limit_s: float, step_timeout: float = 30.0):
+        import rclpy
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.executors import SingleThreadedExecutor
+        from std_srvs.srv import Trigger
+        self._rclpy = rclpy
+        self.time_limit_s = float(time_limit_s)
+        self.step_timeout = float(step_timeout)
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('docking_trials', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.states, self.poses, self.estimates, self.infos = [], [], [], []
+        for box, t, conv in ((self.states, topics.DOCKING_STATE, json.loads),
+                             (self.estimates, topics.DOCKING_ESTIMATE, json.loads),
+                             (self.infos, topics.WORLD_INFO, json.loads)):
+            self.node.create_subscription(
+                t.message_class(), t.name,
+                lambda m, box=box, conv=conv: box.append(conv(m.data)), t.qos_profile())
+        self._pose_sub = None
+        self._Trigger, self._SetParameters = Trigger, SetParameters
+        self.sim_reset = self.node.create_client(Trigger, topics.SIM_RESET_SERVICE)
+        self.node_reset = self.node.create_client(Trigger, '/docking/reset')
+        self.bridge_params = self.node.create_client(SetParameters,
+                                                     '/sim_bridge/set_parameters')
+
+    def subscribe_poses(self):
+        """Subscribe the ground-truth pose (the bridge starts once this subscriber matches)."""
+        from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
+        t = topics.GROUND_TRUTH_POSE
+
+        def on_pose(m):
+            q = m.pose.orientation
+            self.poses.append((stamp_to_ns(m.header.stamp), m.pose.position.x,
+                               m.pose.position.y, quaternion_to_yaw(q.x, q.y, q.z, q.w)))
+        if self._pose_sub is None:
+            self._pose_sub = self.node.create_subscription(t.message_class(), t.name, on_pose,
+                                                           t.qos_profile())
+
+    def spin_until(self, predicate, timeout: float, what: str, alive=None):
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if alive is not None:
+                alive()
+            if time.monotonic() > deadline:
+                raise TrialError(f'no {what} within {timeout:g} s')
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def call(self, client, request, what: str, alive=None):
+        self.spin_until(client.service_is_ready, 30.0, f'{what} service', alive)
+        future = client.call_async(request)
+        self.spin_until(future.done, 30.0, f'{what} reply', alive)
+        return future.result()
+
+    def world_info(self, alive=None) -> dict:
+        self.spin_until(lambda: self.infos, 30.0, 'world info', alive)
+        return self.infos[-1]
+
+    def run_trial(self, seed: int, start, alive=None) -> dict:
+        """Reset the graph to (seed, start) and run one trial to its outcome; the record."""
+        from rclpy.parameter import Parameter
+        req = self._SetParameters.Request()
+        pose_text = ', '.join(repr(float(v)) for v in start)
+        req.parameters = [Parameter('trial_seed', value=int(seed)).to_parameter_msg(),
+                          Parameter('start_pose', value=pose_text).to_parameter_msg()]
+        results = self.call(self.bridge_params, req, 'sim_bridge set_parameters', alive).results
+        if not all(r.successful for r in results):
+            raise TrialError(f'sim_bridge refused the trial parameters: '
+                             f'{[r.reason for r in results]}')
+        # the node first: a frame of the old trial answered after this is caught by the node
+        # itself (a frame stamped before the previous one starts a new trial)
+        if not self.call(self.node_reset, self._Trigger.Request(), 'docking reset',
+                         alive).success:
+            raise TrialError('the docking node refused ~/reset')
+        n_states, n_poses, n_est = len(self.states), len(self.poses), len(self.estimates)
+        reply = self.call(self.sim_reset, self._Trigger.Request(), '/sim/reset', alive)
+        if not reply.success:
+            raise TrialError(f'/sim/reset refused: {reply.message}')
+        self.subscribe_poses()
+
+        def first_of_trial(box, offset, is_first):
+            for i in range(offset, len(box)):
+                if is_first(box[i]):
+                    return i
+            return None
+
+        def at_start(xyyaw):
+            return all(abs(math.remainder(a - b, 2 * math.pi) if k == 2 else a - b)
+                       <= POSE_TOLERANCE for k, (a, b) in enumerate(zip(xyyaw, start)))
+        holder = {}
+
+        def started():
+            if 'state' not in holder:
+                i = first_of_trial(self.states, n_states, lambda s: s['stamp_ns'] == 0
+                                   and at_start(s['pose']))
+                if i is not None:
+                    holder['state'] = i
+            return 'state' in holder
+        self.spin_until(started, self.step_timeout, 'first state of the trial', alive)
+        i0 = holder['state']
+        # run to the outcome
+        end = None
+        k = i0
+        deadline = time.monotonic() + self.step_timeout
+        while end is None:
+            while k < len(self.states) and end is None:
+                outcome = outcome_from_state(self.states[k], self.time_limit_s)
+                if outcome is not None:
+                    end = (k, outcome)
+                k += 1
+                deadline = time.monotonic() + self.step_timeout
+            if end is None:
+                if alive is not None:
+                    alive()
+                if time.monotonic() > deadline:
+                    raise TrialError(f'no docking state for {self.step_timeout:g} s')
+                self.executor.spin_once(timeout_sec=0.01)
+        k_end, outcome = end
+        final = self.states[k_end]
+        end_ns, image_end_ns = final['stamp_ns'], final['image_stamp_ns']
+        states = self.states[i0:k_end + 1]
+        # the pose and the estimate of the last step may still be on their way
+        p0 = first_of_trial(self.poses, n_poses, lambda p: p[0] == 0 and at_start(p[1:]))
+        e0 = first_of_trial(self.estimates, n_est, lambda e: e['stamp_ns'] == 0)
+
+        def tail_in():
+            nonlocal p0, e0
+            p0 = p0 if p0 is not None else first_of_trial(
+                self.poses, n_poses, lambda p: p[0] == 0 and at_start(p[1:]))
+            e0 = e0 if e0 is not None else first_of_trial(
+                self.estimates, n_est, lambda e: e['stamp_ns'] == 0)
+            return (p0 is not None and e0 is not None
+                    and any(p[0] >= end_ns for p in self.poses[p0:])
+                    and any(e['stamp_ns'] >= image_end_ns for e in self.estimates[e0:]))
+        try:
+            self.spin_until(tail_in, 5.0, 'pose and estimate of the last step', alive)
+        except TrialError:
+            pass                    # recorded as far as they came
+        poses = [p for p in (self.poses[p0:] if p0 is not None else []) if p[0] <= end_ns]
+        trial_id = self.estimates[e0]['trial'] if e0 is not None else None
+        ests = [e for e in (self.estimates[e0:] if e0 is not None else [])
+                if e['trial'] == trial_id and e['stamp_ns'] <= image_end_ns]
+        ests = ests[:len(states)]   # one estimate per answered frame of the trial
+
+        def ident_rows(key):
+            return [[e['stamp_ns'] * 1e-9] + (e[key] if e[key] is not None else [None] * 3)
+                    for e in ests]
+        success = outcome == 'docked'
+        return {
+            'seed': int(seed), 'start_pose': [float(v) for v in start], 'success': success,
+            'outcome': outcome, 'time_s': float(final['time']), 'steps': len(states) - 1,
+            'final_pose': [float(v) for v in final['pose']],
+            'trajectory_true': [[ns * 1e-9, x, y, yaw] for ns, x, y, yaw in poses],
+            'percept': ident_rows('percept'), 'predicted': ident_rows('predicted'),
+            'state_stamps_ns': [s['stamp_ns'] for s in states],
+            'image_stamps_ns': [s['image_stamp_ns'] for s in states],
+            'stop_reasons': {r: sum(e['stop_reason'] == r for e in ests)
+                             for r in sorted({e['stop_reason'] for e in ests})},
+            'node_step_ms': [e['step_ms'] for e in ests],
+        }
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.context)
+
+
+def run_trials(model_dir: str, mode: str, latency: str, n_trials: int, seed: int, out: str,
+               time_limit_s: float = 30.0, log_dir: str | None = None,
+               step_timeout: float = 30.0, verbose: bool = True) -> dict:
+    """Start the graph, run the trials, stop the graph, write ``out``; the result dict."""
+    if mode not in MODES:
+        raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
+    if latency not in LATENCIES:
+        raise ValueError(f'latency must be one of {LATENCIES}, got {latency!r}')
+    if n_trials < 1 or not (math.isfinite(time_limit_s) and time_limit_s > 0):
+        raise ValueError('need trials >= 1 and time_limit > 0')
+    if not (Path(model_dir) / 'agent.json').is_file():
+        raise ValueError(f'{model_dir} holds no docking model (agent.json)')
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    log_dir = log_dir or tempfile.mkdtemp(prefix='docking_trials_')
+    trials = []
+    manager = TrialManager(time_limit_s, step_timeout)
+    wall0 = time.monotonic()
+    try:
+        with ProcessGraph(log_dir) as graph:
+            graph.start(NodeProcess('docking', 'docking', params={
+                'model_dir': str(model_dir), 'mode': mode, 'learning': False,
+                'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT},
+                ready=r'docking ready'), ready_timeout=120.0)
+            graph.start(NodeProcess('sim_bridge', 'sim_bridge', params={
+                'world': 'docking', 'mode': 'lockstep', 'seed': int(seed),
+                'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT, 'latency': latency,
+                'wait_for_command_publishers': 1, 'wait_for_subscribers': 1,
+                'lockstep_timeout': 10.0, 'discovery_timeout': 60.0},
+                ready=r'sim_bridge ready'), ready_timeout=120.0)
+
+            def alive():
+                for name, rc in graph.return_codes().items():
+                    if rc is not None:
+                        raise TrialError(f'{name} exited with code {rc}; log '
+                                         f'{graph.nodes[name].log_path}:\n'
+                                         f'{graph.nodes[name].log_tail()}')
+            approach = manager.world_info(alive)['approach_area']
+            for i in range(n_trials):
+                s = int(seed) + i
+                record = manager.run_trial(s, start_pose(s, approach), alive)
+                trials.append(record)
+                if verbose:
+                    print(f'trial {i + 1}/{n_trials} seed {s}: {record["outcome"]} after '
+                          f'{record["time_s"]:.1f} s ({record["steps"]} steps)', flush=True)
+            graph.stop()
+            bridge_log = graph.nodes['sim_bridge'].log_text()
+    finally:
+        manager.close()
+    node_ms = [v * 1e-3 for t in trials for v in t.pop('node_step_ms')]
+    result = {
+        'config': {'model_dir': str(model_dir), 'mode': mode, 'latency': latency,
+                   'trials': int(n_trials), 'seed': int(seed), 'seeds': [t['seed'] for t in
+                                                                        trials],
+                   'time_limit_s': float(time_limit_s), 'image': [IMAGE_WIDTH, IMAGE_HEIGHT],
+                   'graph': 'sim_bridge (lockstep) + docking node, separate processes over DDS',
+                   'log_dir': str(log_dir)},
+        'trials': trials,
+        **summarize(trials),
+        'step_latency': {'node_step_ms': quantiles_ms(node_ms),
+                         'bridge_round_trip_ms': bridge_round_trip(bridge_log)},
+        'wall_s': time.monotonic() - wall0,
+    }
+    write_json(out, result)
+    return result
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--model-dir', required=True, help='folder of the DockingAgent model')
+    parser.add_argument('--mode', choices=MODES, default='predictive')
+    parser.add_argument('--latency', choices=LATENCIES, default='none')
+    parser.add_argument('--trials', type=int, default=1, help='number of trials')
+    parser.add_argument('--seed', type=int, default=0, help='seed of the first trial')
+    parser.add_argument('--out', required=True, help='results JSON file')
+    parser.add_argument('--time-limit', type=float, default=30.0, help='sim s per trial')
+    parser.add_argument('--log-dir', default=None, help='folder of the node logs')
+    args = parser.parse_args(argv)
+    try:
+        r = run_trials(args.model_dir, args.mode, args.latency, args.trials, args.seed,
+                       args.out, args.time_limit, args.log_dir)
+    except (ValueError, TrialError, ProcessGraphError) as exc:
+        print(f'docking_trials_dds: {exc}', file=sys.stderr)
+        return 1
+    lat = r['step_latency']
+    node = lat['node_step_ms'] or {}
+    rt = lat['bridge_round_trip_ms'] or {}
+    print(f'{r["n_success"]}/{r["n_trials"]} docked (success rate {r["success_rate"]:.2f}), '
+          f'mean time {r["mean_time_s"] if r["mean_time_s"] is not None else float("nan"):.2f}'
+          f' s; node step median {node.get("median", float("nan")):.2f} ms, observation -> '
+          f'command round trip median {rt.get("median", float("nan")):.1f} ms')
+    print(os.path.abspath(args.out))
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
