@@ -232,7 +232,11 @@ class NavHTMNode(Node):
             'stamp_ns': ns, 'step': self.steps, 'raw': _num(pred.raw_anomaly),
             'likelihood': _num(likelihood), 'log_likelihood': _num(pred.log_likelihood),
             'retrieved': bool(pred.retrieved), 'impulse': impulse,
-            'input_v_mps': v_in, 'input_w_radps': w_in, 'v_mps': v, 'w_radps': w})))
+            'category': int(rec['category']), 'min_depth_m': _num(rec['min_depth_m']),
+            'sent_v_mps': v_in, 'sent_w_radps': w_in,
+            'input_v_mps': float(getattr(pred, 'input_v_mps', v_in)),
+            'input_w_radps': float(getattr(pred, 'input_w_radps', w_in)),
+            'v_mps': v, 'w_radps': w})))
         if pred.retrieved:
             self.retrievals += 1
             self._ret_pub.publish(topics.RETRIEVAL_EVENT.message_class()(data=json.dumps({

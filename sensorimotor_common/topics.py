@@ -116,15 +116,10 @@ PREDICTED_CMD = Topic('/nav_htm/predicted_cmd', 'geometry_msgs/msg/TwistStamped'
                       'next motion command predicted by Nav-HTM (m/s, rad/s), observation stamp')
 ANOMALY_LIKELIHOOD = Topic('/nav_htm/anomaly_likelihood', 'std_msgs/msg/String', RELIABLE,
                            'JSON per step: stamp_ns, step, raw, likelihood, log_likelihood, '
-                           'retrieved')
+                           'retrieved, inputs (category, min_depth_m, sent/input motion), '
+                           'v_mps, w_radps')
 RETRIEVAL_EVENT = Topic('/nav_htm/retrieval', 'std_msgs/msg/String', RELIABLE,
                         'JSON when a prediction above P_th is replaced by the remembered action')
-
-# --- docking node (seed 001; docking_predictor/docking_node.py) and docking trials ------------
-DOCKING_ESTIMATE = Topic('/docking/estimate', 'std_msgs/msg/String', RELIABLE,
-                         'JSON per answered frame: stamp_ns (capture), percept and predicted '
-                         'identities (I1 px, I2, I3 px; null when none), command, stop_reason')
-SIM_RESET_SERVICE = '/sim/reset'   # std_srvs/Trigger on the sim bridge: the next trial
 
 # --- docking node (seed 001; docking_predictor/docking_node.py) and docking trials ------------
 DOCKING_ESTIMATE = Topic('/docking/estimate', 'std_msgs/msg/String', RELIABLE,

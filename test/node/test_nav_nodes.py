@@ -306,11 +306,11 @@ def test_closed_loop_feeds_its_own_prediction_back_and_drives(context, nav_model
         h.send(1.0, (0, 3.0, 0.45, -0.5))   # the sensors' motion is ignored from now on
         h.spin_until(lambda: len(h.got[topics.ANOMALY_LIKELIHOOD.name]) == 2)
         likes = [json.loads(m.data) for m in h.got[topics.ANOMALY_LIKELIHOOD.name]]
-        assert likes[0]['input_v_mps'] == pytest.approx(route()[0][2])
-        # the fed-back action is the first prediction (or the retrieved remembered one)
-        if not likes[1]['retrieved']:
-            assert likes[1]['input_v_mps'] == pytest.approx(first.twist.linear.x)
-            assert likes[1]['input_w_radps'] == pytest.approx(first.twist.angular.z)
+        assert likes[0]['sent_v_mps'] == pytest.approx(route()[0][2])
+        # the fed-back action is the first prediction (the model may replace it by the
+        # remembered one, then input_* differ from sent_*)
+        assert likes[1]['sent_v_mps'] == pytest.approx(first.twist.linear.x)
+        assert likes[1]['sent_w_radps'] == pytest.approx(first.twist.angular.z)
         h.spin_until(lambda: len(h.got[topics.CMD_VEL.name]) == 2)
         assert [c.linear.x for c in h.got[topics.CMD_VEL.name]] == [
             p.twist.linear.x for p in h.predictions]

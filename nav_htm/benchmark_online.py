@@ -1,0 +1,144 @@
+"""nav_htm_benchmark: one online Nav-HTM step end to end through DDS, timed.
+
+    nav_htm_benchmark --model MODEL_DIR [--steps 100] [--frames BAG]
+
+Starts ``nav_htm_encoder`` and ``nav_htm`` (closed loop, learning off) as their own processes
+and plays the part of the robot in this process: per step it publishes ``/odom``, the colour
+image and the depth image of one stamp (frames from a demonstration bag when given, else
+plain frames of the classifier's size) and waits for the ``/cmd_vel`` that answers them.  A
+step's latency is the wall time from publishing the observation to receiving the command:
+image transport, classification, eq. (13) encoding, record, SP + TM + predictor + likelihood
+guard, and the command's transport (seed 000: 0.27 s per online step on a 1.73 GHz laptop; goal
+here: under 2 ms median).  Prints median / p90 / p99 / max and the model-step share from the
+node's own log line.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+__all__ = ['main']
+
+
+def _frames_from_bag(bag: str, limit: int):
+    from sensorimotor_common import topics
+    from sensorimotor_common.bags import read_decoded
+    from sensorimotor_common.conversions import image_to_array
+    color, depth = [], []
+    for topic, msg, _ in read_decoded(bag, [topics.COLOR_IMAGE.name, topics.DEPTH_IMAGE.name],
+                                      recover=True):
+        (color if topic == topics.COLOR_IMAGE.name else depth).append(
+            np.array(image_to_array(msg)))
+        if len(color) >= limit and len(depth) >= limit:
+            break
+    n = min(len(color), len(depth))
+    return list(zip(color[:n], depth[:n]))
+
+
+def _quantile(values, q):
+    v = sorted(values)
+    return v[min(len(v) - 1, int(q * len(v)))]
+
+
+def main(argv=None) -> int:
+    """Entry point (see the module docstring)."""
+    ap = argparse.ArgumentParser(prog='nav_htm_benchmark', description=__doc__.split('\n')[0])
+    ap.add_argument('--model', required=True, help='model folder written by nav_htm_train')
+    ap.add_argument('--steps', type=int, default=100, help='timed steps (after 5 warm-up)')
+    ap.add_argument('--frames', default=None, help='demonstration bag to take frames from')
+    ap.add_argument('--log-dir', default=None, help='folder for the node logs')
+    args = ap.parse_args(argv)
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from nav_msgs.msg import Odometry
+    from nav_htm.encoder_node import load_classifier
+    from sensorimotor_common import topics
+    from sensorimotor_common.conversions import array_to_image, ns_to_stamp
+    from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
+
+    try:
+        clf = load_classifier(args.model)
+    except ValueError as exc:
+        print(f'nav_htm_benchmark: {exc}', file=sys.stderr)
+        return 1
+    h, w = clf.image_shape
+    frames = _frames_from_bag(args.frames, args.steps + 5) if args.frames else []
+    if not frames:
+        colour = np.full((h, w, 3), 128, np.uint8)
+        frames = [(colour, np.full((h, w), 3.0, np.float32))]
+    log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix='nav_htm_benchmark-'))
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('nav_htm_benchmark', context=context)
+    got = []
+    node.create_subscription(topics.CMD_VEL.message_class(), topics.CMD_VEL.name,
+                             lambda m: got.append(time.perf_counter()),
+                             topics.CMD_VEL.qos_profile())
+    pubs = {t.name: node.create_publisher(t.message_class(), t.name, t.qos_profile())
+            for t in (topics.ODOM, topics.COLOR_IMAGE, topics.DEPTH_IMAGE)}
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    latencies = []
+    try:
+        with ProcessGraph(log_dir) as graph:
+            common = {'model_dir': str(args.model), 'use_sim_time': False}
+            graph.start(NodeProcess('nav_htm_encoder', 'nav_htm_encoder', params=dict(
+                common, motion_source='cmd_vel'), ready=r'nav_htm_encoder ready'))
+            graph.start(NodeProcess('nav_htm', 'nav_htm', params=dict(
+                common, closed_loop=True, learn=False), ready=r'nav_htm ready'),
+                ready_timeout=120.0)
+            deadline = time.monotonic() + 30.0
+            while not (all(p.get_subscription_count() for p in pubs.values())
+                       and node.count_publishers(topics.CMD_VEL.name)):
+                if time.monotonic() > deadline:
+                    raise ProcessGraphError('the nodes did not match within 30 s')
+                executor.spin_once(timeout_sec=0.05)
+            end = time.monotonic() + 0.5
+            while time.monotonic() < end:
+                executor.spin_once(timeout_sec=0.05)
+            for k in range(args.steps + 5):
+                colour, depth = frames[k % len(frames)]
+                stamp = ns_to_stamp((k + 1) * 1_000_000_000)
+                odom = Odometry()
+                odom.header.stamp = stamp
+                msgs = [(topics.ODOM.name, odom),
+                        (topics.COLOR_IMAGE.name, array_to_image(colour, 'rgb8', stamp)),
+                        (topics.DEPTH_IMAGE.name, array_to_image(depth, '32FC1', stamp))]
+                n = len(got)
+                t0 = time.perf_counter()
+                for name, msg in msgs:
+                    pubs[name].publish(msg)
+                limit = time.monotonic() + 10.0
+                while len(got) == n:
+                    if time.monotonic() > limit:
+                        raise ProcessGraphError(f'no /cmd_vel for step {k} within 10 s')
+                    executor.spin_once(timeout_sec=0.0005)
+                if k >= 5:
+                    latencies.append(got[-1] - t0)
+    except ProcessGraphError as exc:
+        print(f'nav_htm_benchmark: {exc}', file=sys.stderr)
+        return 1
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    ms = [x * 1e3 for x in latencies]
+    nav_log = (log_dir / 'nav_htm.log').read_text(errors='replace').strip().splitlines()
+    summary = next((ln for ln in reversed(nav_log) if 'nav_htm stopped' in ln), '')
+    print(f'Nav-HTM online step through DDS ({len(ms)} steps, {w}x{h} frames'
+          f'{" from " + args.frames if args.frames else ""}): median {_quantile(ms, 0.5):.2f} '
+          f'ms, p90 {_quantile(ms, 0.9):.2f} ms, p99 {_quantile(ms, 0.99):.2f} ms, max '
+          f'{max(ms):.2f} ms (paper: 270 ms per online step; goal: median < 2 ms)')
+    if summary:
+        print(summary.split(': ', 1)[-1])
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,391 @@
+"""nav_htm_online: seed 000's online experiment, closed loop in the lockstep corridor sim.
+
+    nav_htm_online --model MODEL_DIR --demonstration BAG --seed S --out DIR \\
+        [--impulse-step 65 --impulse-amplitude 15] [--max-steps N] [--stop-steps 5]
+
+Starts, each its own process (:mod:`sensorimotor_common.process_graph`): ``bag_record`` (into
+``DIR/online_bag``), ``nav_htm_encoder``, ``nav_htm`` (closed loop: from the first motion
+command on it drives ``/cmd_vel`` with its own predictions and feeds them back) and
+``sim_bridge`` (corridor, lockstep, seed S).  This process listens to the ground-truth pose,
+the predictions, the likelihoods and ``/cmd_vel``, and ends the run when the model has
+predicted stop for ``--stop-steps`` samples in a row after moving, or after ``--max-steps``
+(default 1.3 x the demonstration's length).  It then writes ``DIR/online.json``:
+
+``route_driven`` / ``route_demonstrated``
+    ``[[t s, x m, y m, yaw rad], ...]``: ground truth of this run and of the demonstration bag.
+``end_pose_error_m``
+    distance between the last driven and the last demonstrated position.
+``behaviours``
+    from the ground truth and the world description (``/sim/world_info``): passing the open
+    door's wall inside its opening; stop distance before the closed door (``closed_door_ok``:
+    0.40 +- 0.10 m) and before the chair, with the direction of the turn there; whether the
+    run ended stopped 0.40 +- 0.10 m before the cabinet.  See :func:`behaviours`.
+``steps``, ``retrievals`` (the events), ``likelihoods`` per step, ``max_likelihood``,
+``latency_ms`` (ground-truth pose of an observation arriving here -> the ``/cmd_vel`` it
+caused arriving here: sensors -> encoder -> Nav-HTM -> command through DDS).
+
+The behaviour and route functions are pure (no ROS) and tested without it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+import sys
+import tempfile
+import time
+
+__all__ = ['behaviours', 'stop_distance', 'route_from_bag', 'main']
+
+TOLERANCE = 0.10  # m, seed 000: "stops 40 cm before the closed door" within 10 cm
+LINE_BAND = 0.5   # m; poses this close to a landmark's approach line count for its stop
+
+
+def _landmark(world: dict, name: str) -> dict | None:
+    for lm in world.get('route', {}).get('landmarks', []):
+        if lm.get('name') == name:
+            return lm
+    return None
+
+
+def stop_distance(route, landmark: dict) -> float | None:
+    """Closest approach, m, of the base centre to a landmark's face along its approach line.
+
+    ``landmark`` is a ``/sim/world_info`` route landmark with ``face: [axis, value]`` and
+    ``stop: [x, y]``: the approach runs along ``axis`` towards ``value``, on the line through
+    ``stop``.  Only poses within :data:`LINE_BAND` of that line and on the near side count.
+    None when no pose does.
+    """
+    axis, face = landmark['face'][0], float(landmark['face'][1])
+    stop = landmark['stop']
+    a = 0 if axis == 'x' else 1
+    sign = 1.0 if face - float(stop[a]) >= 0 else -1.0
+    best = None
+    for row in route:
+        p = (row[1], row[2])
+        gap = sign * (face - p[a])
+        if abs(p[1 - a] - float(stop[1 - a])) <= LINE_BAND and gap > 0:
+            best = gap if best is None else min(best, gap)
+    return best
+
+
+def _unwrap(yaws):
+    out, prev = [], None
+    for y in yaws:
+        if prev is not None:
+            d = (y - prev[1] + math.pi) % (2 * math.pi) - math.pi
+            out.append(out[-1] + d)
+        else:
+            out.append(y)
+        prev = (out[-1], y)
+    return out
+
+
+def behaviours(route, world: dict) -> dict:
+    """Which of seed 000's behaviours a driven route shows (from ground truth only).
+
+    Parameters
+    ----------
+    route : sequence of (t s, x m, y m, yaw rad)
+    world : dict, the ``/sim/world_info`` description (objects, route landmarks)
+    """
+    out = {'through_open_door': False, 'closed_door_stop_distance_m': None,
+           'closed_door_ok': False, 'chair_turn_distance_m': None, 'chair_turn_left': False,
+           'cabinet_stop_distance_m': None, 'cabinet_stop': False}
+    if not route:
+        return out
+    stop_target = float(world.get('route', {}).get('stop_distance', 0.40))
+    door = _landmark(world, 'open_door')
+    if door is not None:
+        wall_x, half = float(door['point'][0]), float(door['width']) / 2.0
+        for a, b in zip(route, route[1:]):
+            if (a[1] - wall_x) * (b[1] - wall_x) <= 0 and a[1] != b[1]:
+                s = (wall_x - a[1]) / (b[1] - a[1])
+                y = a[2] + s * (b[2] - a[2])
+                if abs(y - float(door['point'][1])) < half:
+                    out['through_open_door'] = True
+    closed = _landmark(world, 'closed_door')
+    if closed is not None:
+        d = stop_distance(route, closed)
+        out['closed_door_stop_distance_m'] = d
+        out['closed_door_ok'] = d is not None and abs(d - stop_target) <= TOLERANCE
+    chair = _landmark(world, 'chair')
+    if chair is not None:
+        d = stop_distance(route, chair)
+        out['chair_turn_distance_m'] = d
+        if d is not None:
+            a = 0 if chair['face'][0] == 'x' else 1
+            face = float(chair['face'][1])
+            sign = 1.0 if face - float(chair['stop'][a]) >= 0 else -1.0
+            k = min(range(len(route)), key=lambda i: (
+                abs(route[i][1 + (1 - a)] - float(chair['stop'][1 - a])) > LINE_BAND,
+                abs(sign * (face - route[i][1 + a]) - d)))
+            yaws = _unwrap([r[3] for r in route[k:]])
+            turn = max(yaws, key=lambda y: abs(y - yaws[0])) - yaws[0] if yaws else 0.0
+            out['chair_turn_left'] = bool(turn > math.radians(45.0))
+    cabinet = _landmark(world, 'cabinet')
+    if cabinet is not None:
+        last = route[-1]
+        a = 0 if cabinet['face'][0] == 'x' else 1
+        face = float(cabinet['face'][1])
+        sign = 1.0 if face - float(cabinet['stop'][a]) >= 0 else -1.0
+        gap = sign * (face - last[1 + a])
+        on_line = abs(last[1 + (1 - a)] - float(cabinet['stop'][1 - a])) <= LINE_BAND
+        out['cabinet_stop_distance_m'] = gap if on_line else None
+        out['cabinet_stop'] = bool(on_line and abs(gap - stop_target) <= TOLERANCE)
+    return out
+
+
+def route_from_bag(bag: str) -> tuple[list, dict | None]:
+    """Ground-truth route ``[[t, x, y, yaw], ...]`` and world description of a bag."""
+    from sensorimotor_common import topics
+    from sensorimotor_common.bags import read_decoded
+    from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
+    route, world = [], None
+    for topic, msg, _ in read_decoded(bag, [topics.GROUND_TRUTH_POSE.name,
+                                            topics.WORLD_INFO.name], recover=True):
+        if topic == topics.WORLD_INFO.name:
+            world = json.loads(msg.data) if world is None else world
+            continue
+        q = msg.pose.orientation
+        route.append([stamp_to_ns(msg.header.stamp) * 1e-9, msg.pose.position.x,
+                      msg.pose.position.y, quaternion_to_yaw(q.x, q.y, q.z, q.w)])
+    route.sort(key=lambda r: r[0])
+    dedup = [r for i, r in enumerate(route) if i == 0 or r[0] > route[i - 1][0]]
+    return dedup, world
+
+
+def _quantiles(values_s) -> dict:
+    v = sorted(values_s)
+    if not v:
+        return {'median': None, 'p90': None, 'max': None, 'n': 0}
+    pick = lambda q: v[min(len(v) - 1, int(q * len(v)))] * 1e3  # noqa: E731
+    return {'median': pick(0.5), 'p90': pick(0.9), 'max': v[-1] * 1e3, 'n': len(v)}
+
+
+def write_json(path: Path, data: dict):
+    """Write JSON atomically (temp file + os.replace)."""
+    fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp', dir=path.parent)
+    with os.fdopen(fd, 'w') as fh:
+        json.dump(data, fh, indent=1, sort_keys=True)
+        fh.write('\n')
+    os.replace(tmp, path)
+
+
+class _Listener:
+    """In-process participant recording what the run needs."""
+
+    def __init__(self, context):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from sensorimotor_common import topics
+        self.topics = topics
+        self.node = rclpy.create_node('nav_htm_online', context=context)
+        self.poses = {}        # stamp ns -> (x, y, yaw)
+        self.pose_arrival = {}  # stamp ns -> wall s
+        self.cmd_arrival = []  # wall s
+        self.latencies = []
+        self.predictions = []  # (stamp ns, v, w)
+        self.likelihoods = []
+        self.retrievals = []
+        self.world = None
+        self._waiting = None   # stamp ns of the last pose not yet answered
+        n = self.node
+        for topic, cb in ((topics.WORLD_INFO, self._on_world),
+                          (topics.PREDICTED_CMD, self._on_pred),
+                          (topics.ANOMALY_LIKELIHOOD, self._on_like),
+                          (topics.RETRIEVAL_EVENT, self._on_ret),
+                          (topics.CMD_VEL, self._on_cmd)):
+            n.create_subscription(topic.message_class(), topic.name, cb, topic.qos_profile())
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(n)
+
+    def subscribe_poses(self):
+        t = self.topics.GROUND_TRUTH_POSE
+        self.node.create_subscription(t.message_class(), t.name, self._on_pose,
+                                      t.qos_profile())
+
+    def _on_world(self, msg):
+        self.world = json.loads(msg.data)
+
+    def _on_pose(self, msg):
+        from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
+        ns = stamp_to_ns(msg.header.stamp)
+        if ns in self.poses:
+            return
+        q = msg.pose.orientation
+        self.poses[ns] = (msg.pose.position.x, msg.pose.position.y,
+                          quaternion_to_yaw(q.x, q.y, q.z, q.w))
+        self.pose_arrival[ns] = time.monotonic()
+        self._waiting = ns
+
+    def _on_cmd(self, msg):
+        now = time.monotonic()
+        self.cmd_arrival.append(now)
+        if self._waiting is not None:
+            self.latencies.append(now - self.pose_arrival[self._waiting])
+            self._waiting = None
+
+    def _on_pred(self, msg):
+        from sensorimotor_common.conversions import stamp_to_ns
+        self.predictions.append((stamp_to_ns(msg.header.stamp), msg.twist.linear.x,
+                                 msg.twist.angular.z))
+
+    def _on_like(self, msg):
+        self.likelihoods.append(json.loads(msg.data))
+
+    def _on_ret(self, msg):
+        self.retrievals.append(json.loads(msg.data))
+
+    def stopped_for(self) -> int:
+        """Samples at the end of the predictions that predict stop (after having moved)."""
+        n = 0
+        for _, v, w in reversed(self.predictions):
+            if abs(v) < 1e-3 and abs(w) < 1e-3:
+                n += 1
+            else:
+                return n
+        return 0   # never moved
+
+    def spin(self, seconds: float):
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog='nav_htm_online', description=__doc__.split('\n')[0])
+    ap.add_argument('--model', required=True, help='model folder written by nav_htm_train')
+    ap.add_argument('--demonstration', required=True, help='demonstration bag (route to match)')
+    ap.add_argument('--seed', type=int, default=0, help='seed of the corridor world')
+    ap.add_argument('--out', required=True, help='output folder (online.json, online_bag)')
+    ap.add_argument('--impulse-step', type=int, default=0,
+                    help='prediction that gets the impulse (seed 000: 65); 0 = none')
+    ap.add_argument('--impulse-amplitude', type=float, default=15.0,
+                    help='impulse on the predicted translational speed, cm/s')
+    ap.add_argument('--max-steps', type=int, default=0,
+                    help='step budget; 0 = 1.3 x the demonstration length')
+    ap.add_argument('--stop-steps', type=int, default=5,
+                    help='end after this many stop predictions in a row')
+    ap.add_argument('--timeout', type=float, default=900.0, help='wall seconds for the run')
+    ap.add_argument('--no-bag', action='store_true', help='do not record the run')
+    return ap
+
+
+def run(args) -> dict:
+    """Run the closed loop; the online.json content."""
+    import rclpy
+    from sensorimotor_common import topics
+    from sensorimotor_common.process_graph import NodeProcess, ProcessGraph
+    from sim_bridge.corridor_graph import config_path, RECORDED_TOPICS
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    demo_route, demo_world = route_from_bag(args.demonstration)
+    if not demo_route:
+        raise ValueError(f'{args.demonstration}: no ground-truth poses in the demonstration')
+    max_steps = args.max_steps or int(math.ceil(1.3 * len(demo_route)))
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    listener = _Listener(context)
+    t_start = time.monotonic()
+    status = 'timeout'
+    try:
+        with ProcessGraph(out / 'logs') as graph:
+            if not args.no_bag:
+                bag_dir = out / 'online_bag'
+                nav_topics = (topics.NAV_SDR.name, topics.NAV_RECORD.name,
+                              topics.PREDICTED_CMD.name, topics.ANOMALY_LIKELIHOOD.name,
+                              topics.RETRIEVAL_EVENT.name)
+                graph.start(NodeProcess('bag_recorder', 'bag_record', arguments=[
+                    '--use-sim-time', '-o', str(bag_dir), '--overwrite', *RECORDED_TOPICS,
+                    *nav_topics], ready=r'recording into'))
+            graph.start(NodeProcess('nav_htm_encoder', 'nav_htm_encoder', params={
+                'use_sim_time': True, 'model_dir': str(args.model),
+                'motion_source': 'cmd_vel'},
+                params_files=[config_path('nav_htm_encoder.yaml')],
+                ready=r'nav_htm_encoder ready'))
+            graph.start(NodeProcess('nav_htm', 'nav_htm', params={
+                'use_sim_time': True, 'model_dir': str(args.model), 'closed_loop': True,
+                'learn': False, 'impulse_step': int(args.impulse_step),
+                'impulse_amplitude': float(args.impulse_amplitude)},
+                params_files=[config_path('nav_htm.yaml')], ready=r'nav_htm ready'),
+                ready_timeout=120.0)
+            subscribers = 1 if args.no_bag else 2
+            graph.start(NodeProcess('sim_bridge', 'sim_bridge', params={
+                'world': 'corridor', 'mode': 'lockstep', 'seed': int(args.seed), 'gui': False,
+                'wait_for_command_publishers': 1, 'wait_for_subscribers': subscribers,
+                'max_steps': max_steps, 'lockstep_timeout': 10.0},
+                params_files=[config_path('sim_bridge.yaml')], ready=r'sim_bridge ready'))
+            listener.subscribe_poses()
+            deadline = time.monotonic() + args.timeout
+            while time.monotonic() < deadline:
+                listener.spin(0.2)
+                if listener.stopped_for() >= args.stop_steps:
+                    status = 'stopped'
+                    break
+                if not graph.nodes['sim_bridge'].alive():
+                    status = 'step_budget'
+                    break
+                for name in ('nav_htm', 'nav_htm_encoder'):
+                    if not graph.nodes[name].alive():
+                        raise RuntimeError(f'{name} died; log {graph.nodes[name].log_path}:\n'
+                                           f'{graph.nodes[name].log_tail()}')
+            listener.spin(0.3)
+    finally:
+        world = listener.world or demo_world or {}
+        listener.executor.shutdown()
+        listener.node.destroy_node()
+        rclpy.try_shutdown(context=context)
+    route = [[ns * 1e-9, *listener.poses[ns]] for ns in sorted(listener.poses)]
+    end_err = (math.hypot(route[-1][1] - demo_route[-1][1], route[-1][2] - demo_route[-1][2])
+               if route else None)
+    likes = [d.get('likelihood') for d in listener.likelihoods]
+    finite = [x for x in likes if x is not None]
+    return {
+        'status': status, 'seed': int(args.seed), 'model': str(args.model),
+        'demonstration': str(args.demonstration),
+        'impulse': {'step': int(args.impulse_step),
+                    'amplitude_cm_s': float(args.impulse_amplitude)},
+        'route_driven': route, 'route_demonstrated': demo_route,
+        'end_pose_error_m': end_err,
+        'behaviours': behaviours(route, world),
+        'behaviours_demonstrated': behaviours(demo_route, world),
+        'steps': len(listener.predictions), 'demonstration_steps': len(demo_route),
+        'max_steps': max_steps,
+        'predictions': [[ns * 1e-9, v, w] for ns, v, w in listener.predictions],
+        'likelihoods': listener.likelihoods,
+        'retrievals': listener.retrievals, 'n_retrievals': len(listener.retrievals),
+        'max_likelihood': max(finite) if finite else None,
+        'latency_ms': _quantiles(listener.latencies),
+        'wall_seconds': time.monotonic() - t_start,
+    }
+
+
+def main(argv=None) -> int:
+    """Entry point (see the module docstring)."""
+    args = _parser().parse_args(argv)
+    try:
+        result = run(args)
+    except (ValueError, RuntimeError, OSError) as exc:
+        print(f'nav_htm_online: {exc}', file=sys.stderr)
+        return 1
+    path = Path(args.out) / 'online.json'
+    write_json(path, result)
+    b = result['behaviours']
+    lat = result['latency_ms']
+    err = result['end_pose_error_m']
+    print(f'online run ({result["status"]}): {result["steps"]} steps, end-pose error '
+          f'{"n/a" if err is None else f"{err:.3f}"} m, open door {b["through_open_door"]}, '
+          f'closed door stop {b["closed_door_stop_distance_m"]} m (ok {b["closed_door_ok"]}), '
+          f'chair turn {b["chair_turn_distance_m"]} m left {b["chair_turn_left"]}, cabinet '
+          f'{b["cabinet_stop"]}; {result["n_retrievals"]} retrievals, max likelihood '
+          f'{result["max_likelihood"]}; step latency median {lat["median"]} ms')
+    print(path)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,154 @@
+"""The Nav-HTM pipeline as real processes over DDS with the corridor sim in the loop (lockstep).
+
+A demonstration is generated here with the pure corridor world and demonstrator (no ROS), a
+real image category classifier and a real NavHTM are trained on it, and ``nav_htm_online``
+drives a short closed loop (sim_bridge + nav_htm_encoder + nav_htm, each its own process).
+Needs the installed executables (``colcon build`` + ``source install/setup.bash``); skips when
+they cannot be found the way ``ros2 run`` finds them.
+"""
+import json
+import math
+from pathlib import Path
+import subprocess
+
+import numpy as np
+import pytest
+
+pytest.importorskip('rclpy')
+pytest.importorskip('pybullet')
+
+from sensorimotor_common.process_graph import executable_path, ProcessGraphError  # noqa: E402
+
+pytestmark = pytest.mark.system
+TRAIN_SAMPLES = 30
+CLOSED_LOOP_STEPS = 20
+
+
+@pytest.fixture(scope='module')
+def installed():
+    try:
+        return {exe: executable_path(exe) for exe in ('sim_bridge', 'nav_htm_encoder',
+                                                      'nav_htm', 'nav_htm_online')}
+    except ProcessGraphError as exc:
+        pytest.skip(f'installed executables not found: {exc}')
+
+
+def demonstration(seed: int):
+    """One corridor demonstration in lockstep, without ROS: per sample the rgb frame, the
+    depth frame, the ground-truth category, the command in force and the true pose."""
+    import pybullet
+    from sim_bridge.corridor_demonstrator import CorridorDemonstrator
+    from sim_bridge.worlds.corridor import BaseCommand, CorridorWorld
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        world = CorridorWorld(client, seed=seed)
+        demo = CorridorDemonstrator(world.describe(), seed=seed)
+        obs = world.reset(seed=seed)
+        in_force = (0.0, 0.0)
+        out = []
+        while not demo.demonstration_finished(obs.true_pose, obs.time):
+            out.append({'color': obs.color, 'depth': obs.depth, 'label': obs.category,
+                        'motion': in_force, 'pose': obs.true_pose, 't': obs.time})
+            cmd = demo.command(obs.true_pose, obs.time)
+            in_force = (float(cmd.linear), float(cmd.angular))
+            obs = world.step(BaseCommand(*in_force), render=True)
+        world.close()
+    finally:
+        pybullet.disconnect(physicsClientId=client)
+    return out
+
+
+def train_model(samples, folder: Path, n_train: int):
+    """Classifier on every frame (ground-truth labels), NavHTM on the first ``n_train``."""
+    from nav_htm.encoding import roi_min_depth
+    from nav_htm.image_category import ImageCategoryClassifier
+    from nav_htm.model import NavHTM
+    frames = np.stack([s['color'] for s in samples])
+    clf = ImageCategoryClassifier().fit(frames, [s['label'] for s in samples])
+    folder.mkdir(parents=True, exist_ok=True)
+    clf.save(folder / 'image_category.npz')
+    cats, _ = clf.predict_batch(frames[:n_train])
+    recs = [(int(c), roi_min_depth(s['depth']), *s['motion'])
+            for c, s in zip(cats, samples[:n_train])]
+    model = NavHTM(seed=0)
+    model.train(recs, passes=4)
+    model.save(folder)
+    return recs
+
+
+def write_demo_bag(samples, path: Path):
+    """The ground-truth poses of a demonstration as a bag (what nav_htm_online compares)."""
+    from rclpy.serialization import serialize_message
+    from geometry_msgs.msg import PoseStamped
+    from sensorimotor_common import topics
+    from sensorimotor_common.bags import BagWriter
+    from sensorimotor_common.conversions import ns_to_stamp, yaw_to_quaternion
+    writer = BagWriter(str(path), overwrite=True)
+    t = topics.GROUND_TRUTH_POSE
+    writer.add_topic(t.name, t.msg_type)
+    for s in samples:
+        msg = PoseStamped()
+        ns = int(round(s['t'] * 1e9))
+        msg.header.stamp = ns_to_stamp(ns)
+        msg.pose.position.x, msg.pose.position.y = float(s['pose'][0]), float(s['pose'][1])
+        o = msg.pose.orientation
+        o.x, o.y, o.z, o.w = yaw_to_quaternion(float(s['pose'][2]))
+        writer.write(t.name, ns, serialize_message(msg))
+    writer.close()
+
+
+@pytest.fixture(scope='module')
+def model(tmp_path_factory):
+    root = tmp_path_factory.mktemp('nav_graph')
+    samples = demonstration(seed=1)
+    recs = train_model(samples, root / 'model', TRAIN_SAMPLES)
+    write_demo_bag(samples[:CLOSED_LOOP_STEPS + 1], root / 'demo_bag')
+    return root, samples, recs
+
+
+def _online(installed, root, name, seed=1):
+    out = root / name
+    proc = subprocess.run([installed['nav_htm_online'], '--model', str(root / 'model'),
+                           '--demonstration', str(root / 'demo_bag'), '--seed', str(seed),
+                           '--out', str(out), '--max-steps', str(CLOSED_LOOP_STEPS),
+                           '--no-bag', '--timeout', '120'],
+                          capture_output=True, text=True, timeout=180)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == str(out / 'online.json')
+    return json.loads((out / 'online.json').read_text())
+
+
+def test_closed_loop_follows_the_predictions_deterministically(installed, model):
+    from nav_htm.model import NavHTM
+    root, samples, recs = model
+    a = _online(installed, root, 'run_a')
+    b = _online(installed, root, 'run_b')
+    assert a['steps'] >= CLOSED_LOOP_STEPS - 1
+    assert a['route_driven'] == b['route_driven'], 'same seed, different route'
+    assert a['predictions'] == b['predictions']
+    # every prediction was fed back: the motion sent with sample k+1 is the command of step k
+    likes = a['likelihoods']
+    assert [d['step'] for d in likes] == list(range(1, len(likes) + 1))
+    for prev, cur in zip(likes, likes[1:]):
+        assert (cur['sent_v_mps'], cur['sent_w_radps']) == (prev['v_mps'], prev['w_radps'])
+    # the robot drove the predicted commands: heading change per step = predicted w x 1 s,
+    # distance = predicted v x 1 s (within the wheels' acceleration lag)
+    route = a['route_driven']
+    for k in range(1, len(route) - 1):
+        v, w = a['predictions'][k - 1][1:]
+        dist = math.hypot(route[k][1] - route[k - 1][1], route[k][2] - route[k - 1][2])
+        assert dist == pytest.approx(abs(v), abs=0.05)
+        dyaw = (route[k][3] - route[k - 1][3] + math.pi) % (2 * math.pi) - math.pi
+        assert dyaw == pytest.approx(w, abs=0.05)
+    # and it drove the demonstrated start of the route (the model learned it)
+    demo = a['route_demonstrated']
+    n = min(len(route), len(demo))
+    err = max(math.hypot(route[k][1] - demo[k][1], route[k][2] - demo[k][2]) for k in range(n))
+    assert err < 0.3
+    # the node is thin wiring: the same model offline, fed the same inputs, predicts the same
+    offline = NavHTM.load(root / 'model')
+    for d, (_, v, w) in zip(likes, a['predictions']):
+        depth = math.nan if d['min_depth_m'] is None else d['min_depth_m']
+        p = offline.step(d['category'], depth, d['sent_v_mps'], d['sent_w_radps'])
+        assert (p.v_mps, p.w_radps) == pytest.approx((v, w))
+    assert [d['category'] for d in likes[:10]] == [r[0] for r in recs[:10]]
