@@ -28,6 +28,8 @@ CONSOLE_SCRIPTS = [
     'sim_bridge = sim_bridge.bridge_node:main',
     'corridor_demonstrator = sim_bridge.corridor_demonstrator_node:main',
     'corridor_demo = sim_bridge.corridor_demo:main',
+    # the README's main job: every paper's experiment in one run
+    'main_job = sensorimotor_common.main_job:main',
     # MCAP rosbag2 record / replay / inspection
     'bag_record = sensorimotor_common.record:main',
     'bag_play = sensorimotor_common.play:main',

@@ -1,0 +1,96 @@
+"""main_job: the README's main job (``make demo``), every paper's experiment in one run.
+
+    main_job [--out reports] [--only corridor,nav_htm,docking]
+
+Runs, each as its own process (each of them starts its own graph of node processes):
+
+1. ``corridor_demo``: the foundation check: the corridor demonstration driven, recorded as an
+   MCAP bag, replayed byte-identically and read back with the ``mcap`` reader;
+2. ``nav_htm_experiments``: seed 000's four experiments (offline, online, odd/even, anomaly);
+3. ``docking_experiments``: seed 001's docking trials (Tables 3 and 4, Fig. 5).
+
+Each part prints its own table beside the paper's and names its JSON on its last line; this
+command gathers those paths into ``<out>/results.json`` and names that file on its last line.
+A part that fails is reported, the others still run, and the exit code is non-zero.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+from sensorimotor_common.process_graph import executable_path, ProcessGraphError
+
+# part name -> (executable, arguments given the report folder)
+PARTS = {
+    'corridor': ('corridor_demo', lambda out: ['--out', str(out / 'corridor_demo')]),
+    'nav_htm': ('nav_htm_experiments', lambda out: ['--out', str(out / 'nav_htm')]),
+    'docking': ('docking_experiments', lambda out: ['--out', str(out / 'docking')]),
+}
+
+
+def run_part(name: str, out: Path) -> dict:
+    """Run one part, streaming its output; its status, wall time and last line."""
+    exe, make_args = PARTS[name]
+    try:
+        path = executable_path(exe)
+    except ProcessGraphError as exc:
+        return {'status': 'missing', 'error': str(exc)}
+    print(f'\n=== {name}: {exe} ' + '=' * max(0, 60 - len(name) - len(exe)), flush=True)
+    start = time.monotonic()
+    last = ''
+    with subprocess.Popen([path, *make_args(out)], stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, text=True, bufsize=1) as proc:
+        try:
+            for line in proc.stdout:
+                sys.stdout.write(line)
+                sys.stdout.flush()
+                if line.strip():
+                    last = line.strip()
+            rc = proc.wait()
+        except KeyboardInterrupt:
+            proc.terminate()
+            proc.wait(timeout=30)
+            raise
+    wall = time.monotonic() - start
+    result = {'status': 'ok' if rc == 0 else 'failed', 'exit_code': rc,
+              'wall_s': round(wall, 1), 'last_line': last}
+    if rc == 0 and last and os.path.exists(last):
+        result['output'] = os.path.abspath(last)
+    return result
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog='main_job', description=__doc__.split('\n\n')[0])
+    parser.add_argument('--out', default='reports', help='report folder (default reports/)')
+    parser.add_argument('--only', default=','.join(PARTS),
+                        help='comma-separated parts to run: ' + ', '.join(PARTS))
+    opts = parser.parse_args(argv)
+    parts = [p.strip() for p in opts.only.split(',') if p.strip()]
+    unknown = [p for p in parts if p not in PARTS]
+    if unknown:
+        parser.error(f'unknown parts {unknown}; known: {", ".join(PARTS)}')
+    out = Path(opts.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for name in parts:
+        results[name] = run_part(name, out)
+    print('\n=== main job summary ' + '=' * 50)
+    print(f'{"part":10} {"status":8} {"wall s":>8}  output')
+    for name, res in results.items():
+        print(f'{name:10} {res["status"]:8} {res.get("wall_s", 0):8.1f}  '
+              f'{res.get("output", res.get("error", res.get("last_line", "")))}')
+    summary = out / 'results.json'
+    tmp = summary.with_suffix('.json.tmp')
+    tmp.write_text(json.dumps({'parts': results}, indent=2) + '\n')
+    os.replace(tmp, summary)
+    print(summary)
+    return 0 if all(r['status'] == 'ok' for r in results.values()) else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
