@@ -1,0 +1,107 @@
+"""The docking graph over DDS: sim_bridge (lockstep, LAN latency) + docking node as processes.
+
+A small agent is trained in the test by the package's own pipeline from two step-wise
+demonstrations in the pybullet docking world (``docking_predictor.training``), then
+``docking_trials_dds``' runner starts the real executables and runs two trials back to back
+through ``/sim/reset``.  Needs the installed executables (``colcon build`` then ``source
+install/setup.bash``, or ``colcon test``); skips when they cannot be found.
+"""
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip('rclpy')
+pb = pytest.importorskip('pybullet')
+
+from docking_predictor import trials_dds  # noqa: E402
+from sensorimotor_common.process_graph import executable_path, ProcessGraphError  # noqa: E402
+
+pytestmark = pytest.mark.system
+PERIOD_NS = 300_000_000
+TIME_LIMIT = 7.5               # s of sim time: 25 steps
+
+
+@pytest.fixture(scope='module')
+def installed():
+    try:
+        return {exe: executable_path(exe) for exe in ('sim_bridge', 'docking')}
+    except ProcessGraphError as exc:
+        pytest.skip(f'installed executables not found: {exc}')
+
+
+@pytest.fixture(scope='module')
+def model_dir(installed, tmp_path_factory):
+    """An agent for LAN latency trained from two demonstrations (one middle, one left)."""
+    from docking_predictor.params import ElmanParams
+    from docking_predictor.training import Demonstration, TrainingConfig, train_agents
+    from sim_bridge.docking_demonstrations import record_demonstration
+    from sim_bridge.docking_trials import demonstration_starts
+    from sim_bridge.worlds.docking import DockingWorld
+    client = pb.connect(pb.DIRECT)
+    try:
+        world = DockingWorld(client, seed=0)
+        demos = []
+        for i, start in enumerate([demonstration_starts()[0], demonstration_starts()[6]]):
+            rec = record_demonstration(world, start, seed=100 + i)
+            demos.append(Demonstration(
+                name=f'demo_{i}', images=rec['images'],
+                actions=np.array([(c.direction, c.turn) for c in rec['commands']]),
+                grasp=np.array([1.0 if c.grasp else 0.0 for c in rec['commands']]),
+                poses=rec['poses'], outcome=rec['outcome']))
+    finally:
+        pb.disconnect(client)
+    config = TrainingConfig(latencies=(('lan', 0.366),), elman_epochs=2, cacla_epochs=30,
+                            elman=ElmanParams.recommended(n_hidden=60), holdout=1)
+    agents = train_agents(demos, config, log=lambda *a: None)['agents']
+    path = tmp_path_factory.mktemp('docking_model')
+    agents['lan'].save(str(path))
+    return path
+
+
+def test_trials_back_to_back_over_dds(model_dir, tmp_path):
+    from sim_bridge.worlds.docking import APPROACH_AREA, APPROACH_HEADING_TOLERANCE
+    out = tmp_path / 'trials.json'
+    seed = 40
+    result = trials_dds.run_trials(str(model_dir), 'predictive', 'lan', 2, seed, str(out),
+                                   time_limit_s=TIME_LIMIT, log_dir=str(tmp_path / 'logs'),
+                                   verbose=False)
+    assert json.loads(out.read_text()) == json.loads(json.dumps(result))
+    assert result['n_trials'] == 2 and len(result['trials']) == 2
+    assert result['success_rate'] == result['n_success'] / 2
+    approach = {'x': APPROACH_AREA[0], 'y': APPROACH_AREA[1],
+                'heading_tolerance': APPROACH_HEADING_TOLERANCE}
+    for i, trial in enumerate(result['trials']):
+        assert trial['seed'] == seed + i
+        assert trial['outcome'] in trials_dds.OUTCOMES
+        assert trial['success'] == (trial['outcome'] == 'docked')
+        steps = trial['steps']
+        assert steps >= 1
+        # each trial starts at sim time 0 at the start pose drawn from its seed
+        want = trials_dds.start_pose(seed + i, approach)
+        assert trial['start_pose'] == pytest.approx(list(want), abs=1e-12)
+        t0, x0, y0, yaw0 = trial['trajectory_true'][0]
+        assert t0 == 0.0 and (x0, y0) == pytest.approx(want[:2], abs=1e-9)
+        assert math.remainder(yaw0 - want[2], 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+        # consistent stamps: one state per control period, the true pose of every step,
+        # frames captured no later than delivered (LAN latency delays them), never backwards,
+        # and one estimate per frame stamped with that frame's capture time
+        stamps = trial['state_stamps_ns']
+        assert stamps == [k * PERIOD_NS for k in range(steps + 1)]
+        assert [round(r[0] * 1e9) for r in trial['trajectory_true']] == stamps
+        images = trial['image_stamps_ns']
+        assert all(c <= s for c, s in zip(images, stamps)) and images == sorted(images)
+        assert any(c < s for c, s in zip(images, stamps)), 'LAN latency did not delay frames'
+        assert [round(r[0] * 1e9) for r in trial['percept']] == images
+        assert [r[0] for r in trial['predicted']] == [r[0] for r in trial['percept']]
+        assert trial['percept'][0][1] is not None, 'the landmark is seen from the start'
+        assert trial['time_s'] == pytest.approx(steps * 0.3)
+        if trial['outcome'] == 'time_limit':
+            assert trial['time_s'] >= TIME_LIMIT - 1e-9
+        else:
+            assert trial['time_s'] <= TIME_LIMIT + 1e-9
+    assert result['trials'][0]['start_pose'] != result['trials'][1]['start_pose']
+    lat = result['step_latency']
+    assert lat['node_step_ms']['n'] == sum(t['steps'] + 1 for t in result['trials'])
+    assert lat['bridge_round_trip_ms']['timeouts'] == 0
