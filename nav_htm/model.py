@@ -100,7 +100,15 @@ class NavHTMConfig:
     local_inhibition : bool
         ``htm_core.params.nav_htm(local_inhibition=...)`` (default global, NuPIC's OPF).
     predictor_alpha : float
-        Learning rate of the next-command predictors (0.1, as params.nav_htm).
+        Learning rate of the next-command predictors (0.002).  NuPIC's 0.1 assumes about 40
+        active cells (one per active column); over a demonstration's long runs of one input
+        the TM keeps several predicted cells per column (300-400 active cells), and at 0.1 a
+        single update saturates the softmax, so the last transition seen overwrites the
+        others (measured on a synthetic 140-sample route: 56 % exact next commands at 0.1,
+        95-96 % at 0.002-0.005; the misses are command switches).
+    htm_passes : int
+        Training passes in which SP and TM learn (default: all); later passes would train
+        only the predictors on the frozen representation (measured: no better).
     sp_seed, tm_seed : int or None
         Seeds of SP and TM; None = derived from the model seed.
     """
@@ -110,7 +118,8 @@ class NavHTMConfig:
     likelihood_threshold: float = 0.90
     guard: bool = True
     local_inhibition: bool = False
-    predictor_alpha: float = 0.1
+    predictor_alpha: float = 0.002
+    htm_passes: int = 100
     sp_seed: int = None
     tm_seed: int = None
 
@@ -130,7 +139,8 @@ class NavHTMConfig:
         return {'encoding': self.encoding.to_dict(), 'likelihood': asdict(self.likelihood),
                 'likelihood_threshold': float(self.likelihood_threshold),
                 'guard': bool(self.guard), 'local_inhibition': bool(self.local_inhibition),
-                'predictor_alpha': float(self.predictor_alpha), 'sp_seed': self.sp_seed,
+                'predictor_alpha': float(self.predictor_alpha),
+                'htm_passes': int(self.htm_passes), 'sp_seed': self.sp_seed,
                 'tm_seed': self.tm_seed}
 
     @classmethod
@@ -141,7 +151,8 @@ class NavHTMConfig:
                        likelihood=AnomalyLikelihoodConfig(**d['likelihood']),
                        likelihood_threshold=float(d['likelihood_threshold']),
                        guard=bool(d['guard']), local_inhibition=bool(d['local_inhibition']),
-                       predictor_alpha=float(d['predictor_alpha']), sp_seed=d['sp_seed'],
+                       predictor_alpha=float(d['predictor_alpha']),
+                       htm_passes=int(d['htm_passes']), sp_seed=d['sp_seed'],
                        tm_seed=d['tm_seed'])
         except (KeyError, TypeError, AttributeError) as exc:
             raise ValueError(f'bad NavHTMConfig: {exc!r}') from None
@@ -383,6 +394,18 @@ class NavHTM:
         return out
 
     # ---- training ---------------------------------------------------------------------------
+    def _learn_predictors(self, r) -> None:
+        """One record with SP and TM frozen (no learning) and the predictors learning."""
+        h = self.htm
+        rec = self._record(*r)
+        cols = h.sp.compute(h.encoder.encode(rec), learn=False)
+        h.tm.compute(cols, learn=False)
+        cells = np.asarray(h.tm.active_cells, dtype=np.int32)
+        for name, pred in h.predictors.items():
+            enc = h._value_encoders[name]
+            pred.compute(cells, bucket_index=enc.bucket_index(rec[name]),
+                         actual_value=float(rec[name]), learn=True, infer=False)
+
     def predict_sequence(self, samples, guard: bool = False) -> list:
         """Offline batch one-step-ahead prediction (seed 000's offline validation): reset,
         then one :meth:`step` per sample without learning; prediction i is for sample i+1."""
@@ -408,7 +431,7 @@ class NavHTM:
         return same_v and f_w.bucket_index(float(a[1]) * _RAD_TO_DEG) == \
             f_w.bucket_index(float(b[1]) * _RAD_TO_DEG)
 
-    def train(self, samples, passes: int = 8, stop_when_exact: bool = True) -> TrainReport:
+    def train(self, samples, passes: int = 6, stop_when_exact: bool = True) -> TrainReport:
         """Learn one demonstration: up to ``passes`` passes (reset before each), then the
         demonstration memory and a calibration pass of the likelihood.
 
@@ -435,7 +458,10 @@ class NavHTM:
         for k in range(int(passes)):
             self.reset()
             for r in recs:
-                self.step(*r, learn=True)
+                if k < self.config.htm_passes:
+                    self.step(*r, learn=True)
+                else:
+                    self._learn_predictors(r)
             self.reset()
             exact.append(self._exact_share(recs))
             if stop_when_exact and k >= 1 and exact[-1] == 1.0:
