@@ -141,6 +141,7 @@ class DockingNode(Node):
         self.frames = 0               # frames answered
         self.stops = {}               # stop_reason -> count
         self.warnings = {}            # warning key -> count
+        self._loggers = {}            # warning key -> child logger
         self.step_times = []          # wall s inside the node per answered frame
         self.trials = 1
         self._last_stamp = None
@@ -180,20 +181,13 @@ class DockingNode(Node):
             copy.step(frame, predictive=self.predictive and copy.elman is not None)
 
     def _warn(self, key: str, text: str):
-        """Count and log a warning, throttled per kind."""
+        """Count and log a warning, throttled per kind (one child logger per kind: rclpy
+        throttles per logger and call site)."""
         self.warnings[key] = self.warnings.get(key, 0) + 1
-        log = self.get_logger()
-        # one call site per kind: rclpy throttles per call site
-        if key == 'frame':
-            log.warning(text, throttle_duration_sec=WARN_PERIOD)
-        elif key == 'not_seen':
-            log.warning(text, throttle_duration_sec=WARN_PERIOD)
-        elif key == 'nan':
-            log.warning(text, throttle_duration_sec=WARN_PERIOD)
-        elif key == 'error':
-            log.warning(text, throttle_duration_sec=WARN_PERIOD)
-        else:
-            log.warning(text, throttle_duration_sec=WARN_PERIOD)
+        logger = self._loggers.get(key)
+        if logger is None:
+            logger = self._loggers[key] = self.get_logger().get_child(key)
+        logger.warning(text, throttle_duration_sec=WARN_PERIOD)
 
     # --- parameters and services --------------------------------------------------------------
     def _set_state_subscription(self, on: bool):

@@ -148,7 +148,7 @@ def test_reward_and_velocity_mapping():
     assert (vx, vy, wz) == pytest.approx((0.0, 0.05, 0.2))
 
 
-def test_no_landmark_stops_with_a_warning(context, model_dir, frames):
+def test_no_landmark_stops_with_a_warning(context, model_dir, frames, capfd):
     rig = Rig(context, model_dir, mode='predictive')
     try:
         blank = np.full((240, 320, 3), 128, np.uint8)
@@ -162,6 +162,8 @@ def test_no_landmark_stops_with_a_warning(context, model_dir, frames):
         twist, est = rig.send(blank)                      # then the robot stops
         assert is_stop(twist) and est['stop_reason'] == 'not_seen'
         assert rig.node.warnings['not_seen'] == 2
+        captured = capfd.readouterr()
+        assert (captured.out + captured.err).count('No landmark in the frame') == 1  # throttled
         assert rig.node.frames == 4 and len(rig.got['cmd']) == 4   # each frame answered once
         assert rig.got['grasp'] == []
     finally:

@@ -1,0 +1,87 @@
+"""docking_trials_dds' pure parts: trial outcome rules, seeded starts, the summary, CLI refusal."""
+import json
+import math
+
+import pytest
+
+from docking_predictor import trials_dds
+from docking_predictor.trials_dds import (bridge_round_trip, outcome_from_state, start_pose,
+                                          summarize, wilson_interval, write_json)
+
+APPROACH = {'x': [0.65, 0.95], 'y': [-0.30, 0.30], 'heading_tolerance': 0.25}
+
+
+def state(**kw):
+    base = {'time': 3.0, 'collision': False, 'grasp_executed': False,
+            'in_stopping_area': False, 'grasp_reached': False}
+    base.update(kw)
+    return base
+
+
+def test_outcome_rules_follow_docking_trials():
+    assert outcome_from_state(state(), 30.0) is None
+    assert outcome_from_state(state(grasp_executed=True, in_stopping_area=True,
+                                    grasp_reached=True), 30.0) == 'docked'
+    assert outcome_from_state(state(grasp_executed=True, in_stopping_area=True), 30.0) \
+        == 'grasp_missed'
+    assert outcome_from_state(state(grasp_executed=True, grasp_reached=True), 30.0) \
+        == 'grasp_missed'
+    # a collision wins over a grasp in the same step; the time limit is sim time
+    assert outcome_from_state(state(collision=True, grasp_executed=True, in_stopping_area=True,
+                                    grasp_reached=True), 30.0) == 'collision'
+    assert outcome_from_state(state(time=30.0), 30.0) == 'time_limit'
+    assert outcome_from_state(state(time=29.7), 30.0) is None
+
+
+def test_start_poses_are_seeded_and_inside_the_approach_area():
+    poses = [start_pose(s, APPROACH) for s in range(200)]
+    assert start_pose(7, APPROACH) == poses[7]
+    assert len(set(poses)) == 200
+    for x, y, yaw in poses:
+        assert 0.65 <= x <= 0.95 and -0.30 <= y <= 0.30
+        off = math.remainder(yaw - math.atan2(-y, -x), 2 * math.pi)
+        assert abs(off) <= 0.25 + 1e-12 and -math.pi <= yaw <= math.pi
+
+
+def test_summary_and_wilson_interval():
+    trials = [{'success': True, 'time_s': 3.0, 'outcome': 'docked'},
+              {'success': True, 'time_s': 5.0, 'outcome': 'docked'},
+              {'success': False, 'time_s': 30.0, 'outcome': 'time_limit'},
+              {'success': False, 'time_s': 4.2, 'outcome': 'grasp_missed'}]
+    s = summarize(trials)
+    assert s['n_trials'] == 4 and s['n_success'] == 2 and s['success_rate'] == 0.5
+    assert s['mean_time_s'] == 4.0 and s['var_time_s'] == 2.0      # successes only, ddof 1
+    assert s['outcomes'] == {'docked': 2, 'grasp_missed': 1, 'collision': 0, 'time_limit': 1}
+    lo, hi = s['success_ci95']
+    assert lo < 0.5 < hi
+    # Wilson 95 % for 16 of 20 (paper Table 4, LAN): about 0.58 .. 0.92
+    lo, hi = wilson_interval(16, 20)
+    assert lo == pytest.approx(0.584, abs=0.002) and hi == pytest.approx(0.919, abs=0.002)
+    assert wilson_interval(0, 0) is None
+    assert summarize([{'success': False, 'time_s': 1.0, 'outcome': 'collision'}])[
+        'mean_time_s'] is None
+
+
+def test_bridge_round_trip_from_its_closing_line():
+    text = ('sim_bridge stopped: 42 steps, 6.000 s sim time in 9.02 s wall (4.66 steps/s, 0.67x '
+            'real time); observation -> command round trip median 16.3 ms, p90 28.0 ms, p99 '
+            '47.7 ms, max 47.7 ms over 44 steps, 0 timeouts.')
+    assert bridge_round_trip(text) == {'median': 16.3, 'p90': 28.0, 'p99': 47.7, 'max': 47.7,
+                                       'steps': 44, 'timeouts': 0}
+    assert bridge_round_trip('no figures') is None
+
+
+def test_write_json_is_atomic_and_refuses_nan(tmp_path):
+    path = tmp_path / 'r.json'
+    write_json(str(path), {'a': 1})
+    with pytest.raises(ValueError):
+        write_json(str(path), {'a': float('nan')})
+    assert json.loads(path.read_text()) == {'a': 1}
+    assert [p.name for p in tmp_path.iterdir()] == ['r.json']
+
+
+def test_cli_refuses_a_folder_without_a_model(tmp_path, capsys):
+    out = tmp_path / 'r.json'
+    assert trials_dds.main(['--model-dir', str(tmp_path), '--out', str(out)]) == 1
+    assert 'holds no docking model' in capsys.readouterr().err
+    assert not out.exists()
