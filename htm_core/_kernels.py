@@ -482,13 +482,14 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     stim = iprm[0]
     n_cols = overlaps.shape[0]
     sp_overlap(active_in, posm, acc, overlaps)
-    sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
     if iprm[2] == 1:
         if learn and iprm[4] != 0:
+            sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
             n = sp_inhibit_global(overlaps, boosted, tie_rank, stim, iprm[1], out)
-        else:
+        else:       # scores are the overlaps: the wrapper derives them only when asked
             n = sp_inhibit_global_raw(overlaps, tie_rank, stim, iprm[1], out)
     else:
+        sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
         n = sp_inhibit_local(overlaps, boosted, tie_rank, stim, dprm[0], dims, offsets,
                              iprm[3] == 1, out)
     if not learn:

@@ -265,6 +265,7 @@ class SpatialPooler:
         self._pack()
         self._no_offsets = np.zeros((0, self._dims.size), np.int64)
         self._step_key = None
+        self._boosted_valid = True
 
     # ----------------------------------------------------------------------------- building
     def _hood(self, c):
@@ -467,6 +468,7 @@ class SpatialPooler:
                        self._cperm, self._cconn, self._posm, self._acc, self._delta,
                        self._marks, self._rec_inp, self._scratchf)
         active = self._out[:n].copy()
+        self._boosted_valid = not (self._iprm[2] == 1 and not (learn and self._iprm[4] != 0))
         if learn and self._iteration % self._cfg.update_period == 0:
             self._update_inhibition_radius()
             self._update_min_duty_cycles()
@@ -495,6 +497,10 @@ class SpatialPooler:
     @property
     def boosted_overlaps(self):
         """Last step's eq. 3 score per column (0 below the minimum overlap), float64."""
+        if not self._boosted_valid:     # unboosted global steps skip it in the kernel
+            o = self._overlaps
+            self._boosted[:] = np.where((o > 0) & (o >= self._stim), o, 0)
+            self._boosted_valid = True
         return _read_only(self._boosted)
 
     @property
@@ -549,6 +555,7 @@ class SpatialPooler:
         words = []
         for v in (st['state']['state'], st['state']['inc']):
             words += [v >> 64, v & _MASK64]
+        self.boosted_overlaps           # noqa: B018 (fills the lazily derived scores)
         pot_input, perm = self._canonical()
         return {
             'col_start': self._col_start.copy(),
