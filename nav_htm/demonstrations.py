@@ -1,0 +1,165 @@
+"""nav_demonstrations: record the five corridor demonstrations and write compact copies.
+
+    nav_demonstrations [--seeds 1 2 3 4 5] [--out bags] [--work DIR] [--reuse]
+
+For each seed, runs ``corridor_demo --seed N --out WORK`` (the real graph: bag_record,
+corridor_demonstrator and sim_bridge in lockstep, each its own process), then copies its bag
+into ``OUT/corridor_demo_N`` with the images compressed:
+
+* ``/camera/color/image_raw`` -> ``/camera/color/image_raw/compressed``,
+  ``sensor_msgs/msg/CompressedImage``, format ``rgb8; png compressed bgr8`` (lossless PNG,
+  so the classifier sees the recorded pixels);
+* ``/camera/depth/image_raw`` (32FC1 m) -> ``/camera/depth/image_raw/compressedDepth``,
+  ``sensor_msgs/msg/CompressedImage``, format ``16UC1; png mm``: a plain 16-bit PNG of
+  depth in millimetres (rounded; 0 = no reading or beyond 65.535 m).  Unlike
+  image_transport's compressedDepth it has no 12-byte config header: the data is the PNG;
+* every other topic is copied unchanged (same CDR bytes and log times).
+
+``OUT/README.md`` gets a manifest (topics, counts, seeds, sizes).  ``--reuse`` skips seeds
+whose compact bag already exists.  The last line printed is the output folder.
+"""
+from __future__ import annotations
+
+import argparse
+import glob
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+COLOR_IN, COLOR_OUT = '/camera/color/image_raw', '/camera/color/image_raw/compressed'
+DEPTH_IN, DEPTH_OUT = '/camera/depth/image_raw', '/camera/depth/image_raw/compressedDepth'
+COMPRESSED = 'sensor_msgs/msg/CompressedImage'
+DEPTH_FORMAT = '16UC1; png mm'
+COLOR_FORMAT = 'rgb8; png compressed bgr8'
+
+
+def compress_bag(src, dst, overwrite: bool = True) -> dict:
+    """Copy bag ``src`` into ``dst`` with compressed images (module doc); topic -> count."""
+    import cv2
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import CompressedImage, Image
+    from sensorimotor_common.bags import BagWriter, bag_topics, read_messages
+    from sensorimotor_common.conversions import image_to_array
+    infos = bag_topics(str(src))
+    counts: dict = {}
+    with BagWriter(str(dst), overwrite=overwrite) as w:
+        for name, info in sorted(infos.items()):
+            out = {COLOR_IN: COLOR_OUT, DEPTH_IN: DEPTH_OUT}.get(name, name)
+            mtype = COMPRESSED if name in (COLOR_IN, DEPTH_IN) else info.msg_type
+            w.add_topic(out, mtype, offered_qos_profiles=info.offered_qos_profiles or None)
+        for m in read_messages(str(src)):
+            data, topic = m.data, m.topic
+            if m.topic in (COLOR_IN, DEPTH_IN):
+                img = deserialize_message(m.data, Image)
+                arr = image_to_array(img)
+                c = CompressedImage()
+                c.header = img.header
+                if m.topic == COLOR_IN:
+                    bgr = arr[:, :, ::-1] if img.encoding == 'rgb8' else arr
+                    ok, buf = cv2.imencode('.png', np.ascontiguousarray(bgr))
+                    c.format = COLOR_FORMAT
+                    topic = COLOR_OUT
+                else:
+                    d = np.asarray(arr, dtype=np.float64)
+                    mm = np.where(np.isfinite(d) & (d > 0), np.round(d * 1000.0), 0)
+                    mm = np.clip(mm, 0, 65535).astype(np.uint16)
+                    ok, buf = cv2.imencode('.png', mm, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+                    c.format = DEPTH_FORMAT
+                    topic = DEPTH_OUT
+                if not ok:
+                    raise RuntimeError(f'PNG encoding failed on {m.topic}')
+                c.data = buf.tobytes()
+                data = serialize_message(c)
+            w.write(topic, m.log_time, data)
+            counts[topic] = counts.get(topic, 0) + 1
+    return counts
+
+
+def _dir_size(path) -> int:
+    return sum(os.path.getsize(f) for f in glob.glob(os.path.join(str(path), '**', '*'),
+                                                     recursive=True) if os.path.isfile(f))
+
+
+def record(seed: int, work: Path) -> Path:
+    """Run ``corridor_demo --seed N --out WORK/seedN``; the bag path it printed last."""
+    exe = shutil.which('corridor_demo')
+    if exe is None:
+        raise RuntimeError('corridor_demo is not on PATH: build the package and source '
+                           'install/setup.bash')
+    out = work / f'seed{seed}'
+    proc = subprocess.run([exe, '--seed', str(seed), '--out', str(out)], text=True,
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=1200)
+    (work / f'corridor_demo_seed{seed}.log').write_text(proc.stdout)
+    if proc.returncode != 0:
+        raise RuntimeError(f'corridor_demo --seed {seed} failed (code {proc.returncode}); '
+                           f'log in {work}')
+    return Path(proc.stdout.strip().splitlines()[-1])
+
+
+def write_manifest(out: Path, rows: list) -> None:
+    lines = ['# bags/: the five corridor demonstrations (seed 000, "Department hallway")', '',
+             'Regenerate with `nav_demonstrations --out bags` (records each seed with '
+             '`corridor_demo --seed N`, the real lockstep graph, then compresses the images; '
+             'see `nav_htm/demonstrations.py`).', '',
+             'Images: colour `/camera/color/image_raw/compressed` (sensor_msgs/CompressedImage,'
+             f' format `{COLOR_FORMAT}`, lossless PNG); depth '
+             f'`/camera/depth/image_raw/compressedDepth` (CompressedImage, format '
+             f'`{DEPTH_FORMAT}`: the data is a plain 16-bit PNG of millimetres, 0 = no '
+             'reading). Other topics as recorded.', '',
+             '| bag | seed | samples (colour frames) | size |', '|---|---|---|---|']
+    for r in rows:
+        lines.append(f'| {r["bag"]} | {r["seed"]} | {r["samples"]} | '
+                     f'{r["bytes"] / 1e6:.2f} MB |')
+    lines += ['', 'Topics and message counts:', '']
+    for r in rows:
+        lines.append(f'* {r["bag"]}: ' + ', '.join(f'`{t}` {n}' for t, n in
+                                                   sorted(r['counts'].items())))
+    lines += ['', f'Total: {sum(r["bytes"] for r in rows) / 1e6:.2f} MB.', '']
+    tmp = out / 'README.md.tmp'
+    tmp.write_text('\n'.join(lines))
+    os.replace(tmp, out / 'README.md')
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog='nav_demonstrations', description=__doc__.split('\n')[0])
+    p.add_argument('--seeds', type=int, nargs='+', default=[1, 2, 3, 4, 5])
+    p.add_argument('--out', default='bags')
+    p.add_argument('--work', default=None, help='folder for the raw runs (default: a temp '
+                   'folder under the output folder, removed afterwards)')
+    p.add_argument('--reuse', action='store_true', help='keep existing compact bags')
+    opts = p.parse_args(argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    out = Path(opts.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    work = Path(opts.work).resolve() if opts.work else out / '.work'
+    work.mkdir(parents=True, exist_ok=True)
+    rows = []
+    from sensorimotor_common.bags import bag_summary
+    for seed in opts.seeds:
+        dst = out / f'corridor_demo_{seed}'
+        if not (opts.reuse and (dst / 'metadata.yaml').exists()):
+            t0 = time.monotonic()
+            raw = record(seed, work)
+            compress_bag(raw, dst, overwrite=True)
+            print(f'seed {seed}: recorded and compressed in {time.monotonic() - t0:.1f} s '
+                  f'-> {dst}', flush=True)
+        summary = bag_summary(str(dst))
+        counts = {name: int(t['count']) for name, t in summary['topics'].items()}
+        rows.append({'bag': dst.name, 'seed': seed, 'counts': counts,
+                     'samples': counts.get(COLOR_OUT, 0), 'bytes': _dir_size(dst)})
+    if not opts.work:
+        shutil.rmtree(work, ignore_errors=True)
+    write_manifest(out, rows)
+    for r in rows:
+        print(f'{r["bag"]}: {r["samples"]} samples, {r["bytes"] / 1e6:.2f} MB')
+    print(out)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
