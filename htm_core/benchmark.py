@@ -80,15 +80,18 @@ def run_config(name, warmup=500, steps=3000, seed=42, paper=False):
                             ('infer', False, steps)):
         sp_ns = np.empty(n, np.int64)
         tm_ns = np.empty(n, np.int64)
+        cpu_ns = np.empty(n, np.int64)
         anomalies = np.empty(n)
         for j in range(n):
             x = stream(t)
             t += 1
+            cpu0 = time.thread_time_ns()
             a = clock()
             cols = sp.compute(x, learn=learn)
             b = clock()
             tm.compute(cols, learn=learn)
             c = clock()
+            cpu_ns[j] = time.thread_time_ns() - cpu0
             sp_ns[j] = b - a
             tm_ns[j] = c - b
             anomalies[j] = tm.anomaly
@@ -101,6 +104,7 @@ def run_config(name, warmup=500, steps=3000, seed=42, paper=False):
             'tm_median': float(np.median(tm_ns) / 1e3), 'tm_p90': float(np.percentile(tm_ns, 90)
                                                                         / 1e3),
             'sum_median': float(np.median(total)), 'sum_p90': float(np.percentile(total, 90)),
+            'cpu_median': float(np.median(cpu_ns) / 1e3),
             'anomaly_mean': float(anomalies.mean()),
         }
     result['segments'] = tm.num_segments()
@@ -115,8 +119,10 @@ def _print_table(results, paper):
                           else "htm.core defaults (stimulus threshold 0, no boosting)")
           + '; SP inc/dec 0.05')
     print('stream: 50 SDRs x 41/1024 bits, 4 bits moved per presentation; 500 warm-up, '
-          '3000 learn, 3000 infer')
-    print(f'{"config":<28}{"phase":<7}{"SP":>16}{"TM":>16}{"SP+TM":>16}{"htm.core":>10}')
+          '3000 learn, 3000 infer; wall-clock us, "cpu" = median thread CPU time of SP+TM '
+          f'(load average now {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)')
+    print(f'{"config":<28}{"phase":<7}{"SP":>16}{"TM":>16}{"SP+TM":>16}{"cpu":>7}'
+          f'{"htm.core":>10}')
     for r in results:
         label = ('A: pool whole input 80%' if r['config'] == 'A' else 'B: potential radius 16')
         for phase, ref in (('learn', REFERENCE[r['config']][0]),
@@ -125,7 +131,8 @@ def _print_table(results, paper):
             print(f'{label:<28}{phase:<7}'
                   f'{p["sp_median"]:>8.1f} /{p["sp_p90"]:>6.1f}'
                   f'{p["tm_median"]:>8.1f} /{p["tm_p90"]:>6.1f}'
-                  f'{p["sum_median"]:>8.1f} /{p["sum_p90"]:>6.1f}{ref:>10.0f}')
+                  f'{p["sum_median"]:>8.1f} /{p["sum_p90"]:>6.1f}{p["cpu_median"]:>7.1f}'
+                  f'{ref:>10.0f}')
             label = ''
         print(f'{"":<28}first call (compile or cache load) {r["first_call_s"]:.2f} s, '
               f'construction {r["init_s"]:.2f} s, peak RSS {r["peak_rss_mib"]:.0f} MiB, '
