@@ -6,6 +6,7 @@ docking:
     save_dir: ''                 # ~/save_model target; '' = model_dir
     mode: predictive             # predictive | reactive (seed 001 section 4.2.2)
     learning: false              # trial learning from /sim/docking/state rewards
+    hold_grasp: true             # keep grasping once the grasp unit fired, until the next trial
     seed: 0                      # exploration noise
     image_width: 320             # px, QVGA
     image_height: 240            # px

@@ -12,8 +12,10 @@ code (eq. 2-3), Elman prediction (eq. 4-6), CACLA actor (eq. 7-8).  Mode (sectio
 
 Out, for every frame exactly once (so a lockstep bridge advances one step per frame): a grasp
 Bool on ``/nao/grasp`` (only when the grasp unit fires, published before the Twist, which is
-then a halting step) and the walk command on ``/cmd_vel`` as a Twist in the docking mapping
-(``linear.x, linear.y = speed * 0.1 m/s * (cos, sin)(direction)``, ``angular.z = turn / 0.3 s``).
+then a halting step; with ``hold_grasp`` every later frame of the trial gets the grasp again,
+since the grasp ends the approach) and the walk command on ``/cmd_vel`` as a Twist in the
+docking mapping (``linear.x, linear.y = speed * 0.1 m/s * (cos, sin)(direction)``,
+``angular.z = turn / 0.3 s``).
 Then the estimate for plotting on ``/docking/estimate`` (JSON: capture ``stamp_ns``, ``percept``
 and ``predicted`` identities (I1 px, I2, I3 px; null when none), the command, ``stop_reason``,
 ``step_ms`` = wall time of the step inside the node).
@@ -71,6 +73,8 @@ PARAMETERS = register(NODE_NAME, (
               choices=MODES),
     ParamSpec('learning', False, 'trial learning: explore and update CACLA from the reward on '
               '/sim/docking/state', read_only=False),
+    ParamSpec('hold_grasp', True, 'once the grasp unit fired, answer every later frame of '
+              'the trial with the grasp (it ends the approach) until the next trial'),
     ParamSpec('seed', 0, 'seed of the exploration noise', 0, 2**31 - 1),
     ParamSpec('image_width', 320, 'expected camera width, px (QVGA)', 16, 640),
     ParamSpec('image_height', 240, 'expected camera height, px (QVGA)', 16, 480),
@@ -146,6 +150,7 @@ class DockingNode(Node):
         self.trials = 1
         self._last_stamp = None
         self._episode_over = False    # learning: terminal reward given, until the next trial
+        self._grasp_held = False      # hold_grasp: the grasp fired in this trial
         self._held = None             # learning: (msg, wall time) waiting for its state
         self._states = deque(maxlen=32)
         self._state_sub = None
@@ -241,6 +246,7 @@ class DockingNode(Node):
         self.agent.reset()
         self.trials += 1
         self._episode_over = False
+        self._grasp_held = False
         self._last_stamp = None
         self.get_logger().info(f'Trial {self.trials} ({why}): Elman context cleared.')
 
@@ -335,6 +341,11 @@ class DockingNode(Node):
                 self._warn('not_seen', 'No landmark in the frame: stopping the robot.')
             elif reason == 'nan':
                 self._warn('nan', 'NaN in the docking state or command: stopping the robot.')
+        held = self._grasp_held and self.params['hold_grasp']
+        if held:                       # the approach ended with the grasp: keep grasping
+            grasp, reason = True, 'grasp'
+            direction = speed = turn = 0.0
+        self._grasp_held = self._grasp_held or grasp
         self._publish(grasp, direction, speed, turn)
         if reason:
             self.stops[reason] = self.stops.get(reason, 0) + 1
@@ -342,7 +353,7 @@ class DockingNode(Node):
         self.frames += 1
         self.step_times.append(elapsed)
         self._publish_estimate(stamp_ns, decision, grasp, direction, speed, turn, reason,
-                               elapsed)
+                               elapsed, held)
 
     def _frame(self, msg):
         """Image message -> ((H, W, 3) uint8 array, '') or (None, problem sentence)."""
@@ -367,7 +378,7 @@ class DockingNode(Node):
         self._cmd_pub.publish(t)
 
     def _publish_estimate(self, stamp_ns, decision, grasp, direction, speed, turn, reason,
-                          elapsed):
+                          elapsed, held=False):
         body = {'stamp_ns': stamp_ns, 'trial': self.trials,
                 'mode': self.params['mode'], 'learning': self.learning,
                 'seen': bool(decision.seen) if decision is not None else False,
@@ -375,7 +386,7 @@ class DockingNode(Node):
                 'predicted': _clean(decision.predicted) if decision is not None else None,
                 'command': {'direction': direction, 'speed': speed, 'turn': turn,
                             'grasp': grasp},
-                'stop_reason': reason, 'step_ms': elapsed * 1e3}
+                'stop_reason': reason, 'grasp_held': held, 'step_ms': elapsed * 1e3}
         if decision is not None and math.isfinite(decision.grasp_prob):
             body['grasp_prob'] = float(decision.grasp_prob)
         self._est_pub.publish(self._string(data=json.dumps(body, allow_nan=False)))

@@ -3,10 +3,11 @@
 Starts the docking graph as separate processes (``sensorimotor_common.process_graph``): the
 ``docking`` node (``--model-dir``, ``--mode``) and the ``sim_bridge`` (world docking, lockstep,
 QVGA 320x240, ``--latency``).  Then runs ``--trials`` trials in that one graph, each started by
-``/sim/reset`` with the trial's seed (``--seed`` + index) and a start pose drawn from that seed
-in the world's approach area (uniform in x and y, heading at the landmark +- the tolerance, all
-read from ``/sim/world_info``), and ends each trial by the rules of
-:mod:`sim_bridge.docking_trials`, applied to ``/sim/docking/state``:
+``/sim/reset`` with the trial's seed (``--seed`` + index, or the list ``--seeds``): the world
+draws the start pose in its approach area, its step noise and its latency draws from that seed,
+exactly as ``DockingWorld.reset(seed)`` does in-process, so a seed gives the same trial set-up
+here and in the pure world.  Each trial ends by the rules of :mod:`sim_bridge.docking_trials`,
+applied to ``/sim/docking/state``:
 
 * ``docked`` (success): a grasp took effect with both feet in the stopping area and the goblet
   in reach; the docking time is the sim time of that step (paper Tables 3 and 4, "Avg. Time");
@@ -15,9 +16,15 @@ read from ``/sim/world_info``), and ends each trial by the rules of
 
 Per trial it records the true torso pose (``/sim/ground_truth/pose``) and the node's percept
 and predicted identities (``/docking/estimate``, stamped with the frame's capture time) for the
-paper's Fig. 5.  ``--out FILE.json`` gets, under stable keys: ``trials`` [{seed, start_pose,
-success, outcome, time_s, steps, trajectory_true [[t s, x m, y m, yaw rad]], percept and
-predicted [[capture t s, I1, I2, I3] or [t, null, null, null]]}], ``n_trials``, ``n_success``,
+paper's Fig. 5.  The docking node holds a grasp once its grasp unit fired (the grasp is the
+end of the approach), so a grasp under latency is not undone by a later frame.
+
+``--out FILE.json`` gets, under stable keys: ``trials`` [{seed, start_pose, success, outcome,
+time_s (sim s at the end), time_to_dock (time_s of a success, else null), duration (= time_s),
+steps, final_pose, trajectory_true (= trajectory) [[t s, x m, y m, yaw rad]], percept and
+predicted [[capture t s, I1, I2, I3] or [t, null, null, null]], log [[t, x, y, yaw, percept I1
+I2 I3, predicted I1 I2 I3] per step], stops {reason: count}, state_stamps_ns,
+image_stamps_ns}], ``n_trials``, ``n_success``,
 ``success_rate``, ``success_ci95`` (Wilson), ``mean_time_s`` and ``var_time_s`` (over the
 successful trials; sample variance), ``step_latency`` (node step and bridge observation ->
 command round trip, median / p90 ms) and ``config``.  The last line printed is the file name.
@@ -65,20 +72,6 @@ def outcome_from_state(state: dict, time_limit_s: float) -> str | None:
     if state['time'] >= time_limit_s - 1e-9:
         return 'time_limit'
     return None
-
-
-def start_pose(seed: int, approach: dict) -> tuple[float, float, float]:
-    """Start (x m, y m, yaw rad) of the trial with this seed, in the world's approach area.
-
-    ``approach`` is the ``approach_area`` of the world info: x and y ranges (uniform) and the
-    heading tolerance around facing the landmark centre (at the origin of the landmark frame).
-    """
-    rng = np.random.default_rng(int(seed))
-    (x0, x1), (y0, y1) = approach['x'], approach['y']
-    tol = float(approach['heading_tolerance'])
-    x, y = float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1))
-    yaw = math.atan2(-y, -x) + float(rng.uniform(-tol, tol))
-    return (x, y, math.remainder(yaw, 2.0 * math.pi))
 
 
 def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float] | None:
@@ -174,6 +167,7 @@ class TrialManager:
                 t.message_class(), t.name,
                 lambda m, box=box, conv=conv: box.append(conv(m.data)), t.qos_profile())
         self._pose_sub = None
+        self.resets = 0             # resets of the bridge that took effect
         self._Trigger, self._SetParameters = Trigger, SetParameters
         self.sim_reset = self.node.create_client(Trigger, topics.SIM_RESET_SERVICE)
         self.node_reset = self.node.create_client(Trigger, '/docking/reset')
@@ -212,13 +206,12 @@ class TrialManager:
         self.spin_until(lambda: self.infos, 30.0, 'world info', alive)
         return self.infos[-1]
 
-    def run_trial(self, seed: int, start, alive=None) -> dict:
-        """Reset the graph to (seed, start) and run one trial to its outcome; the record."""
+    def run_trial(self, seed: int, alive=None) -> dict:
+        """Reset the graph with ``seed`` and run one trial to its outcome; the record."""
         from rclpy.parameter import Parameter
         req = self._SetParameters.Request()
-        pose_text = ', '.join(repr(float(v)) for v in start)
         req.parameters = [Parameter('trial_seed', value=int(seed)).to_parameter_msg(),
-                          Parameter('start_pose', value=pose_text).to_parameter_msg()]
+                          Parameter('start_pose', value='').to_parameter_msg()]
         results = self.call(self.bridge_params, req, 'sim_bridge set_parameters', alive).results
         if not all(r.successful for r in results):
             raise TrialError(f'sim_bridge refused the trial parameters: '
@@ -229,10 +222,22 @@ class TrialManager:
                          alive).success:
             raise TrialError('the docking node refused ~/reset')
         n_states, n_poses, n_est = len(self.states), len(self.poses), len(self.estimates)
+        n_info = len(self.infos)
         reply = self.call(self.sim_reset, self._Trigger.Request(), '/sim/reset', alive)
         if not reply.success:
             raise TrialError(f'/sim/reset refused: {reply.message}')
         self.subscribe_poses()
+        # the world info of this reset names the start pose the world drew from the seed
+        expected = self.resets + 1
+
+        def info_in():
+            return any(i['bridge'].get('resets') == expected
+                       and i['bridge'].get('trial_seed') == int(seed)
+                       for i in self.infos[n_info:])
+        self.spin_until(info_in, self.step_timeout, 'world info of the reset', alive)
+        self.resets = expected
+        info = [i for i in self.infos[n_info:] if i['bridge'].get('resets') == expected][-1]
+        start = tuple(float(v) for v in info['robot']['start_pose'])
 
         def first_of_trial(box, offset, is_first):
             for i in range(offset, len(box)):
@@ -298,20 +303,31 @@ class TrialManager:
                 if e['trial'] == trial_id and e['stamp_ns'] <= image_end_ns]
         ests = ests[:len(states)]   # one estimate per answered frame of the trial
 
+        def ids(e, key):
+            return list(e[key]) if e[key] is not None else [None] * 3
+
         def ident_rows(key):
-            return [[e['stamp_ns'] * 1e-9] + (e[key] if e[key] is not None else [None] * 3)
-                    for e in ests]
+            return [[e['stamp_ns'] * 1e-9] + ids(e, key) for e in ests]
         success = outcome == 'docked'
+        trajectory = [[ns * 1e-9, x, y, yaw] for ns, x, y, yaw in poses]
+        stops = {}
+        for e in ests:
+            if e['stop_reason'] not in ('', 'grasp'):
+                stops[e['stop_reason']] = stops.get(e['stop_reason'], 0) + 1
         return {
-            'seed': int(seed), 'start_pose': [float(v) for v in start], 'success': success,
-            'outcome': outcome, 'time_s': float(final['time']), 'steps': len(states) - 1,
+            'seed': int(seed), 'start_pose': list(start), 'success': success,
+            'outcome': outcome, 'time_s': float(final['time']),
+            'time_to_dock': float(final['time']) if success else None,
+            'duration': float(final['time']), 'steps': len(states) - 1,
             'final_pose': [float(v) for v in final['pose']],
-            'trajectory_true': [[ns * 1e-9, x, y, yaw] for ns, x, y, yaw in poses],
+            'trajectory_true': trajectory, 'trajectory': trajectory,
             'percept': ident_rows('percept'), 'predicted': ident_rows('predicted'),
+            # per step: the state's time and true pose with the estimate of its frame
+            'log': [[s['time'], *s['pose'], *ids(e, 'percept'), *ids(e, 'predicted')]
+                    for s, e in zip(states, ests)],
+            'stops': stops,
             'state_stamps_ns': [s['stamp_ns'] for s in states],
             'image_stamps_ns': [s['image_stamp_ns'] for s in states],
-            'stop_reasons': {r: sum(e['stop_reason'] == r for e in ests)
-                             for r in sorted({e['stop_reason'] for e in ests})},
             'node_step_ms': [e['step_ms'] for e in ests],
         }
 
@@ -321,10 +337,12 @@ class TrialManager:
         self._rclpy.try_shutdown(context=self.context)
 
 
-def run_trials(model_dir: str, mode: str, latency: str, n_trials: int, seed: int, out: str,
+def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
                time_limit_s: float = 30.0, log_dir: str | None = None,
                step_timeout: float = 30.0, verbose: bool = True) -> dict:
-    """Start the graph, run the trials, stop the graph, write ``out``; the result dict."""
+    """Start the graph, run one trial per seed, stop the graph, write ``out``; the result."""
+    seeds = [int(s) for s in seeds]
+    n_trials = len(seeds)
     if mode not in MODES:
         raise ValueError(f'mode must be one of {MODES}, got {mode!r}')
     if latency not in LATENCIES:
@@ -342,10 +360,11 @@ def run_trials(model_dir: str, mode: str, latency: str, n_trials: int, seed: int
         with ProcessGraph(log_dir) as graph:
             graph.start(NodeProcess('docking', 'docking', params={
                 'model_dir': str(model_dir), 'mode': mode, 'learning': False,
+                'hold_grasp': True,
                 'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT},
                 ready=r'docking ready'), ready_timeout=120.0)
             graph.start(NodeProcess('sim_bridge', 'sim_bridge', params={
-                'world': 'docking', 'mode': 'lockstep', 'seed': int(seed),
+                'world': 'docking', 'mode': 'lockstep', 'seed': seeds[0],
                 'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT, 'latency': latency,
                 'wait_for_command_publishers': 1, 'wait_for_subscribers': 1,
                 'lockstep_timeout': 10.0, 'discovery_timeout': 60.0},
@@ -357,10 +376,9 @@ def run_trials(model_dir: str, mode: str, latency: str, n_trials: int, seed: int
                         raise TrialError(f'{name} exited with code {rc}; log '
                                          f'{graph.nodes[name].log_path}:\n'
                                          f'{graph.nodes[name].log_tail()}')
-            approach = manager.world_info(alive)['approach_area']
-            for i in range(n_trials):
-                s = int(seed) + i
-                record = manager.run_trial(s, start_pose(s, approach), alive)
+            manager.resets = int(manager.world_info(alive)['bridge'].get('resets', 0))
+            for i, s in enumerate(seeds):
+                record = manager.run_trial(s, alive)
                 trials.append(record)
                 if verbose:
                     print(f'trial {i + 1}/{n_trials} seed {s}: {record["outcome"]} after '
@@ -372,8 +390,7 @@ def run_trials(model_dir: str, mode: str, latency: str, n_trials: int, seed: int
     node_ms = [v * 1e-3 for t in trials for v in t.pop('node_step_ms')]
     result = {
         'config': {'model_dir': str(model_dir), 'mode': mode, 'latency': latency,
-                   'trials': int(n_trials), 'seed': int(seed), 'seeds': [t['seed'] for t in
-                                                                        trials],
+                   'trials': n_trials, 'seeds': seeds,
                    'time_limit_s': float(time_limit_s), 'image': [IMAGE_WIDTH, IMAGE_HEIGHT],
                    'graph': 'sim_bridge (lockstep) + docking node, separate processes over DDS',
                    'log_dir': str(log_dir)},
@@ -389,18 +406,26 @@ def run_trials(model_dir: str, mode: str, latency: str, n_trials: int, seed: int
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--model-dir', required=True, help='folder of the DockingAgent model')
+    parser.add_argument('--model-dir', '--model', dest='model_dir', required=True,
+                        help='folder of the DockingAgent model')
     parser.add_argument('--mode', choices=MODES, default='predictive')
     parser.add_argument('--latency', choices=LATENCIES, default='none')
     parser.add_argument('--trials', type=int, default=1, help='number of trials')
-    parser.add_argument('--seed', type=int, default=0, help='seed of the first trial')
+    parser.add_argument('--seed', type=int, default=0, help='seed of the first trial (the '
+                        'trials take seed, seed + 1, ...)')
+    parser.add_argument('--seeds', default=None, help='comma-separated trial seeds (instead of '
+                        '--trials and --seed)')
     parser.add_argument('--out', required=True, help='results JSON file')
     parser.add_argument('--time-limit', type=float, default=30.0, help='sim s per trial')
     parser.add_argument('--log-dir', default=None, help='folder of the node logs')
     args = parser.parse_args(argv)
     try:
-        r = run_trials(args.model_dir, args.mode, args.latency, args.trials, args.seed,
-                       args.out, args.time_limit, args.log_dir)
+        if args.seeds:
+            seeds = [int(v) for v in args.seeds.split(',') if v.strip()]
+        else:
+            seeds = [args.seed + i for i in range(args.trials)]
+        r = run_trials(args.model_dir, args.mode, args.latency, seeds, args.out,
+                       args.time_limit, args.log_dir)
     except (ValueError, TrialError, ProcessGraphError) as exc:
         print(f'docking_trials_dds: {exc}', file=sys.stderr)
         return 1

@@ -280,3 +280,27 @@ def test_learning_toggle_and_reset_and_save(context, model_dir, frames, tmp_path
         assert tree_digest(Path(model_dir)) == before      # model_dir itself is not written
     finally:
         rig.close()
+
+
+@pytest.mark.parametrize('hold', [True, False])
+def test_grasp_is_held_until_the_next_trial(context, model_dir, frames, hold):
+    rig = Rig(context, model_dir, mode='predictive', hold_grasp=hold)
+    try:
+        w = rig.node.agent.cacla.w_actor
+        w[2] = 20.0                                          # the grasp unit fires
+        twist, est = rig.send(frames[0])
+        assert is_stop(twist) and est['command']['grasp'] and est['stop_reason'] == 'grasp'
+        rig.spin_until(lambda: len(rig.got['grasp']) == 1)
+        assert rig.got['grasp'][0].data is True
+        w[2] = -20.0                                         # ... and no longer
+        twist, est = rig.send(frames[1])
+        assert est['grasp_held'] is hold and est['command']['grasp'] is hold
+        assert is_stop(twist) is hold
+        assert est['percept'] is not None                    # still perceiving (Fig. 5)
+        assert rig.call(Trigger, '/docking/reset', Trigger.Request()).success
+        twist, est = rig.send(frames[2])                     # a new trial walks again
+        assert not is_stop(twist) and not est['grasp_held'] and not est['command']['grasp']
+        rig.spin_for(0.1)
+        assert len(rig.got['grasp']) == (2 if hold else 1)
+    finally:
+        rig.close()

@@ -60,26 +60,35 @@ def model_dir(installed, tmp_path_factory):
     return path
 
 
+def seeded_starts(seeds):
+    """Start poses DockingWorld.reset(seed) draws in-process (the approach area, per seed)."""
+    from sim_bridge.worlds.docking import DockingWorld
+    client = pb.connect(pb.DIRECT)
+    try:
+        world = DockingWorld(client, seed=0)
+        return [world.reset(s).pose for s in seeds]
+    finally:
+        pb.disconnect(client)
+
+
 def test_trials_back_to_back_over_dds(model_dir, tmp_path):
-    from sim_bridge.worlds.docking import APPROACH_AREA, APPROACH_HEADING_TOLERANCE
     out = tmp_path / 'trials.json'
-    seed = 40
-    result = trials_dds.run_trials(str(model_dir), 'predictive', 'lan', 2, seed, str(out),
+    seeds = [40, 41]
+    result = trials_dds.run_trials(str(model_dir), 'predictive', 'lan', seeds, str(out),
                                    time_limit_s=TIME_LIMIT, log_dir=str(tmp_path / 'logs'),
                                    verbose=False)
     assert json.loads(out.read_text()) == json.loads(json.dumps(result))
     assert result['n_trials'] == 2 and len(result['trials']) == 2
     assert result['success_rate'] == result['n_success'] / 2
-    approach = {'x': APPROACH_AREA[0], 'y': APPROACH_AREA[1],
-                'heading_tolerance': APPROACH_HEADING_TOLERANCE}
+    starts = seeded_starts(seeds)
     for i, trial in enumerate(result['trials']):
-        assert trial['seed'] == seed + i
+        assert trial['seed'] == seeds[i]
         assert trial['outcome'] in trials_dds.OUTCOMES
         assert trial['success'] == (trial['outcome'] == 'docked')
         steps = trial['steps']
         assert steps >= 1
-        # each trial starts at sim time 0 at the start pose drawn from its seed
-        want = trials_dds.start_pose(seed + i, approach)
+        # each trial starts at sim time 0 at the pose the world draws from its seed
+        want = starts[i]
         assert trial['start_pose'] == pytest.approx(list(want), abs=1e-12)
         t0, x0, y0, yaw0 = trial['trajectory_true'][0]
         assert t0 == 0.0 and (x0, y0) == pytest.approx(want[:2], abs=1e-9)
@@ -96,7 +105,12 @@ def test_trials_back_to_back_over_dds(model_dir, tmp_path):
         assert [round(r[0] * 1e9) for r in trial['percept']] == images
         assert [r[0] for r in trial['predicted']] == [r[0] for r in trial['percept']]
         assert trial['percept'][0][1] is not None, 'the landmark is seen from the start'
-        assert trial['time_s'] == pytest.approx(steps * 0.3)
+        assert trial['time_s'] == pytest.approx(steps * 0.3) == trial['duration']
+        assert trial['time_to_dock'] == (trial['time_s'] if trial['success'] else None)
+        assert np.allclose([row[:4] for row in trial['log']], trial['trajectory_true'],
+                           rtol=0, atol=1e-9)
+        assert [row[4:] for row in trial['log']] == [
+            p[1:] + q[1:] for p, q in zip(trial['percept'], trial['predicted'])]
         if trial['outcome'] == 'time_limit':
             assert trial['time_s'] >= TIME_LIMIT - 1e-9
         else:

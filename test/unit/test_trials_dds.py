@@ -1,14 +1,11 @@
-"""docking_trials_dds' pure parts: trial outcome rules, seeded starts, the summary, CLI refusal."""
+"""docking_trials_dds' pure parts: trial outcome rules, the summary, the CLI refusal."""
 import json
-import math
 
 import pytest
 
 from docking_predictor import trials_dds
-from docking_predictor.trials_dds import (bridge_round_trip, outcome_from_state, start_pose,
-                                          summarize, wilson_interval, write_json)
-
-APPROACH = {'x': [0.65, 0.95], 'y': [-0.30, 0.30], 'heading_tolerance': 0.25}
+from docking_predictor.trials_dds import (bridge_round_trip, outcome_from_state, summarize,
+                                          wilson_interval, write_json)
 
 
 def state(**kw):
@@ -31,16 +28,6 @@ def test_outcome_rules_follow_docking_trials():
                                     grasp_reached=True), 30.0) == 'collision'
     assert outcome_from_state(state(time=30.0), 30.0) == 'time_limit'
     assert outcome_from_state(state(time=29.7), 30.0) is None
-
-
-def test_start_poses_are_seeded_and_inside_the_approach_area():
-    poses = [start_pose(s, APPROACH) for s in range(200)]
-    assert start_pose(7, APPROACH) == poses[7]
-    assert len(set(poses)) == 200
-    for x, y, yaw in poses:
-        assert 0.65 <= x <= 0.95 and -0.30 <= y <= 0.30
-        off = math.remainder(yaw - math.atan2(-y, -x), 2 * math.pi)
-        assert abs(off) <= 0.25 + 1e-12 and -math.pi <= yaw <= math.pi
 
 
 def test_summary_and_wilson_interval():
