@@ -1,0 +1,84 @@
+"""nav_htm.online's behaviour measures on hand-made routes in the corridor's world description."""
+import math
+
+import pytest
+
+pybullet = pytest.importorskip('pybullet')
+
+from nav_htm.online import behaviours, stop_distance  # noqa: E402
+
+
+@pytest.fixture(scope='module')
+def world():
+    from sim_bridge.worlds.corridor import CorridorWorld
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        w = CorridorWorld(client, seed=0)
+        description = w.describe()
+        w.close()
+    finally:
+        pybullet.disconnect(physicsClientId=client)
+    return description
+
+
+def _landmark(world, name):
+    return next(lm for lm in world['route']['landmarks'] if lm['name'] == name)
+
+
+def _route(world, door_gap=0.40, chair_gap=0.40, cabinet_gap=0.40, turn_left=True,
+           door_y=0.0):
+    """East along y = door_y to the closed door, south to the chair, east to the cabinet."""
+    closed, chair, cabinet = (_landmark(world, n) for n in ('closed_door', 'chair', 'cabinet'))
+    x_turn = closed['face'][1] - door_gap
+    y_turn = chair['face'][1] + chair_gap
+    rows, t = [], 0.0
+    for k in range(int(x_turn / 0.2) + 1):
+        rows.append([t, min(0.2 * k, x_turn), door_y, 0.0])
+        t += 1.0
+    rows.append([t, x_turn, door_y, 0.0])
+    y = door_y
+    while y > y_turn:
+        y = max(y - 0.2, y_turn)
+        t += 1.0
+        rows.append([t, x_turn, y, -math.pi / 2])
+    for k in range(1, 10):     # turn in place: left (to 0) or right (to -pi)
+        t += 1.0
+        rows.append([t, x_turn, y_turn, -math.pi / 2 + (1 if turn_left else -1) * k * 0.175])
+    x = x_turn
+    x_end = cabinet['face'][1] - cabinet_gap
+    while x < x_end:
+        x = min(x + 0.2, x_end)
+        t += 1.0
+        rows.append([t, x, y_turn, 0.0])
+    return rows
+
+
+def test_a_route_that_does_everything_right(world):
+    b = behaviours(_route(world), world)
+    assert b['through_open_door']
+    assert b['closed_door_stop_distance_m'] == pytest.approx(0.40)
+    assert b['closed_door_ok'] and b['chair_turn_left'] and b['cabinet_stop']
+    assert b['chair_turn_distance_m'] == pytest.approx(0.40)
+    assert b['cabinet_stop_distance_m'] == pytest.approx(0.40)
+
+
+def test_stops_outside_the_tolerance_and_right_turns_are_reported(world):
+    b = behaviours(_route(world, door_gap=0.65, cabinet_gap=0.25, turn_left=False), world)
+    assert b['closed_door_stop_distance_m'] == pytest.approx(0.65)
+    assert not b['closed_door_ok'] and not b['chair_turn_left'] and not b['cabinet_stop']
+    assert behaviours(_route(world, door_gap=0.49), world)['closed_door_ok']
+
+
+def test_passing_beside_the_open_door_is_not_going_through(world):
+    door = _landmark(world, 'open_door')
+    b = behaviours(_route(world, door_y=door['width']), world)
+    assert not b['through_open_door']
+    assert behaviours([], world)['through_open_door'] is False
+
+
+def test_stop_distance_counts_only_poses_on_the_approach_line(world):
+    closed = _landmark(world, 'closed_door')
+    face = closed['face'][1]
+    assert stop_distance([[0, face - 1.0, 3.0, 0.0]], closed) is None
+    assert stop_distance([[0, face - 1.0, 0.1, 0.0], [1, face - 0.3, 0.1, 0.0]],
+                         closed) == pytest.approx(0.3)
