@@ -85,12 +85,26 @@ def _dir_size(path) -> int:
                                                      recursive=True) if os.path.isfile(f))
 
 
+def find_executable(name: str) -> str:
+    """An executable of this package: on PATH, else ``<prefix>/lib/<pkg>/<name>`` through
+    the ament index (as ``ros2 run`` finds it)."""
+    exe = shutil.which(name)
+    if exe:
+        return exe
+    try:
+        from ament_index_python.packages import get_package_prefix
+        path = os.path.join(get_package_prefix('sensorimotor_prediction'), 'lib',
+                            'sensorimotor_prediction', name)
+        if os.access(path, os.X_OK):
+            return path
+    except (ImportError, LookupError, OSError, ValueError):
+        pass
+    raise RuntimeError(f'{name} not found: build the package and source install/setup.bash')
+
+
 def record(seed: int, work: Path) -> Path:
     """Run ``corridor_demo --seed N --out WORK/seedN``; the bag path it printed last."""
-    exe = shutil.which('corridor_demo')
-    if exe is None:
-        raise RuntimeError('corridor_demo is not on PATH: build the package and source '
-                           'install/setup.bash')
+    exe = find_executable('corridor_demo')
     out = work / f'seed{seed}'
     proc = subprocess.run([exe, '--seed', str(seed), '--out', str(out)], text=True,
                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=1200)
