@@ -26,18 +26,12 @@ __all__ = ['main']
 
 
 def _frames_from_bag(bag: str, limit: int):
-    from sensorimotor_common import topics
-    from sensorimotor_common.bags import read_decoded
-    from sensorimotor_common.conversions import image_to_array
-    color, depth = [], []
-    for topic, msg, _ in read_decoded(bag, [topics.COLOR_IMAGE.name, topics.DEPTH_IMAGE.name],
-                                      recover=True):
-        (color if topic == topics.COLOR_IMAGE.name else depth).append(
-            np.array(image_to_array(msg)))
-        if len(color) >= limit and len(depth) >= limit:
-            break
-    n = min(len(color), len(depth))
-    return list(zip(color[:n], depth[:n]))
+    """Up to ``limit`` (colour, depth) frame pairs of a demonstration bag (Image or
+    Compressed, through :func:`nav_htm.dataset.load_demonstration`)."""
+    from nav_htm.dataset import load_demonstration
+    demo = load_demonstration(bag, with_images=True, with_depth=True)
+    n = min(limit, len(demo))
+    return [(demo.color[k], demo.depth[k]) for k in range(n)]
 
 
 def _quantile(values, q):
@@ -64,11 +58,11 @@ def main(argv=None) -> int:
 
     try:
         clf = load_classifier(args.model)
-    except ValueError as exc:
+        frames = _frames_from_bag(args.frames, args.steps + 5) if args.frames else []
+    except (ValueError, OSError) as exc:
         print(f'nav_htm_benchmark: {exc}', file=sys.stderr)
         return 1
     h, w = clf.image_shape
-    frames = _frames_from_bag(args.frames, args.steps + 5) if args.frames else []
     if not frames:
         colour = np.full((h, w, 3), 128, np.uint8)
         frames = [(colour, np.full((h, w), 3.0, np.float32))]
