@@ -123,14 +123,16 @@ def main(argv=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
     ms = [x * 1e3 for x in latencies]
-    nav_log = (log_dir / 'nav_htm.log').read_text(errors='replace').strip().splitlines()
-    summary = next((ln for ln in reversed(nav_log) if 'nav_htm stopped' in ln), '')
+    summaries = []
+    for name in ('nav_htm_encoder', 'nav_htm'):
+        lines = (log_dir / f'{name}.log').read_text(errors='replace').strip().splitlines()
+        summaries += [ln for ln in reversed(lines) if f'{name} stopped' in ln][:1]
     print(f'Nav-HTM online step through DDS ({len(ms)} steps, {w}x{h} frames'
           f'{" from " + args.frames if args.frames else ""}): median {_quantile(ms, 0.5):.2f} '
           f'ms, p90 {_quantile(ms, 0.9):.2f} ms, p99 {_quantile(ms, 0.99):.2f} ms, max '
           f'{max(ms):.2f} ms (paper: 270 ms per online step; goal: median < 2 ms)')
-    if summary:
-        print(summary.split(': ', 1)[-1])
+    for line in summaries:
+        print(line)
     return 0
 
 

@@ -106,6 +106,7 @@ class NavEncoderNode(Node):
         h, w = self.classifier.image_shape
         self.image_size = (w, h)
         self.samples = 0
+        self.stage_times = []         # wall s per sample: (classification, eq. 13 encoding)
         self.warnings = {}            # warning key -> count (tests and the final log line)
         self._color = {}              # stamp ns -> (H, W, 3) uint8 rgb frame
         self._color_enc = {}
@@ -264,8 +265,11 @@ class NavEncoderNode(Node):
             del self._color[old]
             self._color_enc.pop(old, None)
         v, w = self._odom[odom_ns] if self.params['motion_source'] == 'odom' else self._cmd
+        t0 = time.perf_counter()
         k, confidence = self.classifier.predict_index(frame, encoding)
+        t1 = time.perf_counter()
         enc = self.encoder.encode_detailed(k, depth, v, w)
+        self.stage_times.append((t1 - t0, time.perf_counter() - t1))
         if enc.v_clipped or enc.w_clipped:
             self._warn('range', f'Speed ({v:.3f} m/s, {w:.3f} rad/s) is outside '
                        f'[-50, 50] cm/s or deg/s: clipped.')
@@ -279,6 +283,17 @@ class NavEncoderNode(Node):
             data=record_json(ns, self.samples, enc, label, confidence,
                              self.encoder.config.speed_range)))
         self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
+
+
+    def summary(self) -> str:
+        """Samples, warnings and stage times, as a log sentence."""
+        text = f'{self.samples} samples, warnings {self.warnings}'
+        if self.stage_times:
+            cls = sorted(t[0] for t in self.stage_times)
+            enc = sorted(t[1] for t in self.stage_times)
+            text += (f', classification median {cls[len(cls) // 2] * 1e3:.2f} ms, eq. 13 '
+                     f'encoding median {enc[len(enc) // 2] * 1e3:.2f} ms')
+        return text
 
 
 def decode_record(text: str, width: int = 1024) -> dict:
@@ -309,8 +324,7 @@ __all__ = ['NavEncoderNode', 'PARAMETERS', 'decode_record', 'load_classifier', '
 def main(args=None):
     """Entry point: ``nav_htm_encoder --ros-args -p model_dir:=MODEL -p use_sim_time:=true``."""
     return run_node(NavEncoderNode, NODE_NAME, args=args, on_exit=lambda node: print(
-        f'nav_htm_encoder stopped after {node.samples} samples, warnings {node.warnings}.',
-        file=sys.stderr, flush=True))
+        f'nav_htm_encoder stopped: {node.summary()}.', file=sys.stderr, flush=True))
 
 
 if __name__ == '__main__':
