@@ -109,6 +109,14 @@ class NavHTMConfig:
     htm_passes : int
         Training passes in which SP and TM learn (default: all); later passes would train
         only the predictors on the frozen representation (measured: no better).
+    readout : {'columns', 'classifier'}
+        How the next command is split from the prediction.  ``'columns'`` (default, seed
+        000: "the Nav-HTM outputs the predicted inputs at t_i+1; the motion commands can be
+        split from these predictions"): the TM's predicted columns are mapped back onto the
+        input bits through the SP's connected synapses and the motion fields decoded (the
+        classifier's value when nothing is predicted).  ``'classifier'``: the NuPIC SDR
+        classifier on the active cells.  Measured on corridor demonstration 1 after
+        training: 88 % vs 79 % exact next commands.
     sp_seed, tm_seed : int or None
         Seeds of SP and TM; None = derived from the model seed.
     """
@@ -120,6 +128,7 @@ class NavHTMConfig:
     local_inhibition: bool = False
     predictor_alpha: float = 0.002
     htm_passes: int = 100
+    readout: str = 'columns'
     sp_seed: int = None
     tm_seed: int = None
 
@@ -131,6 +140,8 @@ class NavHTMConfig:
         t = self.likelihood_threshold
         if not (isinstance(t, (int, float)) and 0.0 < float(t) < 1.0):
             raise ValueError(f'likelihood_threshold must be in (0, 1), got {t!r}')
+        if self.readout not in ('columns', 'classifier'):
+            raise ValueError(f"readout must be 'columns' or 'classifier', got {self.readout!r}")
         a = self.predictor_alpha
         if not (isinstance(a, (int, float)) and math.isfinite(a) and a > 0):
             raise ValueError(f'predictor_alpha must be > 0, got {a!r}')
@@ -140,7 +151,8 @@ class NavHTMConfig:
                 'likelihood_threshold': float(self.likelihood_threshold),
                 'guard': bool(self.guard), 'local_inhibition': bool(self.local_inhibition),
                 'predictor_alpha': float(self.predictor_alpha),
-                'htm_passes': int(self.htm_passes), 'sp_seed': self.sp_seed,
+                'htm_passes': int(self.htm_passes), 'readout': self.readout,
+                'sp_seed': self.sp_seed,
                 'tm_seed': self.tm_seed}
 
     @classmethod
@@ -152,7 +164,8 @@ class NavHTMConfig:
                        likelihood_threshold=float(d['likelihood_threshold']),
                        guard=bool(d['guard']), local_inhibition=bool(d['local_inhibition']),
                        predictor_alpha=float(d['predictor_alpha']),
-                       htm_passes=int(d['htm_passes']), sp_seed=d['sp_seed'],
+                       htm_passes=int(d['htm_passes']), readout=str(d['readout']),
+                       sp_seed=d['sp_seed'],
                        tm_seed=d['tm_seed'])
         except (KeyError, TypeError, AttributeError) as exc:
             raise ValueError(f'bad NavHTMConfig: {exc!r}') from None
@@ -267,6 +280,7 @@ class NavHTM:
         self.trained_samples = 0
         self._step = 0
         self._prev_action = None
+        self._conn, self._conn_key = None, None
         self._perception_mask = np.zeros(n, dtype=bool)
         off = self.config.encoding.offsets
         self._perception_mask[:off['tran']] = True
@@ -326,6 +340,42 @@ class NavHTM:
         v, w = self.memory_actions[j]
         return j, (float(v), float(w))
 
+    def _connections(self) -> np.ndarray:
+        """(columns, input bits) float32 0/1 connected proximal synapses (cached while the SP
+        does not learn)."""
+        sp = self.htm.sp
+        key = sp.iteration
+        if self._conn is None or self._conn_key != key:
+            conn = np.zeros((sp.num_columns, self.encoder.width), dtype=np.float32)
+            thr = self.htm.config.sp.syn_perm_connected
+            for c in range(sp.num_columns):
+                inp, perm = sp.permanences(c)
+                conn[c, inp[perm >= thr]] = 1.0
+            self._conn, self._conn_key = conn, key
+        return self._conn
+
+    def _column_readout(self):
+        """(v m/s, w rad/s) read from the TM's predicted columns (None if none or no motion
+        run): each input bit scores the predicted columns connected to it, the motion fields
+        are decoded by :meth:`NavEncoder.decode_motion` (best run), and each decoded bucket is
+        mapped to the mean demonstrated value of that bucket (the predictors' actual values)
+        when it has one."""
+        cols = self.htm.tm.predicted_columns
+        if cols.size == 0:
+            return None
+        scores = self._connections()[cols].sum(axis=0).astype(np.float64)
+        md = self.encoder.decode_motion(scores)
+        if not (math.isfinite(md.v) and math.isfinite(md.w)):
+            return None
+        out = []
+        for name, x, scale in (('tran', md.v, _M_TO_CM), ('rot', md.w, _RAD_TO_DEG)):
+            b = self.encoder.multi.field(name).bucket_index(x * scale)
+            actual = self.htm.predictors[name].actual_values
+            if b < actual.size and math.isfinite(actual[b]):
+                x = float(actual[b]) / scale
+            out.append(float(x))
+        return tuple(out)
+
     # ---- stepping ---------------------------------------------------------------------------
     def reset(self) -> None:
         """Start of a new sequence (route): TM and predictor histories are cleared; learned
@@ -380,6 +430,10 @@ class NavHTM:
         pv, pw = result.predictions['tran'], result.predictions['rot']
         v_next = pv.for_step(1) / _M_TO_CM
         w_next = pw.for_step(1) / _RAD_TO_DEG
+        if self.config.readout == 'columns' and not learn:
+            decoded = self._column_readout()
+            if decoded is not None:
+                v_next, w_next = decoded
         prob_v = float(pv.probabilities[0, pv.bucket[0]]) if pv.bucket[0] >= 0 else math.nan
         prob_w = float(pw.probabilities[0, pw.bucket[0]]) if pw.bucket[0] >= 0 else math.nan
         out = NavPrediction(v_mps=float(v_next), w_radps=float(w_next), raw_anomaly=raw,
