@@ -12,7 +12,10 @@ applied to ``/sim/docking/state``:
 * ``docked`` (success): a grasp took effect with both feet in the stopping area and the goblet
   in reach; the docking time is the sim time of that step (paper Tables 3 and 4, "Avg. Time");
 * ``grasp_missed``: the grasp took effect anywhere else; ``collision``; ``time_limit``
-  (``--time-limit`` s of sim time).
+  (``--time-limit`` s of sim time);
+* ``lost``: the robot stands (halted) and the node has not seen the landmark for more than
+  ``--lost-steps`` (3) frames in a row: it never walks blind, so nothing can change any more
+  (as ``sim_bridge.docking_experiments`` ends such trials in-process; negative = off).
 
 Per trial it records the true torso pose (``/sim/ground_truth/pose``) and the node's percept
 and predicted identities (``/docking/estimate``, stamped with the frame's capture time) for the
@@ -46,7 +49,10 @@ import numpy as np
 from sensorimotor_common import topics
 from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
 
-OUTCOMES = ('docked', 'grasp_missed', 'collision', 'time_limit')
+OUTCOMES = ('docked', 'grasp_missed', 'collision', 'time_limit', 'lost')
+# halted without the landmark in view for more than this many steps: 'lost' (the agent never
+# walks blind, so nothing can change any more; sim_bridge.docking_experiments.LOST_STEPS)
+LOST_STEPS = 3
 LATENCIES = ('none', 'lan', 'wifi')
 MODES = ('predictive', 'reactive')
 IMAGE_WIDTH, IMAGE_HEIGHT = 320, 240
@@ -146,13 +152,15 @@ def write_json(path: str, payload: dict) -> None:
 class TrialManager:
     """Resets, watches and records docking trials in a running graph (own rclpy Context)."""
 
-    def __init__(self, time_limit_s: float, step_timeout: float = 30.0):
+    def __init__(self, time_limit_s: float, step_timeout: float = 30.0,
+                 lost_steps: int | None = LOST_STEPS):
         import rclpy
         from rcl_interfaces.srv import SetParameters
         from rclpy.executors import SingleThreadedExecutor
         from std_srvs.srv import Trigger
         self._rclpy = rclpy
         self.time_limit_s = float(time_limit_s)
+        self.lost_steps = None if lost_steps is None or lost_steps < 0 else int(lost_steps)
         self.step_timeout = float(step_timeout)
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
@@ -259,30 +267,48 @@ class TrialManager:
             return 'state' in holder
         self.spin_until(started, self.step_timeout, 'first state of the trial', alive)
         i0 = holder['state']
-        # run to the outcome
+        # run to the outcome; 'lost' needs the estimate of each step's frame (one per state,
+        # in order, from the trial's first frame at stamp 0 on)
         end = None
         k = i0
+        e0 = None
+        blind = 0
         deadline = time.monotonic() + self.step_timeout
         while end is None:
-            while k < len(self.states) and end is None:
-                outcome = outcome_from_state(self.states[k], self.time_limit_s)
-                if outcome is not None:
-                    end = (k, outcome)
-                k += 1
-                deadline = time.monotonic() + self.step_timeout
-            if end is None:
-                if alive is not None:
-                    alive()
-                if time.monotonic() > deadline:
-                    raise TrialError(f'no docking state for {self.step_timeout:g} s')
-                self.executor.spin_once(timeout_sec=0.01)
+            if k < len(self.states):
+                state = self.states[k]
+                outcome = outcome_from_state(state, self.time_limit_s)
+                ready = True
+                if outcome is None and self.lost_steps is not None:
+                    if e0 is None:
+                        e0 = first_of_trial(self.estimates, n_est,
+                                            lambda e: e['stamp_ns'] == 0)
+                    j = None if e0 is None else e0 + (k - i0)
+                    ready = j is not None and j < len(self.estimates)
+                    if ready:
+                        seen = self.estimates[j]['stop_reason'] != 'not_seen'
+                        blind = 0 if seen else blind + 1
+                        if blind > self.lost_steps and state['halted']:
+                            outcome = 'lost'
+                if ready:
+                    if outcome is not None:
+                        end = (k, outcome)
+                    k += 1
+                    deadline = time.monotonic() + self.step_timeout
+                    continue
+            if alive is not None:
+                alive()
+            if time.monotonic() > deadline:
+                raise TrialError(f'no docking state or estimate for {self.step_timeout:g} s')
+            self.executor.spin_once(timeout_sec=0.01)
         k_end, outcome = end
         final = self.states[k_end]
         end_ns, image_end_ns = final['stamp_ns'], final['image_stamp_ns']
         states = self.states[i0:k_end + 1]
         # the pose and the estimate of the last step may still be on their way
         p0 = first_of_trial(self.poses, n_poses, lambda p: p[0] == 0 and at_start(p[1:]))
-        e0 = first_of_trial(self.estimates, n_est, lambda e: e['stamp_ns'] == 0)
+        if e0 is None:
+            e0 = first_of_trial(self.estimates, n_est, lambda e: e['stamp_ns'] == 0)
 
         def tail_in():
             nonlocal p0, e0
@@ -339,7 +365,8 @@ class TrialManager:
 
 def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
                time_limit_s: float = 30.0, log_dir: str | None = None,
-               step_timeout: float = 30.0, verbose: bool = True) -> dict:
+               step_timeout: float = 30.0, verbose: bool = True,
+               lost_steps: int | None = LOST_STEPS) -> dict:
     """Start the graph, run one trial per seed, stop the graph, write ``out``; the result."""
     seeds = [int(s) for s in seeds]
     n_trials = len(seeds)
@@ -354,7 +381,7 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     log_dir = log_dir or tempfile.mkdtemp(prefix='docking_trials_')
     trials = []
-    manager = TrialManager(time_limit_s, step_timeout)
+    manager = TrialManager(time_limit_s, step_timeout, lost_steps)
     wall0 = time.monotonic()
     try:
         with ProcessGraph(log_dir) as graph:
@@ -391,7 +418,8 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
     result = {
         'config': {'model_dir': str(model_dir), 'mode': mode, 'latency': latency,
                    'trials': n_trials, 'seeds': seeds,
-                   'time_limit_s': float(time_limit_s), 'image': [IMAGE_WIDTH, IMAGE_HEIGHT],
+                   'time_limit_s': float(time_limit_s), 'lost_steps': lost_steps,
+                   'image': [IMAGE_WIDTH, IMAGE_HEIGHT],
                    'graph': 'sim_bridge (lockstep) + docking node, separate processes over DDS',
                    'log_dir': str(log_dir)},
         'trials': trials,
@@ -417,6 +445,9 @@ def main(argv=None) -> int:
                         '--trials and --seed)')
     parser.add_argument('--out', required=True, help='results JSON file')
     parser.add_argument('--time-limit', type=float, default=30.0, help='sim s per trial')
+    parser.add_argument('--lost-steps', type=int, default=LOST_STEPS, help='end a trial as '
+                        "'lost' after this many frames without the landmark while halted; "
+                        'negative = never')
     parser.add_argument('--log-dir', default=None, help='folder of the node logs')
     args = parser.parse_args(argv)
     try:
@@ -425,7 +456,7 @@ def main(argv=None) -> int:
         else:
             seeds = [args.seed + i for i in range(args.trials)]
         r = run_trials(args.model_dir, args.mode, args.latency, seeds, args.out,
-                       args.time_limit, args.log_dir)
+                       args.time_limit, args.log_dir, lost_steps=args.lost_steps)
     except (ValueError, TrialError, ProcessGraphError) as exc:
         print(f'docking_trials_dds: {exc}', file=sys.stderr)
         return 1

@@ -71,6 +71,29 @@ def seeded_starts(seeds):
         pb.disconnect(client)
 
 
+def in_process_trajectory(model_dir, seed, steps):
+    """The same trial in the pure world: the agent on each delivered frame, the grasp held."""
+    from docking_predictor.agent import DockingAgent
+    from sim_bridge.docking_trials import DockingTrial
+    from sim_bridge.worlds.docking import DockingWorld, WalkCommand
+    agent = DockingAgent.load(str(model_dir))
+    client = pb.connect(pb.DIRECT)
+    try:
+        trial = DockingTrial(DockingWorld(client, seed=0, latency='lan'), seed,
+                             time_limit_s=TIME_LIMIT)
+        obs = trial.start()
+        held = False
+        while not trial.done and len(trial._trajectory) <= steps:
+            d = agent.step(obs.image, predictive=True)
+            held = held or d.grasp
+            cmd = WalkCommand(grasp=True) if held else WalkCommand(d.direction, d.speed,
+                                                                    d.turn)
+            obs = trial.step(cmd)
+        return np.array(trial._trajectory)[:steps + 1]
+    finally:
+        pb.disconnect(client)
+
+
 def test_trials_back_to_back_over_dds(model_dir, tmp_path):
     out = tmp_path / 'trials.json'
     seeds = [40, 41]
@@ -116,6 +139,12 @@ def test_trials_back_to_back_over_dds(model_dir, tmp_path):
         else:
             assert trial['time_s'] <= TIME_LIMIT + 1e-9
     assert result['trials'][0]['start_pose'] != result['trials'][1]['start_pose']
+    # every frame answered once, the command mapped exactly: the trial over DDS is the trial
+    # of the pure world with the same seed, step for step
+    first = result['trials'][0]
+    pure = in_process_trajectory(model_dir, seeds[0], first['steps'])
+    assert len(pure) == first['steps'] + 1
+    assert np.allclose(pure, first['trajectory_true'], rtol=0, atol=1e-9)
     lat = result['step_latency']
     assert lat['node_step_ms']['n'] == sum(t['steps'] + 1 for t in result['trials'])
     assert lat['bridge_round_trip_ms']['timeouts'] == 0

@@ -38,7 +38,8 @@ def test_summary_and_wilson_interval():
     s = summarize(trials)
     assert s['n_trials'] == 4 and s['n_success'] == 2 and s['success_rate'] == 0.5
     assert s['mean_time_s'] == 4.0 and s['var_time_s'] == 2.0      # successes only, ddof 1
-    assert s['outcomes'] == {'docked': 2, 'grasp_missed': 1, 'collision': 0, 'time_limit': 1}
+    assert s['outcomes'] == {'docked': 2, 'grasp_missed': 1, 'collision': 0, 'time_limit': 1,
+                           'lost': 0}
     lo, hi = s['success_ci95']
     assert lo < 0.5 < hi
     # Wilson 95 % for 16 of 20 (paper Table 4, LAN): about 0.58 .. 0.92
