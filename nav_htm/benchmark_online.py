@@ -70,7 +70,10 @@ def main(argv=None) -> int:
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node('nav_htm_benchmark', context=context)
-    got = []
+    got, records = [], []
+    node.create_subscription(topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name,
+                             lambda m: records.append(time.perf_counter()),
+                             topics.NAV_RECORD.qos_profile())
     node.create_subscription(topics.CMD_VEL.message_class(), topics.CMD_VEL.name,
                              lambda m: got.append(time.perf_counter()),
                              topics.CMD_VEL.qos_profile())
@@ -78,7 +81,7 @@ def main(argv=None) -> int:
             for t in (topics.ODOM, topics.COLOR_IMAGE, topics.DEPTH_IMAGE)}
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    latencies = []
+    latencies, to_record = [], []
     try:
         with ProcessGraph(log_dir) as graph:
             common = {'model_dir': str(args.model), 'use_sim_time': False}
@@ -112,9 +115,11 @@ def main(argv=None) -> int:
                 while len(got) == n:
                     if time.monotonic() > limit:
                         raise ProcessGraphError(f'no /cmd_vel for step {k} within 10 s')
-                    executor.spin_once(timeout_sec=0.0005)
+                    executor.spin_once(timeout_sec=0.01)  # returns when the command arrives
                 if k >= 5:
                     latencies.append(got[-1] - t0)
+                    if records and records[-1] >= t0:
+                        to_record.append(records[-1] - t0)
     except ProcessGraphError as exc:
         print(f'nav_htm_benchmark: {exc}', file=sys.stderr)
         return 1
@@ -131,6 +136,10 @@ def main(argv=None) -> int:
           f'{" from " + args.frames if args.frames else ""}): median {_quantile(ms, 0.5):.2f} '
           f'ms, p90 {_quantile(ms, 0.9):.2f} ms, p99 {_quantile(ms, 0.99):.2f} ms, max '
           f'{max(ms):.2f} ms (paper: 270 ms per online step; goal: median < 2 ms)')
+    if to_record:
+        rec = [x * 1e3 for x in to_record]
+        print(f'observation -> encoder record: median {_quantile(rec, 0.5):.2f} ms, p90 '
+              f'{_quantile(rec, 0.9):.2f} ms ({len(rec)} steps)')
     for line in summaries:
         print(line)
     return 0
