@@ -1,0 +1,630 @@
+"""The docking trials of seed 001 (Tables 3 and 4, Fig. 5) and the training executable.
+
+Layering decision: ``docking_predictor`` (the learner: agent, training) never imports
+``sim_bridge``; the tools that drive the world live here in ``sim_bridge`` and compose the
+world with the learner's pure API, as a launch file composes nodes:
+
+* ``docking_demonstrations`` (``sim_bridge.docking_demonstrations``): world -> 16 bags;
+* ``docking_train`` (:func:`train_main`): bags -> ``docking_predictor.training`` -> model
+  directories ``reactive``, ``lan``, ``wifi`` (one Elman per latency), then optional CACLA trial
+  learning in the world (:func:`trial_learning`);
+* ``docking_experiments`` (:func:`main`): the paper's trials with the trained models, either
+  through the docking node and the sim bridge over DDS (``docking_trials_dds``, real processes
+  in lockstep) or in-process with the pure world (``--in-process``; development and tests),
+  then the report (Markdown + PNG + JSON).
+
+A trial (:func:`run_agent_trial`) starts the robot at a random pose of the approach area (from
+the trial's seed; the world's step noise and latency draws come from the same seed), feeds each
+delivered (delayed) frame to the agent and its decision to the world, one control period per
+step, until the grasp, a collision or the time limit (``sim_bridge.docking_trials``).
+"""
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from docking_predictor.agent import DockingAgent
+from docking_predictor import training as T
+from sim_bridge.docking_trials import DockingTrial
+from sim_bridge.worlds.docking import DockingWorld, WalkCommand, quiet_stdout
+
+PAPER = {
+    'table3': {'reactive': {'trials': 25, 'success': 16, 'rate': 0.64, 'mean_time': 1.57,
+                            'variance': 0.75},
+               'predictive': {'trials': 25, 'success': 20, 'rate': 0.80, 'mean_time': 1.22,
+                              'variance': 0.51}},
+    'table4': {'lan': {'trials': 20, 'success': 16, 'rate': 0.80, 'mean_time': 1.25,
+                       'variance': 0.59},
+               'wifi': {'trials': 20, 'success': 15, 'rate': 0.75, 'mean_time': 1.35,
+                        'variance': 0.58}},
+}
+TIME_LIMIT_S = 20.0
+LOST_STEPS = 3       # halted and not seen for more than this many steps: the trial is 'lost'
+
+
+# -- statistics ----------------------------------------------------------------------------------
+def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate."""
+    if n <= 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    den = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def summarise(results: list[dict]) -> dict:
+    """Success count and rate (Wilson 95 % interval), mean and variance of the docking time
+    over the successful trials (sample variance, ddof = 1, as the paper's "Variance"),
+    outcome counts."""
+    n = len(results)
+    ok = [r for r in results if r['success']]
+    times = np.array([r['time_to_dock'] for r in ok], dtype=np.float64)
+    lo, hi = wilson_interval(len(ok), n)
+    outcomes = {}
+    for r in results:
+        outcomes[r['outcome']] = outcomes.get(r['outcome'], 0) + 1
+    return {'trials': n, 'success': len(ok), 'rate': len(ok) / n if n else math.nan,
+            'ci95': [lo, hi],
+            'mean_time': float(times.mean()) if len(times) else None,
+            'variance': float(times.var(ddof=1)) if len(times) > 1 else None,
+            'outcomes': outcomes, 'seeds': [r['seed'] for r in results]}
+
+
+# -- position from identities (Fig. 5 only) -------------------------------------------------------
+def _features(ids: np.ndarray) -> np.ndarray:
+    ids = np.atleast_2d(np.asarray(ids, dtype=np.float64))
+    u = 100.0 / ids[:, 0]
+    a, b = ids[:, 1], ids[:, 2] / 100.0
+    return np.stack([np.ones_like(u), u, a, b, u * u, u * a, u * b, a * b, a * a, b * b], 1)
+
+
+@dataclass
+class PositionMap:
+    """Least-squares quadratic map identities (I1, I2, I3) -> torso (x, y) m, fitted on the
+    demonstrations' true poses; used only to draw Fig. 5 ("inferred" and "predicted")."""
+
+    coef: np.ndarray
+    rms: float
+
+    @classmethod
+    def fit(cls, percepts) -> 'PositionMap':
+        ids = np.concatenate([p['identities'] for p in percepts])
+        xy = np.concatenate([p['poses'][:, :2] for p in percepts])
+        f = _features(ids)
+        coef, *_ = np.linalg.lstsq(f, xy, rcond=None)
+        rms = float(np.sqrt(np.mean(np.sum((f @ coef - xy) ** 2, axis=1))))
+        return cls(coef, rms)
+
+    def __call__(self, ids) -> np.ndarray:
+        ids = np.asarray(ids, dtype=np.float64)
+        out = np.full((len(np.atleast_2d(ids)), 2), np.nan)
+        ok = np.all(np.isfinite(np.atleast_2d(ids)), axis=1)
+        if ok.any():
+            out[ok] = _features(np.atleast_2d(ids)[ok]) @ self.coef
+        return out
+
+
+# -- trials in-process ---------------------------------------------------------------------------
+def run_agent_trial(world: DockingWorld, agent: DockingAgent, seed: int, predictive: bool,
+                    learn: bool = False, explore: bool = False,
+                    time_limit_s: float = TIME_LIMIT_S) -> dict:
+    """One docking trial with the agent in the loop; a JSON-able result with the per-step log.
+
+    ``log`` rows: (t s, true x, y, yaw, percept I1 I2 I3, predicted I1 I2 I3).
+    With ``learn`` the agent gets reward 0 per step and +1 (docked) / -1 (otherwise) at the end.
+    A robot that stands (halted) without the landmark in view for more than ``LOST_STEPS``
+    steps can never see it again (the agent never walks blind), so the trial ends there as a
+    failure with outcome ``'lost'`` instead of waiting for the time limit.
+    """
+    trial = DockingTrial(world, seed, time_limit_s=time_limit_s)
+    obs = trial.start()
+    agent.reset()
+    log = []
+    stops = {}
+    blind = 0
+    lost = False
+    while not trial.done:
+        d = agent.step(obs.image, predictive=predictive, explore=explore)
+        log.append([obs.time, *obs.pose, *d.percept.tolist(), *d.predicted.tolist()])
+        if d.stop_reason and d.stop_reason != 'grasp':
+            stops[d.stop_reason] = stops.get(d.stop_reason, 0) + 1
+        blind = blind + 1 if d.stop_reason == 'not_seen' else 0
+        if blind > LOST_STEPS and obs.halted:
+            # standing still without the landmark in view: nothing can change any more
+            lost = True
+            break
+        cmd = WalkCommand(d.direction, d.speed, d.turn, d.grasp)
+        obs = trial.step(cmd)
+        if d.grasp and not trial.done:
+            # the grasp acts when its halting step ends: hold the stop until then
+            while not trial.done:
+                obs = trial.step(WalkCommand(grasp=True))
+        if learn:
+            if trial.done:
+                agent.learn(T.trial_rewards(trial.result.outcome), terminal=True)
+            else:
+                agent.learn(0.0, terminal=False)
+    if lost:
+        if learn:
+            agent.learn(T.trial_rewards('lost'), terminal=True)
+        traj = np.array(trial._trajectory, dtype=np.float64)
+        out = {'seed': int(seed), 'success': False, 'outcome': 'lost', 'time_to_dock': None,
+               'duration': obs.time, 'steps': len(traj) - 1, 'start_pose': list(traj[0, 1:]),
+               'final_pose': list(obs.pose), 'predictive': bool(predictive), 'stops': stops,
+               'log': log, 'trajectory': traj.tolist()}
+        return out
+    r = trial.result
+    out = r.as_dict()
+    out['predictive'] = bool(predictive)
+    out['stops'] = stops
+    out['log'] = log
+    out['trajectory'] = r.trajectory.tolist()
+    return out
+
+
+def make_world(latency: str, seed: int = 0):
+    """A DIRECT pybullet client and the docking world on it."""
+    import pybullet as pb
+    with quiet_stdout():
+        cid = pb.connect(pb.DIRECT)
+    return cid, DockingWorld(cid, seed=seed, latency=latency)
+
+
+def close_world(cid, world):
+    import pybullet as pb
+    world.close()
+    pb.disconnect(cid)
+
+
+def run_trials_in_process(agent: DockingAgent, latency: str, seeds, predictive: bool,
+                          log=print, label='') -> list[dict]:
+    """Trials for a list of seeds on a fresh world with the given latency."""
+    cid, world = make_world(latency)
+    try:
+        results = []
+        for s in seeds:
+            results.append(run_agent_trial(world, agent, int(s), predictive))
+        ok = sum(r['success'] for r in results)
+        log(f'{label}: {ok}/{len(results)} docked')
+        return results
+    finally:
+        close_world(cid, world)
+
+
+def run_trials_dds(exe: str, model_dir: str, latency: str, seeds, predictive: bool,
+                   out_json: str, log=print, label='', domain_id: str | None = None) -> list[dict]:
+    """Trials through ``docking_trials_dds`` (sim bridge + docking node over DDS, lockstep).
+
+    Contract (agreed through files with the docking-node helper): ``docking_trials_dds --model
+    DIR --latency NAME --mode predictive|reactive --seeds S1,S2,... --time-limit SEC --out
+    JSON``; the JSON holds ``{'trials': [...]}`` with one dict per trial in the keys of
+    :func:`run_agent_trial` (``seed``, ``success``, ``outcome``, ``time_to_dock``, ``duration``,
+    ``steps``, ``trajectory``, ``log``).
+    """
+    cmd = [exe, '--model', model_dir, '--latency', latency, '--mode',
+           'predictive' if predictive else 'reactive', '--seeds',
+           ','.join(str(int(s)) for s in seeds), '--time-limit', str(TIME_LIMIT_S),
+           '--out', out_json]
+    env = dict(os.environ)
+    if domain_id is not None:
+        env['ROS_DOMAIN_ID'] = domain_id
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
+    if proc.returncode != 0:
+        raise RuntimeError(f'{" ".join(cmd)} failed ({proc.returncode}): {proc.stderr[-2000:]}')
+    with open(out_json, encoding='utf-8') as fh:
+        results = json.load(fh)['trials']
+    ok = sum(bool(r['success']) for r in results)
+    log(f'{label} (DDS): {ok}/{len(results)} docked')
+    return results
+
+
+# -- trial learning ------------------------------------------------------------------------------
+def trial_learning(agent: DockingAgent, latency: str, trials: int, seed0: int,
+                   predictive: bool, log=print) -> dict:
+    """CACLA trial learning in the world after the supervised start (section 3.3, eq. 10-13):
+    ``trials`` exploring trials with learning on; the docked count per block of 5."""
+    cid, world = make_world(latency)
+    outcomes = []
+    try:
+        for k in range(trials):
+            r = run_agent_trial(world, agent, seed0 + k, predictive, learn=True, explore=True)
+            outcomes.append(bool(r['success']))
+    finally:
+        close_world(cid, world)
+    blocks = [int(sum(outcomes[i:i + 5])) for i in range(0, len(outcomes), 5)]
+    log(f'trial learning ({latency}, {"predictive" if predictive else "reactive"}): '
+        f'docked per 5 trials {blocks}')
+    return {'trials': trials, 'docked': int(sum(outcomes)), 'blocks_of_5': blocks}
+
+
+# -- docking_train -------------------------------------------------------------------------------
+MODEL_NAMES = ('reactive', 'lan', 'wifi')
+
+
+def train(bags: str, out: str, config: T.TrainingConfig, trial_trials: int = 0,
+          log=print) -> dict:
+    """Bags -> model directories ``out/reactive``, ``out/lan``, ``out/wifi``; training report."""
+    t0 = time.perf_counter()
+    demos = T.load_demonstrations(bags)
+    res = T.train_agents(demos, config, log=log)
+    report = res['report']
+    report['trial_learning'] = {}
+    if trial_trials > 0:
+        for name, agent in res['agents'].items():
+            latency = 'lan' if name == 'reactive' else name
+            report['trial_learning'][name] = trial_learning(
+                agent, latency, trial_trials, 90000, predictive=name != 'reactive', log=log)
+    os.makedirs(out, exist_ok=True)
+    for name, agent in res['agents'].items():
+        agent.save(os.path.join(out, name))
+    pos = PositionMap.fit(res['percepts'])
+    report['position_map'] = {'coef': pos.coef.tolist(), 'rms_m': pos.rms}
+    report['seconds'] = time.perf_counter() - t0
+    _atomic_json(os.path.join(out, 'training.json'), report)
+    return report
+
+
+def train_main(argv=None) -> int:
+    """``docking_train``: demonstration bags -> agent model directories."""
+    ap = argparse.ArgumentParser(description='Train the docking agents (seed 001) from the '
+                                 'demonstration bags: one reactive, one predictive per latency.')
+    ap.add_argument('--bags', default='bags', help='folder with docking_demo_* bags')
+    ap.add_argument('--out', default='models/docking', help='output folder of model dirs')
+    ap.add_argument('--hidden', type=int, default=300, help='Elman hidden units N_h '
+                    '(paper 1500; 300 by default for speed)')
+    ap.add_argument('--elman-epochs', type=int, default=40)
+    ap.add_argument('--cacla-epochs', type=int, default=50)
+    ap.add_argument('--table2', action='store_true', help="the paper's literal Table 2 "
+                    'Elman settings (eta 0.1, no skip) instead of the recommended ones')
+    ap.add_argument('--trial-learning', type=int, default=0, metavar='N',
+                    help='CACLA trial-learning trials per agent after the supervised start')
+    ap.add_argument('--seed', type=int, default=0)
+    args = ap.parse_args(argv)
+    config = _config(args.hidden, args.elman_epochs, args.cacla_epochs, args.table2, args.seed)
+    train(args.bags, args.out, config, args.trial_learning)
+    print(os.path.abspath(os.path.join(args.out, 'training.json')))
+    return 0
+
+
+def _config(hidden, elman_epochs, cacla_epochs, table2, seed):
+    from docking_predictor.params import ElmanParams
+    elman = ElmanParams(n_hidden=hidden) if table2 else ElmanParams.recommended(n_hidden=hidden)
+    return T.TrainingConfig(elman=elman, elman_epochs=elman_epochs, cacla_epochs=cacla_epochs,
+                            seed=seed)
+
+
+def _atomic_json(path: str, data) -> None:
+    tmp = path + '.tmp'
+    with open(tmp, 'w', encoding='utf-8') as fh:
+        json.dump(data, fh, indent=1, sort_keys=True, default=_jsonable)
+        fh.write('\n')
+    os.replace(tmp, path)
+
+
+def _jsonable(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    raise TypeError(f'not JSON-able: {type(v)}')
+
+
+def _clean_nan(obj):
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _clean_nan(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean_nan(v) for v in obj]
+    return obj
+
+
+if __name__ == '__main__':
+    sys.exit(train_main())
+
+
+# -- docking_experiments -------------------------------------------------------------------------
+TABLE3_SEEDS = tuple(range(7000, 7025))      # 25 trials, LAN, reactive and predictive
+TABLE4_SEEDS = tuple(range(8000, 8020))      # 20 trials, predictive LAN vs WiFi (+ reactive)
+
+
+def find_trials_dds() -> str | None:
+    """Path of the installed ``docking_trials_dds`` executable, or None."""
+    try:
+        from ament_index_python.packages import get_package_prefix
+        exe = os.path.join(get_package_prefix('sensorimotor_prediction'), 'lib',
+                           'sensorimotor_prediction', 'docking_trials_dds')
+        return exe if os.access(exe, os.X_OK) else None
+    except Exception:  # noqa: BLE001 - AMENT_PREFIX_PATH unset or package not installed
+        return None
+
+
+def run_experiments(models: str, out: str, in_process: bool = False, log=print,
+                    table3_seeds=TABLE3_SEEDS, table4_seeds=TABLE4_SEEDS) -> dict:
+    """Tables 3 and 4 (+ reactive WiFi) with the models in ``models``; the results dict."""
+    exe = None if in_process else find_trials_dds()
+    path = 'dds' if exe else 'in_process'
+    if not in_process and exe is None:
+        log('docking_trials_dds not found (AMENT_PREFIX_PATH / install): running in-process')
+    runs = {
+        'table3_reactive': ('reactive', 'lan', table3_seeds, False),
+        'table3_predictive': ('lan', 'lan', table3_seeds, True),
+        'table4_lan': ('lan', 'lan', table4_seeds, True),
+        'table4_wifi': ('wifi', 'wifi', table4_seeds, True),
+        'wifi_reactive': ('reactive', 'wifi', table4_seeds, False),
+    }
+    trials, seconds = {}, {}
+    os.makedirs(out, exist_ok=True)
+    for key, (model, latency, seeds, predictive) in runs.items():
+        t0 = time.perf_counter()
+        model_dir = os.path.join(models, model)
+        if exe:
+            trials[key] = run_trials_dds(exe, model_dir, latency, seeds, predictive,
+                                         os.path.join(out, f'trials_{key}.json'), log=log,
+                                         label=key)
+        else:
+            agent = DockingAgent.load(model_dir, seed=0)
+            trials[key] = run_trials_in_process(agent, latency, seeds, predictive, log=log,
+                                                label=key)
+        seconds[key] = time.perf_counter() - t0
+    return {'path': path, 'trials': trials, 'seconds': seconds}
+
+
+def _fig4(training: dict, png: str) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
+    colours = {'lan': 'tab:blue', 'wifi': 'tab:orange', 'lan_table2': 'tab:gray'}
+    for name, curve in training['elman'].items():
+        c = colours.get(name, None)
+        ax1.plot(curve['epoch'], curve['mse'], color=c, label=f'{name}: training')
+        ax1.plot(curve['epoch'], curve['val_mse'], '--', color=c, label=f'{name}: held out')
+        ax1.axhline(curve['val_baseline'], color=c, lw=0.8, ls=':',
+                    label=f'{name}: identity baseline (held out)')
+    ax1.set_xlabel('epoch')
+    ax1.set_ylabel('MSE per cube unit')
+    ax1.set_yscale('log')
+    ax1.set_title('(a) sensory module (Elman, BPTT)')
+    ax1.legend(fontsize=6)
+    cc = training['cacla']['curve']
+    ax2.plot(cc['epoch'], cc['mse_direction'], color='tab:blue', label='walking direction a^m')
+    ax2.plot(cc['epoch'], cc['mse_torso'], color='tab:green', label='torso orientation a^o')
+    ax2.plot(cc['epoch'], cc['grasp_error'], color='tab:red', label='grasp errors (rate)')
+    ax2.set_xlabel('epoch')
+    ax2.set_ylabel('MSE (rad^2) / error rate')
+    ax2.set_yscale('symlog', linthresh=1e-4)
+    ax2.set_title('(b) motor module (CACLA, supervised start)')
+    ax2.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def _fig5(trials: dict, pos: PositionMap, png: str) -> dict:
+    """Top view, two trials from both sides, without (a) and with (b) prediction (LAN)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+    from sim_bridge.worlds.docking import OPTIMAL_POSITION, STOPPING_AREA
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.5), sharey=True)
+    chosen = {}
+    for ax, key, title in ((axes[0], 'table3_reactive', '(a) without prediction'),
+                           (axes[1], 'table3_predictive', '(b) with prediction')):
+        runs = trials[key]
+        left = next((r for r in runs if r['start_pose'][1] < -0.1), runs[0])
+        right = next((r for r in runs if r['start_pose'][1] > 0.1), runs[-1])
+        chosen[key] = [left['seed'], right['seed']]
+        for k, r in enumerate((left, right)):
+            traj = np.asarray(r['trajectory'], dtype=np.float64)
+            logr = np.asarray(r['log'], dtype=np.float64)
+            lab = (lambda s: s) if k == 0 else (lambda s: None)
+            ax.plot(traj[:, 2] * 1e3, traj[:, 1] * 1e3, 'r.-', lw=1, ms=3,
+                    label=lab('true position'))
+            inferred = pos(logr[:, 4:7])
+            ax.plot(inferred[:, 1] * 1e3, inferred[:, 0] * 1e3, 'g.-', lw=1, ms=3,
+                    label=lab('inferred from the current percept'))
+            if key == 'table3_predictive':
+                predicted = pos(logr[:, 7:10])
+                ax.plot(predicted[:, 1] * 1e3, predicted[:, 0] * 1e3, 'b.-', lw=1, ms=3,
+                        label=lab('predicted'))
+            end = traj[-1]
+            ax.plot(end[2] * 1e3, end[1] * 1e3, 'kx', ms=8)
+            ax.annotate(f'seed {r["seed"]}: {r["outcome"]}', (end[2] * 1e3, end[1] * 1e3),
+                        fontsize=7, xytext=(5, -12), textcoords='offset points')
+        (x0, x1), (y0, y1) = STOPPING_AREA
+        ax.add_patch(Rectangle((y0 * 1e3, x0 * 1e3), (y1 - y0) * 1e3, (x1 - x0) * 1e3,
+                               fill=False, ec='red', lw=1.5))
+        ax.plot(OPTIMAL_POSITION[1] * 1e3, OPTIMAL_POSITION[0] * 1e3, 'k+', ms=10)
+        ax.set_title(title)
+        ax.set_xlabel('y (mm, along the shelf)')
+        ax.set_aspect('equal')
+        ax.legend(fontsize=7, loc='upper right')
+    axes[0].set_ylabel('x (mm, distance from the landmark plane)')
+    fig.suptitle('Fig. 5: docking trajectories, LAN latency (black x = end, red box = stopping '
+                 'area)', fontsize=10)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return chosen
+
+
+def _fmt(v, nd=2):
+    return '-' if v is None else f'{v:.{nd}f}'
+
+
+def _row(label, s, paper=None):
+    ci = s['ci95']
+    row = (f'| {label} | {s["trials"]} | {s["success"]} | {s["rate"]:.3f} '
+           f'[{ci[0]:.2f}, {ci[1]:.2f}] | {_fmt(s["mean_time"])} | {_fmt(s["variance"])} |')
+    if paper:
+        row += (f' {paper["trials"]} | {paper["success"]} | {paper["rate"]:.3f} | '
+                f'{paper["mean_time"]:.2f} | {paper["variance"]:.2f} |')
+    return row
+
+
+def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
+    """report.md, fig4_training.png, fig5_trajectories.png and results.json in ``out``."""
+    trials = results['trials']
+    summ = {k: summarise(v) for k, v in trials.items()}
+    pos = PositionMap(np.asarray(training['position_map']['coef']),
+                      training['position_map']['rms_m'])
+    _fig4(training, os.path.join(out, 'fig4_training.png'))
+    chosen = _fig5(trials, pos, os.path.join(out, 'fig5_trajectories.png'))
+    t3r, t3p = summ['table3_reactive'], summ['table3_predictive']
+    t4l, t4w, wr = summ['table4_lan'], summ['table4_wifi'], summ['wifi_reactive']
+
+    def faster(a, b):
+        return a['mean_time'] is not None and (b['mean_time'] is None
+                                               or a['mean_time'] < b['mean_time'])
+    goal = {
+        'lan_rate_better': t3p['rate'] > t3r['rate'],
+        'lan_time_faster': faster(t3p, t3r),
+        'wifi_rate_better': t4w['rate'] > wr['rate'],
+        'wifi_time_faster': faster(t4w, wr),
+        'lan_rate_at_least_0.80': t3p['rate'] >= 0.80,
+    }
+    goal['met'] = all(goal.values())
+    hdr = ('| Method | # trials | # success | success rate [95% Wilson CI] | avg. time (s) | '
+           'variance (s^2) | paper # trials | paper # success | paper rate | paper avg. time |'
+           ' paper variance |\n|---|---|---|---|---|---|---|---|---|---|---|')
+    hdr_short = ('| Method | # trials | # success | success rate [95% Wilson CI] | '
+                 'avg. time (s) | variance (s^2) |\n|---|---|---|---|---|---|')
+    el = training['elman']
+    how = ('over DDS (docking_trials_dds: sim_bridge + docking node processes in lockstep)'
+           if results['path'] == 'dds' else 'in-process (pure DockingWorld + DockingAgent, '
+           'no ROS)')
+    lines = [
+        '# Docking trials (seed 001: Zhong, Weber & Wermter, predictive docking)', '',
+        f'Trials ran **{how}**. Seeds: Table 3 {TABLE3_SEEDS[0]}..{TABLE3_SEEDS[-1]}, '
+        f'Table 4 {TABLE4_SEEDS[0]}..{TABLE4_SEEDS[-1]} (start pose, step noise and latency '
+        'draws all follow the seed). Success = a grasp that takes effect with both feet in the '
+        '220 x 130 mm stopping area and the goblet in reach. Times are sim seconds from the '
+        'start to the end of the grasp step, over the successful trials (variance: sample '
+        'variance). Our robot starts 0.22 .. 0.65 m before the stopping area and walks 30 mm '
+        'per 0.3 s step, so our times are longer than the paper\'s ~1.2-1.6 s.', '',
+        '## Table 3: with and without prediction, LAN latency', '', hdr,
+        _row('W/o prediction (reactive)', t3r, PAPER['table3']['reactive']),
+        _row('W/ prediction', t3p, PAPER['table3']['predictive']), '',
+        '## Table 4: with prediction, LAN vs WiFi (predictor trained for each delay)', '', hdr,
+        _row('LAN', t4l, PAPER['table4']['lan']),
+        _row('WiFi', t4w, PAPER['table4']['wifi']), '',
+        'Reference (not in the paper): the reactive agent under WiFi on the Table 4 seeds:', '',
+        hdr_short, _row('WiFi, w/o prediction', wr), '',
+        '## Goal (issue 5)', '',
+        f'- prediction beats no prediction, LAN: success {t3p["rate"]:.2f} vs {t3r["rate"]:.2f}'
+        f' ({"yes" if goal["lan_rate_better"] else "NO"}), time {_fmt(t3p["mean_time"])} vs '
+        f'{_fmt(t3r["mean_time"])} s ({"yes" if goal["lan_time_faster"] else "NO"})',
+        f'- prediction beats no prediction, WiFi: success {t4w["rate"]:.2f} vs '
+        f'{wr["rate"]:.2f} ({"yes" if goal["wifi_rate_better"] else "NO"}), time '
+        f'{_fmt(t4w["mean_time"])} vs {_fmt(wr["mean_time"])} s '
+        f'({"yes" if goal["wifi_time_faster"] else "NO"})',
+        f'- LAN success with prediction >= 0.80: {t3p["rate"]:.2f} '
+        f'({"yes" if goal["lan_rate_at_least_0.80"] else "NO"})',
+        '- The confidence intervals of 20-25 trials are wide; differences inside them are not '
+        'significant.', '',
+        'Outcomes: ' + '; '.join(f'{k}: {v["outcomes"]}' for k, v in summ.items()), '',
+        '## Training (Fig. 4)', '',
+        f'16 step-wise demonstrations ({training["steps"]} steps), cube ranges fitted to them: '
+        + ', '.join(f'I{i + 1} [{a:.3g}, {b:.3g}]' for i, (a, b) in enumerate(training['ranges']))
+        + '.', '',
+        '| Elman | N_h | horizon (steps) | epochs | final training MSE | held-out MSE | '
+        'identity baseline (held out) | seconds |', '|---|---|---|---|---|---|---|---|']
+    for name, c in el.items():
+        lines.append(f'| {name} | {c.get("n_hidden", "-")} | {c["horizon_steps"]:.2f} | '
+                     f'{len(c["epoch"])} | {c["mse"][-1]:.5f} | {c["val_mse"][-1]:.5f} | '
+                     f'{c["val_baseline"]:.5f} | {c["seconds"]:.1f} |')
+    ac = training['cacla']['action_error']
+    lines += [
+        '', f'CACLA supervised start: {len(training["cacla"]["curve"]["epoch"])} epochs; on the '
+        f'demonstrations direction MSE {ac["mse_direction"]:.4f} rad^2, torso MSE '
+        f'{ac["mse_torso"]:.5f} rad^2, grasp errors {ac["grasp_error"]:.3f}.', '',
+        '![Fig. 4](fig4_training.png)', '',
+        '## Fig. 5: trajectories (LAN)', '',
+        f'Seeds shown: without prediction {chosen["table3_reactive"]}, with prediction '
+        f'{chosen["table3_predictive"]}. "Inferred" and "predicted" positions map the percept '
+        'and the predicted identities to (x, y) with a quadratic least-squares fit on the '
+        f'demonstrations (RMS error {training["position_map"]["rms_m"] * 1e3:.0f} mm); the '
+        'percept is the delayed frame, the prediction looks ahead by the horizon above.', '',
+        '![Fig. 5](fig5_trajectories.png)', '',
+        '## Runtime', '',
+        ', '.join(f'{k} {v:.0f} s' for k, v in runtime.items()), '']
+    with open(os.path.join(out, 'report.md'), 'w', encoding='utf-8') as fh:
+        fh.write('\n'.join(lines))
+    data = {
+        'path': results['path'],
+        'seeds': {'table3': list(TABLE3_SEEDS), 'table4': list(TABLE4_SEEDS)},
+        'table3': {'reactive': t3r, 'predictive': t3p, 'paper': PAPER['table3']},
+        'table4': {'lan': t4l, 'wifi': t4w, 'paper': PAPER['table4']},
+        'wifi_reactive': wr,
+        'goal': goal,
+        'training': {'ranges': training['ranges'],
+                     'elman': {k: {'horizon_steps': c['horizon_steps'],
+                                   'n_hidden': c.get('n_hidden'), 'epochs': len(c['epoch']),
+                                   'final_mse': c['mse'][-1], 'val_mse': c['val_mse'][-1],
+                                   'val_baseline': c['val_baseline'], 'seconds': c['seconds']}
+                               for k, c in el.items()},
+                     'cacla_action_error': ac},
+        'fig5_seeds': chosen,
+        'runtime_s': runtime,
+        'trials': {k: [{kk: r.get(kk) for kk in ('seed', 'success', 'outcome', 'time_to_dock',
+                                                 'steps', 'start_pose', 'final_pose')}
+                       for r in v] for k, v in trials.items()},
+    }
+    path = os.path.join(out, 'results.json')
+    _atomic_json(path, _clean_nan(data))
+    print('\nOurs vs paper')
+    print(f'{"":28s} {"rate":>6s} {"time":>6s} {"var":>6s} | {"paper":>6s} {"time":>6s} '
+          f'{"var":>6s}')
+    for label, s, p in (('T3 w/o prediction (LAN)', t3r, PAPER['table3']['reactive']),
+                        ('T3 w/ prediction (LAN)', t3p, PAPER['table3']['predictive']),
+                        ('T4 LAN', t4l, PAPER['table4']['lan']),
+                        ('T4 WiFi', t4w, PAPER['table4']['wifi']),
+                        ('WiFi w/o prediction', wr, None)):
+        print(f'{label:28s} {s["rate"]:6.3f} {_fmt(s["mean_time"]):>6s} '
+              f'{_fmt(s["variance"]):>6s} | ' + (f'{p["rate"]:6.3f} {p["mean_time"]:6.2f} '
+                                               f'{p["variance"]:6.2f}' if p else ''))
+    return path
+
+
+def main(argv=None) -> int:
+    """``docking_experiments``: train if needed, run Tables 3/4 and Fig. 5, write the report."""
+    ap = argparse.ArgumentParser(description="The paper's docking trials (seed 001 Tables 3, 4 "
+                                 'and Fig. 5) -> report.md, PNG figures and results.json.')
+    ap.add_argument('--out', default='reports/docking', help='report folder')
+    ap.add_argument('--models', default=None, help='model folder from docking_train (default: '
+                    'train into OUT/models from --bags)')
+    ap.add_argument('--bags', default='bags', help='demonstration bags (when training)')
+    ap.add_argument('--hidden', type=int, default=300, help='Elman N_h when training')
+    ap.add_argument('--elman-epochs', type=int, default=30)
+    ap.add_argument('--in-process', action='store_true', help='run the trials in-process '
+                    'instead of through docking_trials_dds')
+    args = ap.parse_args(argv)
+    t_start = time.perf_counter()
+    os.makedirs(args.out, exist_ok=True)
+    runtime = {}
+    models = args.models
+    if models is None or not os.path.isfile(os.path.join(models, 'training.json')):
+        models = models or os.path.join(args.out, 'models')
+        t0 = time.perf_counter()
+        train(args.bags, models, _config(args.hidden, args.elman_epochs, 50, False, 0))
+        runtime['training'] = time.perf_counter() - t0
+    with open(os.path.join(models, 'training.json'), encoding='utf-8') as fh:
+        training = json.load(fh)
+    results = run_experiments(models, args.out, in_process=args.in_process)
+    runtime.update({f'trials {k}': v for k, v in results['seconds'].items()})
+    runtime['total'] = time.perf_counter() - t_start
+    path = write_report(args.out, results, training, runtime)
+    print(os.path.abspath(path))
+    return 0
