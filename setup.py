@@ -44,6 +44,10 @@ CONSOLE_SCRIPTS = [
     'docking = docking_predictor.docking_node:main',
     'docking_trials_dds = docking_predictor.trials_dds:main',
     'docking_benchmark_dds = docking_predictor.benchmark_dds:main',
+    # docking demonstrations, training and the paper's trials (seed 001, Tables 3-4, Fig. 5)
+    'docking_demonstrations = sim_bridge.docking_demonstrations:main',
+    'docking_train = sim_bridge.docking_experiments:train_main',
+    'docking_experiments = sim_bridge.docking_experiments:main',
     # Nav-HTM nodes (seed 000): encoder, Nav-HTM, closed-loop run, DDS step benchmark
     'nav_htm_encoder = nav_htm.encoder_node:main',
     'nav_htm = nav_htm.nav_htm_node:main',
