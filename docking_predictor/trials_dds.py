@@ -179,6 +179,7 @@ class TrialManager:
         self._Trigger, self._SetParameters = Trigger, SetParameters
         self.sim_reset = self.node.create_client(Trigger, topics.SIM_RESET_SERVICE)
         self.node_reset = self.node.create_client(Trigger, '/docking/reset')
+        self.node_save = self.node.create_client(Trigger, '/docking/save_model')
         self.bridge_params = self.node.create_client(SetParameters,
                                                      '/sim_bridge/set_parameters')
 
@@ -366,8 +367,14 @@ class TrialManager:
 def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
                time_limit_s: float = 30.0, log_dir: str | None = None,
                step_timeout: float = 30.0, verbose: bool = True,
-               lost_steps: int | None = LOST_STEPS) -> dict:
-    """Start the graph, run one trial per seed, stop the graph, write ``out``; the result."""
+               lost_steps: int | None = LOST_STEPS, learning: bool = False,
+               save_dir: str | None = None) -> dict:
+    """Start the graph, run one trial per seed, stop the graph, write ``out``; the result.
+
+    ``learning``: the node explores and learns from each step's reward (CACLA trial learning,
+    eq. 10-13); ``save_dir``: after the last trial the node saves its model there
+    (``~/save_model``; the folder given as ``model_dir`` is never written).
+    """
     seeds = [int(s) for s in seeds]
     n_trials = len(seeds)
     if mode not in MODES:
@@ -386,7 +393,8 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
     try:
         with ProcessGraph(log_dir) as graph:
             graph.start(NodeProcess('docking', 'docking', params={
-                'model_dir': str(model_dir), 'mode': mode, 'learning': False,
+                'model_dir': str(model_dir), 'mode': mode, 'learning': bool(learning),
+                'save_dir': str(save_dir or ''),
                 'hold_grasp': True,
                 'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT},
                 ready=r'docking ready'), ready_timeout=120.0)
@@ -410,6 +418,11 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
                 if verbose:
                     print(f'trial {i + 1}/{n_trials} seed {s}: {record["outcome"]} after '
                           f'{record["time_s"]:.1f} s ({record["steps"]} steps)', flush=True)
+            if save_dir:
+                reply = manager.call(manager.node_save, manager._Trigger.Request(),
+                                     'docking save_model', alive)
+                if not reply.success:
+                    raise TrialError(f'the docking node could not save: {reply.message}')
             graph.stop()
             bridge_log = graph.nodes['sim_bridge'].log_text()
     finally:
@@ -419,6 +432,7 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
         'config': {'model_dir': str(model_dir), 'mode': mode, 'latency': latency,
                    'trials': n_trials, 'seeds': seeds,
                    'time_limit_s': float(time_limit_s), 'lost_steps': lost_steps,
+                   'learning': bool(learning), 'save_dir': save_dir,
                    'image': [IMAGE_WIDTH, IMAGE_HEIGHT],
                    'graph': 'sim_bridge (lockstep) + docking node, separate processes over DDS',
                    'log_dir': str(log_dir)},
@@ -448,6 +462,10 @@ def main(argv=None) -> int:
     parser.add_argument('--lost-steps', type=int, default=LOST_STEPS, help='end a trial as '
                         "'lost' after this many frames without the landmark while halted; "
                         'negative = never')
+    parser.add_argument('--learning', action='store_true', help='trial learning: the node '
+                        'explores and learns from the docking reward')
+    parser.add_argument('--save-dir', default=None, help='save the (learned) model here after '
+                        'the last trial')
     parser.add_argument('--log-dir', default=None, help='folder of the node logs')
     args = parser.parse_args(argv)
     try:
@@ -456,7 +474,8 @@ def main(argv=None) -> int:
         else:
             seeds = [args.seed + i for i in range(args.trials)]
         r = run_trials(args.model_dir, args.mode, args.latency, seeds, args.out,
-                       args.time_limit, args.log_dir, lost_steps=args.lost_steps)
+                       args.time_limit, args.log_dir, lost_steps=args.lost_steps,
+                       learning=args.learning, save_dir=args.save_dir)
     except (ValueError, TrialError, ProcessGraphError) as exc:
         print(f'docking_trials_dds: {exc}', file=sys.stderr)
         return 1
