@@ -78,11 +78,14 @@ _RAD_TO_DEG = 180.0 / math.pi
 
 def _default_likelihood() -> AnomalyLikelihoodConfig:
     # No learning period (the calibration pass runs on a trained model), 100 estimation
-    # records (less than one 140-sample demonstration), NuPIC's averaging window of 10 and
-    # re-estimation every 100 records; only unusually HIGH averages count (params.nav_htm).
+    # records (less than one 140-sample demonstration), re-estimation every 100 records; only
+    # unusually HIGH scores count (params.nav_htm).  Averaging window 1, not NuPIC's 10: the
+    # guard judges one action, and a 10-record average dilutes a single-step impulse to a
+    # tenth (measured: likelihood 0.48 for the impulse of seed 000's test at 10, 0.99 at 1);
+    # with 10 every replaced action also keeps the average high for 10 more records.
     return AnomalyLikelihoodConfig(learning_period=0, estimation_samples=100,
                                    historic_window_size=8640, reestimation_period=100,
-                                   averaging_window=10, upper_tail_only=True)
+                                   averaging_window=1, upper_tail_only=True)
 
 
 @dataclass(frozen=True)
@@ -109,14 +112,17 @@ class NavHTMConfig:
     htm_passes : int
         Training passes in which SP and TM learn (default: all); later passes would train
         only the predictors on the frozen representation (measured: no better).
-    readout : {'columns', 'classifier'}
-        How the next command is split from the prediction.  ``'columns'`` (default, seed
-        000: "the Nav-HTM outputs the predicted inputs at t_i+1; the motion commands can be
-        split from these predictions"): the TM's predicted columns are mapped back onto the
-        input bits through the SP's connected synapses and the motion fields decoded (the
-        classifier's value when nothing is predicted).  ``'classifier'``: the NuPIC SDR
-        classifier on the active cells.  Measured on corridor demonstration 1 after
-        training: 88 % vs 79 % exact next commands.
+    readout : {'classifier', 'columns'}
+        How the next command is split from the prediction.  ``'classifier'`` (default): the
+        NuPIC SDR classifier (one-step predictors) on the TM's active cells.  ``'columns'``
+        (seed 000's wording: "the Nav-HTM outputs the predicted inputs at t_i+1; the motion
+        commands can be split from these predictions"): the TM's predicted columns are mapped
+        back onto the input bits through the SP's connected synapses and the motion fields
+        decoded.  Measured (demonstrations 1-3, model trained on 1): offline exact next
+        commands 0.85 / 0.76 / 0.81 (classifier) vs 0.91 / 0.80 / 0.85 (columns), but in a
+        closed-loop replay 0.78 / 0.74 / 0.76 vs 0.02-0.06: after a reset the predicted
+        columns are a union of every learned continuation, and the wrong one fed back locks
+        the loop into it.
     sp_seed, tm_seed : int or None
         Seeds of SP and TM; None = derived from the model seed.
     """
@@ -128,7 +134,7 @@ class NavHTMConfig:
     local_inhibition: bool = False
     predictor_alpha: float = 0.002
     htm_passes: int = 100
-    readout: str = 'columns'
+    readout: str = 'classifier'
     sp_seed: int = None
     tm_seed: int = None
 
@@ -424,13 +430,20 @@ class NavHTM:
         record = self._record(category, depth_or_min_depth, *action)
         result = self.htm.compute(record, learn=learn)
         raw = float(result.raw_anomaly)
-        committed_like = float(self.likelihood.compute(raw))
-        if learn:
-            like = committed_like
+        if self._step > 0:
+            # the first record after a reset is unpredicted by construction (raw anomaly 1):
+            # it is kept out of the likelihood's history
+            committed_like = float(self.likelihood.compute(raw))
+            if learn:
+                like = committed_like
+        else:
+            like = 0.5
         pv, pw = result.predictions['tran'], result.predictions['rot']
         v_next = pv.for_step(1) / _M_TO_CM
         w_next = pw.for_step(1) / _RAD_TO_DEG
-        if self.config.readout == 'columns' and not learn:
+        if self.config.readout == 'columns' and not learn and raw < 0.5:
+            # (after a burst, e.g. the first record after a reset, the predicted columns are
+            # the union of every learned continuation: the classifier's value is kept)
             decoded = self._column_readout()
             if decoded is not None:
                 v_next, w_next = decoded

@@ -1,0 +1,446 @@
+"""nav_htm_experiments: seed 000's four experiments on the corridor demonstrations.
+
+    nav_htm_experiments [--bags bags] [--out reports/nav_htm] [--skip-online] [--seed 0]
+
+1. ``offline`` (Fig. 8): train on demonstration 1, predict demonstrations 2-5 one step ahead
+   (batch, image categories from the classifier); per-step errors, exact share overall and
+   at command switches; classifier accuracy on the frames it did not train on (Table 2).
+2. ``online`` (Fig. 9): ``nav_htm_online`` (closed loop in the lockstep sim, from the first
+   command) is run as a subprocess and its ``online.json`` read; "not run" when the
+   executable cannot be found or ``--skip-online``.
+3. ``odd_even`` (Barcelona protocol, Fig. 10): train on the odd sampling times (t_s = 1, 3,
+   5, ...) plus the samples at command switches of demonstration 1, test on all samples;
+   mean and standard deviation of the command errors (predicted - demonstrated).
+4. ``anomaly`` (Discussion, Fig. 13): closed-loop replay of demonstration 1 (recorded
+   perception, the model's own predictions fed back from the first command on): a clean run,
+   then a run with an impulse of 15 cm/s added to the 65th predicted translational speed,
+   with the guard, and (for comparison) without it.
+
+Each writes ``OUT/<name>/report.md``, PNG plots and ``results.json``; ``OUT/results.json``
+collects every figure under stable keys.  A table of our figures beside the paper's is
+printed; the last line is the path of ``OUT/results.json``.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from .evaluate import command_errors, switch_mask, write_json
+
+__all__ = ['closed_loop_replay', 'odd_even_indices', 'main', 'PAPER']
+
+PAPER = {
+    'train_seconds': 80.9,
+    'online_step_seconds': 0.27,
+    'classifier_accuracy': 1.0,
+    'barcelona_tran_mean': 0.0077, 'barcelona_tran_std': 1.08,
+    'barcelona_rot_mean': -0.24, 'barcelona_rot_std': 0.021,
+    'impulse_likelihood': 0.954, 'likelihood_threshold': 0.90,
+}
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def odd_even_indices(commands: np.ndarray) -> np.ndarray:
+    """0-based indices of the odd sampling times (t_s = 1, 3, 5, ... = 0, 2, 4, ...) plus every
+    sample whose command differs from the previous one (and that previous sample)."""
+    n = len(commands)
+    sw = np.flatnonzero(switch_mask(commands))
+    idx = set(range(0, n, 2)) | set(sw.tolist()) | set((sw - 1).tolist())
+    return np.array(sorted(i for i in idx if 0 <= i < n), dtype=np.int64)
+
+
+def closed_loop_replay(model, demo, categories=None, impulse_step=None,
+                       amplitude_cm_s: float = 15.0, guard: bool = True) -> list:
+    """Seed 000's online loop on recorded perception: the motion of the first sample is the
+    demonstration's, later ones are the model's own predictions fed back.  With
+    ``impulse_step`` k (1-based), ``amplitude_cm_s`` is added to the k-th predicted
+    translational speed before it is fed back (it reaches the model at 0-based step k)."""
+    recs = demo.records(categories)
+    model.reset()
+    v, w = recs[0][2], recs[0][3]
+    out = []
+    for i, (c, d, _, _) in enumerate(recs):
+        p = model.step(c, d, v, w, guard=guard)
+        out.append(p)
+        nv, nw = p.v_mps, p.w_radps
+        if math.isfinite(nv) and math.isfinite(nw):
+            v, w = nv, nw
+        if impulse_step is not None and i + 1 == int(impulse_step):
+            v = v + amplitude_cm_s / 100.0
+    model.reset()
+    return out
+
+
+def _plot_commands(path, title, pred, act, switches):
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    t = np.arange(1, len(act) + 1)
+    for ax, k, scale, unit in ((axes[0], 0, 100.0, 'tran. speed (cm/s)'),
+                               (axes[1], 1, 180.0 / math.pi, 'rot. speed (deg/s)')):
+        ax.step(t, act[:, k] * scale, where='post', color='tab:blue', label='demonstrated')
+        ax.step(t, pred[:, k] * scale, where='post', color='tab:red', linestyle='--',
+                label='predicted (one step ahead)')
+        for s in np.flatnonzero(switches):
+            ax.annotate('', xy=(t[s], act[s, k] * scale), xytext=(t[s], act[s, k] * scale + 4),
+                        arrowprops={'arrowstyle': '->', 'color': 'black'})
+        ax.set_ylabel(unit)
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc='upper right', fontsize=8)
+    axes[1].set_xlabel('sampling time')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _strip(r: dict) -> dict:
+    return {k: v for k, v in r.items() if k not in ('exact', 'predicted', 'demonstrated')}
+
+
+# ---- 1. offline ----------------------------------------------------------------------------
+def run_offline(bags, out: Path, seed: int) -> tuple:
+    from .dataset import load_demonstration
+    from .train import train_bag
+    from .evaluate import load_models, offline_predictions
+    out.mkdir(parents=True, exist_ok=True)
+    demos = [load_demonstration(b, with_images=True) for b in bags]
+    model_dir = out / 'model'
+    t0 = time.perf_counter()
+    info = train_bag(bags[0], model_dir, seed=seed, overwrite=True, demo=demos[0])
+    wall = time.perf_counter() - t0
+    model, clf = load_models(model_dir)
+    rows = []
+    for k, (bag, demo) in enumerate(zip(bags[1:], demos[1:]), start=2):
+        cats, _ = clf.predict_batch(demo.color)
+        pred, act, _ = offline_predictions(model, demo, cats)
+        r = command_errors(model, pred, act)
+        r.update(bag=str(bag), demonstration=k,
+                 classifier_accuracy=float(np.mean(cats == demo.category)))
+        rows.append(r)
+        _plot_commands(out / f'fig8_demonstration_{k}.png',
+                       f'Offline one-step-ahead prediction, demonstration {k} '
+                       f'(trained on 1)', pred, act, switch_mask(act))
+    res = {
+        'train_bag': str(bags[0]), 'train_samples': info['samples'],
+        'train_passes': info['passes'], 'train_seconds': info['nav_htm_train_seconds'],
+        'classifier_train_seconds': info['classifier_train_seconds'],
+        'train_and_save_wall_seconds': wall,
+        'exact_share_mean': float(np.mean([r['exact_share'] for r in rows])),
+        'exact_share_at_switches_mean': float(np.nanmean(
+            [r['exact_share_at_switches'] for r in rows])),
+        'classifier_accuracy_mean': float(np.mean([r['classifier_accuracy'] for r in rows])),
+        'per_demonstration': [_strip(r) for r in rows]}
+    lines = ['# Offline evaluation (seed 000 Fig. 8, Table 2)', '',
+             f'Trained on `{bags[0]}` ({info["samples"]} samples, {info["passes"]} passes, '
+             f'Nav-HTM training {info["nav_htm_train_seconds"]:.2f} s, image classifier '
+             f'{info["classifier_train_seconds"]:.2f} s; paper: 80.9 s and 370.7 s). '
+             'Each other demonstration: its frames categorised by the classifier in a batch, '
+             'then the samples sent to the Nav-HTM in order; prediction i is compared with the '
+             'command issued after sample i. "Exact" = same encoder buckets of both speeds.',
+             '', '| demonstration | classifier accuracy | exact | switches | exact at switches '
+             '| tran. error cm/s (mean +- std) | rot. error deg/s (mean +- std) |',
+             '|---|---|---|---|---|---|---|']
+    for r in rows:
+        lines.append(f'| {r["demonstration"]} | {r["classifier_accuracy"]:.3f} | '
+                     f'{r["exact_share"]:.3f} | {r["switches"]} | '
+                     f'{r["exact_share_at_switches"]:.3f} | {r["tran_error_mean_cm_s"]:.2f} '
+                     f'+- {r["tran_error_std_cm_s"]:.2f} | {r["rot_error_mean_deg_s"]:.2f} +- '
+                     f'{r["rot_error_std_deg_s"]:.2f} |')
+    lines += ['', 'Paper: the predicted commands "are consistent with the practical ones", also '
+              'at the command switches (qualitative, Fig. 8); VHTM: every test frame right '
+              '(Table 2).', '']
+    lines += [f'![demonstration {r["demonstration"]}](fig8_demonstration_'
+              f'{r["demonstration"]}.png)' for r in rows]
+    (out / 'report.md').write_text('\n'.join(lines) + '\n')
+    write_json(out / 'results.json', res)
+    return res, model_dir
+
+
+# ---- 2. online -----------------------------------------------------------------------------
+def run_online(model_dir: Path, bag, out: Path, skip: bool) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    exe = None
+    if not skip:
+        try:
+            from .demonstrations import find_executable
+            exe = find_executable('nav_htm_online')
+        except RuntimeError:
+            exe = None
+    if exe is None:
+        res = {'status': 'not run', 'reason': 'skipped (--skip-online)' if skip else
+               'nav_htm_online not found (build and source the install)'}
+        (out / 'report.md').write_text('# Online evaluation (seed 000 Fig. 9)\n\nNot run: '
+                                       f'{res["reason"]}.\n')
+        write_json(out / 'results.json', res)
+        return res
+    t0 = time.perf_counter()
+    proc = subprocess.run([exe, '--model', str(model_dir), '--demonstration', str(bag),
+                           '--seed', '1', '--out', str(out / 'run')], text=True,
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=1800)
+    (out / 'nav_htm_online.log').write_text(proc.stdout)
+    lines = proc.stdout.strip().splitlines()
+    path = Path(lines[-1]) if lines else None
+    if proc.returncode != 0 or path is None or not path.is_file():
+        res = {'status': 'failed', 'return_code': proc.returncode,
+               'log': str(out / 'nav_htm_online.log')}
+        (out / 'report.md').write_text('# Online evaluation (seed 000 Fig. 9)\n\nThe run '
+                                       f'failed (code {proc.returncode}); see '
+                                       'nav_htm_online.log.\n')
+        write_json(out / 'results.json', res)
+        return res
+    import json
+    data = json.loads(path.read_text())
+    res = {'status': data.get('status', 'done'), 'online_json': str(path),
+           'wall_seconds': time.perf_counter() - t0, 'steps': data.get('steps'),
+           'end_pose_error_m': data.get('end_pose_error_m'),
+           'behaviours': data.get('behaviours'), 'max_likelihood': data.get('max_likelihood'),
+           'retrievals': len(data.get('retrievals') or []),
+           'latency_ms': data.get('latency_ms')}
+    driven = np.array(data.get('route_driven') or [], dtype=float).reshape(-1, 4)
+    demo = np.array(data.get('route_demonstrated') or [], dtype=float).reshape(-1, 4)
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 5))
+    if len(demo):
+        ax.plot(demo[:, 1], demo[:, 2], color='tab:blue', label='demonstrated')
+    if len(driven):
+        ax.plot(driven[:, 1], driven[:, 2], color='tab:red', label='online (closed loop)')
+    ax.set_xlabel('x (m)')
+    ax.set_ylabel('y (m)')
+    ax.axis('equal')
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title('Navigation routine in online evaluation')
+    fig.tight_layout()
+    fig.savefig(out / 'fig9_route.png', dpi=90)
+    plt.close(fig)
+    lines = ['# Online evaluation (seed 000 Fig. 9)', '',
+             f'`nav_htm_online` (closed loop, lockstep sim, from the first command): status '
+             f'{res["status"]}, {res["steps"]} steps, end-pose error '
+             f'{res["end_pose_error_m"]} m, retrievals {res["retrievals"]}, max likelihood '
+             f'{res["max_likelihood"]}.', '', 'Behaviours (from `online.json`):', '',
+             '```', json.dumps(res['behaviours'], indent=1, sort_keys=True), '```', '',
+             'Paper: the online route "recreates the learned routine" (Fig. 9, qualitative).',
+             '', '![route](fig9_route.png)']
+    (out / 'report.md').write_text('\n'.join(lines) + '\n')
+    write_json(out / 'results.json', res)
+    return res
+
+
+# ---- 3. odd / even -------------------------------------------------------------------------
+def run_odd_even(bags, out: Path, seed: int) -> dict:
+    from .dataset import load_demonstration
+    from .evaluate import offline_predictions
+    from .model import NavHTM
+    out.mkdir(parents=True, exist_ok=True)
+    demo = load_demonstration(bags[0], with_images=False)
+    idx = odd_even_indices(demo.commands())
+    model = NavHTM(seed=seed)
+    rep = model.train(demo.subset(idx).records())
+    pred, act, _ = offline_predictions(model, demo)
+    r = command_errors(model, pred, act)
+    res = {'bag': str(bags[0]), 'training_samples': int(idx.size), 'samples': len(demo),
+           'train_passes': rep.passes, 'train_seconds': rep.seconds, **_strip(r)}
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    t = np.arange(1, len(act) + 1)
+    axes[0].plot(t, (pred[:, 0] - act[:, 0]) * 100, color='tab:red')
+    axes[0].set_ylabel('tran. error (cm/s)')
+    axes[1].plot(t, np.degrees(pred[:, 1] - act[:, 1]), color='tab:red')
+    axes[1].set_ylabel('rot. error (deg/s)')
+    axes[1].set_xlabel('sampling time')
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle('Errors between demonstrated and predicted commands (odd samples + switches)')
+    fig.tight_layout()
+    fig.savefig(out / 'fig10_errors.png', dpi=90)
+    plt.close(fig)
+    lines = ['# Odd/even protocol (seed 000, Barcelona case study, Fig. 10)', '',
+             f'Trained on {idx.size} of {len(demo)} samples of `{bags[0]}` (odd sampling times '
+             't_s = 1, 3, 5, ... plus the samples at command switches and the one before each), '
+             'tested on all (ground-truth categories: the classifier is not part of this '
+             'protocol here).', '',
+             '| figure | ours | paper |', '|---|---|---|',
+             f'| mean tran. error | {r["tran_error_mean_cm_s"]:.4f} cm/s | 0.0077 |',
+             f'| std tran. error | {r["tran_error_std_cm_s"]:.4f} cm/s | 1.08 |',
+             f'| mean rot. error | {r["rot_error_mean_deg_s"]:.4f} deg/s | -0.24 |',
+             f'| std rot. error | {r["rot_error_std_deg_s"]:.4f} deg/s | 0.021 |',
+             f'| exact next commands | {r["exact_share"]:.3f} | - |', '',
+             'The paper states no units for these figures (its speeds are encoded in cm/s and '
+             'deg/s), and calls them "mean and variance".', '', '![errors](fig10_errors.png)']
+    (out / 'report.md').write_text('\n'.join(lines) + '\n')
+    write_json(out / 'results.json', res)
+    return res
+
+
+# ---- 4. anomaly ----------------------------------------------------------------------------
+def run_anomaly(model_dir: Path, bags, out: Path, impulse_step: int = 65,
+                amplitude: float = 15.0) -> dict:
+    from .dataset import load_demonstration
+    from .evaluate import load_models
+    out.mkdir(parents=True, exist_ok=True)
+    demo = load_demonstration(bags[0], with_images=False)
+    runs = {}
+    for name, kw in (('clean', {}), ('impulse_guarded', {'impulse_step': impulse_step}),
+                     ('impulse_unguarded', {'impulse_step': impulse_step, 'guard': False})):
+        model, _ = load_models(model_dir)         # the same trained state for every run
+        runs[name] = closed_loop_replay(model, demo, amplitude_cm_s=amplitude, **kw)
+    threshold = model.config.likelihood_threshold
+    k = int(impulse_step)                          # 0-based step that receives the impulse
+    clean, guarded, unguarded = runs['clean'], runs['impulse_guarded'], runs['impulse_unguarded']
+
+    def cmd(p):
+        return (p.v_mps, p.w_radps)
+
+    def after_same(run):
+        same = [model.same_command(cmd(a), cmd(b)) for a, b in zip(run[k:], clean[k:])]
+        return float(np.mean(same)) if same else math.nan
+    res = {
+        'bag': str(bags[0]), 'impulse_step': impulse_step, 'impulse_amplitude_cm_s': amplitude,
+        'threshold': threshold,
+        'clean_crossings': int(sum(p.likelihood > threshold for p in clean)),
+        'clean_retrievals': int(sum(p.retrieved for p in clean)),
+        'clean_max_likelihood': float(max(p.likelihood for p in clean)),
+        'impulse_likelihood': float(guarded[k].likelihood),
+        'impulse_crossed': bool(guarded[k].likelihood > threshold),
+        'impulse_retrieved': bool(guarded[k].retrieved),
+        'impulse_retrieved_from': guarded[k].retrieved_from,
+        'impulse_raw_anomaly': float(guarded[k].candidate_raw_anomaly),
+        'guarded_retrievals': int(sum(p.retrieved for p in guarded)),
+        'guarded_following_same_as_clean': after_same(guarded),
+        'unguarded_following_same_as_clean': after_same(unguarded),
+        'unguarded_impulse_likelihood': float(unguarded[k].likelihood),
+    }
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    t = np.arange(1, len(clean) + 1)
+    axes[0].plot(t, [p.likelihood for p in clean], color='tab:green', label='clean run')
+    axes[0].plot(t, [p.likelihood for p in guarded], color='tab:red', linestyle='--',
+                 label=f'impulse {amplitude:g} cm/s on prediction {impulse_step}')
+    axes[0].axhline(threshold, color='black', linewidth=0.8)
+    axes[0].axhspan(threshold, 1.0, color='gold', alpha=0.2)
+    axes[0].set_ylabel('anomaly likelihood')
+    axes[0].legend(fontsize=8)
+    axes[1].step(t, [p.v_mps * 100 for p in clean], where='post', color='tab:green',
+                 label='clean')
+    axes[1].step(t, [p.v_mps * 100 for p in guarded], where='post', color='tab:red',
+                 linestyle='--', label='impulse, guarded')
+    axes[1].step(t, [p.v_mps * 100 for p in unguarded], where='post', color='tab:gray',
+                 linestyle=':', label='impulse, no guard')
+    axes[1].set_ylabel('predicted tran. speed (cm/s)')
+    axes[1].set_xlabel('sampling time')
+    axes[1].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / 'fig13_likelihood.png', dpi=90)
+    plt.close(fig)
+    lines = ['# Anomaly-guarded action retrieval (seed 000, Discussion, Fig. 13)', '',
+             f'Closed-loop replay of `{bags[0]}` (recorded perception; the motion of the first '
+             'sample from the demonstration, then the model\'s own predictions fed back). '
+             f'Impulse: +{amplitude:g} cm/s on the {impulse_step}th predicted translational '
+             'speed. Likelihood of a predicted action = anomaly likelihood of the record it '
+             'makes when fed back (see `nav_htm/model.py`).', '',
+             '| figure | ours | paper |', '|---|---|---|',
+             f'| likelihood of the impulse action | {res["impulse_likelihood"]:.4f} | 0.954 |',
+             f'| crosses P_th = {threshold:g} | {res["impulse_crossed"]} | yes |',
+             f'| replaced by the remembered action | {res["impulse_retrieved"]} (memory entry '
+             f'{res["impulse_retrieved_from"]}) | yes |',
+             f'| following predictions as in the clean run (guarded) | '
+             f'{res["guarded_following_same_as_clean"]:.3f} | "correctly maintained" |',
+             f'| the same without the guard | '
+             f'{res["unguarded_following_same_as_clean"]:.3f} | - |',
+             f'| clean run: actions above P_th | {res["clean_crossings"]} (max likelihood '
+             f'{res["clean_max_likelihood"]:.4f}) | 0 |', '',
+             '![likelihood](fig13_likelihood.png)']
+    (out / 'report.md').write_text('\n'.join(lines) + '\n')
+    write_json(out / 'results.json', res)
+    return res
+
+
+def _fmt(x, digits=3):
+    if x is None:
+        return '-'
+    if isinstance(x, bool):
+        return 'yes' if x else 'no'
+    if isinstance(x, (int, np.integer)):
+        return str(int(x))
+    if isinstance(x, float):
+        return '-' if not math.isfinite(x) else f'{x:.{digits}f}'
+    return str(x)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog='nav_htm_experiments', description=__doc__.split('\n')[0])
+    p.add_argument('--bags', default='bags', help='folder with corridor_demo_1 .. _5')
+    p.add_argument('--out', default='reports/nav_htm')
+    p.add_argument('--skip-online', action='store_true')
+    p.add_argument('--seed', type=int, default=0)
+    opts = p.parse_args(argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    bags = [Path(opts.bags) / f'corridor_demo_{k}' for k in range(1, 6)]
+    missing = [str(b) for b in bags if not (b / 'metadata.yaml').exists()]
+    if missing:
+        print(f'nav_htm_experiments: missing demonstrations {missing}; run nav_demonstrations',
+              file=sys.stderr)
+        return 2
+    out = Path(opts.out)
+    t0 = time.perf_counter()
+    offline, model_dir = run_offline(bags, out / 'offline', opts.seed)
+    online = run_online(model_dir, bags[0], out / 'online', opts.skip_online)
+    odd_even = run_odd_even(bags, out / 'odd_even', opts.seed)
+    anomaly = run_anomaly(model_dir, bags, out / 'anomaly')
+    results = {'offline': offline, 'online': online, 'odd_even': odd_even, 'anomaly': anomaly,
+               'paper': PAPER, 'wall_seconds': time.perf_counter() - t0}
+    beh = online.get('behaviours') if isinstance(online.get('behaviours'), dict) else {}
+    rows = [
+        ('offline: exact next commands (demos 2-5)', offline['exact_share_mean'],
+         'consistent (Fig. 8)'),
+        ('offline: exact at command switches', offline['exact_share_at_switches_mean'],
+         'correct (Fig. 8)'),
+        ('classifier accuracy, held-out frames', offline['classifier_accuracy_mean'], '1.000'),
+        ('Nav-HTM training time, 1 demonstration (s)', offline['train_seconds'], '80.9'),
+        ('online: status', online.get('status'), '-'),
+        ('online: end-pose error (m)', online.get('end_pose_error_m'), 'small (Fig. 9)'),
+        ('online: behaviours', ', '.join(f'{k}={_fmt(v)}' for k, v in sorted(beh.items())
+                                         if isinstance(v, bool)) or '-', 'all'),
+        ('odd/even: mean tran. error (cm/s)', odd_even['tran_error_mean_cm_s'], '0.0077'),
+        ('odd/even: std tran. error (cm/s)', odd_even['tran_error_std_cm_s'], '1.08'),
+        ('odd/even: mean rot. error (deg/s)', odd_even['rot_error_mean_deg_s'], '-0.24'),
+        ('odd/even: std rot. error (deg/s)', odd_even['rot_error_std_deg_s'], '0.021'),
+        ('anomaly: likelihood of the impulse', anomaly['impulse_likelihood'], '0.954'),
+        ('anomaly: impulse replaced', anomaly['impulse_retrieved'], 'yes'),
+        ('anomaly: later predictions as clean (guarded)',
+         anomaly['guarded_following_same_as_clean'], 'yes'),
+        ('anomaly: clean-run actions above 0.90', anomaly['clean_crossings'], '0'),
+    ]
+    summary = ['# Nav-HTM experiments (seed 000)', '', '| figure | ours | paper |',
+               '|---|---|---|']
+    summary += [f'| {a} | {_fmt(b, 4)} | {c} |' for a, b, c in rows]
+    summary += ['', 'Reports: [offline](offline/report.md), [online](online/report.md), '
+                '[odd/even](odd_even/report.md), [anomaly](anomaly/report.md).', '']
+    (out / 'report.md').write_text('\n'.join(summary))
+    path = out / 'results.json'
+    write_json(path, results)
+    print(f'{"figure":48} {"ours":>24}  paper')
+    for a, b, c in rows:
+        print(f'{a:48} {_fmt(b, 4):>24}  {c}')
+    print(f'wall time {results["wall_seconds"]:.1f} s')
+    print(path)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
