@@ -1,0 +1,94 @@
+"""Docking training pipeline (seed 001 section 4.1): targets per delay, learning smoke tests."""
+import math
+
+import numpy as np
+import pytest
+
+from docking_predictor import training as T
+from docking_predictor.landmark import identities_from_centres
+from docking_predictor.landmark_render import CameraPose, true_centres
+from docking_predictor.params import CaclaParams, ElmanParams, PopulationCodeParams
+from docking_predictor.population_code import PopulationCode, fit_ranges
+
+TARGET = (0.30, 0.0)      # camera position where the synthetic operator stops
+
+
+def _demo(x, y, psi, steps_max=40, aim=0.0):
+    """A straight step-wise approach with exact identities (projected circle centres)."""
+    ids, acts, poses = [], [], []
+    for _ in range(steps_max):
+        ids.append(identities_from_centres(true_centres(CameraPose(x=x, y=y, psi=psi))))
+        poses.append((x, y, psi))
+        dx, dy = TARGET[0] - x, TARGET[1] - y
+        if math.hypot(dx, dy) < 0.015:
+            acts.append((0.0, 0.0))
+            break
+        # robot heading in the landmark frame: facing the shelf is pi + psi
+        direction = math.atan2(dy, dx) - (math.pi + psi) + aim
+        direction = math.atan2(math.sin(direction), math.cos(direction))
+        turn = float(np.clip(0.5 * (math.atan2(y, x) - psi), -0.1, 0.1))
+        acts.append((direction, turn))
+        heading = math.pi + psi + direction
+        x, y, psi = x + 0.03 * math.cos(heading), y + 0.03 * math.sin(heading), psi + turn
+    grasp = np.zeros(len(ids))
+    grasp[-1] = 1.0
+    return {'name': f'demo_{x:.2f}_{y:.2f}', 'identities': np.array(ids),
+            'actions': np.array(acts), 'grasp': grasp, 'poses': np.array(poses), 'dropped': 0}
+
+
+def _demos(n):
+    rng = np.random.default_rng(1)
+    return [_demo(rng.uniform(0.7, 0.95), rng.uniform(-0.25, 0.25), rng.uniform(-0.2, 0.2))
+            for _ in range(n)]
+
+
+def _code(percepts):
+    ids = np.concatenate([p['identities'] for p in percepts])
+    return PopulationCode(PopulationCodeParams(ranges=fit_ranges(ids, 0.1)))
+
+
+def test_horizon_of_the_paper_latencies():
+    assert T.horizon_steps(0.0) == 0.0
+    # LAN: camera 0.183 s = 0.61 steps, command 0.183 s -> acts from the next step boundary
+    assert T.horizon_steps(T.PAPER_LATENCY_S['lan']) == pytest.approx(1.61)
+    # WiFi: camera 0.399 s = 1.33 steps, command 0.399 s > one period -> two boundaries
+    assert T.horizon_steps(T.PAPER_LATENCY_S['wifi']) == pytest.approx(1.0 / 0.3 * 0.7977 / 2
+                                                                        + 2.0)
+    with pytest.raises(ValueError):
+        T.horizon_steps(-1.0)
+
+
+def test_shifted_targets_interpolate_and_sequences_stop_at_the_end():
+    ids = np.stack([np.arange(6.0), 10 * np.arange(6.0), -np.arange(6.0)], axis=1)
+    out = T.shifted_targets(ids, 1.5)
+    np.testing.assert_allclose(out[:4, 0], [1.5, 2.5, 3.5, 4.5])
+    np.testing.assert_allclose(out[4:, 0], [5.0, 5.0])         # held after the end
+    code = PopulationCode(PopulationCodeParams(ranges=((0, 5), (0, 50), (-5, 0))))
+    inputs, targets = T.elman_sequences([{'identities': ids}], code, 1.5)
+    assert inputs[0].shape == (4, 1000) and targets[0].shape == (4, 1000)   # t + 1.5 <= 5
+    np.testing.assert_allclose(targets[0][0], code.encode(out[0]))
+
+
+def test_cacla_pretraining_from_two_demonstrations_reduces_the_action_error():
+    percepts = _demos(2)
+    code = _code(percepts)
+    untrained = T.action_error(T.Cacla(CaclaParams(n_input=code.size)), percepts, code)
+    cacla, curve = T.pretrain_cacla(percepts, code, CaclaParams(n_input=code.size), epochs=30)
+    trained = T.action_error(cacla, percepts, code)
+    assert trained['mse_direction'] < 0.2 * untrained['mse_direction']
+    assert trained['mse_torso'] < 0.2 * untrained['mse_torso']
+    assert trained['grasp_error'] < untrained['grasp_error'] or untrained['grasp_error'] == 0
+    assert trained['grasp_error'] <= 1 / trained['steps']
+    assert curve['mse_direction'][-1] < curve['mse_direction'][0]
+
+
+def test_elman_beats_the_identity_baseline_on_delayed_sequences():
+    percepts = _demos(8)
+    code = _code(percepts)
+    net, curve = T.train_elman(percepts, code, horizon=2.0,
+                               params=ElmanParams.recommended(n_hidden=40), epochs=12, seed=0,
+                               holdout=2)
+    assert len(curve['holdout']) == 2
+    # the residual network starts exactly at the baseline: below it only by learning
+    assert curve['val_mse'][-1] < 0.9 * curve['val_baseline']
+    assert curve['mse'][-1] < curve['mse'][0]
