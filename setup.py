@@ -53,6 +53,11 @@ CONSOLE_SCRIPTS = [
     'nav_htm = nav_htm.nav_htm_node:main',
     'nav_htm_online = nav_htm.online:main',
     'nav_htm_benchmark = nav_htm.benchmark_online:main',
+    # Nav-HTM demonstrations, training, offline evaluation and the paper's experiments
+    'nav_demonstrations = nav_htm.demonstrations:main',
+    'nav_htm_train = nav_htm.train:main',
+    'nav_htm_evaluate = nav_htm.evaluate:main',
+    'nav_htm_experiments = nav_htm.experiments:main',
 ]
 
 setup(
