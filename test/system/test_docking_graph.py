@@ -148,3 +148,19 @@ def test_trials_back_to_back_over_dds(model_dir, tmp_path):
     lat = result['step_latency']
     assert lat['node_step_ms']['n'] == sum(t['steps'] + 1 for t in result['trials'])
     assert lat['bridge_round_trip_ms']['timeouts'] == 0
+
+
+def test_trial_learning_over_dds_saves_a_new_model(model_dir, tmp_path):
+    from docking_predictor.agent import DockingAgent
+    before = {f.name: f.read_bytes() for f in model_dir.iterdir()}
+    saved = tmp_path / 'learned'
+    result = trials_dds.run_trials(str(model_dir), 'predictive', 'lan', [7], str(tmp_path / 'r'),
+                                   time_limit_s=3.0, log_dir=str(tmp_path / 'logs'),
+                                   verbose=False, learning=True, save_dir=str(saved))
+    assert result['trials'][0]['outcome'] in trials_dds.OUTCOMES
+    assert {f.name: f.read_bytes() for f in model_dir.iterdir()} == before
+    old, new = DockingAgent.load(str(model_dir)), DockingAgent.load(str(saved))
+    assert np.array_equal(old.elman.w_out, new.elman.w_out)        # CACLA learns, not Elman
+    assert not np.array_equal(old.cacla.v, new.cacla.v)
+    log = (tmp_path / 'logs' / 'docking.log').read_text()
+    assert 'within reward_timeout' not in log                      # every frame had its state
