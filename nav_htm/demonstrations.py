@@ -115,8 +115,19 @@ def record(seed: int, work: Path) -> Path:
     return Path(proc.stdout.strip().splitlines()[-1])
 
 
+BEGIN = '<!-- nav_demonstrations: begin (generated) -->'
+END = '<!-- nav_demonstrations: end -->'
+HEADER = """# Demonstration bags
+
+Each entry is a rosbag2 directory (one zstd-chunked `.mcap` + a Jazzy v9 `metadata.yaml`),
+readable with `bag_info`, `bag_play`, `ros2 bag`, Foxglove or the `mcap` Python reader.
+"""
+
+
 def write_manifest(out: Path, rows: list) -> None:
-    lines = ['# bags/: the five corridor demonstrations (seed 000, "Department hallway")', '',
+    """Write the Nav-HTM section of ``out/README.md`` (between the markers; the rest of the
+    file, e.g. other demonstrations' sections, is kept)."""
+    lines = [BEGIN, '## Nav-HTM corridor demonstrations (seed 000, "Department hallway")', '',
              'Regenerate with `nav_demonstrations --out bags` (records each seed with '
              '`corridor_demo --seed N`, the real lockstep graph, then compresses the images; '
              'see `nav_htm/demonstrations.py`).', '',
@@ -124,7 +135,8 @@ def write_manifest(out: Path, rows: list) -> None:
              f' format `{COLOR_FORMAT}`, lossless PNG); depth '
              f'`/camera/depth/image_raw/compressedDepth` (CompressedImage, format '
              f'`{DEPTH_FORMAT}`: the data is a plain 16-bit PNG of millimetres, 0 = no '
-             'reading). Other topics as recorded.', '',
+             'reading, without image_transport\'s 12-byte compressedDepth header). Other '
+             'topics as recorded.', '',
              '| bag | seed | samples (colour frames) | size |', '|---|---|---|---|']
     for r in rows:
         lines.append(f'| {r["bag"]} | {r["seed"]} | {r["samples"]} | '
@@ -133,10 +145,18 @@ def write_manifest(out: Path, rows: list) -> None:
     for r in rows:
         lines.append(f'* {r["bag"]}: ' + ', '.join(f'`{t}` {n}' for t, n in
                                                    sorted(r['counts'].items())))
-    lines += ['', f'Total: {sum(r["bytes"] for r in rows) / 1e6:.2f} MB.', '']
+    lines += ['', f'Total: {sum(r["bytes"] for r in rows) / 1e6:.2f} MB.', END]
+    section = '\n'.join(lines)
+    path = out / 'README.md'
+    text = path.read_text() if path.exists() else HEADER
+    if BEGIN in text and END in text:
+        head, rest = text.split(BEGIN, 1)
+        text = head + section + rest.split(END, 1)[1]
+    else:
+        text = text.rstrip('\n') + '\n\n' + section + '\n'
     tmp = out / 'README.md.tmp'
-    tmp.write_text('\n'.join(lines))
-    os.replace(tmp, out / 'README.md')
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
 def main(argv=None) -> int:
