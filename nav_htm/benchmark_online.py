@@ -91,7 +91,8 @@ def main(argv=None) -> int:
                 common, closed_loop=True, learn=False), ready=r'nav_htm ready'),
                 ready_timeout=120.0)
             deadline = time.monotonic() + 30.0
-            while not (all(p.get_subscription_count() for p in pubs.values())
+            while not (all(pubs[t.name].get_subscription_count()
+                           for t in (topics.COLOR_IMAGE, topics.DEPTH_IMAGE))
                        and node.count_publishers(topics.CMD_VEL.name)):
                 if time.monotonic() > deadline:
                     raise ProcessGraphError('the nodes did not match within 30 s')

@@ -1,6 +1,6 @@
 """nav_htm_encoder: RGB-D image and motion -> the eq. (13) SDR of seed 000, once per sample.
 
-Subscribes the colour image, the depth image, ``/odom`` and ``/cmd_vel``.  The motion fields
+Subscribes the colour image, the depth image and ``/cmd_vel`` or ``/odom``.  The motion fields
 take the command in force at the sample (the last ``/cmd_vel``, as the model is trained), or
 with ``motion_source:=odom`` the measured twist of the sample's odometry (the paper's "motion
 data from the motion sensors"; in lockstep /cmd_vel and the next observation come from two
@@ -122,11 +122,13 @@ class NavEncoderNode(Node):
         self._rec_pub = self.create_publisher(topics.NAV_RECORD.message_class(),
                                               topics.NAV_RECORD.name,
                                               topics.NAV_RECORD.qos_profile())
-        for topic, cb in ((topics.COLOR_IMAGE, self._on_color), (topics.DEPTH_IMAGE,
-                                                                   self._on_depth),
-                          (topics.ODOM, self._on_odom), (topics.CMD_VEL, self._on_cmd)):
+        # only the motion source's topic: every subscription costs the executor a wake-up
+        motion = ((topics.ODOM, self._on_odom) if p['motion_source'] == 'odom'
+                  else (topics.CMD_VEL, self._on_cmd))
+        for topic, cb in ((topics.COLOR_IMAGE, self._on_color),
+                          (topics.DEPTH_IMAGE, self._on_depth), motion):
             self.create_subscription(topic.message_class(), topic.name, cb, topic.qos_profile())
-        self.create_timer(0.02, self._check_pending, clock=self._steady)
+        self.create_timer(0.05, self._check_pending, clock=self._steady)
         self.get_logger().info(
             f'nav_htm_encoder ready: classifier {len(self.classifier.categories)} categories at '
             f'{w}x{h}, SDR {self.encoder.width} bits, sample period {p["sample_period"]:g} s, '
