@@ -188,3 +188,22 @@ def test_corridor_reset_takes_a_seed_but_no_start_pose(context):
         assert stamp_to_ns(g.got[topics.GROUND_TRUTH_POSE.name][-1].header.stamp) == 0
     finally:
         g.close()
+
+
+def test_realtime_reset_restarts_the_world_at_once(context):
+    g = Graph(context, world='docking', mode='realtime', image_width=80, image_height=60,
+              seed=2, odom_rate=30.0, camera_rate=5.0)
+    try:
+        g.spin_until(lambda: g.count(topics.DOCKING_STATE) > 10)
+        n = g.count(topics.DOCKING_STATE)
+        reply = g.reset(trial_seed=9, start_pose='0.9, -0.2, 3.1')
+        assert reply.success and reply.message.endswith(': reset')
+        g.spin_until(lambda: g.count(topics.DOCKING_STATE) > n + 3)
+        after = g.states[n:]
+        first = next(s for s in after if s['stamp_ns'] == 0)
+        assert first['pose'] == pytest.approx([0.9, -0.2, 3.1], abs=1e-12)
+        k = after.index(first)
+        assert [s['stamp_ns'] for s in after[k:k + 3]] == sorted(
+            s['stamp_ns'] for s in after[k:k + 3])     # time runs on from 0
+    finally:
+        g.close()
