@@ -118,6 +118,10 @@ def run_offline(bags, out: Path, seed: int) -> tuple:
     out.mkdir(parents=True, exist_ok=True)
     demos = [load_demonstration(b, with_images=True) for b in bags]
     model_dir = out / 'model'
+    from .model import NavHTM
+    t0 = time.perf_counter()
+    NavHTM(seed=seed).train(demos[0].records()[:8], passes=1)   # numba JIT / cache load
+    warmup = time.perf_counter() - t0
     t0 = time.perf_counter()
     info = train_bag(bags[0], model_dir, seed=seed, overwrite=True, demo=demos[0])
     wall = time.perf_counter() - t0
@@ -137,7 +141,7 @@ def run_offline(bags, out: Path, seed: int) -> tuple:
         'train_bag': str(bags[0]), 'train_samples': info['samples'],
         'train_passes': info['passes'], 'train_seconds': info['nav_htm_train_seconds'],
         'classifier_train_seconds': info['classifier_train_seconds'],
-        'train_and_save_wall_seconds': wall,
+        'train_and_save_wall_seconds': wall, 'jit_warmup_seconds': warmup,
         'exact_share_mean': float(np.mean([r['exact_share'] for r in rows])),
         'exact_share_at_switches_mean': float(np.nanmean(
             [r['exact_share_at_switches'] for r in rows])),
@@ -146,7 +150,9 @@ def run_offline(bags, out: Path, seed: int) -> tuple:
     lines = ['# Offline evaluation (seed 000 Fig. 8, Table 2)', '',
              f'Trained on `{bags[0]}` ({info["samples"]} samples, {info["passes"]} passes, '
              f'Nav-HTM training {info["nav_htm_train_seconds"]:.2f} s, image classifier '
-             f'{info["classifier_train_seconds"]:.2f} s; paper: 80.9 s and 370.7 s). '
+             f'{info["classifier_train_seconds"]:.2f} s, after a {warmup:.1f} s warm-up that '
+             'compiles or loads the numba kernels; paper: 80.9 s and 370.7 s on a 1.73 GHz '
+             'Pentium M). '
              'Each other demonstration: its frames categorised by the classifier in a batch, '
              'then the samples sent to the Nav-HTM in order; prediction i is compared with the '
              'command issued after sample i. "Exact" = same encoder buckets of both speeds.',
