@@ -27,7 +27,7 @@ import numpy as np
 __all__ = ['MODEL_FILE', 'CLASSIFIER_FILE', 'load_models', 'offline_predictions',
            'command_errors', 'switch_mask', 'main']
 
-CLASSIFIER_FILE = 'category.npz'
+CLASSIFIER_FILE = 'image_category.npz'
 MODEL_FILE = 'nav_htm.json'
 
 

@@ -8,7 +8,7 @@ Nav-HTM networks."  The image classifier (the VHTM stand-in,
 their recorded ground-truth labels; the Nav-HTM (:class:`nav_htm.model.NavHTM`) learns the
 sample sequence (labels, ROI depth, commands in force) in up to ``--passes`` passes.
 
-MODEL_DIR gets ``category.npz`` and the Nav-HTM files (``nav_htm.json`` + two ``.npz``), each
+MODEL_DIR gets ``image_category.npz`` and the Nav-HTM files (``nav_htm.json`` + two ``.npz``), each
 written atomically, plus ``train.json`` (times, passes, exact shares).  An existing model
 directory is refused unless ``--overwrite``; a file there that is not a model is never
 replaced.  The last line printed is MODEL_DIR.
