@@ -137,6 +137,9 @@ def test_pattern_break_scores_high_after_probation(tmp_path):
     assert nab_detector.probationary_rows(rows) == 450
     # Learned by then: the raw anomaly of the clean stretch before the break is low ...
     assert raw[2000:start].mean() < 0.1
+    # Well-predicted rows read as likely (upper tail: likelihood < 0.5, score below that of
+    # 0.5), not as unusually *low* anomaly (a two-sided tail would score them above it).
+    assert np.median(scores[2000:start]) < LOG_HALF
     # ... the break is a raw anomaly and a likelihood anomaly well above the clean stretch.
     assert raw[start:start + 20].mean() > 4 * raw[2000:start].mean()
     assert scores[start:start + 25].max() > 0.5
