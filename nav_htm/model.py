@@ -29,9 +29,9 @@ its raw anomaly is computed on trial (SP without learning, compared with the TM'
 columns; nothing changes), and its likelihood is evaluated on a copy of the likelihood
 state.  Above ``likelihood_threshold`` (P_th = 0.90) the fed-back action is replaced by the
 remembered demonstration action, retrieved from a memory of the demonstration's
-(perception at t + command at t-1 -> command at t) pairs by the best overlap with the present
-perception + previously fed command (ties: the entry nearest the present position along the
-route), and the replaced record is what the TM sees.  The likelihood history always receives
+(record at t-1 -> command in force at t) pairs by the best overlap with the record fed at the
+previous step (ties: the entry nearest the present position along the route), and the
+replaced record is what the TM sees.  The likelihood history always receives
 the raw anomaly of the committed record, so one replaced impulse does not keep the moving
 average high.  The likelihood's distribution is fitted on a calibration pass over the
 demonstration after training (no learning), so a 140-sample demonstration needs no 388-record
@@ -280,12 +280,13 @@ class NavHTM:
             self.htm = HTMModel(htm_cfg)
         self.likelihood = AnomalyLikelihood(self.config.likelihood)
         n = self.encoder.width
-        self.memory_keys = np.zeros((0, n), dtype=np.uint8)   # (M, n) context SDRs
-        self.memory_actions = np.zeros((0, 2))                # (M, 2) v m/s, w rad/s
-        self.memory_index = np.zeros(0, dtype=np.int64)       # (M,) sample number
+        self.memory_keys = np.zeros((0, n), dtype=np.uint8)   # (M, n) records t-1, dense
+        self.memory_actions = np.zeros((0, 2))                # (M, 2) command in force at t
+        self.memory_index = np.zeros(0, dtype=np.int64)       # (M,) sample number t
         self.trained_samples = 0
         self._step = 0
         self._prev_action = None
+        self._prev_bits = None
         self._conn, self._conn_key = None, None
         self._perception_mask = np.zeros(n, dtype=bool)
         off = self.config.encoding.offsets
@@ -305,17 +306,6 @@ class NavHTM:
     def _record(self, category, depth, v_mps, w_radps) -> dict:
         return self.encoder.record(category, depth, v_mps, w_radps)
 
-    def _context_key(self, bits: np.ndarray, prev_action) -> np.ndarray:
-        """Dense key: perception bits of ``bits`` + action bits of the previous command."""
-        key = np.zeros(self.encoder.width, dtype=np.uint8)
-        pb = bits[self._perception_mask[bits]]
-        key[pb] = 1
-        if prev_action is not None:
-            ab = self.encoder.encode(0, math.nan, prev_action[0], prev_action[1])
-            ab = ab[self._action_mask[ab]]
-            key[ab] = 1
-        return key
-
     def _trial_anomaly(self, bits: np.ndarray) -> float:
         """Raw anomaly the record ``bits`` would get now (SP without learning; no change)."""
         sp = self.htm.sp
@@ -332,19 +322,37 @@ class NavHTM:
         trial = copy.deepcopy(self.likelihood)
         return float(trial.compute(raw))
 
-    def retrieve(self, bits: np.ndarray, prev_action=None) -> tuple:
-        """(index into memory, (v m/s, w rad/s)) of the remembered demonstration action for
-        the perception of ``bits`` after the command ``prev_action``; (None, None) without a
-        memory.  Best overlap (eq. 1) of the context key; ties go to the entry nearest the
-        present step since the last reset."""
-        if self.memory_keys.shape[0] == 0:
+    def retrieve(self, prev_bits) -> tuple:
+        """(memory index, (v m/s, w rad/s)) of the remembered demonstration action that
+        followed the record ``prev_bits`` (the input fed at the previous step); (None, None)
+        without a memory or a previous record.  Best overlap (eq. 1) with the stored records;
+        ties go to the entry nearest the present step since the last reset."""
+        if self.memory_keys.shape[0] == 0 or prev_bits is None:
             return None, None
-        key = self._context_key(np.asarray(bits, dtype=np.int64), prev_action)
-        overlap = self.memory_keys.astype(np.int32) @ key.astype(np.int32)
+        key = np.zeros(self.encoder.width, dtype=np.int32)
+        key[np.asarray(prev_bits, dtype=np.int64)] = 1
+        overlap = self.memory_keys.astype(np.int32) @ key
         best = np.flatnonzero(overlap == overlap.max())
         j = int(best[np.argmin(np.abs(self.memory_index[best] - self._step))])
         v, w = self.memory_actions[j]
         return j, (float(v), float(w))
+
+    def _compute(self, record: dict, learn: bool) -> tuple:
+        """SP -> TM -> next-command predictors for one record; (raw anomaly, predictions), as
+        :meth:`htm_core.HTMModel.compute` without its likelihood stage (this model keeps its
+        own)."""
+        h = self.htm
+        cols = h.sp.compute(h.encoder.encode(record), learn=learn)
+        h.tm.compute(cols, learn=learn)
+        raw = float(h.tm.anomaly)
+        cells = np.asarray(h.tm.active_cells, dtype=np.int32)
+        out = {}
+        for name, pred in h.predictors.items():
+            enc = h._value_encoders[name]
+            out[name] = pred.compute(cells, bucket_index=enc.bucket_index(record[name]),
+                                     actual_value=float(record[name]), learn=learn,
+                                     infer=True)
+        return raw, out
 
     def _connections(self) -> np.ndarray:
         """(columns, input bits) float32 0/1 connected proximal synapses (cached while the SP
@@ -389,6 +397,7 @@ class NavHTM:
         self.htm.reset()
         self._step = 0
         self._prev_action = None
+        self._prev_bits = None
 
     def step(self, category, depth_or_min_depth, v_mps: float, w_radps: float,
              learn: bool = False, guard: bool | None = None) -> NavPrediction:
@@ -422,14 +431,13 @@ class NavHTM:
             cand_raw = self._trial_anomaly(bits)
             like = self._peek_likelihood(cand_raw)
             if guard and like > self.config.likelihood_threshold and self._step > 0:
-                j, remembered = self.retrieve(bits, self._prev_action)
+                j, remembered = self.retrieve(self._prev_bits)
                 if j is not None:
                     retrieved, source = True, int(self.memory_index[j])
                     action = remembered
                     bits = self.encode(category, depth_or_min_depth, *action)
         record = self._record(category, depth_or_min_depth, *action)
-        result = self.htm.compute(record, learn=learn)
-        raw = float(result.raw_anomaly)
+        raw, predictions = self._compute(record, learn)
         if self._step > 0:
             # the first record after a reset is unpredicted by construction (raw anomaly 1):
             # it is kept out of the likelihood's history
@@ -438,7 +446,7 @@ class NavHTM:
                 like = committed_like
         else:
             like = 0.5
-        pv, pw = result.predictions['tran'], result.predictions['rot']
+        pv, pw = predictions['tran'], predictions['rot']
         v_next = pv.for_step(1) / _M_TO_CM
         w_next = pw.for_step(1) / _RAD_TO_DEG
         if self.config.readout == 'columns' and not learn and raw < 0.5:
@@ -458,6 +466,7 @@ class NavHTM:
                             w_probability=prob_w, step=self._step)
         self._step += 1
         self._prev_action = action
+        self._prev_bits = bits
         return out
 
     # ---- training ---------------------------------------------------------------------------
@@ -534,13 +543,12 @@ class NavHTM:
             if stop_when_exact and k >= 1 and exact[-1] == 1.0:
                 break
         keys, acts, idx = [], [], []
-        prev = None
-        for i, r in enumerate(recs):
-            bits = self.encode(*r)
-            keys.append(self._context_key(bits, prev))
-            acts.append((float(r[2]), float(r[3])))
+        for i in range(1, len(recs)):
+            key = np.zeros(self.encoder.width, dtype=np.uint8)
+            key[self.encode(*recs[i - 1])] = 1
+            keys.append(key)
+            acts.append((float(recs[i][2]), float(recs[i][3])))
             idx.append(i)
-            prev = (float(r[2]), float(r[3]))
         self.memory_keys = np.asarray(keys, dtype=np.uint8)
         self.memory_actions = np.asarray(acts, dtype=np.float64)
         self.memory_index = np.asarray(idx, dtype=np.int64)

@@ -1,0 +1,141 @@
+"""NavHTM (nav_htm.model): learning a demonstration, save/load, anomaly-guarded retrieval,
+bad model files.  Pure: no ROS.
+
+The demonstration is a small route in the corridor's terms whose every command is the
+demonstrator's response to what it sees (category, near bit), as in the corridor bags; the
+motion input of a sample is the command in force, i.e. the previous response.
+"""
+import json
+import math
+
+import pytest
+
+from nav_htm.experiments import closed_loop_replay
+from nav_htm.model import MANIFEST, NavHTM, exact_share
+
+D20 = math.radians(20.0)
+# (category, min depth m, response v m/s, response w rad/s, samples)
+ROUTE = [('background', 3.0, 0.2, 0.0, 8), ('open_door', 1.5, 0.2, 0.0, 5),
+         ('closed_door', 0.3, 0.0, -D20, 4), ('background', 3.0, 0.1, 0.0, 5),
+         ('chair', 0.35, 0.0, D20, 4), ('cabinet', 0.3, 0.0, 0.0, 4)]
+
+
+class _Demo:
+    """The part of nav_htm.dataset.Demonstration that closed_loop_replay uses."""
+
+    def __init__(self, recs):
+        self._recs = recs
+
+    def records(self, category=None):
+        return list(self._recs)
+
+
+def demonstration():
+    recs, prev = [], (0.0, 0.0)
+    for cat, depth, v, w, n in ROUTE:
+        for _ in range(n):
+            recs.append((cat, depth, prev[0], prev[1]))
+            prev = (v, w)
+    return recs
+
+
+@pytest.fixture(scope='module')
+def trained():
+    recs = demonstration()
+    model = NavHTM(seed=0)
+    report = model.train(recs, passes=10)
+    return model, recs, report
+
+
+def test_trained_model_predicts_its_demonstration(trained):
+    # Not every command: with eq. (13) the perception is 4 of ~46 active input bits, so the
+    # contexts share most columns and the predictors learn the rare switches slowly (measured
+    # 0.90 after 10 passes; see nav_htm.model NavHTMConfig.predictor_alpha).
+    model, recs, report = trained
+    preds = model.predict_sequence(recs)
+    share = exact_share(preds, [(r[2], r[3]) for r in recs], model)
+    assert share >= 0.85
+    assert report.exact_after_pass[-1] == pytest.approx(share)
+    assert report.exact_after_pass[-1] > report.exact_after_pass[0]
+    # a model that never learned predicts nothing
+    fresh = NavHTM(seed=0).predict_sequence(recs)
+    assert all(math.isnan(p.v_mps) for p in fresh)
+
+
+def test_save_load_round_trip_gives_identical_predictions(trained, tmp_path):
+    model, recs, _ = trained
+    model.save(tmp_path / 'm')
+    loaded = NavHTM.load(tmp_path / 'm')
+    a = model.predict_sequence(recs, guard=True)
+    b = loaded.predict_sequence(recs, guard=True)
+    for p, q in zip(a, b):
+        assert (p.v_mps, p.w_radps, p.raw_anomaly, p.likelihood, p.retrieved) == \
+            (q.v_mps, q.w_radps, q.raw_anomaly, q.likelihood, q.retrieved)
+    # saving again replaces the files, the old ones are removed
+    loaded.save(tmp_path / 'm')
+    assert len(list((tmp_path / 'm').glob('*.npz'))) == 2
+
+
+def test_impulse_is_detected_replaced_and_later_predictions_stay_right(trained, tmp_path):
+    model, recs, _ = trained
+    model.save(tmp_path / 'm')
+    demo = _Demo(recs)
+    clean = closed_loop_replay(NavHTM.load(tmp_path / 'm'), demo)
+    k = 10                                  # 10th prediction (1-based) gets +15 cm/s
+    hit = closed_loop_replay(NavHTM.load(tmp_path / 'm'), demo, impulse_step=k)
+    blind = closed_loop_replay(NavHTM.load(tmp_path / 'm'), demo, impulse_step=k, guard=False)
+    thr = model.config.likelihood_threshold
+    # clean closed loop: no action above P_th
+    assert max(p.likelihood for p in clean) <= thr
+    assert not any(p.retrieved for p in clean)
+    # the impulse reaches the model at 0-based step k with v + 0.15 m/s
+    assert blind[k].input_v_mps == pytest.approx(clean[k].input_v_mps + 0.15)
+    assert hit[k].likelihood > thr and hit[k].retrieved
+    assert hit[k].input_v_mps == pytest.approx(clean[k].input_v_mps)
+    assert sum(p.retrieved for p in hit) == 1
+    for p, q in zip(hit[k:], clean[k:]):
+        assert model.same_command((p.v_mps, p.w_radps), (q.v_mps, q.w_radps))
+
+
+def test_bad_model_files_are_refused_and_never_overwritten(trained, tmp_path):
+    model, _, _ = trained
+    d = tmp_path / 'bad'
+    d.mkdir()
+    (d / MANIFEST).write_text('not json')
+    with pytest.raises(ValueError):
+        NavHTM.load(d)
+    with pytest.raises(ValueError, match='refusing'):
+        model.save(d)
+    assert (d / MANIFEST).read_text() == 'not json'
+    assert not list(d.glob('*.npz'))
+    # a manifest naming a file that is not a state file
+    (d / MANIFEST).write_text(json.dumps({'kind': 'nav_htm.NavHTM', 'version': 1,
+                                          'htm': 'htm-x.npz', 'nav': 'nav-x.npz'}))
+    (d / 'htm-x.npz').write_bytes(b'garbage')
+    (d / 'nav-x.npz').write_bytes(b'garbage')
+    with pytest.raises(ValueError):
+        NavHTM.load(d)
+    with pytest.raises(ValueError):
+        NavHTM.load(tmp_path / 'missing')
+
+
+def test_bad_input_is_refused(trained):
+    model, _, _ = trained
+    with pytest.raises(ValueError):
+        model.step('sofa', 1.0, 0.1, 0.0)
+    with pytest.raises(ValueError):
+        model.step('background', 1.0, float('nan'), 0.0)
+    with pytest.raises(ValueError):
+        model.train([('background', 1.0, 0.1, 0.0)])
+    with pytest.raises(ValueError):
+        model.train(demonstration(), passes=0)
+
+
+def test_retrieval_returns_the_remembered_action(trained):
+    model, recs, _ = trained
+    # after the first closed-door record (driving at 0.2 m/s) the demonstration turned right
+    j, action = model.retrieve(model.encode('closed_door', 0.3, 0.2, 0.0))
+    assert action == (0.0, -D20)
+    assert int(model.memory_index[j]) == 14
+    assert recs[14][2:] == action
+    assert model.retrieve(None) == (None, None)
