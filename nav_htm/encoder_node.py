@@ -125,9 +125,14 @@ class NavEncoderNode(Node):
         # only the motion source's topic: every subscription costs the executor a wake-up
         motion = ((topics.ODOM, self._on_odom) if p['motion_source'] == 'odom'
                   else (topics.CMD_VEL, self._on_cmd))
+        self._image_subs = []
         for topic, cb in ((topics.COLOR_IMAGE, self._on_color),
                           (topics.DEPTH_IMAGE, self._on_depth), motion):
-            self.create_subscription(topic.message_class(), topic.name, cb, topic.qos_profile())
+            sub = self.create_subscription(topic.message_class(), topic.name, cb,
+                                           topic.qos_profile())
+            if topic is not motion[0]:
+                self._image_subs.append(sub)
+        self.sensors_matched = False
         self.create_timer(0.05, self._check_pending, clock=self._steady)
         self.get_logger().info(
             f'nav_htm_encoder ready: classifier {len(self.classifier.categories)} categories at '
@@ -249,7 +254,12 @@ class NavEncoderNode(Node):
         self._sample(ns, self._depth[depth], odom)
 
     def _check_pending(self):
-        """Encode samples whose depth frame did not come within depth_wait (depth missing)."""
+        """Encode samples whose depth frame did not come within depth_wait (depth missing);
+        say once when both image streams have a matched publisher (graphs wait for it)."""
+        if not self.sensors_matched and all(sub.get_publisher_count() > 0
+                                            for sub in self._image_subs):
+            self.sensors_matched = True
+            self.get_logger().info('Sensor streams matched (colour, depth).')
         now = time.monotonic()
         for ns, since in sorted(self._pending_since.items()):
             if ns not in self._color or not self._due(ns):

@@ -38,6 +38,7 @@ import sys
 import time
 
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -122,8 +123,13 @@ class NavHTMNode(Node):
             self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
                                                   topics.CMD_VEL.name,
                                                   topics.CMD_VEL.qos_profile())
-        self.create_subscription(topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name,
-                                 self._on_record, topics.NAV_RECORD.qos_profile())
+        self._record_sub = self.create_subscription(
+            topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name, self._on_record,
+            topics.NAV_RECORD.qos_profile())
+        self.records_matched = False
+        # steady clock: with use_sim_time there is no /clock before the bridge starts
+        self._match_timer = self.create_timer(0.05, self._check_matched,
+                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         from std_srvs.srv import SetBool, Trigger
         self.create_service(SetBool, '~/set_learning', self._on_set_learning)
         self.create_service(Trigger, '~/save_model', self._on_save)
@@ -133,6 +139,13 @@ class NavHTMNode(Node):
             f'nav_htm ready: model {p["model_dir"]}, '
             f'{"closed" if p["closed_loop"] else "open"} loop, learning '
             f'{"on" if self.learn else "off"}, P_th {p["p_threshold"]:g}')
+
+    def _check_matched(self):
+        """Say once when the record stream has a matched publisher (graphs wait for it)."""
+        if self._record_sub.get_publisher_count() > 0:
+            self.records_matched = True
+            self.get_logger().info('Record stream matched.')
+            self._match_timer.cancel()
 
     def _warm_up(self, model_dir: str):
         """One step of each kind on a second copy, so numba compiles before the first sample."""

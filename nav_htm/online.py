@@ -41,6 +41,7 @@ __all__ = ['behaviours', 'stop_distance', 'route_from_bag', 'main']
 
 TOLERANCE = 0.10  # m, seed 000: "stops 40 cm before the closed door" within 10 cm
 LINE_BAND = 0.5   # m; poses this close to a landmark's approach line count for its stop
+START_MARGIN = 1.5  # wall s between the nodes' "matched" lines and the first observation
 
 
 def _landmark(world: dict, name: str) -> dict | None:
@@ -319,6 +320,15 @@ def run(args) -> dict:
                 'wait_for_command_publishers': 1, 'wait_for_subscribers': subscribers,
                 'max_steps': max_steps, 'lockstep_timeout': 10.0},
                 params_files=[config_path('sim_bridge.yaml')], ready=r'sim_bridge ready'))
+            # the bridge publishes its first observation once this process subscribes the
+            # pose; before that, make sure the encoder reads the bridge's images and the
+            # Nav-HTM node the encoder's records (a lost first observation would stall the
+            # lockstep and change the run)
+            graph.wait_log('nav_htm_encoder', r'Sensor streams matched', 60.0)
+            graph.wait_log('nav_htm', r'Record stream matched', 60.0)
+            # the readers see the writers first; give the writers' side time to match too
+            # (best-effort images are not resent)
+            listener.spin(START_MARGIN)
             listener.subscribe_poses()
             deadline = time.monotonic() + args.timeout
             while time.monotonic() < deadline:
