@@ -74,18 +74,27 @@ def check_indices(idx, n):
 # Spatial Pooler
 # ---------------------------------------------------------------------------------------------
 @njit(**NUMBA_FLAGS)
-def sp_overlap(active_in, posm, acc, overlaps):
+def sp_overlap(active_in, posm, spans, acc, overlaps):
     """Overlap (seed 000 eq. 3, before boosting): connected synapses on active input bits.
 
     posm is the input-major pool matrix (input_size x n_cols): 0 when the input is not in the
     column's potential pool, else ((position in the pool + 1) << 1) | connected.  The overlap
-    is the sum of the active inputs' rows' low bits (a vectorised loop over columns)."""
+    is the sum of the active inputs' rows' low bits (a vectorised loop over columns), each row
+    read only over its span: the shortest cyclic run of columns (first, length) = spans[:, i]
+    holding every column whose pool contains input i (all columns for a whole-input pool, a
+    few dozen for a small potential radius)."""
+    n_cols = acc.shape[0]
     acc[:] = 0
     for k in range(active_in.shape[0]):
-        row = posm[active_in[k]]
-        for c in range(row.shape[0]):
+        i = active_in[k]
+        row = posm[i]
+        lo = spans[0, i]
+        hi = lo + spans[1, i]
+        for c in range(lo, min(hi, n_cols)):
             acc[c] += row[c] & ONE16
-    for c in range(acc.shape[0]):
+        for c in range(hi - n_cols):
+            acc[c] += row[c] & ONE16
+    for c in range(n_cols):
         overlaps[c] = acc[c]
 
 
@@ -162,50 +171,46 @@ def sp_inhibit_global(overlaps, boosted, tie_rank, stim, k, out):
 
 
 @njit(**NUMBA_FLAGS)
-def sp_inhibit_global_raw(overlaps, tie_rank, stim, k, out):
+def sp_inhibit_global_raw(overlaps, n_active_in, tie_rank, stim, k, out):
     """sp_inhibit_global when the scores are the integer overlaps themselves (no boosting):
-    a histogram gives the k-th largest overlap t; columns above t win, and the ties at t with
-    the highest ranks fill up to k.  Same result as the heap, in two linear passes."""
+    a histogram (overlaps <= n_active_in) gives the k-th largest overlap t; one pass lists the
+    columns >= t, then the ties at t with the lowest ranks are dropped down to k.  Same result
+    as the heap, in two linear passes over the columns."""
     n_cols = overlaps.shape[0]
     lo = max(stim, 1)
-    maxo = 0
+    hist = np.zeros(n_active_in + 1, np.int64)
     for c in range(n_cols):
-        if overlaps[c] > maxo:
-            maxo = overlaps[c]
-    if maxo < lo:
-        return 0
-    hist = np.zeros(maxo + 1, np.int64)
-    for c in range(n_cols):
-        o = overlaps[c]
-        if o >= lo:
-            hist[o] += 1
-    t = maxo
+        hist[overlaps[c]] += 1
+    t = n_active_in
     above = 0
     while t > lo and above + hist[t] < k:
         above += hist[t]
         t -= 1
-    need = k - above                       # winners wanted among the ties at t
+    if t < lo:
+        return 0
     n = 0
+    for c in range(n_cols):            # branch-free append (out has n_cols slots)
+        out[n] = c
+        n += 1 if overlaps[c] >= t else 0
+    need = k - above                       # winners wanted among the ties at t
     if hist[t] <= need:
-        for c in range(n_cols):
-            if overlaps[c] >= t:
-                out[n] = c
-                n += 1
         return n
     ties = np.empty(hist[t], np.int64)
     m = 0
-    for c in range(n_cols):
+    for j in range(n):
+        c = out[j]
         if overlaps[c] == t:
             ties[m] = tie_rank[c]
             m += 1
     ties.sort()
     rank_cut = ties[m - need]              # the need highest ranks are >= rank_cut
-    for c in range(n_cols):
-        o = overlaps[c]
-        if o > t or (o == t and tie_rank[c] >= rank_cut):
-            out[n] = c
-            n += 1
-    return n
+    m = 0
+    for j in range(n):
+        c = out[j]
+        if overlaps[c] > t or tie_rank[c] >= rank_cut:
+            out[m] = c
+            m += 1
+    return m
 
 
 @njit(**NUMBA_FLAGS)
@@ -446,7 +451,7 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
 
 @njit(**NUMBA_FLAGS)
 def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf, syni, cperm,
-            cconn, posm, acc, delta, marks, rec_inp, scratch):
+            cconn, posm, spans, acc, delta, marks, rec_inp, scratch):
     """One whole SP step: overlap, eq. 3 scores, inhibition (eq. 4), and when learning eq. 5,
     duty cycles, bump-up of weak columns and the boost factors.  Returns the number of active
     columns written (sorted) into colk[2].
@@ -455,7 +460,8 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     count) per column (int64, n_cols + 1); colk = (overlap, tie rank, output) (int32); colf =
     (score, boost factor, overlap duty cycle, active duty cycle, their minima) (float64);
     syni = (compact-list input, pool input) per synapse slot; cperm / cconn the compact-list
-    permanences and connected flags; marks = (column scratch, input scratch) uint8;
+    permanences and connected flags; spans = (first column, length) per input (see
+    sp_overlap); marks = (column scratch, input scratch) uint8;
     scratch = (recorded values, values).
     iprm = (stim, k_global, use_global, wrap, boost_code) with boost_code 0 none, 1 linear,
     2 exponential with a global target, 3 exponential with the neighbourhood mean as target;
@@ -481,13 +487,14 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     vals = scratch[1]
     stim = iprm[0]
     n_cols = overlaps.shape[0]
-    sp_overlap(active_in, posm, acc, overlaps)
+    sp_overlap(active_in, posm, spans, acc, overlaps)
     if iprm[2] == 1:
         if learn and iprm[4] != 0:
             sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
             n = sp_inhibit_global(overlaps, boosted, tie_rank, stim, iprm[1], out)
         else:       # scores are the overlaps: the wrapper derives them only when asked
-            n = sp_inhibit_global_raw(overlaps, tie_rank, stim, iprm[1], out)
+            n = sp_inhibit_global_raw(overlaps, active_in.shape[0], tie_rank, stim, iprm[1],
+                                          out)
     else:
         sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
         n = sp_inhibit_local(overlaps, boosted, tie_rank, stim, dprm[0], dims, offsets,

@@ -327,6 +327,25 @@ class SpatialPooler:
                                  self._conn_count):
             raise ValueError('SP state: expected each column\'s potential inputs strictly '
                              'increasing')
+        self._spans = self._input_spans()
+
+    def _input_spans(self):
+        """Per input bit, the shortest cyclic run of columns that holds every column whose
+        potential pool contains it, as (first column, length) int64 rows (the overlap reads
+        only that part of the bit's pool-matrix row; pools never change)."""
+        C = self._n_cols
+        spans = np.zeros((2, self._n_in), np.int64)
+        for i in range(self._n_in):
+            cols = np.flatnonzero(self._posm[i])
+            if cols.size == 0:
+                continue
+            gaps = np.diff(cols)
+            g = int(np.argmax(gaps)) if gaps.size else 0
+            if gaps.size == 0 or cols[0] + C - cols[-1] >= gaps[g]:
+                spans[:, i] = cols[0], cols[-1] - cols[0] + 1
+            else:                           # the run wraps from column C - 1 to column 0
+                spans[:, i] = cols[g + 1], cols[g] + C - cols[g + 1] + 1
+        return spans
 
     def _pack(self):
         """Pack the per-column and per-synapse arrays by row (few kernel arguments = cheap
@@ -465,8 +484,8 @@ class SpatialPooler:
             dprm[1] = max(self._iteration, 1)
         n = _k.sp_step(idx, learn, self._iprm, self._fprm, dprm, self._dims,
                        self._step_offsets, self._coli, self._colk, self._colf, self._syni,
-                       self._cperm, self._cconn, self._posm, self._acc, self._delta,
-                       self._marks, self._rec_inp, self._scratchf)
+                       self._cperm, self._cconn, self._posm, self._spans, self._acc,
+                       self._delta, self._marks, self._rec_inp, self._scratchf)
         active = self._out[:n].copy()
         self._boosted_valid = not (self._iprm[2] == 1 and not (learn and self._iprm[4] != 0))
         if learn and self._iteration % self._cfg.update_period == 0:
