@@ -907,14 +907,16 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
     dec = fprm[3]
     psd = fprm[4]
     init_flag = 1 if init_perm >= conn_thr else 0
-    if not learn:
-        rng = rng.copy()        # inference draws tie-breaks without advancing the state
+    rng_saved = rng[0]          # inference draws tie-breaks without advancing the state
 
-    # previous activity: active (cells + external) and winners (sorted: cells < externals)
+    # previous activity: active (cells + external) and winners (sorted: cells < externals),
+    # needed by learning only (this step overwrites the cell lists)
     n_pa = ctr[C_NACT]
     n_pea = ctr[C_NEXTACT]
     n_pw = ctr[C_NWIN]
     n_pew = ctr[C_NEXTWIN]
+    if not learn:
+        n_pa = n_pea = n_pw = n_pew = 0
     prev_act = np.empty(n_pa + n_pea, np.int32)
     prev_act[:n_pa] = act_cells[:n_pa]
     prev_act[n_pa:] = ext_act_prev[:n_pea]
@@ -1083,39 +1085,33 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
             rem -= m
             b = blk_next[b]
     ctr[C_NTOUCH] = n_touch
+    # unpack the counts; active / matching segments sorted by (cell, id) through one key
+    akeys = np.empty(n_touch, np.int64)
+    mkeys = np.empty(n_touch, np.int64)
+    n_a = 0
+    n_m = 0
     for j in range(n_touch):
         s = touched[j]
         v = seg_nconn[s]
-        seg_npot[s] = v & 0xFFFF
-        seg_nconn[s] = v >> 16
-    cap = np.int64(seg_cell.shape[0])
-    n_a = 0
-    n_m = 0
-    for j in range(n_touch):
-        s = touched[j]
-        if seg_nconn[s] >= act_thr:
-            n_a += 1
-        if seg_npot[s] >= min_thr:
-            n_m += 1
-    akeys = np.empty(n_a, np.int64)
-    mkeys = np.empty(n_m, np.int64)
-    n_a = 0
-    n_m = 0
-    for j in range(n_touch):
-        s = touched[j]
-        key = np.int64(seg_cell[s]) * cap + s
-        if seg_nconn[s] >= act_thr:
+        n_conn = v >> 16
+        n_pot = v & 0xFFFF
+        seg_npot[s] = n_pot
+        seg_nconn[s] = n_conn
+        key = (np.int64(seg_cell[s]) << 32) | s
+        if n_conn >= act_thr:
             akeys[n_a] = key
             n_a += 1
-        if seg_npot[s] >= min_thr:
+        if n_pot >= min_thr:
             mkeys[n_m] = key
             n_m += 1
+    akeys = akeys[:n_a]
+    mkeys = mkeys[:n_m]
     akeys.sort()
     mkeys.sort()
     n_pred = 0
     last_cell = -1
     for j in range(n_a):
-        s = akeys[j] % cap
+        s = akeys[j] & 0xFFFFFFFF
         aseg[j] = s
         cell = seg_cell[s]
         if cell != last_cell:
@@ -1125,12 +1121,14 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
         if learn:
             seg_last[s] = ctr[C_ITER]
     for j in range(n_m):
-        mseg[j] = mkeys[j] % cap
+        mseg[j] = mkeys[j] & 0xFFFFFFFF
     ctr[C_NASEG] = n_a
     ctr[C_NMSEG] = n_m
     ctr[C_NPRED] = n_pred
     if learn:
         ctr[C_ITER] += 1
+    else:
+        rng[0] = rng_saved
 
 
 @njit(**NUMBA_FLAGS)
