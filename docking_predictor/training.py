@@ -323,6 +323,8 @@ def train_agents(demos, config: TrainingConfig = TrainingConfig(), log=print) ->
                                  seed=config.seed, holdout=config.holdout)
         curve['horizon_steps'] = h
         curve['latency_s'] = latency_s
+        curve['n_hidden'] = elman_params.n_hidden
+        curve['params'] = 'recommended' if elman_params.residual else 'custom'
         report['elman'][name] = curve
         log(f'Elman {name} (horizon {h:.2f} steps, N_h {elman_params.n_hidden}): '
             f'{config.elman_epochs} epochs in {curve["seconds"]:.1f} s, held-out MSE '

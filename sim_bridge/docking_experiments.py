@@ -252,12 +252,27 @@ MODEL_NAMES = ('reactive', 'lan', 'wifi')
 
 
 def train(bags: str, out: str, config: T.TrainingConfig, trial_trials: int = 0,
-          log=print) -> dict:
-    """Bags -> model directories ``out/reactive``, ``out/lan``, ``out/wifi``; training report."""
+          compare_table2: bool = True, log=print) -> dict:
+    """Bags -> model directories ``out/reactive``, ``out/lan``, ``out/wifi``; training report.
+
+    With ``compare_table2`` a second LAN predictor with the paper's literal Table 2 settings
+    (eta 0.1, plain output, fan-in initialisation) is trained on the same data for its learning
+    curve only (``report['elman']['lan_table2']``, Fig. 4a); the agents use ``config.elman``.
+    """
+    from docking_predictor.params import ElmanParams
     t0 = time.perf_counter()
     demos = T.load_demonstrations(bags)
     res = T.train_agents(demos, config, log=log)
     report = res['report']
+    if compare_table2:
+        h = T.horizon_steps(dict(config.latencies)['lan'], config.camera_share)
+        literal = ElmanParams(n_hidden=config.elman.n_hidden, n_input=res['code'].size)
+        _, curve = T.train_elman(res['percepts'], res['code'], h, literal, config.elman_epochs,
+                                 seed=config.seed, holdout=config.holdout)
+        curve.update(horizon_steps=h, n_hidden=literal.n_hidden, params='table2')
+        report['elman']['lan_table2'] = curve
+        log(f'Elman lan, Table 2 settings (comparison only): held-out MSE '
+            f'{curve["val_mse"][-1]:.5f} vs identity baseline {curve["val_baseline"]:.5f}')
     report['trial_learning'] = {}
     if trial_trials > 0:
         for name, agent in res['agents'].items():
@@ -289,9 +304,12 @@ def train_main(argv=None) -> int:
     ap.add_argument('--trial-learning', type=int, default=0, metavar='N',
                     help='CACLA trial-learning trials per agent after the supervised start')
     ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--no-table2-curve', action='store_true', help='skip the comparison curve '
+                    "of the paper's literal Table 2 Elman settings")
     args = ap.parse_args(argv)
     config = _config(args.hidden, args.elman_epochs, args.cacla_epochs, args.table2, args.seed)
-    train(args.bags, args.out, config, args.trial_learning)
+    train(args.bags, args.out, config, args.trial_learning,
+          compare_table2=not args.no_table2_curve)
     print(os.path.abspath(os.path.join(args.out, 'training.json')))
     return 0
 
@@ -539,14 +557,22 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
         f'16 step-wise demonstrations ({training["steps"]} steps), cube ranges fitted to them: '
         + ', '.join(f'I{i + 1} [{a:.3g}, {b:.3g}]' for i, (a, b) in enumerate(training['ranges']))
         + '.', '',
-        '| Elman | N_h | horizon (steps) | epochs | final training MSE | held-out MSE | '
-        'identity baseline (held out) | seconds |', '|---|---|---|---|---|---|---|---|']
+        '| Elman | settings | N_h | horizon (steps) | epochs | final training MSE | held-out MSE |'
+        ' identity baseline (held out) | seconds |', '|---|---|---|---|---|---|---|---|---|']
     for name, c in el.items():
-        lines.append(f'| {name} | {c.get("n_hidden", "-")} | {c["horizon_steps"]:.2f} | '
+        lines.append(f'| {name} | {c.get("params", "-")} | {c.get("n_hidden", "-")} | '
+                     f'{c["horizon_steps"]:.2f} | '
                      f'{len(c["epoch"])} | {c["mse"][-1]:.5f} | {c["val_mse"][-1]:.5f} | '
                      f'{c["val_baseline"]:.5f} | {c["seconds"]:.1f} |')
     ac = training['cacla']['action_error']
     lines += [
+        '', '"recommended" = `ElmanParams.recommended()` (normalised step with eta 1.0, the '
+        'current cube added to the output so that the network learns the change, inputs '
+        'initialised in +-0.5), used by the agents; "table2" = the paper\'s literal Table 2 '
+        'settings (eta 0.1, plain linear output, fan-in initialisation), trained on the same '
+        'data for its curve only. The identity baseline predicts that the cube stays as it is '
+        '(what the reactive agent assumes). N_h is 300, not the paper\'s 1,500, to keep the '
+        'whole run within minutes (`docking_train --hidden 1500` trains the paper\'s size).',
         '', f'CACLA supervised start: {len(training["cacla"]["curve"]["epoch"])} epochs; on the '
         f'demonstrations direction MSE {ac["mse_direction"]:.4f} rad^2, torso MSE '
         f'{ac["mse_torso"]:.5f} rad^2, grasp errors {ac["grasp_error"]:.3f}.', '',
