@@ -168,7 +168,7 @@ def load_demonstration(bag, with_images: bool = True, with_depth: bool = False,
     from sensorimotor_common.bags import read_decoded
     wanted = (*COLOR_TOPICS, *DEPTH_TOPICS, CMD_TOPIC, ODOM_TOPIC, CATEGORY_TOPIC, POSE_TOPIC)
     colors, depths, cats, poses, odoms, cmds = {}, {}, [], [], [], []
-    response, last_frame = {}, None
+    response, label_of, last_frame = {}, {}, None
     for topic, msg, t in read_decoded(str(bag), wanted):
         if topic in COLOR_TOPICS:
             s = _stamp(msg, t)
@@ -187,6 +187,8 @@ def load_demonstration(bag, with_images: bool = True, with_depth: bool = False,
                           float(msg.twist.twist.angular.z)))
         elif topic == CATEGORY_TOPIC:
             cats.append((int(t), msg.data))
+            if last_frame is not None and last_frame not in label_of:
+                label_of[last_frame] = msg.data
         elif topic == POSE_TOPIC:
             from sensorimotor_common.conversions import quaternion_to_yaw
             q = msg.pose.orientation
@@ -202,18 +204,19 @@ def load_demonstration(bag, with_images: bool = True, with_depth: bool = False,
                          f'stamp (first at {missing[0]} ns)')
     depth = np.stack([depths[s] for s in stamps]).astype(np.float32)
     min_depth = np.array([roi_min_depth(d) for d in depth])
-    cats.sort()
+    # the label of a frame: the first label read after it (the bridge publishes it with the
+    # frame's other camera messages; log times may lag the header stamps, the order does
+    # not); else the last label logged at or before the frame's stamp
+    if not cats:
+        raise ValueError(f'{bag}: no ground-truth categories on {CATEGORY_TOPIC}')
+    cats.sort(key=lambda c: c[0])
     cat_t = np.array([c[0] for c in cats], dtype=np.int64)
     cats_out = np.zeros(n, dtype=np.int64)
     for i, s in enumerate(stamps):
-        # the label published with the frame: the last one logged at or before the stamp,
-        # else the first after it (log time may lag the header stamp)
-        j = int(np.searchsorted(cat_t, s, side='right')) - 1
-        if j < 0:
-            j = 0
-        if not cats:
-            raise ValueError(f'{bag}: no ground-truth categories on {CATEGORY_TOPIC}')
-        label = cats[j][1]
+        label = label_of.get(s)
+        if label is None:
+            j = max(0, int(np.searchsorted(cat_t, s, side='right')) - 1)
+            label = cats[j][1]
         if label not in categories:
             raise ValueError(f'{bag}: unknown category {label!r}')
         cats_out[i] = categories.index(label)
