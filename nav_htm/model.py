@@ -288,11 +288,6 @@ class NavHTM:
         self._prev_action = None
         self._prev_bits = None
         self._conn, self._conn_key = None, None
-        self._perception_mask = np.zeros(n, dtype=bool)
-        off = self.config.encoding.offsets
-        self._perception_mask[:off['tran']] = True
-        self._action_mask = np.zeros(n, dtype=bool)
-        self._action_mask[off['tran']:off['reserved']] = True
 
     # ---- helpers ----------------------------------------------------------------------------
     @property
