@@ -84,6 +84,22 @@ def closed_loop_replay(model, demo, categories=None, impulse_step=None,
     return out
 
 
+def teacher_forced_replay(model, demo, categories=None, impulse_step=None,
+                          amplitude_cm_s: float = 15.0, guard: bool = True) -> list:
+    """The offline sequence (the demonstration's own commands as motion inputs), except that
+    with ``impulse_step`` k (1-based) the k-th prediction plus ``amplitude_cm_s`` is fed back
+    in place of the demonstrated command at 0-based step k."""
+    recs = demo.records(categories)
+    model.reset()
+    out = []
+    for i, (c, d, v, w) in enumerate(recs):
+        if impulse_step is not None and i == int(impulse_step) and out:
+            v, w = out[-1].v_mps + amplitude_cm_s / 100.0, out[-1].w_radps
+        out.append(model.step(c, d, v, w, guard=guard))
+    model.reset()
+    return out
+
+
 def _plot_commands(path, title, pred, act, switches):
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
@@ -303,6 +319,10 @@ def run_anomaly(model_dir: Path, bags, out: Path, impulse_step: int = 65,
                      ('impulse_unguarded', {'impulse_step': impulse_step, 'guard': False})):
         model, _ = load_models(model_dir)         # the same trained state for every run
         runs[name] = closed_loop_replay(model, demo, amplitude_cm_s=amplitude, **kw)
+    for name, kw in (('tf_clean', {}), ('tf_impulse_guarded', {'impulse_step': impulse_step}),
+                     ('tf_impulse_unguarded', {'impulse_step': impulse_step, 'guard': False})):
+        model, _ = load_models(model_dir)
+        runs[name] = teacher_forced_replay(model, demo, amplitude_cm_s=amplitude, **kw)
     threshold = model.config.likelihood_threshold
     k = int(impulse_step)                          # 0-based step that receives the impulse
     clean, guarded, unguarded = runs['clean'], runs['impulse_guarded'], runs['impulse_unguarded']
@@ -328,7 +348,22 @@ def run_anomaly(model_dir: Path, bags, out: Path, impulse_step: int = 65,
         'guarded_following_same_as_clean': after_same(guarded),
         'unguarded_following_same_as_clean': after_same(unguarded),
         'unguarded_impulse_likelihood': float(unguarded[k].likelihood),
+        'closed_loop_distinct_predicted_speeds': sorted({round(p.v_mps, 4) for p in clean}),
     }
+    tc, tg, tu = runs['tf_clean'], runs['tf_impulse_guarded'], runs['tf_impulse_unguarded']
+
+    def same_after(run, ref):
+        same = [model.same_command(cmd(a), cmd(b)) for a, b in zip(run[k:], ref[k:])]
+        return float(np.mean(same)) if same else math.nan
+    res['teacher_forced'] = {
+        'clean_crossings': int(sum(p.likelihood > threshold for p in tc)),
+        'clean_max_likelihood': float(max(p.likelihood for p in tc)),
+        'impulse_likelihood': float(tg[k].likelihood),
+        'impulse_crossed': bool(tg[k].likelihood > threshold),
+        'impulse_retrieved': bool(tg[k].retrieved),
+        'guarded_retrievals': int(sum(p.retrieved for p in tg)),
+        'guarded_following_same_as_clean': same_after(tg, tc),
+        'unguarded_following_same_as_clean': same_after(tu, tc)}
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     t = np.arange(1, len(clean) + 1)
@@ -370,6 +405,22 @@ def run_anomaly(model_dir: Path, bags, out: Path, impulse_step: int = 65,
              f'{res["unguarded_following_same_as_clean"]:.3f} | - |',
              f'| clean run: actions above P_th | {res["clean_crossings"]} (max likelihood '
              f'{res["clean_max_likelihood"]:.4f}) | 0 |', '',
+             'In this closed-loop replay the model predicts the speeds '
+             f'{res["closed_loop_distinct_predicted_speeds"]} m/s only (it does not reproduce '
+             'the slow-downs and stops, see the offline and online reports), so "the same as '
+             'the clean run" says little here.  Hence also the teacher-forced variant: the '
+             'demonstrated commands as inputs, except the 65th prediction + 15 cm/s fed back '
+             'at step 65:', '',
+             '| figure (teacher-forced) | ours | paper |', '|---|---|---|',
+             f'| likelihood of the impulse action | '
+             f'{res["teacher_forced"]["impulse_likelihood"]:.4f} | 0.954 |',
+             f'| replaced | {res["teacher_forced"]["impulse_retrieved"]} | yes |',
+             f'| retrievals in the run | {res["teacher_forced"]["guarded_retrievals"]} | 1 |',
+             f'| following predictions as clean, guarded / unguarded | '
+             f'{res["teacher_forced"]["guarded_following_same_as_clean"]:.3f} / '
+             f'{res["teacher_forced"]["unguarded_following_same_as_clean"]:.3f} | yes / - |',
+             f'| clean run: actions above P_th | {res["teacher_forced"]["clean_crossings"]} | '
+             '0 |', '',
              '![likelihood](fig13_likelihood.png)']
     (out / 'report.md').write_text('\n'.join(lines) + '\n')
     write_json(out / 'results.json', res)
@@ -431,6 +482,14 @@ def main(argv=None) -> int:
         ('anomaly: later predictions as clean (guarded)',
          anomaly['guarded_following_same_as_clean'], 'yes'),
         ('anomaly: clean-run actions above 0.90', anomaly['clean_crossings'], '0'),
+        ('anomaly: retrievals in the impulse run', anomaly['guarded_retrievals'], '1'),
+        ('anomaly (teacher-forced): impulse likelihood',
+         anomaly['teacher_forced']['impulse_likelihood'], '0.954'),
+        ('anomaly (teacher-forced): later as clean, guard/none',
+         f'{anomaly["teacher_forced"]["guarded_following_same_as_clean"]:.3f} / '
+         f'{anomaly["teacher_forced"]["unguarded_following_same_as_clean"]:.3f}', 'yes / -'),
+        ('anomaly (teacher-forced): clean actions above 0.90',
+         anomaly['teacher_forced']['clean_crossings'], '0'),
     ]
     summary = ['# Nav-HTM experiments (seed 000)', '', '| figure | ours | paper |',
                '|---|---|---|']
