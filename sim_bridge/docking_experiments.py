@@ -295,9 +295,9 @@ def train_main(argv=None) -> int:
                                  'demonstration bags: one reactive, one predictive per latency.')
     ap.add_argument('--bags', default='bags', help='folder with docking_demo_* bags')
     ap.add_argument('--out', default='models/docking', help='output folder of model dirs')
-    ap.add_argument('--hidden', type=int, default=300, help='Elman hidden units N_h '
-                    '(paper 1500; 300 by default for speed)')
-    ap.add_argument('--elman-epochs', type=int, default=40)
+    ap.add_argument('--hidden', type=int, default=200, help='Elman hidden units N_h '
+                    '(paper 1500; 200 by default for speed)')
+    ap.add_argument('--elman-epochs', type=int, default=50)
     ap.add_argument('--cacla-epochs', type=int, default=50)
     ap.add_argument('--table2', action='store_true', help="the paper's literal Table 2 "
                     'Elman settings (eta 0.1, no skip) instead of the recommended ones')
@@ -571,7 +571,8 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
         'initialised in +-0.5), used by the agents; "table2" = the paper\'s literal Table 2 '
         'settings (eta 0.1, plain linear output, fan-in initialisation), trained on the same '
         'data for its curve only. The identity baseline predicts that the cube stays as it is '
-        '(what the reactive agent assumes). N_h is 300, not the paper\'s 1,500, to keep the '
+        f'(what the reactive agent assumes). N_h is {el["lan"].get("n_hidden")}, not the '
+        'paper\'s 1,500, to keep the '
         'whole run within minutes (`docking_train --hidden 1500` trains the paper\'s size).',
         '', f'CACLA supervised start: {len(training["cacla"]["curve"]["epoch"])} epochs; on the '
         f'demonstrations direction MSE {ac["mse_direction"]:.4f} rad^2, torso MSE '
@@ -632,8 +633,8 @@ def main(argv=None) -> int:
     ap.add_argument('--models', default=None, help='model folder from docking_train (default: '
                     'train into OUT/models from --bags)')
     ap.add_argument('--bags', default='bags', help='demonstration bags (when training)')
-    ap.add_argument('--hidden', type=int, default=300, help='Elman N_h when training')
-    ap.add_argument('--elman-epochs', type=int, default=30)
+    ap.add_argument('--hidden', type=int, default=200, help='Elman N_h when training')
+    ap.add_argument('--elman-epochs', type=int, default=50)
     ap.add_argument('--in-process', action='store_true', help='run the trials in-process '
                     'instead of through docking_trials_dds')
     args = ap.parse_args(argv)
