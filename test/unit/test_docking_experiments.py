@@ -36,6 +36,7 @@ def test_an_agent_trial_runs_in_process_and_logs_every_step():
         X.close_world(cid, world)
     assert not r['success'] and r['outcome'] in ('collision', 'lost', 'time_limit')
     log = np.asarray(r['log'], dtype=np.float64)
-    assert log.shape[1] == 10 and len(log) == r['steps']     # one row per decision
+    # one row per decision; a 'lost' trial ends on a decision that is not executed
+    assert log.shape[1] == 10 and len(log) == r['steps'] + (r['outcome'] == 'lost')
     traj = np.asarray(r['trajectory'])
     assert traj[-1, 1] < traj[0, 1]          # it walked towards the shelf
