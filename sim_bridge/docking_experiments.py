@@ -445,8 +445,8 @@ def _fig5(trials: dict, pos: PositionMap, png: str) -> dict:
         right = next((r for r in runs if r['start_pose'][1] > 0.1), runs[-1])
         chosen[key] = [left['seed'], right['seed']]
         for k, r in enumerate((left, right)):
-            traj = np.asarray(r['trajectory'], dtype=np.float64)
-            logr = np.asarray(r['log'], dtype=np.float64)
+            traj = _float_rows(r['trajectory'])
+            logr = _float_rows(r['log'])
             lab = (lambda s: s) if k == 0 else (lambda s: None)
             ax.plot(traj[:, 2] * 1e3, traj[:, 1] * 1e3, 'r.-', lw=1, ms=3,
                     label=lab('true position'))
@@ -476,6 +476,12 @@ def _fig5(trials: dict, pos: PositionMap, png: str) -> dict:
     fig.savefig(png, dpi=110)
     plt.close(fig)
     return chosen
+
+
+def _float_rows(rows) -> np.ndarray:
+    """JSON rows (None for NaN, as docking_trials_dds writes them) -> float64 array."""
+    return np.array([[math.nan if v is None else float(v) for v in row] for row in rows],
+                    dtype=np.float64).reshape(len(rows), -1)
 
 
 def _fmt(v, nd=2):
