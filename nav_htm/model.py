@@ -10,7 +10,7 @@ motion commands can be split from these predictions").
 API (used by ``nav_htm.encoder_node`` / ``nav_htm.nav_htm_node`` / ``nav_htm_online``)::
 
     model = NavHTM(NavHTMConfig(), seed=0)
-    model.train(samples, passes=3)        # samples: (category, min_depth_m, v_mps, w_radps)
+    model.train(samples, passes=6)        # samples: (category, min_depth_m, v_mps, w_radps)
     model.reset()                          # start of a sequence (a route)
     p = model.step(category, depth_image_or_min_depth_m, v_mps, w_radps)   # learn=False
     p.v_mps, p.w_radps                     # the predicted NEXT command
@@ -502,15 +502,17 @@ class NavHTM:
         return same_v and f_w.bucket_index(float(a[1]) * _RAD_TO_DEG) == \
             f_w.bucket_index(float(b[1]) * _RAD_TO_DEG)
 
-    def train(self, samples, passes: int = 3, stop_when_exact: bool = True) -> TrainReport:
+    def train(self, samples, passes: int = 6, stop_when_exact: bool = True) -> TrainReport:
         """Learn one demonstration: up to ``passes`` passes (reset before each), then the
         demonstration memory and a calibration pass of the likelihood.
 
         A single pass only grows the first segments (every column bursts once); the TM
-        predicts the sequence after a few passes over the same samples.  Default 3 passes:
-        measured on the corridor bags (trained on demonstration 1, ground-truth categories),
-        exact next commands on demonstrations 2-5 are 0.768 after 3 passes, 0.765 after 4 and
-        0.756 after 6 (on demonstration 1 itself 0.84 / 0.85 / 0.91): more passes fit the
+        predicts the sequence after a few passes over the same samples.  Default 6 passes.
+        Measured on the corridor bags (trained on demonstration 1): exact next commands on
+        demonstrations 2-5 are 0.768 after 3 passes, 0.765 after 4 and 0.756 after 6 (on
+        demonstration 1 itself 0.84 / 0.85 / 0.91); but in the closed-loop replay of
+        demonstration 1 the clean run has 2 actions above P_th after 3, 4 or 5 passes and none
+        after 6, which the anomaly guard needs.  More passes fit the
         training route, not the others, and cost time (about 0.4 s a pass here).  With
         ``stop_when_exact`` training stops after the first pass after which every next command
         of the demonstration is predicted exactly (checked without learning), and after at

@@ -1,6 +1,6 @@
 """nav_htm_train: train the image classifier and the Nav-HTM on one demonstration bag.
 
-    nav_htm_train BAG --out MODEL_DIR [--passes 3] [--seed 0] [--overwrite]
+    nav_htm_train BAG --out MODEL_DIR [--passes 6] [--seed 0] [--overwrite]
 
 Seed 000, Results: "We used the first 140 captured demonstrated data to train the vision and
 Nav-HTM networks."  The image classifier (the VHTM stand-in,
@@ -23,7 +23,7 @@ import time
 __all__ = ['train_bag', 'main']
 
 
-def train_bag(bag, out, passes: int = 3, seed: int = 0, overwrite: bool = False,
+def train_bag(bag, out, passes: int = 6, seed: int = 0, overwrite: bool = False,
               demo=None) -> dict:
     """Train both models on ``bag`` (or an already loaded ``demo``) and save them in ``out``;
     the figures of train.json."""
@@ -58,7 +58,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='nav_htm_train', description=__doc__.split('\n')[0])
     p.add_argument('bag')
     p.add_argument('--out', required=True)
-    p.add_argument('--passes', type=int, default=3)
+    p.add_argument('--passes', type=int, default=6)
     p.add_argument('--seed', type=int, default=0)
     p.add_argument('--overwrite', action='store_true')
     opts = p.parse_args(argv)
