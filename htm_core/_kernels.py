@@ -454,7 +454,8 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
             cconn, posm, spans, acc, delta, marks, rec_inp, scratch):
     """One whole SP step: overlap, eq. 3 scores, inhibition (eq. 4), and when learning eq. 5,
     duty cycles, bump-up of weak columns and the boost factors.  Returns the number of active
-    columns written (sorted) into colk[2].
+    columns written (sorted) into colk[2], or minus the ``check_indices`` code of active_in
+    (before any change) when it is not sorted unique within the input.
 
     Arrays packed by row to keep the call cheap: coli = (pool start, nonzero count, connected
     count) per column (int64, n_cols + 1); colk = (overlap, tie rank, output) (int32); colf =
@@ -487,6 +488,9 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     vals = scratch[1]
     stim = iprm[0]
     n_cols = overlaps.shape[0]
+    code = check_indices(active_in, posm.shape[0])
+    if code != 0:
+        return -code
     sp_overlap(active_in, posm, spans, acc, overlaps)
     if iprm[2] == 1:
         if learn and iprm[4] != 0:
@@ -866,7 +870,10 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
     cell, index location) per synapse slot; blki = (next, prev, free stack) per block;
     prei = (head, tail, count) and marks = (previously active, previous winner, scratch) per
     presynaptic input; celli = (segment count, active, winner, predictive) per cell;
-    exti = (active, winner) external inputs of the last step."""
+    exti = (active, winner) external inputs of the last step.
+
+    Returns the number of active columns that held a predictive cell, or (before any change)
+    minus the ``check_indices`` code of cols, or -3 when a pool ran out of capacity."""
     seg_cell = segi[0]
     seg_nsyn = segi[1]
     seg_free = segi[2]
@@ -907,6 +914,9 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
     dec = fprm[3]
     psd = fprm[4]
     init_flag = 1 if init_perm >= conn_thr else 0
+    code = check_indices(cols, n_cells // cpc)
+    if code != 0:
+        return -code
     rng_saved = rng[0]          # inference draws tie-breaks without advancing the state
 
     # previous activity: active (cells + external) and winners (sorted: cells < externals),
@@ -1129,6 +1139,7 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
         ctr[C_ITER] += 1
     else:
         rng[0] = rng_saved
+    return -3 if ctr[C_ERROR] != 0 else n_correct
 
 
 @njit(**NUMBA_FLAGS)

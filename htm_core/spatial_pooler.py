@@ -142,18 +142,20 @@ class SpatialPoolerConfig:
         return int(np.prod(self.column_dimensions))
 
 
-def as_index_array(values, size, name):
+def as_index_array(values, size, name, check=True):
     """Sorted unique int32 indices < size from an index array, a dense bool array of length
     size, or an SDR-like object with ``sparse`` and a width (``size``/``width``).
 
-    Raises ValueError naming what was expected."""
+    Raises ValueError naming what was expected.  ``check=False`` leaves the order and range
+    check of an int32 array to the caller (a kernel that runs ``check_indices`` first; its
+    code goes to ``index_error``)."""
     if type(values) is np.ndarray and values.dtype == np.int32 and values.ndim == 1:
         arr = values
     elif not isinstance(values, np.ndarray) and hasattr(values, 'sparse'):
         width = getattr(values, 'size', getattr(values, 'width', size))
         if int(width) != size:
             raise ValueError(f'{name}: expected an SDR of width {size}, got width {width}')
-        return as_index_array(values.sparse, size, name)
+        return as_index_array(values.sparse, size, name, check)
     else:
         arr = np.asarray(values)
         if arr.dtype == np.bool_:
@@ -176,13 +178,18 @@ def as_index_array(values, size, name):
                 arr = arr.astype(np.int32)
     if not arr.flags.c_contiguous:
         arr = np.ascontiguousarray(arr)
-    code = _k.check_indices(arr, size)
+    if check:
+        index_error(_k.check_indices(arr, size), arr, size, name)
+    return arr
+
+
+def index_error(code, arr, size, name):
+    """Raise the ValueError of a ``check_indices`` code (nothing for 0)."""
     if code == 1:
         raise ValueError(f'{name}: expected indices in [0, {size}), got range '
                          f'[{arr.min()}, {arr.max()}]')
     if code == 2:
         raise ValueError(f'{name}: expected strictly increasing (sorted, unique) indices')
-    return arr
 
 
 def neighborhood_offsets(dims, radius, wrap):
@@ -452,6 +459,8 @@ class SpatialPooler:
                                self._cfg.max_boost, self._cfg.boost_strength,
                                self._global_target_density()])
         self._step_key = self._inh_radius
+        self._raw_global = use_global       # the kernel skips the scores: see boosted_overlaps
+        self._boosting = self._boost_code() != 0
 
     # ------------------------------------------------------------------------------ compute
     def compute(self, active_input, learn=True):
@@ -470,24 +479,32 @@ class SpatialPooler:
         numpy.ndarray of int32
             Sorted indices of the active columns.
         """
-        idx = as_index_array(active_input, self._n_in, 'active_input')
+        # the kernel checks the order and range first (no separate call on the hot path)
+        idx = as_index_array(active_input, self._n_in, 'active_input', check=False)
         if idx.shape[0] > 32767:
+            index_error(_k.check_indices(idx, self._n_in), idx, self._n_in, 'active_input')
             raise ValueError('active_input: expected at most 32767 active bits')
         if self._step_key != self._inh_radius:
             self._prepare_step()
         dprm = self._dprm
+        period_before = dprm[1]
+        it = self._iteration
         if learn:
-            self._iteration += 1
-            if self._iteration <= self._cfg.duty_cycle_period:
-                dprm[1] = self._iteration
-        elif self._iteration < self._cfg.duty_cycle_period:
-            dprm[1] = max(self._iteration, 1)
+            it += 1
+            if it <= self._cfg.duty_cycle_period:
+                dprm[1] = it
+        elif it < self._cfg.duty_cycle_period:
+            dprm[1] = max(it, 1)
         n = _k.sp_step(idx, learn, self._iprm, self._fprm, dprm, self._dims,
                        self._step_offsets, self._coli, self._colk, self._colf, self._syni,
                        self._cperm, self._cconn, self._posm, self._spans, self._acc,
                        self._delta, self._marks, self._rec_inp, self._scratchf)
+        if n < 0:
+            dprm[1] = period_before
+            index_error(-n, idx, self._n_in, 'active_input')
+        self._iteration = it
         active = self._out[:n].copy()
-        self._boosted_valid = not (self._iprm[2] == 1 and not (learn and self._iprm[4] != 0))
+        self._boosted_valid = not (self._raw_global and not (learn and self._boosting))
         if learn and self._iteration % self._cfg.update_period == 0:
             self._update_inhibition_radius()
             self._update_min_duty_cycles()

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from htm_core import _kernels as _k
-from htm_core.spatial_pooler import _read_only, as_index_array
+from htm_core.spatial_pooler import _read_only, as_index_array, index_error
 
 _CONNECTED_EPSILON = 1e-5
 
@@ -219,7 +219,9 @@ class TemporalMemory:
             Sorted unique indices (< external_input_size) of the active and winner external
             distal inputs of this step; winners default to the active ones.
         """
-        cols = as_index_array(active_columns, self._cfg.column_count, 'active_columns')
+        # without external input the kernel checks the columns first (no separate call)
+        cols = as_index_array(active_columns, self._cfg.column_count, 'active_columns',
+                              check=external_active is not None)
         if external_active is None:
             if external_winners is not None:
                 raise ValueError('external_winners: expected external_active as well')
@@ -237,13 +239,16 @@ class TemporalMemory:
                     raise ValueError('external_winners: expected a subset of external_active')
         if learn:
             self._ensure_capacity(cols.shape[0])
-        _k.tm_compute(cols, learn, ext_a, ext_w, self._iprm, self._fprm, self._rng, self._ctr,
-                      self._segi, self._seg_last, self._syni, self._syn_perm, self._blk_data,
-                      self._blki, self._prei, self._marks, self._celli, self._exti)
-        if self._ctr[_k.C_ERROR]:
-            raise RuntimeError('TemporalMemory: internal capacity exceeded (a bug)')
+        n_correct = _k.tm_compute(cols, learn, ext_a, ext_w, self._iprm, self._fprm, self._rng,
+                                  self._ctr, self._segi, self._seg_last, self._syni,
+                                  self._syn_perm, self._blk_data, self._blki, self._prei,
+                                  self._marks, self._celli, self._exti)
+        if n_correct < 0:
+            if n_correct == -3:
+                raise RuntimeError('TemporalMemory: internal capacity exceeded (a bug)')
+            index_error(-n_correct, cols, self._cfg.column_count, 'active_columns')
         n = cols.shape[0]
-        self._anomaly = 0.0 if n == 0 else 1.0 - float(self._ctr[_k.C_NCORRECT]) / n
+        self._anomaly = 0.0 if n == 0 else 1.0 - n_correct / n
 
     def reset(self):
         """Forget the activity (start of a new sequence); learned connections stay."""
