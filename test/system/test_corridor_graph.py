@@ -153,7 +153,10 @@ def test_corridor_demo_records_and_replays(installed, tmp_path):
     recorded = read_bag(Path(bag))['messages']
     poses = recorded[topics.GROUND_TRUTH_POSE.name]
     commands = recorded[topics.CMD_VEL.name]
-    assert len(poses) > 100 and len(commands) >= len(poses) - 2
+    # Every step up to the end of the route was answered by a command.  Steps after the
+    # demonstrator exited (the bridge times out until corridor_demo stops it) do not count.
+    answered = [p for p in poses if p[0] <= commands[-1][0]]
+    assert len(poses) > 100 and len(commands) >= len(answered) - 2
     info = json.loads(recorded[topics.WORLD_INFO.name][-1][2].data)
     stop = next(m['stop'] for m in info['route']['landmarks'] if m['name'] == 'cabinet')
     last = poses[-1][2].pose.position
