@@ -484,6 +484,14 @@ def _float_rows(rows) -> np.ndarray:
                     dtype=np.float64).reshape(len(rows), -1)
 
 
+def _ci(s) -> str:
+    return f'[{s["ci95"][0]:.2f}, {s["ci95"][1]:.2f}]'
+
+
+def _overlap(a, b) -> bool:
+    return a['ci95'][0] <= b['ci95'][1] and b['ci95'][0] <= a['ci95'][1]
+
+
 def _fmt(v, nd=2):
     return '-' if v is None else f'{v:.{nd}f}'
 
@@ -556,8 +564,10 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
         f'({"yes" if goal["wifi_time_faster"] else "NO"})',
         f'- LAN success with prediction >= 0.80: {t3p["rate"]:.2f} '
         f'({"yes" if goal["lan_rate_at_least_0.80"] else "NO"})',
-        '- The confidence intervals of 20-25 trials are wide; differences inside them are not '
-        'significant.', '',
+        f'- 95 % Wilson intervals: LAN with {_ci(t3p)} vs without {_ci(t3r)} '
+        f'({"overlap" if _overlap(t3p, t3r) else "disjoint"}); WiFi with {_ci(t4w)} vs without '
+        f'{_ci(wr)} ({"overlap" if _overlap(t4w, wr) else "disjoint"}). With 20-25 trials, '
+        'overlapping intervals mean the difference is not significant at that level.', '',
         'Outcomes: ' + '; '.join(f'{k}: {v["outcomes"]}' for k, v in summ.items()), '',
         '## Training (Fig. 4)', '',
         f'16 step-wise demonstrations ({training["steps"]} steps), cube ranges fitted to them: '
@@ -655,9 +665,11 @@ def main(argv=None) -> int:
         runtime['training'] = time.perf_counter() - t0
     with open(os.path.join(models, 'training.json'), encoding='utf-8') as fh:
         training = json.load(fh)
+    if 'training' not in runtime:
+        runtime['training (earlier docking_train run)'] = float(training.get('seconds', 0.0))
     results = run_experiments(models, args.out, in_process=args.in_process)
     runtime.update({f'trials {k}': v for k, v in results['seconds'].items()})
-    runtime['total'] = time.perf_counter() - t_start
+    runtime['total (this run)'] = time.perf_counter() - t_start
     path = write_report(args.out, results, training, runtime)
     print(os.path.abspath(path))
     return 0
