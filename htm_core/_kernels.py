@@ -90,8 +90,11 @@ def sp_overlap(active_in, posm, spans, acc, overlaps):
         row = posm[i]
         lo = spans[0, i]
         hi = lo + spans[1, i]
-        for c in range(lo, min(hi, n_cols)):
-            acc[c] += row[c] & ONE16
+        # slices keep the loops vectorised (indices from 0: no negative-index handling)
+        a = acc[lo:min(hi, n_cols)]
+        r = row[lo:min(hi, n_cols)]
+        for c in range(a.shape[0]):
+            a[c] += r[c] & ONE16
         for c in range(hi - n_cols):
             acc[c] += row[c] & ONE16
     for c in range(n_cols):
