@@ -567,7 +567,7 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
         f'- 95 % Wilson intervals: LAN with {_ci(t3p)} vs without {_ci(t3r)} '
         f'({"overlap" if _overlap(t3p, t3r) else "disjoint"}); WiFi with {_ci(t4w)} vs without '
         f'{_ci(wr)} ({"overlap" if _overlap(t4w, wr) else "disjoint"}). With 20-25 trials, '
-        'overlapping intervals mean the difference is not significant at that level.', '',
+        'overlapping intervals mean these trial counts do not establish the difference.', '',
         'Outcomes: ' + '; '.join(f'{k}: {v["outcomes"]}' for k, v in summ.items()), '',
         '## Training (Fig. 4)', '',
         f'16 step-wise demonstrations ({training["steps"]} steps), cube ranges fitted to them: '
