@@ -42,9 +42,10 @@ test: build
 lint: venv
 	$(VENV)/bin/ruff check .
 
-# The main job on the embedded default, the pybullet simulator.
+# The main job on the embedded default, the pybullet simulator: the corridor demonstration
+# recorded and replayed, then every paper's experiment; the last line names reports/results.json.
 demo: build
-	$(RUN)/corridor_demo
+	$(RUN)/main_job --out reports
 
 # Benchmarks print figures (never asserted in tests); run on an otherwise idle machine.
 bench: build
