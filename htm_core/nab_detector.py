@@ -209,11 +209,8 @@ class NabDetector:
     def _confident_columns(self):
         """Columns with a segment of >= activation_threshold active potential synapses."""
         tm = self.model.tm
-        segs = np.asarray(tm.matching_segments)
-        if segs.size == 0:
-            return np.zeros(0, dtype=np.int32)
-        npot = tm._seg_npot[segs]          # active potential synapses, from the last compute
-        cells = tm._seg_cell[segs[npot >= tm.config.activation_threshold]]
+        _, cells, npot = tm.matching_segment_overlaps()
+        cells = cells[npot >= tm.config.activation_threshold]
         return np.unique(cells // tm.config.cells_per_column).astype(np.int32)
 
     def handle_record(self, timestamp: datetime.datetime, value: float):

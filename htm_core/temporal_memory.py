@@ -314,6 +314,17 @@ class TemporalMemory:
     def segment_cell(self, segment):
         return int(self._seg_cell[segment])
 
+    def matching_segment_overlaps(self):
+        """(segment ids, owner cells, active potential synapses) of the matching segments.
+
+        All int32 arrays of the same length, sorted by (cell, id): the counts are the numbers of
+        synapses of any permanence to the cells active in the last ``compute`` (the matching
+        overlap); NuPIC's column confidence thresholds them at the activation threshold.
+        """
+        segs = np.asarray(self.matching_segments, dtype=np.int32)
+        return (segs, self._seg_cell[segs].astype(np.int32),
+                self._seg_npot[segs].astype(np.int32))
+
     def segment_synapses(self, segment):
         """(presynaptic cells int32, permanences float32) of one live segment, creation order."""
         n = int(self._seg_nsyn[segment])

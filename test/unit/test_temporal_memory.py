@@ -298,3 +298,25 @@ def test_bad_input_raises():
         small_config(min_threshold=9, activation_threshold=8)
     with pytest.raises(ValueError, match='connected_permanence'):
         small_config(connected_permanence=1.5)
+
+
+def test_matching_segment_overlaps_count_active_potential_synapses():
+    """The public overlap view agrees with each matching segment's synapses (any permanence)."""
+    cfg = TemporalMemoryConfig(column_count=64, cells_per_column=4, activation_threshold=3,
+                               min_threshold=2, max_new_synapse_count=6,
+                               initial_permanence=0.21, connected_permanence=0.5)
+    tm = TemporalMemory(cfg, seed=3)
+    seq = [np.arange(0, 8, dtype=np.int32), np.arange(8, 16, dtype=np.int32),
+           np.arange(16, 24, dtype=np.int32)]
+    for _ in range(4):
+        for cols in seq:
+            tm.compute(cols, learn=True)
+        tm.reset()
+    tm.compute(seq[0], learn=False)
+    segs, cells, counts = tm.matching_segment_overlaps()
+    assert segs.size > 0 and segs.size == cells.size == counts.size
+    active = set(tm.active_cells.tolist())
+    for seg, cell, count in zip(segs, cells, counts):
+        pre, _ = tm.segment_synapses(int(seg))
+        assert tm.segment_cell(int(seg)) == cell
+        assert count == sum(int(c) in active for c in pre) >= cfg.min_threshold
