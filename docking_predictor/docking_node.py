@@ -52,6 +52,7 @@ from rclpy.parameter import Parameter
 
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import image_to_array, stamp_to_ns
+from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
@@ -172,8 +173,9 @@ class DockingNode(Node):
         self._set_state_subscription(self.learning)
         self._hold_timer = self.create_timer(0.05, self._release_held)
         from std_srvs.srv import SetBool, Trigger
-        self.create_service(SetBool, '~/set_learning', self._on_set_learning)
-        self.create_service(Trigger, '~/save_model', self._on_save)
+        self.create_service(SetBool, '~/set_learning', learning_service(self, 'learning'))
+        self.create_service(Trigger, '~/save_model', save_service(
+            self, lambda path: self.agent.save(path), self.params['model_dir']))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_on_set_parameters_callback(self._on_parameters)
         self.get_logger().info(
@@ -218,26 +220,6 @@ class DockingNode(Node):
                 self._set_state_subscription(self.learning)
                 self.get_logger().info(f'Learning {"on" if self.learning else "off"}.')
         return SetParametersResult(successful=True)
-
-    def _on_set_learning(self, request, response):
-        result = self.set_parameters([Parameter('learning', value=bool(request.data))])[0]
-        response.success = bool(result.successful)
-        response.message = f'learning {"on" if self.learning else "off"}'
-        return response
-
-    def _on_save(self, request, response):
-        target = self.get_parameter('save_dir').value or self.params['model_dir']
-        try:
-            self.agent.save(target)
-        except (OSError, ValueError) as exc:
-            response.success = False
-            response.message = f'cannot save the model into {target}: {exc}'
-            self.get_logger().error(response.message)
-            return response
-        response.success = True
-        response.message = f'saved into {target}'
-        self.get_logger().info(f'Model saved: {response.message}.')
-        return response
 
     def _on_reset(self, request, response):
         self._new_trial('~/reset')

@@ -45,6 +45,7 @@ from rclpy.parameter import Parameter
 from nav_htm.encoder_node import decode_record
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import ns_to_stamp
+from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
@@ -131,8 +132,9 @@ class NavHTMNode(Node):
         self._match_timer = self.create_timer(0.05, self._check_matched,
                                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         from std_srvs.srv import SetBool, Trigger
-        self.create_service(SetBool, '~/set_learning', self._on_set_learning)
-        self.create_service(Trigger, '~/save_model', self._on_save)
+        self.create_service(SetBool, '~/set_learning', learning_service(self, 'learn'))
+        self.create_service(Trigger, '~/save_model', save_service(
+            self, lambda path: self.model.save(path), self.params['model_dir']))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_on_set_parameters_callback(self._on_parameters)
         self.get_logger().info(
@@ -168,26 +170,6 @@ class NavHTMNode(Node):
                 self.learn = bool(param.value)
                 self.get_logger().info(f'Learning {"on" if self.learn else "off"}.')
         return SetParametersResult(successful=True)
-
-    def _on_set_learning(self, request, response):
-        result = self.set_parameters([Parameter('learn', value=bool(request.data))])[0]
-        response.success = bool(result.successful)
-        response.message = f'learning {"on" if self.learn else "off"}'
-        return response
-
-    def _on_save(self, request, response):
-        target = self.get_parameter('save_dir').value or self.params['model_dir']
-        try:
-            self.model.save(target)
-        except (OSError, ValueError) as exc:
-            response.success = False
-            response.message = f'cannot save the model into {target}: {exc}'
-            self.get_logger().error(response.message)
-            return response
-        response.success = True
-        response.message = f'saved into {target}'
-        self.get_logger().info(f'Model saved: {response.message}.')
-        return response
 
     def _on_reset(self, request, response):
         self.model.reset()
