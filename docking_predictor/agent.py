@@ -65,6 +65,7 @@ from docking_predictor.elman import ElmanNetwork
 from docking_predictor.landmark import LandmarkDetector
 from docking_predictor.params import CaclaParams, ElmanParams, PopulationCodeParams
 from docking_predictor.population_code import PopulationCode
+from sensorimotor_common.atomic import atomic_open
 
 FORMAT = 'docking_predictor.agent'
 VERSION = 1
@@ -398,15 +399,5 @@ def _sha256(path: str) -> str:
 
 
 def _atomic_write_text(path: str, text: str) -> None:
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix='.tmp-', dir=folder)
-    try:
-        with os.fdopen(fd, 'w', encoding='utf-8') as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_open(path, 'w') as fh:
+        fh.write(text)

@@ -29,13 +29,12 @@ from __future__ import annotations
 
 from dataclasses import asdict
 import json
-import os
-import tempfile
 
 from numba import njit
 import numpy as np
 
 from docking_predictor.params import ElmanParams
+from sensorimotor_common.atomic import atomic_open
 
 FORMAT = 'docking_predictor.elman'
 VERSION = 1
@@ -397,19 +396,8 @@ class ElmanNetwork:
 
 def _atomic_savez(path: str, header: dict, arrays: dict) -> None:
     """np.savez into a temporary file in the target folder, then os.replace onto ``path``."""
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix='.tmp-', suffix='.npz', dir=folder)
-    try:
-        with os.fdopen(fd, 'wb') as fh:
-            np.savez(fh, header=np.array(json.dumps(header)), **arrays)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_open(path, 'wb') as fh:
+        np.savez(fh, header=np.array(json.dumps(header)), **arrays)
 
 
 def _load_npz(path: str, fmt: str, version: int, names) -> tuple[dict, dict]:

@@ -47,6 +47,7 @@ import time
 import numpy as np
 
 from sensorimotor_common import topics
+from sensorimotor_common.atomic import atomic_open
 from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
 
 OUTCOMES = ('docked', 'grasp_missed', 'collision', 'time_limit', 'lost')
@@ -132,20 +133,9 @@ def bridge_round_trip(log_text: str) -> dict | None:
 
 def write_json(path: str, payload: dict) -> None:
     """Write ``payload`` to ``path`` atomically (tmp file in the same folder + os.replace)."""
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix='.tmp-', suffix='.json', dir=folder)
-    try:
-        with os.fdopen(fd, 'w', encoding='utf-8') as fh:
-            json.dump(payload, fh, indent=1, sort_keys=True, allow_nan=False)
-            fh.write('\n')
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_open(path, 'w') as fh:
+        json.dump(payload, fh, indent=1, sort_keys=True, allow_nan=False)
+        fh.write('\n')
 
 
 # --- the trial manager (an rclpy participant in this process) -------------------------------

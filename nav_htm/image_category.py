@@ -29,13 +29,13 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 import json
 import math
-import os
 from pathlib import Path
-import tempfile
 from typing import Sequence
 
 import cv2
 import numpy as np
+
+from sensorimotor_common.atomic import atomic_open
 
 from .encoding import CATEGORIES
 
@@ -387,18 +387,8 @@ class ImageCategoryClassifier:
             'words': self.words, 'mean': self.mean, 'weights': self.weights,
             'bias': self.bias, 'train_counts': self.train_counts,
         }
-        fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp',
-                                   dir=path.parent if str(path.parent) else '.')
-        try:
-            with os.fdopen(fd, 'wb') as f:
-                np.savez(f, **arrays)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        with atomic_open(path, 'wb') as f:
+            np.savez(f, **arrays)
 
     @classmethod
     def load(cls, path) -> 'ImageCategoryClassifier':

@@ -29,6 +29,8 @@ from mcap.reader import make_reader, NonSeekingReader
 from mcap.writer import CompressionType, Writer
 import yaml
 
+from sensorimotor_common.atomic import atomic_open
+
 METADATA_FILE = 'metadata.yaml'
 STORAGE_ID = 'mcap'
 METADATA_VERSION = 9
@@ -307,13 +309,8 @@ def _dump_yaml(data) -> str:
 
 def write_metadata(bag_dir: str, metadata: dict) -> None:
     """Write ``metadata.yaml`` atomically (tmp file, fsync, ``os.replace``)."""
-    path = os.path.join(bag_dir, METADATA_FILE)
-    tmp = path + '.tmp'
-    with open(tmp, 'w', encoding='utf-8') as fh:
+    with atomic_open(os.path.join(bag_dir, METADATA_FILE), 'w') as fh:
         fh.write(_dump_yaml({'rosbag2_bagfile_information': metadata}))
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
 
 
 def read_metadata(bag_dir: str) -> dict | None:

@@ -1,0 +1,34 @@
+"""sensorimotor_common.atomic: a failed write leaves the old file whole and no temporary file."""
+import os
+
+import numpy as np
+import pytest
+
+from sensorimotor_common.atomic import atomic_open
+
+
+def test_writes_text_and_bytes(tmp_path):
+    with atomic_open(tmp_path / 'a.txt', 'w') as fh:
+        fh.write('hello')
+    with atomic_open(tmp_path / 'b.npz', 'wb') as fh:
+        np.savez(fh, x=np.arange(3))
+    assert (tmp_path / 'a.txt').read_text() == 'hello'
+    assert np.load(tmp_path / 'b.npz', allow_pickle=False)['x'].tolist() == [0, 1, 2]
+    assert sorted(os.listdir(tmp_path)) == ['a.txt', 'b.npz']
+
+
+def test_failed_write_leaves_the_old_file_untouched(tmp_path):
+    target = tmp_path / 'model.txt'
+    target.write_text('old model')
+    with pytest.raises(RuntimeError):
+        with atomic_open(target, 'w') as fh:
+            fh.write('half of a new mod')
+            raise RuntimeError('crash in the middle of a save')
+    assert target.read_text() == 'old model'
+    assert os.listdir(tmp_path) == ['model.txt']
+
+
+def test_refuses_modes_that_are_not_a_fresh_write(tmp_path):
+    with pytest.raises(ValueError, match="'wb' or 'w'"):
+        with atomic_open(tmp_path / 'x', 'a'):
+            pass
