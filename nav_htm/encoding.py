@@ -6,6 +6,14 @@ interest (ROI) and the two wheel speeds are encoded and concatenated into one 1-
     | category 16 | depth 8 | tran. speed 256 | rot. speed 256 | reserved 0 ... 0 |  = 1024 bits
       bits 0-15    16-23     24-279            280-535          536-1023
 
+The paper says the reserved bits "are designed for the additional sensor information"; by
+default this encoder uses the first ``range_bits`` (256) of them for a *range* field, a scalar
+code of the ROI minimum depth on a log scale over [0.2, 4] m (clipped; a missing depth reads
+as far), 21 active bits, bits 536-791, so that the model can see how far the landmark in front
+is (the demonstrator slows, stops and turns by that distance, which the one near bit cannot
+tell apart).  ``NavEncodingConfig(range_bits=0)`` (:data:`PAPER_LAYOUT`) is the paper-literal
+layout, all reserved bits zero.
+
 * category: a scalar code with 3 active bits shifted by the category number, "0111000..." is
   category 1 (:data:`CATEGORIES` gives the numbers: background 0, open door 1, closed door 2,
   chair 3, cabinet 4, the order of the paper's Table 2);
@@ -33,8 +41,8 @@ import numpy as np
 from htm_core.encoders import MultiEncoder, encoder_from_config
 from htm_core.sdr import as_sparse
 
-__all__ = ['CATEGORIES', 'NavEncodingConfig', 'NavEncoding', 'MotionDecoding', 'NavEncoder',
-           'roi_bounds', 'roi_min_depth']
+__all__ = ['CATEGORIES', 'PAPER_LAYOUT', 'NavEncodingConfig', 'NavEncoding', 'MotionDecoding',
+           'NavEncoder', 'roi_bounds', 'roi_min_depth']
 
 CATEGORIES = ('background', 'open_door', 'closed_door', 'chair', 'cabinet')
 """Category numbers of the encoder (index = number), shared with the image classifier."""
@@ -66,6 +74,15 @@ class NavEncodingConfig:
         Width (256) and active bits (21, odd) of each speed field.
     speed_range : (float, float)
         Range of both speed fields, cm/s and deg/s ((-50, 50)); outside it values are clipped.
+    range_bits, range_active : int
+        Width (256; 0 = no range field, the paper-literal layout) and active bits (21, odd)
+        of the range field, placed in the reserved bits after the rotational speed.
+    range_limits : (float, float)
+        m; the range field covers [lo, hi] ((0.2, 4.0)); nearer or farther is clipped, a
+        missing depth reads as ``hi``.
+    range_log : bool
+        Code log(depth) (True: equal ratios get equal bucket steps, so near distances resolve
+        finely) or depth itself.
     total_bits : int
         Width of the SDR (1024); the bits after the fields are reserved zeros.
     """
@@ -81,6 +98,10 @@ class NavEncodingConfig:
     speed_bits: int = 256
     speed_active: int = 21
     speed_range: tuple = (-50.0, 50.0)
+    range_bits: int = 256
+    range_active: int = 21
+    range_limits: tuple = (0.2, 4.0)
+    range_log: bool = True
     total_bits: int = 1024
 
     def __post_init__(self):
@@ -124,25 +145,53 @@ class NavEncodingConfig:
         object.__setattr__(self, 'speed_range', (lo, hi))
         if self.speed_bits <= self.speed_active:
             raise ValueError('speed_bits must exceed speed_active')
+        for name in ('range_bits', 'range_active'):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 0:
+                raise ValueError(f'{name} must be a non-negative integer, got {v!r}')
+        if self.range_bits:
+            if self.range_active % 2 == 0 or self.range_bits <= self.range_active:
+                raise ValueError(f'range_active must be odd and below range_bits, got '
+                                 f'{self.range_active}, {self.range_bits}')
+            lo, hi = (float(x) for x in self.range_limits)
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+                raise ValueError(f'range_limits must be finite metres 0 < lo < hi, got '
+                                 f'{self.range_limits!r}')
+            object.__setattr__(self, 'range_limits', (lo, hi))
+        object.__setattr__(self, 'range_log', bool(self.range_log))
         if self.fields_width > self.total_bits:
             raise ValueError(f'total_bits {self.total_bits} smaller than the fields '
                              f'({self.fields_width} bits)')
 
     @property
     def fields_width(self) -> int:
-        """Bits used by the four fields (536 by default)."""
-        return self.category_bits + self.depth_bits + 2 * self.speed_bits
+        """Bits used by the fields (792 by default, 536 in the paper-literal layout)."""
+        return self.category_bits + self.depth_bits + 2 * self.speed_bits + self.range_bits
 
     @property
     def offsets(self) -> dict:
-        """First bit of each field: category 0, depth 16, tran 24, rot 280, reserved 536."""
+        """First bit of each field: category 0, depth 16, tran 24, rot 280, range 536 (only
+        with ``range_bits``), reserved 792 (536 without the range field)."""
         c, d, s = self.category_bits, self.depth_bits, self.speed_bits
-        return {'category': 0, 'depth': c, 'tran': c + d, 'rot': c + d + s,
-                'reserved': c + d + 2 * s}
+        out = {'category': 0, 'depth': c, 'tran': c + d, 'rot': c + d + s}
+        if self.range_bits:
+            out['range'] = c + d + 2 * s
+        out['reserved'] = c + d + 2 * s + self.range_bits
+        return out
+
+    def range_value(self, min_depth_m: float) -> float:
+        """The range field's input (log cm or cm) of an ROI minimum in m (NaN = missing)."""
+        lo, hi = self.range_limits
+        d = hi if math.isnan(min_depth_m) else min(max(float(min_depth_m), lo), hi)
+        return math.log(d * _M_TO_CM) if self.range_log else d * _M_TO_CM
 
     def to_dict(self) -> dict:
         """JSON-able form (tuples as lists)."""
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+
+PAPER_LAYOUT = NavEncodingConfig(range_bits=0)
+"""Seed 000's eq. (13) literally: no range field, every reserved bit zero."""
 
 
 @dataclass(frozen=True)
@@ -150,7 +199,8 @@ class NavEncoding:
     """One encoded sample and what happened to its inputs.
 
     indices : ndarray of int32, sorted active bits of the ``total_bits`` SDR.
-    record : dict, the MultiEncoder record (category number, depth cm, tran cm/s, rot deg/s).
+    record : dict, the MultiEncoder record (category number, depth cm, tran cm/s, rot deg/s,
+        and with the range field its input, see :meth:`NavEncodingConfig.range_value`).
     min_depth : float, m, ROI minimum (NaN when no valid pixel).
     near : bool, the depth bit is set.
     depth_missing : bool, the ROI had no valid pixel (the near bit is then off).
@@ -263,14 +313,14 @@ class NavEncoder:
     # ---- configuration ----------------------------------------------------------------------
     def encoder_config(self) -> dict:
         """The :class:`htm_core.encoders.MultiEncoder` config (fields category, depth, tran,
-        rot in encoder units: category number, cm, cm/s, deg/s).  With the default config it
-        equals :func:`htm_core.params.nav_htm_encoder_config`."""
+        rot in encoder units: category number, cm, cm/s, deg/s; and range, log cm or cm).
+        With :data:`PAPER_LAYOUT` it equals :func:`htm_core.params.nav_htm_encoder_config`."""
         c = self.config
         lo, hi = c.speed_range
         speed = {'type': 'ScalarEncoder', 'w': c.speed_active, 'minval': lo, 'maxval': hi,
                  'n': c.speed_bits, 'radius': 0.0, 'resolution': 0.0, 'periodic': False,
                  'clip_input': True, 'name': ''}
-        return {'type': 'MultiEncoder', 'width': c.total_bits, 'fields': [
+        fields = [
             ['category', {'type': 'ScalarEncoder', 'w': c.category_active, 'minval': 0.0,
                           'maxval': float(c.category_bits - c.category_active),
                           'n': c.category_bits, 'radius': 0.0, 'resolution': 0.0,
@@ -280,7 +330,14 @@ class NavEncoder:
                        'name': 'depth'}],
             ['tran', dict(speed, name='tran')],
             ['rot', dict(speed, name='rot')],
-        ]}
+        ]
+        if c.range_bits:
+            lo, hi = (c.range_value(x) for x in c.range_limits)
+            fields.append(['range', {'type': 'ScalarEncoder', 'w': c.range_active,
+                                     'minval': lo, 'maxval': hi, 'n': c.range_bits,
+                                     'radius': 0.0, 'resolution': 0.0, 'periodic': False,
+                                     'clip_input': True, 'name': 'range'}])
+        return {'type': 'MultiEncoder', 'width': c.total_bits, 'fields': fields}
 
     @property
     def speed_resolution(self) -> tuple:
@@ -353,6 +410,8 @@ class NavEncoder:
         lo, hi = self.config.speed_range
         rec = {'category': k, 'depth': math.inf if missing else dmin * _M_TO_CM,
                'tran': v_cm, 'rot': w_deg}
+        if self.config.range_bits:
+            rec['range'] = self.config.range_value(dmin)
         idx = self.multi.encode(rec)
         near = (not missing) and dmin < self.config.depth_threshold
         return NavEncoding(indices=idx, record=rec, min_depth=dmin, near=near,

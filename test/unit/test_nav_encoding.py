@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from htm_core.params import nav_htm_encoder_config
-from nav_htm.encoding import (CATEGORIES, NavEncoder, NavEncodingConfig, roi_bounds,
-                              roi_min_depth)
+from nav_htm.encoding import (CATEGORIES, NavEncoder, NavEncodingConfig, PAPER_LAYOUT,
+                              roi_bounds, roi_min_depth)
 
 FAR = 3.0        # m, beyond the 0.40 m threshold
 
@@ -23,10 +23,11 @@ def field_string(bits, lo, hi):
 
 @pytest.fixture(scope='module')
 def enc():
-    return NavEncoder()
+    """The paper-literal eq. (13) layout (no range field)."""
+    return NavEncoder(PAPER_LAYOUT)
 
 
-def test_default_config_is_the_htm_core_nav_htm_encoder(enc):
+def test_paper_layout_is_the_htm_core_nav_htm_encoder(enc):
     assert enc.encoder_config() == nav_htm_encoder_config()
     assert enc.width == 1024
     assert enc.config.offsets == {'category': 0, 'depth': 16, 'tran': 24, 'rot': 280,
@@ -227,7 +228,8 @@ def test_bad_input_raises_clear_errors(enc):
 def test_all_sizes_are_parameters():
     cfg = NavEncodingConfig(category_bits=10, depth_bits=4, depth_bit=0, speed_bits=64,
                             speed_active=7, speed_range=(-20.0, 20.0), total_bits=200,
-                            depth_threshold=1.0, roi_size=(10, 10), roi_reference=(100, 100))
+                            depth_threshold=1.0, roi_size=(10, 10), roi_reference=(100, 100),
+                            range_bits=0)
     enc = NavEncoder(cfg)
     assert cfg.offsets == {'category': 0, 'depth': 10, 'tran': 14, 'rot': 78, 'reserved': 142}
     d = dense(enc.encode(1, 0.5, 0.2, 0.0), 200)
@@ -242,3 +244,38 @@ def test_all_sizes_are_parameters():
         NavEncodingConfig(category_bits=6)
     with pytest.raises(ValueError, match='odd'):
         NavEncodingConfig(speed_active=20)
+
+
+def test_default_range_field_fills_reserved_bits_536_to_791():
+    enc, paper = NavEncoder(), NavEncoder(PAPER_LAYOUT)
+    assert enc.width == 1024
+    assert enc.config.offsets == {'category': 0, 'depth': 16, 'tran': 24, 'rot': 280,
+                                  'range': 536, 'reserved': 792}
+    first = {}
+    for d in (0.1, 0.2, 0.3, 0.35, 0.4, 0.6, 1.0, 2.0, 4.0, 9.0, math.inf, math.nan):
+        bits = enc.encode('chair', d, 0.2, 0.1)
+        ref = paper.encode('chair', d, 0.2, 0.1)
+        assert bits.size == ref.size + 21
+        assert np.array_equal(bits[bits < 536], ref)           # the eq. (13) fields unchanged
+        run = bits[bits >= 536]
+        assert run.size == 21 and np.all(np.diff(run) == 1) and run[-1] < 792
+        first[d] = int(run[0])
+    # clipped to [0.2, 4] m; a missing depth reads as far
+    assert first[0.1] == first[0.2] == 536 and first[4.0] == first[9.0] == 792 - 21
+    assert first[math.inf] == first[math.nan] == first[4.0]
+    # nearer is lower; the log scale resolves 5 cm near the stop finer than 1 m far away
+    order = [first[d] for d in (0.2, 0.3, 0.35, 0.4, 0.6, 1.0, 2.0, 4.0)]
+    assert order == sorted(order) and len(set(order)) == len(order)
+    assert first[0.35] - first[0.3] > (first[2.0] - first[1.0]) / 10
+    lin = NavEncoder(NavEncodingConfig(range_log=False))
+    step = lin.multi.field('range').resolution                 # cm per bucket
+    assert lin.encode(0, 1.0, 0, 0)[-21] - lin.encode(0, 0.5, 0, 0)[-21] == \
+        pytest.approx(50.0 / step, abs=1)
+    # the motion decoding ignores the range field
+    md = enc.decode_motion(enc.encode(0, 0.3, 0.2, math.radians(-20)))
+    assert md.v == pytest.approx(0.2, abs=0.005) and math.degrees(md.w) == \
+        pytest.approx(-20, abs=0.5)
+    with pytest.raises(ValueError, match='range_active'):
+        NavEncodingConfig(range_active=20)
+    with pytest.raises(ValueError, match='range_limits'):
+        NavEncodingConfig(range_limits=(0.0, 4.0))
