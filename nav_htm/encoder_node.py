@@ -36,7 +36,7 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from nav_htm.encoding import NavEncoder
+from nav_htm.encoding import NavEncoder, NavEncodingConfig
 from nav_htm.image_category import ImageCategoryClassifier
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import (finite_twist, image_to_array, sdr_to_msg,
@@ -102,7 +102,7 @@ class NavEncoderNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self.params = p = declare(self, PARAMETERS)
         self.classifier = load_classifier(p['model_dir'], p['classifier_file'])
-        self.encoder = NavEncoder()
+        self.encoder = NavEncoder(encoding_of(p['model_dir']))
         h, w = self.classifier.image_shape
         self.image_size = (w, h)
         self.samples = 0
@@ -306,6 +306,15 @@ class NavEncoderNode(Node):
             text += (f', classification median {cls[len(cls) // 2] * 1e3:.2f} ms, eq. 13 '
                      f'encoding median {enc[len(enc) // 2] * 1e3:.2f} ms')
         return text
+
+
+def encoding_of(model_dir: str):
+    """The encoding layout of the Nav-HTM model in ``model_dir`` (so the SDR published is the
+    one the model sees), or the default layout when the folder holds no Nav-HTM model."""
+    from nav_htm.model import MANIFEST, load_config
+    if not model_dir or not (Path(model_dir) / MANIFEST).exists():
+        return NavEncodingConfig()
+    return load_config(model_dir).encoding
 
 
 def decode_record(text: str, width: int = 1024) -> dict:

@@ -66,7 +66,7 @@ from htm_core.persistence import load_state, save_state
 from .encoding import NavEncoder, NavEncodingConfig
 
 __all__ = ['NavHTMConfig', 'NavPrediction', 'NavHTM', 'TrainReport', 'MODEL_KIND',
-           'MODEL_VERSION', 'MANIFEST']
+           'MODEL_VERSION', 'MANIFEST', 'load_config']
 
 MODEL_KIND = 'nav_htm.NavHTM'
 MODEL_VERSION = 1
@@ -93,7 +93,8 @@ class NavHTMConfig:
     """Parameters of :class:`NavHTM`.
 
     encoding : NavEncodingConfig
-        Eq. (13) layout (defaults: seed 000).
+        Eq. (13) layout (defaults: seed 000's fields plus the range field in the reserved
+        bits; ``nav_htm.encoding.PAPER_LAYOUT`` for the paper-literal layout).
     likelihood : AnomalyLikelihoodConfig
         Likelihood of the input records (see module doc).
     likelihood_threshold : float
@@ -667,6 +668,18 @@ def _read_manifest(path: Path) -> dict:
         if not isinstance(name, str) or '/' in name or not name.endswith('.npz'):
             raise ValueError(f'{path}: bad {key!r} entry {name!r}')
     return data
+
+
+def load_config(directory) -> NavHTMConfig:
+    """The :class:`NavHTMConfig` of a model written by :meth:`NavHTM.save` (e.g. for the
+    encoder node to encode with the model's layout); ValueError when there is none."""
+    d = Path(directory)
+    man = _read_manifest(d / MANIFEST)
+    cfg_json, _ = load_state(d / man['nav'], MODEL_KIND, MODEL_VERSION)
+    try:
+        return NavHTMConfig.from_json(cfg_json['config'])
+    except (KeyError, TypeError) as exc:
+        raise ValueError(f'{d}: model config does not fit ({exc!r})') from None
 
 
 def exact_share(predictions: Sequence[NavPrediction], commands, model: NavHTM) -> float:
