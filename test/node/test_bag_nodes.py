@@ -19,14 +19,6 @@ from sensorimotor_common.record import BagRecorder  # noqa: E402
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.shutdown(context=ctx)
-
-
 def _spin_until(executor, predicate, timeout=20.0):
     deadline = time.monotonic() + timeout
     while not predicate():

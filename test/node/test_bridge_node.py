@@ -22,14 +22,6 @@ from sim_bridge.node_parameters import BRIDGE_PARAMETERS, DEMONSTRATOR_PARAMETER
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.shutdown(context=ctx)
-
-
 class Harness:
     """The bridge plus a test node that records every bridge topic and publishes /cmd_vel."""
 

@@ -18,14 +18,6 @@ from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns  # no
 from sim_bridge.bridge_node import BridgeNode, parse_start_pose  # noqa: E402
 
 
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.shutdown(context=ctx)
-
-
 class Graph:
     """The bridge plus a test node: records states, poses, world info; sends Twists, resets."""
 

@@ -25,14 +25,6 @@ from sim_bridge.worlds.docking import OPTIMAL_POSITION, STEP_LENGTH  # noqa: E40
 PERIOD_NS = 300_000_000
 
 
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.shutdown(context=ctx)
-
-
 class Harness:
     """The docking bridge plus a test node recording its topics, publishing /cmd_vel and grasp."""
 

@@ -52,14 +52,6 @@ def model_dir(tmp_path_factory):
     return path
 
 
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.shutdown(context=ctx)
-
-
 def tree_digest(folder: Path) -> str:
     h = hashlib.sha256()
     for f in sorted(folder.rglob('*')):

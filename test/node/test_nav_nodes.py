@@ -55,14 +55,6 @@ def model_dir(tmp_path_factory):
     return folder
 
 
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.shutdown(context=ctx)
-
-
 class EncoderHarness:
     """The encoder node plus a test node publishing sensors and recording SDRs and records."""
 
