@@ -52,7 +52,6 @@ import math
 import os
 from pathlib import Path
 import secrets
-import tempfile
 import time
 from typing import Sequence
 
@@ -62,6 +61,8 @@ from htm_core.anomaly_likelihood import (AnomalyLikelihood, AnomalyLikelihoodCon
                                          log_likelihood)
 from htm_core.params import nav_htm as nav_htm_params
 from htm_core.persistence import load_state, save_state
+
+from sensorimotor_common.atomic import atomic_open
 
 from .encoding import NavEncoder, NavEncodingConfig
 
@@ -599,12 +600,8 @@ class NavHTM:
                         'trained_samples': self.trained_samples}, self._nav_arrays())
             manifest = {'kind': MODEL_KIND, 'version': MODEL_VERSION, 'htm': htm_name,
                         'nav': nav_name}
-            fd, tmp = tempfile.mkstemp(prefix='.' + MANIFEST + '.', suffix='.tmp', dir=d)
-            with os.fdopen(fd, 'w') as fh:
+            with atomic_open(man, 'w') as fh:
                 json.dump(manifest, fh, sort_keys=True)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, man)
         except BaseException:
             for name in (htm_name, nav_name):
                 try:
