@@ -2,7 +2,6 @@
 import json
 import math
 from pathlib import Path
-import time
 
 import pytest
 
@@ -13,6 +12,7 @@ from geometry_msgs.msg import Twist  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
+from spinning import Spinning  # noqa: E402  (test/node helper)
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import image_to_array, stamp_to_ns  # noqa: E402
 from sim_bridge.bridge_node import BridgeNode  # noqa: E402
@@ -22,7 +22,7 @@ from sim_bridge.node_parameters import BRIDGE_PARAMETERS, DEMONSTRATOR_PARAMETER
 ROOT = Path(__file__).resolve().parents[2]
 
 
-class Harness:
+class Harness(Spinning):
     """The bridge plus a test node that records every bridge topic and publishes /cmd_vel."""
 
     def __init__(self, context, **params):
@@ -43,17 +43,6 @@ class Harness:
     @property
     def poses(self):
         return self.got[topics.GROUND_TRUTH_POSE.name]
-
-    def spin_until(self, predicate, timeout=20.0):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            assert time.monotonic() < deadline, 'timed out'
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def spin_for(self, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
 
     def send(self, linear, angular=0.0, **fields):
         msg = Twist()

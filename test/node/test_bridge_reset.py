@@ -1,7 +1,6 @@
 """sim_bridge /sim/reset in-process (one Context per test): trials back to back in one graph."""
 import json
 import math
-import time
 
 import pytest
 
@@ -13,12 +12,13 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
+from spinning import Spinning  # noqa: E402  (test/node helper)
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns  # noqa: E402
 from sim_bridge.bridge_node import BridgeNode, parse_start_pose  # noqa: E402
 
 
-class Graph:
+class Graph(Spinning):
     """The bridge plus a test node: records states, poses, world info; sends Twists, resets."""
 
     def __init__(self, context, **params):
@@ -38,17 +38,6 @@ class Graph:
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.bridge)
         self.executor.add_node(self.node)
-
-    def spin_until(self, predicate, timeout=20.0):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            assert time.monotonic() < deadline, 'timed out'
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def spin_for(self, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
 
     @property
     def states(self):

@@ -14,6 +14,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from std_msgs.msg import Bool  # noqa: E402
 
+from spinning import Spinning  # noqa: E402  (test/node helper)
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import image_to_array, stamp_to_ns  # noqa: E402
 from sim_bridge.bridge_node import BridgeNode  # noqa: E402
@@ -25,7 +26,7 @@ from sim_bridge.worlds.docking import OPTIMAL_POSITION, STEP_LENGTH  # noqa: E40
 PERIOD_NS = 300_000_000
 
 
-class Harness:
+class Harness(Spinning):
     """The docking bridge plus a test node recording its topics, publishing /cmd_vel and grasp."""
 
     def __init__(self, context, **params):
@@ -48,17 +49,6 @@ class Harness:
     @property
     def states(self):
         return [json.loads(m.data) for m in self.got[topics.DOCKING_STATE.name]]
-
-    def spin_until(self, predicate, timeout=20.0):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            assert time.monotonic() < deadline, 'timed out'
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def spin_for(self, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
 
     def step(self, vx=0.0, vy=0.0, wz=0.0, grasp=None):
         """(Grasp Bool,) one Twist; wait for the next docking state; that state as a dict."""

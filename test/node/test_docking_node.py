@@ -8,7 +8,6 @@ import hashlib
 import json
 import math
 from pathlib import Path
-import time
 
 import numpy as np
 import pytest
@@ -24,6 +23,7 @@ from docking_predictor.docking_node import (DockingNode, decision_velocity,  # n
                                             main, reward_from_state)
 from docking_predictor.landmark_render import CameraPose, render  # noqa: E402
 from docking_predictor.params import ElmanParams  # noqa: E402
+from spinning import Spinning  # noqa: E402  (test/node helper)
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import array_to_image, ns_to_stamp  # noqa: E402
 
@@ -61,8 +61,10 @@ def tree_digest(folder: Path) -> str:
     return h.hexdigest()
 
 
-class Rig:
+class Rig(Spinning):
     """The docking node plus a test node that sends frames and records what comes back."""
+
+    spin_timeout = 10.0
 
     def __init__(self, context, model_dir, **params):
         params = {'model_dir': str(model_dir), **params}
@@ -86,17 +88,6 @@ class Rig:
         self.stamp = 0
         self.spin_until(lambda: self.image_pub.get_subscription_count() > 0
                         and self.peer.count_publishers(topics.CMD_VEL.name) > 0, 10.0)
-
-    def spin_until(self, predicate, timeout=10.0):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            assert time.monotonic() < deadline, 'timed out'
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def spin_for(self, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
 
     def send(self, image, encoding='rgb8', state=None):
         """One frame (and the state of its step); wait for the answer; (Twist, estimate)."""

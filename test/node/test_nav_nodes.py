@@ -9,7 +9,6 @@ import os
 from pathlib import Path
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -23,6 +22,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from nav_htm.encoder_node import NavEncoderNode  # noqa: E402
 from nav_htm.encoding import NavEncoder  # noqa: E402
 from nav_htm.image_category import ImageCategoryClassifier, ImageCategoryConfig  # noqa: E402
+from spinning import Spinning  # noqa: E402  (test/node helper)
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import (array_to_image, msg_to_sdr,  # noqa: E402
                                              ns_to_stamp)
@@ -55,8 +55,10 @@ def model_dir(tmp_path_factory):
     return folder
 
 
-class EncoderHarness:
+class EncoderHarness(Spinning):
     """The encoder node plus a test node publishing sensors and recording SDRs and records."""
+
+    spin_timeout = 10.0
 
     def __init__(self, context, model_dir, **params):
         params.setdefault('model_dir', str(model_dir))
@@ -81,17 +83,6 @@ class EncoderHarness:
         self.spin_until(lambda: all(p.get_subscription_count() for p in self.pubs.values())
                         and self.node.count_publishers(topics.NAV_RECORD.name))
         self.spin_for(0.3)
-
-    def spin_until(self, predicate, timeout=10.0):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            assert time.monotonic() < deadline, 'timed out'
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def spin_for(self, seconds):
-        deadline = time.monotonic() + seconds
-        while time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
 
     def publish(self, t, label='open_door', depth=2.0, v=0.2, w=0.0, color=None, depth_img=None,
                 skip_depth=False, color_encoding='rgb8'):
@@ -220,8 +211,10 @@ def _record(t, category, depth, v, w):
                        'min_depth_m': depth, 'v_mps': v, 'w_radps': w})
 
 
-class NavHarness:
+class NavHarness(Spinning):
     """The Nav-HTM node plus a test node publishing records and recording its outputs."""
+
+    spin_timeout = 10.0
 
     def __init__(self, context, model_dir, **params):
         from nav_htm.nav_htm_node import NavHTMNode
@@ -245,9 +238,6 @@ class NavHarness:
         self.spin_until(lambda: self.pub.get_subscription_count() > 0
                         and self.node.count_publishers(topics.PREDICTED_CMD.name))
         self.spin_for(0.3)
-
-    spin_until = EncoderHarness.spin_until
-    spin_for = EncoderHarness.spin_for
 
     @property
     def predictions(self):
