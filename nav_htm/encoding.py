@@ -83,6 +83,18 @@ class NavEncodingConfig:
     range_log : bool
         Code log(depth) (True: equal ratios get equal bucket steps, so near distances resolve
         finely) or depth itself.
+    category_echo_active : int
+        Active bits of the category echo field (21; 0 = none), placed in the reserved bits
+        after the range field: the category number again, one block of this many bits per
+        category, blocks not overlapping (width ``len(categories) * category_echo_active``).
+    near_echo_active : int
+        Active bits of the near echo field (21; 0 = none), after the category echo: the depth
+        bit again, as the first block of this many bits when far (or missing) and the second
+        when near (width ``2 * near_echo_active``).
+        Both echoes are a documented deviation from eq. (13): the paper's 3 category bits and
+        1 depth bit lie below Table 1's SP stimulus threshold (5 connected active synapses)
+        and, beside 42 speed bits, cannot win columns, so the model could not tell a closed
+        door from a chair; the echoes give perception as many bits as each speed.
     total_bits : int
         Width of the SDR (1024); the bits after the fields are reserved zeros.
     """
@@ -102,6 +114,8 @@ class NavEncodingConfig:
     range_active: int = 21
     range_limits: tuple = (0.2, 4.0)
     range_log: bool = True
+    category_echo_active: int = 21
+    near_echo_active: int = 21
     total_bits: int = 1024
 
     def __post_init__(self):
@@ -145,7 +159,7 @@ class NavEncodingConfig:
         object.__setattr__(self, 'speed_range', (lo, hi))
         if self.speed_bits <= self.speed_active:
             raise ValueError('speed_bits must exceed speed_active')
-        for name in ('range_bits', 'range_active'):
+        for name in ('range_bits', 'range_active', 'category_echo_active', 'near_echo_active'):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 0:
                 raise ValueError(f'{name} must be a non-negative integer, got {v!r}')
@@ -164,19 +178,36 @@ class NavEncodingConfig:
                              f'({self.fields_width} bits)')
 
     @property
+    def category_echo_bits(self) -> int:
+        """Width of the category echo field (105 by default, 0 without it)."""
+        return len(self.categories) * self.category_echo_active
+
+    @property
+    def near_echo_bits(self) -> int:
+        """Width of the near echo field (42 by default, 0 without it)."""
+        return 2 * self.near_echo_active
+
+    @property
     def fields_width(self) -> int:
-        """Bits used by the fields (792 by default, 536 in the paper-literal layout)."""
-        return self.category_bits + self.depth_bits + 2 * self.speed_bits + self.range_bits
+        """Bits used by the fields (939 by default, 536 in the paper-literal layout)."""
+        return (self.category_bits + self.depth_bits + 2 * self.speed_bits + self.range_bits
+                + self.category_echo_bits + self.near_echo_bits)
 
     @property
     def offsets(self) -> dict:
-        """First bit of each field: category 0, depth 16, tran 24, rot 280, range 536 (only
-        with ``range_bits``), reserved 792 (536 without the range field)."""
+        """First bit of each field: category 0, depth 16, tran 24, rot 280, then the optional
+        fields in the reserved bits, each only when present: range 536, category_echo 792,
+        near_echo 897; reserved 939 (536 in the paper-literal layout)."""
         c, d, s = self.category_bits, self.depth_bits, self.speed_bits
         out = {'category': 0, 'depth': c, 'tran': c + d, 'rot': c + d + s}
-        if self.range_bits:
-            out['range'] = c + d + 2 * s
-        out['reserved'] = c + d + 2 * s + self.range_bits
+        at = c + d + 2 * s
+        for name, width in (('range', self.range_bits),
+                            ('category_echo', self.category_echo_bits),
+                            ('near_echo', self.near_echo_bits)):
+            if width:
+                out[name] = at
+                at += width
+        out['reserved'] = at
         return out
 
     def range_value(self, min_depth_m: float) -> float:
@@ -190,8 +221,8 @@ class NavEncodingConfig:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
 
 
-PAPER_LAYOUT = NavEncodingConfig(range_bits=0)
-"""Seed 000's eq. (13) literally: no range field, every reserved bit zero."""
+PAPER_LAYOUT = NavEncodingConfig(range_bits=0, category_echo_active=0, near_echo_active=0)
+"""Seed 000's eq. (13) literally: no range field, no echoes, every reserved bit zero."""
 
 
 @dataclass(frozen=True)
@@ -337,6 +368,19 @@ class NavEncoder:
                                      'minval': lo, 'maxval': hi, 'n': c.range_bits,
                                      'radius': 0.0, 'resolution': 0.0, 'periodic': False,
                                      'clip_input': True, 'name': 'range'}])
+        if c.category_echo_active:
+            # one bucket per category step: category k sets bits k*w .. k*w + w - 1
+            n_cat = len(c.categories)
+            fields.append(['category_echo', {
+                'type': 'ScalarEncoder', 'w': c.category_echo_active, 'minval': 0.0,
+                'maxval': float(max(1, n_cat - 1)), 'n': c.category_echo_bits,
+                'radius': 0.0, 'resolution': 0.0, 'periodic': False, 'clip_input': False,
+                'name': 'category_echo'}])
+        if c.near_echo_active:
+            fields.append(['near_echo', {
+                'type': 'ScalarEncoder', 'w': c.near_echo_active, 'minval': 0.0,
+                'maxval': 1.0, 'n': c.near_echo_bits, 'radius': 0.0, 'resolution': 0.0,
+                'periodic': False, 'clip_input': False, 'name': 'near_echo'}])
         return {'type': 'MultiEncoder', 'width': c.total_bits, 'fields': fields}
 
     @property
@@ -412,8 +456,12 @@ class NavEncoder:
                'tran': v_cm, 'rot': w_deg}
         if self.config.range_bits:
             rec['range'] = self.config.range_value(dmin)
-        idx = self.multi.encode(rec)
         near = (not missing) and dmin < self.config.depth_threshold
+        if self.config.category_echo_active:
+            rec['category_echo'] = float(k)
+        if self.config.near_echo_active:
+            rec['near_echo'] = 1.0 if near else 0.0
+        idx = self.multi.encode(rec)
         return NavEncoding(indices=idx, record=rec, min_depth=dmin, near=near,
                            depth_missing=missing, v_clipped=not lo <= v_cm <= hi,
                            w_clipped=not lo <= w_deg <= hi)

@@ -105,12 +105,22 @@ class NavHTMConfig:
     local_inhibition : bool
         ``htm_core.params.nav_htm(local_inhibition=...)`` (default global, NuPIC's OPF).
     predictor_alpha : float
-        Learning rate of the next-command predictors (0.002).  NuPIC's 0.1 assumes about 40
-        active cells (one per active column); over a demonstration's long runs of one input
-        the TM keeps several predicted cells per column (300-400 active cells), and at 0.1 a
-        single update saturates the softmax, so the last transition seen overwrites the
-        others (measured on a synthetic 140-sample route: 56 % exact next commands at 0.1,
-        95-96 % at 0.002-0.005; the misses are command switches).
+        Learning rate of the next-command predictors (0.02; see ``predictor_passes``).
+        NuPIC's 0.1 assumes about 40 active cells (one per active column); over a
+        demonstration's long runs of one input the TM keeps several predicted cells per
+        column (300-400 active cells), and at 0.1 a single update saturates the softmax, so
+        the last transition seen overwrites the others (measured on a synthetic 140-sample
+        route: 56 % exact next commands at 0.1, 95-96 % at 0.002-0.005; the misses are
+        command switches).  On the corridor bags the TM's active cells at a command switch
+        are 95 % those of the steps around it, and a switch (one step per pass) needs many
+        predictor updates: 0.02 with ``predictor_passes`` learns every switch of the training
+        demonstration (session 1's 0.002 with 6 passes: 5 of 18, and the closed loop drove
+        past the closed door).
+    predictor_passes : int
+        Passes after the HTM passes in which only the predictors learn, on the frozen SP and
+        TM (24).  The frozen TM gives the same active cells every pass, so they are computed
+        once and the predictors replay them (cheap: about 10 ms a pass); training stops early
+        when every next command of the demonstration is predicted.
     htm_passes : int
         Training passes in which SP and TM learn (default: all); later passes would train
         only the predictors on the frozen representation (measured: no better).
@@ -134,8 +144,9 @@ class NavHTMConfig:
     likelihood_threshold: float = 0.90
     guard: bool = True
     local_inhibition: bool = False
-    predictor_alpha: float = 0.002
+    predictor_alpha: float = 0.02
     htm_passes: int = 100
+    predictor_passes: int = 24
     readout: str = 'classifier'
     sp_seed: int = None
     tm_seed: int = None
@@ -153,13 +164,17 @@ class NavHTMConfig:
         a = self.predictor_alpha
         if not (isinstance(a, (int, float)) and math.isfinite(a) and a > 0):
             raise ValueError(f'predictor_alpha must be > 0, got {a!r}')
+        n = self.predictor_passes
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise ValueError(f'predictor_passes must be an int >= 0, got {n!r}')
 
     def to_json(self) -> dict:
         return {'encoding': self.encoding.to_dict(), 'likelihood': asdict(self.likelihood),
                 'likelihood_threshold': float(self.likelihood_threshold),
                 'guard': bool(self.guard), 'local_inhibition': bool(self.local_inhibition),
                 'predictor_alpha': float(self.predictor_alpha),
-                'htm_passes': int(self.htm_passes), 'readout': self.readout,
+                'htm_passes': int(self.htm_passes),
+                'predictor_passes': int(self.predictor_passes), 'readout': self.readout,
                 'sp_seed': self.sp_seed,
                 'tm_seed': self.tm_seed}
 
@@ -172,7 +187,9 @@ class NavHTMConfig:
                        likelihood_threshold=float(d['likelihood_threshold']),
                        guard=bool(d['guard']), local_inhibition=bool(d['local_inhibition']),
                        predictor_alpha=float(d['predictor_alpha']),
-                       htm_passes=int(d['htm_passes']), readout=str(d['readout']),
+                       htm_passes=int(d['htm_passes']),
+                       predictor_passes=int(d.get('predictor_passes', 0)),
+                       readout=str(d['readout']),
                        sp_seed=d['sp_seed'],
                        tm_seed=d['tm_seed'])
         except (KeyError, TypeError, AttributeError) as exc:
@@ -479,6 +496,42 @@ class NavHTM:
             pred.compute(cells, bucket_index=enc.bucket_index(rec[name]),
                          actual_value=float(rec[name]), learn=True, infer=False)
 
+    def _frozen_cells(self, recs) -> list:
+        """(TM active cells, {field: (bucket, value)}) of each record of one sequence with SP
+        and TM frozen (after a reset): the same every pass while they do not learn."""
+        h = self.htm
+        self.reset()
+        out = []
+        for r in recs:
+            rec = self._record(*r)
+            cols = h.sp.compute(h.encoder.encode(rec), learn=False)
+            h.tm.compute(cols, learn=False)
+            targets = {name: (h._value_encoders[name].bucket_index(rec[name]), float(rec[name]))
+                       for name in h.predictors}
+            out.append((np.asarray(h.tm.active_cells, dtype=np.int32).copy(), targets))
+        self.reset()
+        return out
+
+    def _replay_predictors(self, frozen, learn: bool) -> float:
+        """One predictor pass over :meth:`_frozen_cells` (``learn``), or (not ``learn``) the
+        share of records whose next command the predictors give from the frozen cells."""
+        h = self.htm
+        if learn:
+            for pred in h.predictors.values():
+                pred.reset()
+            for cells, targets in frozen:
+                for name, pred in h.predictors.items():
+                    b, x = targets[name]
+                    pred.compute(cells, bucket_index=b, actual_value=x, learn=True, infer=False)
+            for pred in h.predictors.values():
+                pred.reset()
+            return math.nan
+        ok = 0
+        for (cells, _), (_, nxt) in zip(frozen[:-1], frozen[1:]):
+            ok += all(h.predictors[name].infer(cells).bucket[0] == nxt[name][0]
+                      for name in h.predictors)
+        return ok / max(1, len(frozen) - 1)
+
     def predict_sequence(self, samples, guard: bool = False) -> list:
         """Offline batch one-step-ahead prediction (seed 000's offline validation): reset,
         then one :meth:`step` per sample without learning; prediction i is for sample i+1."""
@@ -545,6 +598,13 @@ class NavHTM:
             exact.append(self._exact_share(recs))
             if stop_when_exact and k >= 1 and exact[-1] == 1.0:
                 break
+        if self.config.predictor_passes and exact[-1] < 1.0:
+            frozen = self._frozen_cells(recs)
+            for _ in range(int(self.config.predictor_passes)):
+                self._replay_predictors(frozen, learn=True)
+                exact.append(self._replay_predictors(frozen, learn=False))
+                if exact[-1] == 1.0:
+                    break
         keys, acts, idx = [], [], []
         for i in range(1, len(recs)):
             key = np.zeros(self.encoder.width, dtype=np.uint8)

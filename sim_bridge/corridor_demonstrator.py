@@ -26,11 +26,19 @@ While driving it corrects small heading and cross-track errors as an operator wo
 route.  The operator stops as soon as the base centre has reached the stop point 0.40 m from the
 object, so a stop lands 0 to 10 cm inside that line (0.1 m/s steps of 1 s): the camera's depth on
 its optical axis then reads 0.30-0.40 m, below the paper's 40 cm depth-bit threshold, at every
-stop and above it before.  Seeded variation
-between runs: each leg's ramp lasts 1 or 2 s, the slow approach starts 0.3 or 0.4 m before the
-stop, each pause lasts 1 or 2 s, a turn may be followed by a 1 s hold, the final wait is 2 to 4 s
-(the start pose and the wheel-speed noise vary in the world).  A demonstration takes about 140
-commands.
+stop and above it before.
+
+Timing (default, ``vary_timing=False``): the same operator every run, so that what it does is a
+function of what the robot sees, as a teleoperator's habits are: each leg's ramp lasts 1 s, the
+slow approach starts 0.3 m before the stop (the depth on the optical axis then reads 0.70 m),
+each pause lasts 2 s, a turn is the fixed joystick sequence for its nominal angle (90 deg: four
+20 deg/s seconds and one 10 deg/s second; the heading error it leaves is corrected while
+driving), no hold after a turn, a final wait of 3 s.  Runs then differ only by the world's seeded
+start jitter, wheel-speed and sensor noise.  With ``vary_timing=True`` (session 1's operator)
+the seed also varies the timing: ramp 1 or 2 s, approach 0.3 or 0.4 m, pauses 1 or 2 s, an
+optional 1 s hold after a turn, a final wait of 2 to 4 s, and turns end on the measured heading;
+that timing depends on nothing the camera sees, so a model trained on one run cannot predict
+another's.  A demonstration takes about 140 commands.
 """
 from __future__ import annotations
 
@@ -51,6 +59,25 @@ TURN_FINE = math.radians(7.5)                        # rad; beyond it 10 deg/s, 
 TURN_DONE = math.radians(4.0)                        # rad; a turn ends within this
 LOOKAHEAD = 3.0                                      # m, for the cross-track correction
 MAX_COMMANDS = 300                                   # safety: give up after this many
+RAMP_STEPS = 1                                       # s at 0.1 m/s when a leg starts
+APPROACH = 0.30                                      # m before the stop: slow to 0.1 m/s
+PAUSE_STEPS = 2                                      # s stopped before turning
+FINAL_WAIT = 3                                       # s stopped at the cabinet
+
+
+def turn_sequence(angle: float) -> tuple:
+    """The fixed joystick sequence (rad/s per 1 s period) of a turn by ``angle`` rad: 20 deg/s
+    periods, then one 10 and one 5 deg/s period as the rest needs (to the nearest 5 deg); 90 deg
+    is (20, 20, 20, 20, 10) deg/s."""
+    sign = 1.0 if angle >= 0 else -1.0
+    rest = int(round(abs(math.degrees(angle)) / 5.0)) * 5
+    steps = [ANGULAR_STEPS[3]] * (rest // 20)
+    rest %= 20
+    for k, deg in ((2, 10), (1, 5)):
+        if rest >= deg:
+            steps.append(ANGULAR_STEPS[k])
+            rest -= deg
+    return tuple(sign * w for w in steps)
 
 
 def _wrap(a: float) -> float:
@@ -66,7 +93,9 @@ class CorridorDemonstrator:
         ``CorridorWorld.describe()``; its ``route`` gives the start, the stop points and the
         headings.
     seed : int
-        Seed of the per-run variation of timing (ramp, approach, pauses, final wait).
+        Seed of the per-run variation of timing (only with ``vary_timing``).
+    vary_timing : bool
+        Seeded timing variation (module doc); default False: the same timing every run.
 
     Use::
 
@@ -76,7 +105,7 @@ class CorridorDemonstrator:
             obs = world.step(demo.command(obs.true_pose, obs.time))
     """
 
-    def __init__(self, world_description: dict, seed: int):
+    def __init__(self, world_description: dict, seed: int, vary_timing: bool = False):
         try:
             route = world_description['route']
             start = [float(v) for v in route['start']]
@@ -87,22 +116,28 @@ class CorridorDemonstrator:
         if not stops:
             raise ValueError('the route has no stop landmarks')
         self.seed = int(seed)
+        self.vary_timing = bool(vary_timing)
         rng = np.random.default_rng(self.seed)
         self.legs = []
         origin = start[:2]
         for mark in stops:
             goal = [float(v) for v in mark['stop']]
             heading = math.atan2(goal[1] - origin[1], goal[0] - origin[0])
-            self.legs.append({
-                'name': mark['name'], 'origin': origin, 'goal': goal, 'heading': heading,
-                'turn_to': float(mark['turn_to']) if 'turn_to' in mark else None,
-                'ramp': int(rng.integers(1, 3)),
-                'approach': float(rng.choice((0.3, 0.4))),
-                'pause': int(rng.integers(1, 3)),
-                'hold_after_turn': int(rng.integers(0, 2)),
-            })
+            turn_to = float(mark['turn_to']) if 'turn_to' in mark else None
+            if self.vary_timing:
+                timing = {'ramp': int(rng.integers(1, 3)),
+                          'approach': float(rng.choice((0.3, 0.4))),
+                          'pause': int(rng.integers(1, 3)),
+                          'hold_after_turn': int(rng.integers(0, 2)), 'turn_steps': None}
+            else:
+                timing = {'ramp': RAMP_STEPS, 'approach': APPROACH, 'pause': PAUSE_STEPS,
+                          'hold_after_turn': 0,
+                          'turn_steps': None if turn_to is None else
+                          turn_sequence(_wrap(turn_to - heading))}
+            self.legs.append({'name': mark['name'], 'origin': origin, 'goal': goal,
+                              'heading': heading, 'turn_to': turn_to, **timing})
             origin = goal
-        self.final_wait = int(rng.integers(2, 5))
+        self.final_wait = int(rng.integers(2, 5)) if self.vary_timing else FINAL_WAIT
         self._leg = 0
         self._phase = 'drive'
         self._count = 0            # commands issued in the current phase
@@ -183,6 +218,11 @@ class CorridorDemonstrator:
             if leg['turn_to'] is None:
                 return self._enter('wait', leg)
             return self._enter('turn', leg, x, y, yaw)
+        if self._phase == 'turn' and leg['turn_steps'] is not None:
+            if self._count < len(leg['turn_steps']):
+                self._count += 1
+                return BaseCommand(0.0, leg['turn_steps'][self._count - 1])
+            return self._enter('hold', leg, x, y, yaw)
         if self._phase == 'turn':
             err = _wrap(leg['turn_to'] - yaw)
             if abs(err) >= TURN_COARSE:

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from sim_bridge.corridor_demonstrator import CorridorDemonstrator
+from sim_bridge.corridor_demonstrator import CorridorDemonstrator, turn_sequence
 from sim_bridge.worlds.corridor import (
     BASE_RADIUS, CABINET_FRONT, CHAIR_FRONT, CLOSED_DOOR_FACE, CROSS_WALL_X, DOOR_WIDTH,
     ROUTE_Y, BaseCommand, CorridorWorld, pb)
@@ -22,9 +22,9 @@ def description():
         pb.disconnect(cid)
 
 
-def _unicycle_run(description, seed, start=(0.0, 0.0, 0.0)):
+def _unicycle_run(description, seed, start=(0.0, 0.0, 0.0), vary_timing=False):
     """The policy on an ideal unicycle (no physics): poses and commands."""
-    demo = CorridorDemonstrator(description, seed)
+    demo = CorridorDemonstrator(description, seed, vary_timing=vary_timing)
     x, y, yaw = start
     t, poses, cmds = 0.0, [start], []
     while not demo.demonstration_finished((x, y, yaw), t):
@@ -96,16 +96,38 @@ def test_commands_are_joystick_steps_within_the_papers_range(description):
             assert abs(c.linear) <= 0.5 and abs(c.angular) <= math.radians(50)
 
 
+def test_default_timing_is_the_same_for_every_seed(description):
+    runs = [_unicycle_run(description, seed)[2] for seed in range(4)]
+    assert all(tuple(c) == tuple(runs[0]) for c in runs[1:])
+    demo = _unicycle_run(description, 0)[0]
+    # the fixed turn sequences: right at the closed door, left at the chair, 90 deg each
+    for leg, sign in (('closed_door', -1.0), ('chair', 1.0)):
+        turn = [math.degrees(c.angular) for _, lg, ph, c in demo.log
+                if lg == leg and ph == 'turn']
+        assert turn == pytest.approx([sign * d for d in (20, 20, 20, 20, 10)])
+    # two stop commands before each turn, two plus a wait of three at the cabinet
+    for leg, n in (('closed_door', 2), ('chair', 2), ('cabinet', 5)):
+        stops = [c for _, lg, ph, c in demo.log if lg == leg and ph in ('pause', 'wait')]
+        assert len(stops) == n and all(c.linear == 0 and c.angular == 0 for c in stops)
+
+
+def test_turn_sequence_covers_the_angle_in_joystick_steps():
+    for deg in (90, -90, 45, 30, 5, 0):
+        seq = turn_sequence(math.radians(deg))
+        assert sum(math.degrees(w) for w in seq) == pytest.approx(deg)
+        assert all(round(abs(math.degrees(w))) in (5, 10, 20) for w in seq)
+
+
 def test_seed_varies_the_timing_but_not_the_route(description):
     lengths, sequences = set(), set()
     for seed in range(8):
-        demo, poses, cmds = _unicycle_run(description, seed)
+        demo, poses, cmds = _unicycle_run(description, seed, vary_timing=True)
         assert 130 <= len(cmds) <= 150
         assert 0.30 - 1e-9 <= CABINET_FRONT - poses[-1][0] <= 0.40
         lengths.add(len(cmds))
         sequences.add(tuple((c.linear, c.angular) for c in cmds))
     assert len(lengths) > 1 and len(sequences) > 4
-    again = _unicycle_run(description, 3)[2]
+    again = _unicycle_run(description, 3, vary_timing=True)[2]
     assert tuple((c.linear, c.angular) for c in again) in sequences     # seeded, repeatable
 
 

@@ -229,7 +229,7 @@ def test_all_sizes_are_parameters():
     cfg = NavEncodingConfig(category_bits=10, depth_bits=4, depth_bit=0, speed_bits=64,
                             speed_active=7, speed_range=(-20.0, 20.0), total_bits=200,
                             depth_threshold=1.0, roi_size=(10, 10), roi_reference=(100, 100),
-                            range_bits=0)
+                            range_bits=0, category_echo_active=0, near_echo_active=0)
     enc = NavEncoder(cfg)
     assert cfg.offsets == {'category': 0, 'depth': 10, 'tran': 14, 'rot': 78, 'reserved': 142}
     d = dense(enc.encode(1, 0.5, 0.2, 0.0), 200)
@@ -247,7 +247,8 @@ def test_all_sizes_are_parameters():
 
 
 def test_default_range_field_fills_reserved_bits_536_to_791():
-    enc, paper = NavEncoder(), NavEncoder(PAPER_LAYOUT)
+    enc = NavEncoder(NavEncodingConfig(category_echo_active=0, near_echo_active=0))
+    paper = NavEncoder(PAPER_LAYOUT)
     assert enc.width == 1024
     assert enc.config.offsets == {'category': 0, 'depth': 16, 'tran': 24, 'rot': 280,
                                   'range': 536, 'reserved': 792}
@@ -267,7 +268,8 @@ def test_default_range_field_fills_reserved_bits_536_to_791():
     order = [first[d] for d in (0.2, 0.3, 0.35, 0.4, 0.6, 1.0, 2.0, 4.0)]
     assert order == sorted(order) and len(set(order)) == len(order)
     assert first[0.35] - first[0.3] > (first[2.0] - first[1.0]) / 10
-    lin = NavEncoder(NavEncodingConfig(range_log=False))
+    lin = NavEncoder(NavEncodingConfig(range_log=False, category_echo_active=0,
+                                       near_echo_active=0))
     step = lin.multi.field('range').resolution                 # cm per bucket
     assert lin.encode(0, 1.0, 0, 0)[-21] - lin.encode(0, 0.5, 0, 0)[-21] == \
         pytest.approx(50.0 / step, abs=1)
@@ -279,3 +281,32 @@ def test_default_range_field_fills_reserved_bits_536_to_791():
         NavEncodingConfig(range_active=20)
     with pytest.raises(ValueError, match='range_limits'):
         NavEncodingConfig(range_limits=(0.0, 4.0))
+
+
+def test_default_echo_fields_bit_by_bit():
+    """Category echo 792-896 (21 bits per category, blocks apart), near echo 897-938 (far:
+    the first 21, near: the next 21), reserved zeros 939-1023; the other fields as without."""
+    enc = NavEncoder()
+    no_echo = NavEncoder(NavEncodingConfig(category_echo_active=0, near_echo_active=0))
+    assert enc.config.offsets == {'category': 0, 'depth': 16, 'tran': 24, 'rot': 280,
+                                  'range': 536, 'category_echo': 792, 'near_echo': 897,
+                                  'reserved': 939}
+    assert enc.config.fields_width == 939
+    for k, label in enumerate(CATEGORIES):
+        for d, near in ((2.0, False), (0.35, True), (math.nan, False)):
+            d_bits = dense(enc.encode(label, d, 0.1, -0.2), 1024)
+            ref = dense(no_echo.encode(label, d, 0.1, -0.2), 1024)
+            assert np.array_equal(d_bits[:792], ref[:792])
+            assert np.flatnonzero(d_bits[792:897]).tolist() == list(range(21 * k, 21 * k + 21))
+            first = 21 if near else 0
+            assert np.flatnonzero(d_bits[897:939]).tolist() == list(range(first, first + 21))
+            assert not d_bits[939:].any()
+            assert d_bits[23] == near                           # the paper's depth bit agrees
+    # the motion decoding ignores the echoes; each echo can be switched off on its own
+    md = enc.decode_motion(enc.encode('closed_door', 0.3, 0.2, math.radians(10)))
+    assert md.v == pytest.approx(0.2, abs=0.005)
+    only_cat = NavEncodingConfig(near_echo_active=0)
+    assert only_cat.offsets['reserved'] == 897 and 'near_echo' not in only_cat.offsets
+    assert NavEncodingConfig(category_echo_active=0).offsets['near_echo'] == 792
+    with pytest.raises(ValueError, match='near_echo_active'):
+        NavEncodingConfig(near_echo_active=-1)

@@ -79,12 +79,14 @@ def test_save_load_round_trip_gives_identical_predictions(trained, tmp_path):
 
 @pytest.fixture(scope='module')
 def trained_paper():
-    # Paper-literal layout: on this toy route its closed loop keeps cruising at 0.2 m/s (it
-    # cannot see the perception), so the clean run is self-consistent.  With the default
-    # range field the closed loop reacts to the near objects but not at the demonstrated
-    # sampling time, and the guard rightly fires in the "clean" run (measured: 8 actions).
+    # Paper-literal layout with session 1's predictors (alpha 0.002, no predictor-only
+    # passes): on this toy route its closed loop keeps cruising at 0.2 m/s (it cannot see
+    # the perception), so the clean run is self-consistent and the guard mechanism alone is
+    # tested.  With the default layout and predictors the toy closed loop follows the
+    # demonstration's switches, but two of its records still read above P_th.
     recs = demonstration()
-    model = NavHTM(NavHTMConfig(encoding=PAPER_LAYOUT), seed=0)
+    model = NavHTM(NavHTMConfig(encoding=PAPER_LAYOUT, predictor_alpha=0.002,
+                                predictor_passes=0), seed=0)
     report = model.train(recs, passes=10)
     return model, recs, report
 
