@@ -135,6 +135,16 @@ class NavHTMConfig:
         closed-loop replay 0.78 / 0.74 / 0.76 vs 0.02-0.06: after a reset the predicted
         columns are a union of every learned continuation, and the wrong one fed back locks
         the loop into it.
+    anomaly_fields : tuple of str
+        Fields whose columns the guard's raw anomaly counts (('tran', 'rot'): the anomaly of
+        the *action*, seed 000's "anomaly likelihood for each predicted action"); a column
+        belongs to a field when most of its connected synapses lie in it.  Empty: every
+        active column (session 1).  Measured on demonstration 1 replayed in closed loop: with
+        every column, the perception the TM cannot time (the 18 identical far records through
+        the open door, the view during the turns) puts 17 clean actions above P_th and the
+        impulse of 15 cm/s at 0.82; with the action columns 10 and 0.84: the TM itself still
+        mispredicts some actions after its passes (the guard then fires in the clean run).
+        Used when not learning (the SP's connections are then fixed and cached).
     sp_seed, tm_seed : int or None
         Seeds of SP and TM; None = derived from the model seed.
     """
@@ -148,6 +158,7 @@ class NavHTMConfig:
     htm_passes: int = 100
     predictor_passes: int = 24
     readout: str = 'classifier'
+    anomaly_fields: tuple = ('tran', 'rot')
     sp_seed: int = None
     tm_seed: int = None
 
@@ -164,6 +175,7 @@ class NavHTMConfig:
         a = self.predictor_alpha
         if not (isinstance(a, (int, float)) and math.isfinite(a) and a > 0):
             raise ValueError(f'predictor_alpha must be > 0, got {a!r}')
+        object.__setattr__(self, 'anomaly_fields', tuple(str(f) for f in self.anomaly_fields))
         n = self.predictor_passes
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
             raise ValueError(f'predictor_passes must be an int >= 0, got {n!r}')
@@ -175,6 +187,7 @@ class NavHTMConfig:
                 'predictor_alpha': float(self.predictor_alpha),
                 'htm_passes': int(self.htm_passes),
                 'predictor_passes': int(self.predictor_passes), 'readout': self.readout,
+                'anomaly_fields': list(self.anomaly_fields),
                 'sp_seed': self.sp_seed,
                 'tm_seed': self.tm_seed}
 
@@ -189,6 +202,7 @@ class NavHTMConfig:
                        predictor_alpha=float(d['predictor_alpha']),
                        htm_passes=int(d['htm_passes']),
                        predictor_passes=int(d.get('predictor_passes', 0)),
+                       anomaly_fields=tuple(d.get('anomaly_fields', ())),
                        readout=str(d['readout']),
                        sp_seed=d['sp_seed'],
                        tm_seed=d['tm_seed'])
@@ -214,7 +228,8 @@ class NavPrediction:
     input_v_mps, input_w_radps : float
         The action the TM actually received (the remembered one when ``retrieved``).
     candidate_raw_anomaly : float
-        Trial raw anomaly of the input record before the guard (NaN when not evaluated).
+        Trial anomaly of the input record before the guard, over the columns of
+        ``config.anomaly_fields`` (NaN when not evaluated).
     v_probability, w_probability : float
         Predictor probability of the predicted buckets.
     step : int
@@ -326,9 +341,32 @@ class NavHTM:
         saved = sp._active
         cols = sp.compute(bits, learn=False)
         sp._active = saved
+        return self._guard_anomaly(cols, self.htm.tm.predicted_columns, learn=False)
+
+    def _field_columns(self) -> np.ndarray | None:
+        """(columns,) bool: the columns of ``config.anomaly_fields`` (most connected synapses
+        in them); None when every column counts.  Cached while the SP does not learn."""
+        if not self.config.anomaly_fields:
+            return None
+        key = self.htm.sp.iteration
+        if getattr(self, '_fcols_key', None) != key:
+            conn = self._connections()
+            inside = np.zeros(self.encoder.width, dtype=np.float32)
+            for name in self.config.anomaly_fields:
+                inside[self.encoder.multi.field_slice(name)] = 1.0
+            self._fcols = (conn @ inside) > 0.5 * np.maximum(conn.sum(axis=1), 1.0)
+            self._fcols_key = key
+        return self._fcols
+
+    def _guard_anomaly(self, cols, predicted, learn: bool) -> float:
+        """Share of the active columns (only those of ``anomaly_fields`` when not learning)
+        that the TM did not predict."""
+        cols = np.asarray(cols)
+        mask = None if learn else self._field_columns()
+        if mask is not None and np.any(mask[cols]):
+            cols = cols[mask[cols]]
         if cols.size == 0:
             return 0.0
-        predicted = self.htm.tm.predicted_columns
         hit = np.count_nonzero(np.isin(cols, predicted, assume_unique=True))
         return 1.0 - hit / cols.size
 
@@ -354,11 +392,15 @@ class NavHTM:
     def _compute(self, record: dict, learn: bool) -> tuple:
         """SP -> TM -> next-command predictors for one record; (raw anomaly, predictions), as
         :meth:`htm_core.HTMModel.compute` without its likelihood stage (this model keeps its
-        own)."""
+        own); ``self._last_guard_anomaly`` keeps :meth:`_guard_anomaly` of the record."""
         h = self.htm
         cols = h.sp.compute(h.encoder.encode(record), learn=learn)
+        if not learn:
+            self._last_guard_anomaly = self._guard_anomaly(cols, h.tm.predicted_columns, False)
         h.tm.compute(cols, learn=learn)
         raw = float(h.tm.anomaly)
+        if learn:
+            self._last_guard_anomaly = raw
         cells = np.asarray(h.tm.active_cells, dtype=np.int32)
         out = {}
         for name, pred in h.predictors.items():
@@ -455,7 +497,7 @@ class NavHTM:
         if self._step > 0:
             # the first record after a reset is unpredicted by construction (raw anomaly 1):
             # it is kept out of the likelihood's history
-            committed_like = float(self.likelihood.compute(raw))
+            committed_like = float(self.likelihood.compute(self._last_guard_anomaly))
             if learn:
                 like = committed_like
         else:

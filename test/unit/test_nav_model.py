@@ -8,6 +8,7 @@ motion input of a sample is the command in force, i.e. the previous response.
 import json
 import math
 
+import numpy as np
 import pytest
 
 from nav_htm.experiments import closed_loop_replay
@@ -155,3 +156,32 @@ def test_retrieval_returns_the_remembered_action(trained):
     assert int(model.memory_index[j]) == 14
     assert recs[14][2:] == action
     assert model.retrieve(None) == (None, None)
+
+
+def test_predictor_passes_learn_every_switch_on_the_frozen_tm():
+    recs = demonstration()
+    without = NavHTM(NavHTMConfig(predictor_passes=0), seed=0)
+    rep0 = without.train(recs, passes=3, stop_when_exact=False)
+    model = NavHTM(seed=0)
+    rep = model.train(recs, passes=3, stop_when_exact=False)
+    # the same HTM passes, then predictor-only passes until every next command is right
+    assert rep.exact_after_pass[:3] == pytest.approx(rep0.exact_after_pass)
+    assert rep0.exact_after_pass[-1] < 1.0
+    assert rep.passes > 3 and rep.exact_after_pass[-1] == 1.0
+    preds = model.predict_sequence(recs)
+    assert exact_share(preds, [(r[2], r[3]) for r in recs], model) == 1.0
+
+
+def test_guard_anomaly_counts_the_action_columns(trained, tmp_path):
+    model, recs, _ = trained
+    mask = model._field_columns()
+    conn = model._connections()
+    motion = slice(model.encoder.config.offsets['tran'], model.encoder.config.offsets['range'])
+    # the columns counted are those connected mostly to the two speed fields
+    share = conn[:, motion].sum(axis=1) / np.maximum(conn.sum(axis=1), 1)
+    assert np.array_equal(mask, share > 0.5) and 0 < mask.sum() < mask.size
+    # persisted with the model; () restores the anomaly of every active column
+    model.save(tmp_path / 'm')
+    assert NavHTM.load(tmp_path / 'm').config.anomaly_fields == ('tran', 'rot')
+    every = NavHTM(NavHTMConfig(anomaly_fields=()), seed=0)
+    assert every._field_columns() is None
