@@ -526,31 +526,44 @@ class NavHTM:
         return out
 
     # ---- training ---------------------------------------------------------------------------
-    def _learn_predictors(self, r) -> None:
-        """One record with SP and TM frozen (no learning) and the predictors learning."""
+    def _encoded(self, recs) -> list:
+        """(SP input bits, {field: (bucket, value)}) of each record, computed once for the
+        training passes."""
         h = self.htm
-        rec = self._record(*r)
-        cols = h.sp.compute(h.encoder.encode(rec), learn=False)
-        h.tm.compute(cols, learn=False)
-        cells = np.asarray(h.tm.active_cells, dtype=np.int32)
-        for name, pred in h.predictors.items():
-            enc = h._value_encoders[name]
-            pred.compute(cells, bucket_index=enc.bucket_index(rec[name]),
-                         actual_value=float(rec[name]), learn=True, infer=False)
-
-    def _frozen_cells(self, recs) -> list:
-        """(TM active cells, {field: (bucket, value)}) of each record of one sequence with SP
-        and TM frozen (after a reset): the same every pass while they do not learn."""
-        h = self.htm
-        self.reset()
         out = []
         for r in recs:
             rec = self._record(*r)
-            cols = h.sp.compute(h.encoder.encode(rec), learn=False)
-            h.tm.compute(cols, learn=False)
             targets = {name: (h._value_encoders[name].bucket_index(rec[name]), float(rec[name]))
                        for name in h.predictors}
-            out.append((np.asarray(h.tm.active_cells, dtype=np.int32).copy(), targets))
+            out.append((h.encoder.encode(rec), targets))
+        return out
+
+    def _learn_pass(self, encoded) -> None:
+        """One training pass (after a reset): SP, TM and predictors learn each record, as
+        :meth:`step` with ``learn=True`` does (the likelihood is refitted after training)."""
+        h = self.htm
+        self.reset()
+        for bits, targets in encoded:
+            cols = h.sp.compute(bits, learn=True)
+            h.tm.compute(cols, learn=True)
+            cells = np.asarray(h.tm.active_cells, dtype=np.int32)
+            for name, pred in h.predictors.items():
+                b, x = targets[name]
+                pred.compute(cells, bucket_index=b, actual_value=x, learn=True, infer=False)
+        self.reset()
+
+    def _frozen_cells(self, encoded) -> list:
+        """(TM active cells, {field: (bucket, value)}, guard anomaly) of each record of one
+        sequence with SP and TM frozen (after a reset): the same every pass while they do not
+        learn.  ``encoded``: :meth:`_encoded`."""
+        h = self.htm
+        self.reset()
+        out = []
+        for bits, targets in encoded:
+            cols = h.sp.compute(bits, learn=False)
+            guard = self._guard_anomaly(cols, h.tm.predicted_columns, learn=False)
+            h.tm.compute(cols, learn=False)
+            out.append((np.asarray(h.tm.active_cells, dtype=np.int32).copy(), targets, guard))
         self.reset()
         return out
 
@@ -561,7 +574,7 @@ class NavHTM:
         if learn:
             for pred in h.predictors.values():
                 pred.reset()
-            for cells, targets in frozen:
+            for cells, targets, _ in frozen:
                 for name, pred in h.predictors.items():
                     b, x = targets[name]
                     pred.compute(cells, bucket_index=b, actual_value=x, learn=True, infer=False)
@@ -569,7 +582,7 @@ class NavHTM:
                 pred.reset()
             return math.nan
         ok = 0
-        for (cells, _), (_, nxt) in zip(frozen[:-1], frozen[1:]):
+        for (cells, _, _), (_, nxt, _) in zip(frozen[:-1], frozen[1:]):
             ok += all(h.predictors[name].infer(cells).bucket[0] == nxt[name][0]
                       for name in h.predictors)
         return ok / max(1, len(frozen) - 1)
@@ -581,13 +594,6 @@ class NavHTM:
         out = [self.step(*s, learn=False, guard=guard) for s in _as_records(samples)]
         self.reset()
         return out
-
-    def _exact_share(self, recs) -> float:
-        preds = self.predict_sequence(recs)
-        ok = 0
-        for p, nxt in zip(preds[:-1], recs[1:]):
-            ok += self.same_command((p.v_mps, p.w_radps), (nxt[2], nxt[3]))
-        return ok / max(1, len(recs) - 1)
 
     def same_command(self, a, b) -> bool:
         """Same bucket of both speed fields (the encoder's resolution, ~0.43 cm/s)."""
@@ -604,16 +610,17 @@ class NavHTM:
         demonstration memory and a calibration pass of the likelihood.
 
         A single pass only grows the first segments (every column bursts once); the TM
-        predicts the sequence after a few passes over the same samples.  Default 6 passes.
-        Measured on the corridor bags (trained on demonstration 1): exact next commands on
-        demonstrations 2-5 are 0.768 after 3 passes, 0.765 after 4 and 0.756 after 6 (on
-        demonstration 1 itself 0.84 / 0.85 / 0.91); but in the closed-loop replay of
-        demonstration 1 the clean run has 2 actions above P_th after 3, 4 or 5 passes and none
-        after 6, which the anomaly guard needs.  More passes fit the
-        training route, not the others, and cost time (about 0.4 s a pass here).  With
-        ``stop_when_exact`` training stops after the first pass after which every next command
-        of the demonstration is predicted exactly (checked without learning), and after at
-        least 2 passes.
+        predicts the sequence after a few passes over the same samples.  Default 6 passes
+        (session 1 measured, with its predictors, 2 clean actions above P_th after 3-5 passes
+        and none after 6).  Then up to ``config.predictor_passes`` passes train only the
+        predictors on the frozen TM (see :class:`NavHTMConfig`).  With ``stop_when_exact``
+        training stops after the first pass (at least the second) after which every next
+        command of the demonstration is predicted exactly.  The records are encoded once;
+        each HTM pass is followed by one frozen pass (SP and TM without learning) whose
+        active cells check the predictions, feed the predictor-only passes and, after the
+        last pass, the likelihood's calibration (the guard anomalies :meth:`step` would
+        commit).  Measured on corridor demonstration 1: 6 HTM passes and 8 predictor passes,
+        about 2.6 s here under load.
 
         Parameters
         ----------
@@ -628,20 +635,21 @@ class NavHTM:
         if len(recs) < 2:
             raise ValueError(f'a demonstration needs at least 2 samples, got {len(recs)}')
         t0 = time.perf_counter()
+        encoded = self._encoded(recs)
         exact = []
+        frozen = None
         for k in range(int(passes)):
-            self.reset()
-            for r in recs:
-                if k < self.config.htm_passes:
-                    self.step(*r, learn=True)
-                else:
-                    self._learn_predictors(r)
-            self.reset()
-            exact.append(self._exact_share(recs))
+            if k < self.config.htm_passes:
+                self._learn_pass(encoded)
+                frozen = None
+            else:
+                frozen = frozen or self._frozen_cells(encoded)
+                self._replay_predictors(frozen, learn=True)
+            frozen = frozen or self._frozen_cells(encoded)
+            exact.append(self._replay_predictors(frozen, learn=False))
             if stop_when_exact and k >= 1 and exact[-1] == 1.0:
                 break
         if self.config.predictor_passes and exact[-1] < 1.0:
-            frozen = self._frozen_cells(recs)
             for _ in range(int(self.config.predictor_passes)):
                 self._replay_predictors(frozen, learn=True)
                 exact.append(self._replay_predictors(frozen, learn=False))
@@ -659,12 +667,13 @@ class NavHTM:
         self.memory_index = np.asarray(idx, dtype=np.int64)
         self.trained_samples = len(recs)
         # calibration: the likelihood's distribution from the trained model's own scores
+        # (the guard anomalies of the frozen pass are those step() commits without learning;
+        # the first record after a reset stays out of the history)
         self.likelihood = AnomalyLikelihood(self.config.likelihood)
-        self.reset()
         while self.likelihood.iteration < self.config.likelihood.probationary_period:
-            for r in recs:
-                self.step(*r, learn=False, guard=False)
-            self.reset()
+            for _, _, guard in frozen[1:]:
+                self.likelihood.compute(guard)
+        self.reset()
         return TrainReport(passes=len(exact), exact_after_pass=tuple(exact),
                            samples=len(recs), seconds=time.perf_counter() - t0)
 
