@@ -389,12 +389,12 @@ class NavHTM:
         v, w = self.memory_actions[j]
         return j, (float(v), float(w))
 
-    def _compute(self, record: dict, learn: bool) -> tuple:
+    def _compute(self, record: dict, learn: bool, bits=None) -> tuple:
         """SP -> TM -> next-command predictors for one record; (raw anomaly, predictions), as
         :meth:`htm_core.HTMModel.compute` without its likelihood stage (this model keeps its
         own); ``self._last_guard_anomaly`` keeps :meth:`_guard_anomaly` of the record."""
         h = self.htm
-        cols = h.sp.compute(h.encoder.encode(record), learn=learn)
+        cols = h.sp.compute(h.encoder.encode(record) if bits is None else bits, learn=learn)
         if not learn:
             self._last_guard_anomaly = self._guard_anomaly(cols, h.tm.predicted_columns, False)
         h.tm.compute(cols, learn=learn)
@@ -478,7 +478,8 @@ class NavHTM:
         """
         guard = self.config.guard if guard is None else bool(guard)
         guard = guard and not learn
-        bits = self.encode(category, depth_or_min_depth, v_mps, w_radps)
+        enc = self.encoder.encode_detailed(category, depth_or_min_depth, v_mps, w_radps)
+        bits, record = enc.indices, enc.record
         action = (float(v_mps), float(w_radps))
         cand_raw = math.nan
         like = math.nan
@@ -491,9 +492,10 @@ class NavHTM:
                 if j is not None:
                     retrieved, source = True, int(self.memory_index[j])
                     action = remembered
-                    bits = self.encode(category, depth_or_min_depth, *action)
-        record = self._record(category, depth_or_min_depth, *action)
-        raw, predictions = self._compute(record, learn)
+                    enc = self.encoder.encode_detailed(category, depth_or_min_depth, *action)
+                    bits, record = enc.indices, enc.record
+        # (the HTM's MultiEncoder is built from this encoder's config: the same bits)
+        raw, predictions = self._compute(record, learn, bits)
         if self._step > 0:
             # the first record after a reset is unpredicted by construction (raw anomaly 1):
             # it is kept out of the likelihood's history

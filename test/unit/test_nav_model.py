@@ -185,3 +185,14 @@ def test_guard_anomaly_counts_the_action_columns(trained, tmp_path):
     assert NavHTM.load(tmp_path / 'm').config.anomaly_fields == ('tran', 'rot')
     every = NavHTM(NavHTMConfig(anomaly_fields=()), seed=0)
     assert every._field_columns() is None
+
+
+def test_the_htm_encoder_gives_the_nav_encoder_bits():
+    # NavHTM.step feeds the NavEncoder's bits to the SP directly; they must be the bits the
+    # HTM's own MultiEncoder makes of the record (for both layouts)
+    for cfg in (NavHTMConfig(), NavHTMConfig(encoding=PAPER_LAYOUT)):
+        model = NavHTM(cfg, seed=0)
+        for sample in (('chair', 0.3, 0.2, 0.1), ('background', math.nan, -0.1, 0.3),
+                       ('cabinet', 9.0, 0.6, -1.0), ('open_door', 0.39, 0.0, 0.0)):
+            enc = model.encoder.encode_detailed(*sample)
+            assert np.array_equal(model.htm.encoder.encode(enc.record), enc.indices)
