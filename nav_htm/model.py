@@ -145,6 +145,15 @@ class NavHTMConfig:
         impulse of 15 cm/s at 0.82; with the action columns 10 and 0.84: the TM itself still
         mispredicts some actions after its passes (the guard then fires in the clean run).
         Used when not learning (the SP's connections are then fixed and cached).
+    guard_rule : {'tm_and_predictor', 'tm'}
+        ``'tm'``: the guard's anomaly is the TM's (over ``anomaly_fields``).
+        ``'tm_and_predictor'`` (default): the smaller of that and the predictors' surprise
+        at the action, 1 - min over both speeds of P(action bucket) / P(most probable
+        bucket) under the previous step's prediction: an action is anomalous only when
+        neither the TM nor the next-command predictors expected it.  Measured on
+        demonstration 1 replayed in closed loop: with ``'tm'`` 10 clean actions above P_th
+        (where the TM itself lost the sequence but the predictors did not) and the impulse at
+        0.84; with the rule (see the experiments' report).
     sp_seed, tm_seed : int or None
         Seeds of SP and TM; None = derived from the model seed.
     """
@@ -159,6 +168,7 @@ class NavHTMConfig:
     predictor_passes: int = 24
     readout: str = 'classifier'
     anomaly_fields: tuple = ('tran', 'rot')
+    guard_rule: str = 'tm_and_predictor'
     sp_seed: int = None
     tm_seed: int = None
 
@@ -170,6 +180,9 @@ class NavHTMConfig:
         t = self.likelihood_threshold
         if not (isinstance(t, (int, float)) and 0.0 < float(t) < 1.0):
             raise ValueError(f'likelihood_threshold must be in (0, 1), got {t!r}')
+        if self.guard_rule not in ('tm_and_predictor', 'tm'):
+            raise ValueError(f"guard_rule must be 'tm_and_predictor' or 'tm', got "
+                             f'{self.guard_rule!r}')
         if self.readout not in ('columns', 'classifier'):
             raise ValueError(f"readout must be 'columns' or 'classifier', got {self.readout!r}")
         a = self.predictor_alpha
@@ -187,7 +200,7 @@ class NavHTMConfig:
                 'predictor_alpha': float(self.predictor_alpha),
                 'htm_passes': int(self.htm_passes),
                 'predictor_passes': int(self.predictor_passes), 'readout': self.readout,
-                'anomaly_fields': list(self.anomaly_fields),
+                'anomaly_fields': list(self.anomaly_fields), 'guard_rule': self.guard_rule,
                 'sp_seed': self.sp_seed,
                 'tm_seed': self.tm_seed}
 
@@ -203,6 +216,7 @@ class NavHTMConfig:
                        htm_passes=int(d['htm_passes']),
                        predictor_passes=int(d.get('predictor_passes', 0)),
                        anomaly_fields=tuple(d.get('anomaly_fields', ())),
+                       guard_rule=str(d.get('guard_rule', 'tm')),
                        readout=str(d['readout']),
                        sp_seed=d['sp_seed'],
                        tm_seed=d['tm_seed'])
@@ -321,6 +335,7 @@ class NavHTM:
         self._step = 0
         self._prev_action = None
         self._prev_bits = None
+        self._prev_probs = None
         self._conn, self._conn_key = None, None
 
     # ---- helpers ----------------------------------------------------------------------------
@@ -335,13 +350,32 @@ class NavHTM:
     def _record(self, category, depth, v_mps, w_radps) -> dict:
         return self.encoder.record(category, depth, v_mps, w_radps)
 
-    def _trial_anomaly(self, bits: np.ndarray) -> float:
-        """Raw anomaly the record ``bits`` would get now (SP without learning; no change)."""
+    def _trial_anomaly(self, bits: np.ndarray, record: dict) -> float:
+        """Guard anomaly the record (``bits``, ``record``) would get now (SP without
+        learning; nothing changes)."""
         sp = self.htm.sp
         saved = sp._active
         cols = sp.compute(bits, learn=False)
         sp._active = saved
-        return self._guard_anomaly(cols, self.htm.tm.predicted_columns, learn=False)
+        return self._combined(self._guard_anomaly(cols, self.htm.tm.predicted_columns, False),
+                              self._record_buckets(record), self._prev_probs)
+
+    def _record_buckets(self, record: dict) -> dict:
+        h = self.htm
+        return {name: h._value_encoders[name].bucket_index(record[name]) for name in h.predictors}
+
+    def _combined(self, tm_anomaly: float, buckets: dict, probs: dict | None) -> float:
+        """The guard anomaly of ``config.guard_rule`` from the TM's and the predictors'
+        (``probs``: each field's bucket probabilities predicted at the previous step)."""
+        if self.config.guard_rule == 'tm' or probs is None:
+            return tm_anomaly
+        ratios = []
+        for name, b in buckets.items():
+            p = probs.get(name)
+            if p is None or p.size == 0 or not p.max() > 0:
+                return tm_anomaly
+            ratios.append(float(p[b]) / float(p.max()) if 0 <= b < p.size else 0.0)
+        return min(tm_anomaly, 1.0 - min(ratios))
 
     def _field_columns(self) -> np.ndarray | None:
         """(columns,) bool: the columns of ``config.anomaly_fields`` (most connected synapses
@@ -396,7 +430,9 @@ class NavHTM:
         h = self.htm
         cols = h.sp.compute(h.encoder.encode(record) if bits is None else bits, learn=learn)
         if not learn:
-            self._last_guard_anomaly = self._guard_anomaly(cols, h.tm.predicted_columns, False)
+            self._last_guard_anomaly = self._combined(
+                self._guard_anomaly(cols, h.tm.predicted_columns, False),
+                self._record_buckets(record), self._prev_probs)
         h.tm.compute(cols, learn=learn)
         raw = float(h.tm.anomaly)
         if learn:
@@ -454,6 +490,7 @@ class NavHTM:
         self._step = 0
         self._prev_action = None
         self._prev_bits = None
+        self._prev_probs = None
 
     def step(self, category, depth_or_min_depth, v_mps: float, w_radps: float,
              learn: bool = False, guard: bool | None = None) -> NavPrediction:
@@ -485,7 +522,7 @@ class NavHTM:
         like = math.nan
         retrieved, source = False, None
         if not learn:
-            cand_raw = self._trial_anomaly(bits)
+            cand_raw = self._trial_anomaly(bits, record)
             like = self._peek_likelihood(cand_raw)
             if guard and like > self.config.likelihood_threshold and self._step > 0:
                 j, remembered = self.retrieve(self._prev_bits)
@@ -525,6 +562,7 @@ class NavHTM:
         self._step += 1
         self._prev_action = action
         self._prev_bits = bits
+        self._prev_probs = {name: p.probabilities[0].copy() for name, p in predictions.items()}
         return out
 
     # ---- training ---------------------------------------------------------------------------
@@ -672,9 +710,15 @@ class NavHTM:
         # (the guard anomalies of the frozen pass are those step() commits without learning;
         # the first record after a reset stays out of the history)
         self.likelihood = AnomalyLikelihood(self.config.likelihood)
+        guards = []
+        for (cells, _, _), (_, targets, tm_guard) in zip(frozen[:-1], frozen[1:]):
+            probs = {name: pred.infer(cells).probabilities[0]
+                     for name, pred in self.htm.predictors.items()}
+            guards.append(self._combined(tm_guard, {k: b for k, (b, _) in targets.items()},
+                                         probs))
         while self.likelihood.iteration < self.config.likelihood.probationary_period:
-            for _, _, guard in frozen[1:]:
-                self.likelihood.compute(guard)
+            for g in guards:
+                self.likelihood.compute(g)
         self.reset()
         return TrainReport(passes=len(exact), exact_after_pass=tuple(exact),
                            samples=len(recs), seconds=time.perf_counter() - t0)

@@ -92,9 +92,12 @@ def trained_paper():
     return model, recs, report
 
 
-def test_impulse_is_detected_replaced_and_later_predictions_stay_right(trained_paper,
+@pytest.mark.parametrize('fixture', ['trained_paper', 'trained'])
+def test_impulse_is_detected_replaced_and_later_predictions_stay_right(fixture, request,
                                                                        tmp_path):
-    model, recs, _ = trained_paper
+    # trained_paper: session 1's configuration, the TM's anomaly alone; trained: the default
+    # (echoes, predictor passes, guard rule 'tm_and_predictor')
+    model, recs, _ = request.getfixturevalue(fixture)
     model.save(tmp_path / 'm')
     demo = _Demo(recs)
     clean = closed_loop_replay(NavHTM.load(tmp_path / 'm'), demo)
@@ -196,3 +199,25 @@ def test_the_htm_encoder_gives_the_nav_encoder_bits():
                        ('cabinet', 9.0, 0.6, -1.0), ('open_door', 0.39, 0.0, 0.0)):
             enc = model.encoder.encode_detailed(*sample)
             assert np.array_equal(model.htm.encoder.encode(enc.record), enc.indices)
+
+
+def test_default_closed_loop_follows_the_toy_demonstration(trained):
+    model, recs, _ = trained
+    clean = closed_loop_replay(model, _Demo(recs))
+    fed = [(p.input_v_mps, p.input_w_radps) for p in clean]
+    assert all(model.same_command(a, (r[2], r[3])) for a, r in zip(fed, recs))
+
+
+def test_guard_rule_tm_uses_the_tm_anomaly_alone(trained):
+    model, recs, _ = trained
+    tm_only = NavHTM(NavHTMConfig(guard_rule='tm'), seed=0)
+    tm_only.train(recs, passes=10)
+    a = closed_loop_replay(model, _Demo(recs), guard=False)
+    b = closed_loop_replay(tm_only, _Demo(recs), guard=False)
+    # the same SP/TM/predictors (the rule only changes the guard's anomaly), and the rule's
+    # anomaly is never above the TM's
+    assert [p.raw_anomaly for p in a] == [p.raw_anomaly for p in b]
+    assert all(p.candidate_raw_anomaly <= q.candidate_raw_anomaly + 1e-12
+               for p, q in zip(a[1:], b[1:]))
+    with pytest.raises(ValueError, match='guard_rule'):
+        NavHTMConfig(guard_rule='both')
