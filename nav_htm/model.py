@@ -24,15 +24,17 @@ the previous step, fed back, as in seed 000's online experiment).
 Anomaly-guarded action retrieval (seed 000, Discussion "Anomaly detection"; issue 4 item 4).
 Reading: the likelihood of a *predicted action* is NuPIC's anomaly likelihood of the record
 made of the next perception and that action once it is fed back as the next input, i.e. how
-well the TM predicted that record.  In :meth:`NavHTM.step`, before the record is committed,
-its raw anomaly is computed on trial (SP without learning, compared with the TM's predicted
-columns; nothing changes), and its likelihood is evaluated on a copy of the likelihood
+well the model predicted that action: the anomaly (``NavHTMConfig.guard_rule``) is the smaller
+of the TM's (the share of the active columns of the speed fields that the TM did not predict)
+and the predictors' surprise at the action.  In :meth:`NavHTM.step`, before the record is
+committed, that anomaly is computed on trial (SP without learning; nothing changes), and its
+likelihood is evaluated on a copy of the likelihood
 state.  Above ``likelihood_threshold`` (P_th = 0.90) the fed-back action is replaced by the
 remembered demonstration action, retrieved from a memory of the demonstration's
 (record at t-1 -> command in force at t) pairs by the best overlap with the record fed at the
 previous step (ties: the entry nearest the present position along the route), and the
 replaced record is what the TM sees.  The likelihood history always receives
-the raw anomaly of the committed record, so one replaced impulse does not keep the moving
+the anomaly of the committed record, so one replaced impulse does not keep the moving
 average high.  The likelihood's distribution is fitted on a calibration pass over the
 demonstration after training (no learning), so a 140-sample demonstration needs no 388-record
 probation (NuPIC's defaults).
@@ -143,7 +145,7 @@ class NavHTMConfig:
         every column, the perception the TM cannot time (the 18 identical far records through
         the open door, the view during the turns) puts 17 clean actions above P_th and the
         impulse of 15 cm/s at 0.82; with the action columns 10 and 0.84: the TM itself still
-        mispredicts some actions after its passes (the guard then fires in the clean run).
+        mispredicts some actions after its passes (see ``guard_rule``).
         Used when not learning (the SP's connections are then fixed and cached).
     guard_rule : {'tm_and_predictor', 'tm'}
         ``'tm'``: the guard's anomaly is the TM's (over ``anomaly_fields``).
@@ -153,7 +155,10 @@ class NavHTMConfig:
         neither the TM nor the next-command predictors expected it.  Measured on
         demonstration 1 replayed in closed loop: with ``'tm'`` 10 clean actions above P_th
         (where the TM itself lost the sequence but the predictors did not) and the impulse at
-        0.84; with the rule (see the experiments' report).
+        0.84; with the rule none, and the impulse at 1.0 (replaced).  In a clean closed loop
+        the fed-back action is the predictors' own choice, so the rule cannot fire there: it
+        fires when an action that the predictors did not choose reaches the model (the
+        paper's impulse) and the TM did not expect it either.
     sp_seed, tm_seed : int or None
         Seeds of SP and TM; None = derived from the model seed.
     """
