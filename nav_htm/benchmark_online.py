@@ -97,7 +97,12 @@ def main(argv=None) -> int:
                 if time.monotonic() > deadline:
                     raise ProcessGraphError('the nodes did not match within 30 s')
                 executor.spin_once(timeout_sec=0.05)
-            end = time.monotonic() + 0.5
+            # the readers have matched this process's writers (and the Nav-HTM node the
+            # encoder's records) before the first observation: a lost first (best-effort)
+            # image would stall the first step (measured under load: 3 runs in 6 without this)
+            graph.wait_log('nav_htm_encoder', r'Sensor streams matched', 60.0)
+            graph.wait_log('nav_htm', r'Record stream matched', 60.0)
+            end = time.monotonic() + 1.0
             while time.monotonic() < end:
                 executor.spin_once(timeout_sec=0.05)
             for k in range(args.steps + 5):
