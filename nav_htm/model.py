@@ -597,18 +597,20 @@ class NavHTM:
                 pred.compute(cells, bucket_index=b, actual_value=x, learn=True, infer=False)
         self.reset()
 
-    def _frozen_cells(self, encoded) -> list:
-        """(TM active cells, {field: (bucket, value)}, guard anomaly) of each record of one
-        sequence with SP and TM frozen (after a reset): the same every pass while they do not
-        learn.  ``encoded``: :meth:`_encoded`."""
+    def _frozen_cells(self, encoded, guard: bool = False) -> list:
+        """(TM active cells, {field: (bucket, value)}, TM guard anomaly or NaN) of each
+        record of one sequence with SP and TM frozen (after a reset): the same every pass
+        while they do not learn.  ``encoded``: :meth:`_encoded`; ``guard``: compute the TM
+        part of the guard anomaly (:meth:`_guard_anomaly`)."""
         h = self.htm
         self.reset()
         out = []
         for bits, targets in encoded:
             cols = h.sp.compute(bits, learn=False)
-            guard = self._guard_anomaly(cols, h.tm.predicted_columns, learn=False)
+            g = (self._guard_anomaly(cols, h.tm.predicted_columns, learn=False) if guard
+                 else math.nan)
             h.tm.compute(cols, learn=False)
-            out.append((np.asarray(h.tm.active_cells, dtype=np.int32).copy(), targets, guard))
+            out.append((np.asarray(h.tm.active_cells, dtype=np.int32).copy(), targets, g))
         self.reset()
         return out
 
@@ -715,6 +717,7 @@ class NavHTM:
         # (the guard anomalies of the frozen pass are those step() commits without learning;
         # the first record after a reset stays out of the history)
         self.likelihood = AnomalyLikelihood(self.config.likelihood)
+        frozen = self._frozen_cells(encoded, guard=True)     # the same cells, with the guard
         guards = []
         for (cells, _, _), (_, targets, tm_guard) in zip(frozen[:-1], frozen[1:]):
             probs = {name: pred.infer(cells).probabilities[0]
