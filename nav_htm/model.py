@@ -665,9 +665,9 @@ class NavHTM:
         command of the demonstration is predicted exactly.  The records are encoded once;
         each HTM pass is followed by one frozen pass (SP and TM without learning) whose
         active cells check the predictions, feed the predictor-only passes and, after the
-        last pass, the likelihood's calibration (the guard anomalies :meth:`step` would
-        commit).  Measured on corridor demonstration 1: 6 HTM passes and 8 predictor passes,
-        about 2.6 s here under load.
+        last pass (one more frozen pass), the likelihood's calibration (the guard anomalies
+        :meth:`step` would commit).  Measured on corridor demonstration 1: 6 HTM passes and 8
+        predictor passes, about 1.9 s here (2 cores, load average 3.4).
 
         Parameters
         ----------
