@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import sys
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from sensorimotor_common import topics
@@ -55,6 +56,7 @@ class CorridorDemonstratorNode(Node):
         self._last_ns = None          # stamp of the last answered pose
         self._stop_sent = False
         self._behaviour = None
+        self._held = None             # first pose, held until /cmd_vel has its subscribers
         self._pub = self.create_publisher(topics.CMD_VEL.message_class(), topics.CMD_VEL.name,
                                           topics.CMD_VEL.qos_profile())
         self.create_subscription(topics.WORLD_INFO.message_class(), topics.WORLD_INFO.name,
@@ -62,6 +64,10 @@ class CorridorDemonstratorNode(Node):
         self.create_subscription(topics.GROUND_TRUTH_POSE.message_class(),
                                  topics.GROUND_TRUTH_POSE.name, self._on_pose,
                                  topics.GROUND_TRUTH_POSE.qos_profile())
+        # Wall-clock retry of a held first pose: in lockstep sim time stands still until the
+        # first command arrives, so a sim-time timer would never fire.
+        self._hold_timer = self.create_timer(0.05, self._release_held,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f'corridor_demonstrator ready: seed {self.params["seed"]}, sample period '
             f'{self.params["sample_period"]:g} s, waiting for {topics.WORLD_INFO.name}')
@@ -89,10 +95,28 @@ class CorridorDemonstratorNode(Node):
             pending, self._pending = self._pending, None
             self._on_pose(pending)
 
+    def _command_subscribers_missing(self) -> int:
+        """How many of ``wait_for_command_subscribers`` /cmd_vel has not matched yet."""
+        return max(0, self.params['wait_for_command_subscribers']
+                   - self._pub.get_subscription_count())
+
+    def _release_held(self):
+        """Answer the held first pose once every expected /cmd_vel subscriber matched."""
+        if self._held is not None and not self._command_subscribers_missing():
+            held, self._held = self._held, None
+            self._on_pose(held)
+        elif self._held is not None:
+            self.get_logger().info(
+                f'Waiting for {self._command_subscribers_missing()} more {topics.CMD_VEL.name} '
+                'subscriber(s) before the first command.', throttle_duration_sec=WARN_PERIOD)
+
     def _on_pose(self, msg):
         """Answer a pose whose stamp is at least one sample period after the last answer."""
         if self._demo is None:
             self._pending = msg
+            return
+        if self.commands == 0 and self._command_subscribers_missing():
+            self._held = msg      # a reliable command sent now would miss the late subscriber
             return
         ns = stamp_to_ns(msg.header.stamp)
         period_ns = int(round(self.params['sample_period'] * 1e9))

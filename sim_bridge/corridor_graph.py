@@ -29,7 +29,9 @@ NODES = (
      'arguments': ['--use-sim-time', *RECORDED_TOPICS], 'ready': r'recording into'},
     {'name': 'corridor_demonstrator', 'executable': 'corridor_demonstrator',
      'config': 'corridor_demonstrator.yaml',
-     'parameters': {'use_sim_time': True, 'exit_when_finished': True}, 'arguments': [],
+     'parameters': {'use_sim_time': True, 'exit_when_finished': True,
+                    'wait_for_command_subscribers': 2},       # the bridge and the recorder
+     'arguments': [],
      'ready': r'corridor_demonstrator ready'},
     {'name': 'sim_bridge', 'executable': 'sim_bridge', 'config': 'sim_bridge.yaml',
      'parameters': {'mode': 'lockstep', 'gui': False, 'wait_for_command_publishers': 1,

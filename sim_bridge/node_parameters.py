@@ -63,5 +63,8 @@ DEMONSTRATOR_PARAMETERS = (
               'in lockstep keep it <= the bridge control period', 0.01, 60.0),
     ParamSpec('exit_when_finished', False, 'exit once the route is finished and the stop '
               'command was answered by a new observation; false = keep sending zeros'),
+    ParamSpec('wait_for_command_subscribers', 0, 'send the first command only once /cmd_vel '
+              'has this many matched subscriptions (e.g. bridge + recorder = 2), so a recorder '
+              'that matched late loses no command; 0 = do not wait', 0, 64),
 )
 register('corridor_demonstrator', DEMONSTRATOR_PARAMETERS, 'corridor_demonstrator.yaml')
