@@ -32,6 +32,19 @@ F32_ZERO = np.float32(0.0)
 F32_ONE = np.float32(1.0)
 TM_EPSILON = np.float32(1e-5)     # a distal synapse whose permanence falls below this dies
 BLOCK = 32                        # entries per block of the presynaptic inverted index
+SP_PLANES = 16                    # bit planes of the SP's bit-sliced overlap counters
+_U0 = np.uint64(0)
+_U1 = np.uint64(1)
+_U63 = np.uint64(63)
+_ALL = np.uint64(0xFFFFFFFFFFFFFFFF)
+_M1 = np.uint64(0x5555555555555555)
+_M2 = np.uint64(0x3333333333333333)
+_M4 = np.uint64(0x0F0F0F0F0F0F0F0F)
+_H01 = np.uint64(0x0101010101010101)
+_S1 = np.uint64(1)
+_S2 = np.uint64(2)
+_S4 = np.uint64(4)
+_S56 = np.uint64(56)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -74,31 +87,159 @@ def check_indices(idx, n):
 # Spatial Pooler
 # ---------------------------------------------------------------------------------------------
 @njit(**NUMBA_FLAGS)
-def sp_overlap(active_in, posm, spans, acc, overlaps):
-    """Overlap (seed 000 eq. 3, before boosting): connected synapses on active input bits.
+def popcount64(x):
+    """Number of set bits of a uint64 (SWAR)."""
+    x = x - ((x >> _S1) & _M1)
+    x = (x & _M2) + ((x >> _S2) & _M2)
+    x = (x + (x >> _S4)) & _M4
+    return np.int64((x * _H01) >> _S56)
 
-    posm is the input-major pool matrix (input_size x n_cols): 0 when the input is not in the
-    column's potential pool, else ((position in the pool + 1) << 1) | connected.  The overlap
-    is the sum of the active inputs' rows' low bits (a vectorised loop over columns), each row
-    read only over its span: the shortest cyclic run of columns (first, length) = spans[:, i]
-    holding every column whose pool contains input i (all columns for a whole-input pool, a
-    few dozen for a small potential radius)."""
-    n_cols = acc.shape[0]
-    acc[:] = 0
-    for k in range(active_in.shape[0]):
+
+@njit(**NUMBA_FLAGS)
+def set_connected_bit(bits, i, c, on):
+    """Connected flag of (input i, column c) in the bit matrix bits[i, c >> 6] bit c & 63."""
+    m = _U1 << np.uint64(c & 63)
+    if on:
+        bits[i, c >> 6] |= m
+    else:
+        bits[i, c >> 6] &= ~m
+
+
+@njit(**NUMBA_FLAGS)
+def sp_overlap_planes(active_in, bits, wspan, n_in):
+    """Overlap (seed 000 eq. 3, before boosting) of every column, as bit-sliced counters.
+
+    bits[0:n_in] is the input-major connected matrix, one bit per column (row i, word w, bit
+    s: column 64 w + s has a connected synapse on input i).  Each active input's row is added
+    into the binary counters held by the planes bits[n_in + b] (bit b of every column's count,
+    b < bit_length(number of active inputs)), 64 columns per word and operation (a ripple
+    carry through the planes, bits[n_in + SP_PLANES] the carry).  Only the words of the row's
+    span are read: wspan[:, i] = (first word, end word, second first word, second end word)
+    of the columns whose pool holds input i (two ranges when the run wraps)."""
+    nw = bits.shape[1]
+    p0 = n_in
+    carry = bits[n_in + SP_PLANES]
+    n = active_in.shape[0]
+    nb = 0
+    while (1 << nb) <= n:
+        nb += 1
+    for b in range(nb):
+        plane = bits[p0 + b]
+        for w in range(nw):
+            plane[w] = _U0
+    width = 0                       # planes the counts can reach so far
+    for k in range(n):
+        if (k + 1) >> width != 0:
+            width += 1
         i = active_in[k]
-        row = posm[i]
-        lo = spans[0, i]
-        hi = lo + spans[1, i]
-        # slices keep the loops vectorised (indices from 0: no negative-index handling)
-        a = acc[lo:min(hi, n_cols)]
-        r = row[lo:min(hi, n_cols)]
-        for c in range(a.shape[0]):
-            a[c] += r[c] & ONE16
-        for c in range(hi - n_cols):
-            acc[c] += row[c] & ONE16
+        row = bits[i]
+        for part in range(2):
+            w0 = wspan[2 * part, i]
+            w1 = wspan[2 * part + 1, i]
+            if w1 <= w0:
+                continue
+            # slices from index 0 keep the loops vectorised
+            cw = carry[w0:w1]
+            rw = row[w0:w1]
+            for w in range(cw.shape[0]):
+                cw[w] = rw[w]
+            for b in range(width):
+                pw = bits[p0 + b, w0:w1]
+                for w in range(cw.shape[0]):
+                    t = pw[w]
+                    pw[w] = t ^ cw[w]
+                    cw[w] = t & cw[w]
+    return nb
+
+
+@njit(**NUMBA_FLAGS)
+def sp_unpack_overlaps(bits, p0, nb, overlaps):
+    """Per-column overlap counts (int32) from the nb bit planes bits[p0:p0 + nb]."""
+    n_cols = overlaps.shape[0]
     for c in range(n_cols):
-        overlaps[c] = acc[c]
+        overlaps[c] = 0
+    for b in range(nb):
+        plane = bits[p0 + b]
+        for w in range(plane.shape[0]):
+            word = plane[w]
+            if word == _U0:
+                continue
+            base = w * 64
+            o = overlaps[base:min(base + 64, n_cols)]
+            for s in range(o.shape[0]):
+                o[s] += np.int32((word >> np.uint64(s)) & _U1) << b
+
+
+@njit(**NUMBA_FLAGS)
+def sp_select_global_planes(bits, p0, nb, n_cols, tie_rank, stim, k, out):
+    """Global inhibition (eq. 4) without boosting, straight from the bit planes: a radix
+    select from the top plane down finds t, the k-th largest overlap, the columns above t (W)
+    and those at t (M), 64 columns per operation; of the ties at t the ones with the highest
+    fixed ranks are kept.  Same winners as sp_inhibit_global_raw (sorted into out); returns
+    their number, or -1 when fewer than k columns reach max(stim, 1) or k < 1 (the caller
+    then takes the counting path)."""
+    nw = bits.shape[1]
+    if k < 1 or nb == 0:
+        return -1
+    mset = bits[p0 + SP_PLANES]          # M: candidates at the current prefix
+    wset = bits[p0 + SP_PLANES + 1]      # W: columns known to be above t
+    for w in range(nw):
+        mset[w] = _ALL
+        wset[w] = _U0
+    tail = n_cols - 64 * (nw - 1)
+    if tail < 64:
+        mset[nw - 1] = (_U1 << np.uint64(tail)) - _U1
+    above = 0
+    t = 0
+    for b in range(nb - 1, -1, -1):
+        plane = bits[p0 + b]
+        cnt = 0
+        for w in range(nw):
+            cnt += popcount64(mset[w] & plane[w])
+        if above + cnt >= k:
+            for w in range(nw):
+                mset[w] &= plane[w]
+            t |= 1 << b
+        else:
+            above += cnt
+            for w in range(nw):
+                x = mset[w] & plane[w]
+                wset[w] |= x
+                mset[w] ^= x
+    if t < max(stim, 1):
+        return -1
+    need = k - above
+    m = 0
+    for w in range(nw):
+        m += popcount64(mset[w])
+    if m > need:
+        ranks = np.empty(m, np.int64)
+        j = 0
+        for w in range(nw):
+            x = mset[w]
+            while x != _U0:
+                low = x & (~x + _U1)
+                ranks[j] = tie_rank[64 * w + popcount64(low - _U1)]
+                j += 1
+                x ^= low
+        ranks.sort()
+        cut = ranks[m - need]             # the need highest ranks are >= cut
+        for w in range(nw):
+            x = mset[w]
+            while x != _U0:
+                low = x & (~x + _U1)
+                if tie_rank[64 * w + popcount64(low - _U1)] < cut:
+                    mset[w] ^= low
+                x ^= low
+    n = 0
+    for w in range(nw):
+        x = mset[w] | wset[w]
+        while x != _U0:
+            low = x & (~x + _U1)
+            out[n] = 64 * w + popcount64(low - _U1)
+            n += 1
+            x ^= low
+    return n
 
 
 @njit(**NUMBA_FLAGS)
@@ -273,11 +414,11 @@ def sp_inhibit_local(overlaps, boosted, tie_rank, stim, density, dims, offsets, 
 
 @njit(**NUMBA_FLAGS)
 def sp_build_index(col_start, pot_input, perm_full, conn_thr, col_nz, cinp, cperm, cconn, posm,
-                   conn_count):
+                   bits, conn_count):
     """From the pools (col_start, pot_input) and their permanences perm_full (pool order)
     build each column's compact list of nonzero synapses (cinp, cperm, cconn in
     [col_start[c], col_start[c] + col_nz[c])), the connected counts and the input-major pool
-    matrix.  False when a pool is not strictly increasing."""
+    matrix (and its connected bits).  False when a pool is not strictly increasing."""
     for c in range(col_start.shape[0] - 1):
         a = col_start[c]
         n_nz = 0
@@ -291,6 +432,7 @@ def sp_build_index(col_start, pot_input, perm_full, conn_thr, col_nz, cinp, cper
             p = perm_full[a + k]
             conn = 1 if p >= conn_thr else 0
             posm[i, c] = ((k + 1) << 1) | conn
+            set_connected_bit(bits, i, c, conn == 1)
             n_conn += conn
             if p != F32_ZERO:
                 e = a + n_nz
@@ -326,7 +468,7 @@ def sp_full_permanences(col_start, col_nz, cinp, cperm, posm, out):
 
 @njit(**NUMBA_FLAGS)
 def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_thr, col_start,
-                          col_nz, pot_input, cinp, cperm, cconn, posm, conn_count):
+                          col_nz, pot_input, cinp, cperm, cconn, posm, bits, conn_count):
     """NuPIC's permanence update of one column from its new untrimmed values vals[0:pool]
     (pool order): (raise) clip to [0, 1] and add below_inc to the whole pool until >= stim
     synapses are connected; trim below trim_thr to 0; clip; rebuild the column's compact list,
@@ -362,6 +504,7 @@ def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_t
         i = pot_input[a + k]
         conn = 1 if v >= conn_thr else 0
         posm[i, c] = ((k + 1) << 1) | conn
+        set_connected_bit(bits, i, c, conn == 1)
         n_conn += conn
         if v != F32_ZERO:
             e = a + n_nz
@@ -375,7 +518,7 @@ def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_t
 
 @njit(**NUMBA_FLAGS)
 def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_thr, col_start,
-                    col_nz, pot_input, cinp, cperm, cconn, posm, conn_count, seen, rec_inp,
+                    col_nz, pot_input, cinp, cperm, cconn, posm, bits, conn_count, seen, rec_inp,
                     rec_val, vals):
     """Eq. 5 on one active column, touching only its compact list of nonzero synapses (a
     contiguous stream) and its synapses on active bits (found through the pool matrix rows of
@@ -404,6 +547,7 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
             n_rec += 1
             if cconn[e] == 1:
                 posm[i, c] = posm[i, c] & NOT1_16
+                set_connected_bit(bits, i, c, False)
                 conn_count[c] -= 1
             n_nz -= 1
             last = a + n_nz
@@ -416,6 +560,7 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
         if now != cconn[e]:
             cconn[e] = now
             posm[i, c] = (posm[i, c] & NOT1_16) | now
+            set_connected_bit(bits, i, c, now == 1)
             conn_count[c] += 1 if now == 1 else -1
         k += 1
     p_new = F32_ZERO + inc
@@ -442,6 +587,7 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
         n_nz += 1
         if now_new == 1:
             posm[i, c] = posm[i, c] | ONE16
+            set_connected_bit(bits, i, c, True)
             conn_count[c] += 1
     col_nz[c] = n_nz
     if conn_count[c] < stim:
@@ -449,12 +595,12 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
         for j in range(n_rec):
             vals[(posm[rec_inp[j], c] >> 1) - 1] = rec_val[j]
         sp_full_update_column(c, vals, True, stim, below_inc, conn_thr, trim_thr, col_start,
-                              col_nz, pot_input, cinp, cperm, cconn, posm, conn_count)
+                              col_nz, pot_input, cinp, cperm, cconn, posm, bits, conn_count)
 
 
 @njit(**NUMBA_FLAGS)
 def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf, syni, cperm,
-            cconn, posm, spans, acc, delta, marks, rec_inp, scratch):
+            cconn, posm, bits, wspan, delta, marks, rec_inp, scratch):
     """One whole SP step: overlap, eq. 3 scores, inhibition (eq. 4), and when learning eq. 5,
     duty cycles, bump-up of weak columns and the boost factors.  Returns the number of active
     columns written (sorted) into colk[2], or minus the ``check_indices`` code of active_in
@@ -464,8 +610,9 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     count) per column (int64, n_cols + 1); colk = (overlap, tie rank, output) (int32); colf =
     (score, boost factor, overlap duty cycle, active duty cycle, their minima) (float64);
     syni = (compact-list input, pool input) per synapse slot; cperm / cconn the compact-list
-    permanences and connected flags; spans = (first column, length) per input (see
-    sp_overlap); marks = (column scratch, input scratch) uint8;
+    permanences and connected flags; bits = connected bit matrix, bit planes and scratch
+    words, wspan = word ranges per input (see sp_overlap_planes); marks = (column scratch,
+    input scratch) uint8;
     scratch = (recorded values, values).
     iprm = (stim, k_global, use_global, wrap, boost_code) with boost_code 0 none, 1 linear,
     2 exponential with a global target, 3 exponential with the neighbourhood mean as target;
@@ -494,15 +641,23 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     code = check_indices(active_in, posm.shape[0])
     if code != 0:
         return -code
-    sp_overlap(active_in, posm, spans, acc, overlaps)
-    if iprm[2] == 1:
-        if learn and iprm[4] != 0:
-            sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
-            n = sp_inhibit_global(overlaps, boosted, tie_rank, stim, iprm[1], out)
-        else:       # scores are the overlaps: the wrapper derives them only when asked
+    n_in = posm.shape[0]
+    nb = sp_overlap_planes(active_in, bits, wspan, n_in)
+    if iprm[2] == 1 and not (learn and iprm[4] != 0):
+        # scores are the overlaps: select on the planes; the counts are unpacked only when
+        # learning needs them (duty cycles) or the wrapper is asked for them
+        n = sp_select_global_planes(bits, n_in, nb, n_cols, tie_rank, stim, iprm[1], out)
+        if n < 0 or learn:
+            sp_unpack_overlaps(bits, n_in, nb, overlaps)
+        if n < 0:
             n = sp_inhibit_global_raw(overlaps, active_in.shape[0], tie_rank, stim, iprm[1],
-                                          out)
+                                      out)
+    elif iprm[2] == 1:
+        sp_unpack_overlaps(bits, n_in, nb, overlaps)
+        sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
+        n = sp_inhibit_global(overlaps, boosted, tie_rank, stim, iprm[1], out)
     else:
+        sp_unpack_overlaps(bits, n_in, nb, overlaps)
         sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
         n = sp_inhibit_local(overlaps, boosted, tie_rank, stim, dprm[0], dims, offsets,
                              iprm[3] == 1, out)
@@ -518,8 +673,8 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
         delta[active_in[k]] = inc
     for j in range(n):
         sp_learn_column(out[j], active_in, delta, inc, stim, below_inc, conn_thr, trim_thr,
-                        col_start, col_nz, pot_input, cinp, cperm, cconn, posm, conn_count,
-                        seen, rec_inp, rec_val, vals)
+                        col_start, col_nz, pot_input, cinp, cperm, cconn, posm, bits,
+                        conn_count, seen, rec_inp, rec_val, vals)
     for k in range(active_in.shape[0]):
         delta[active_in[k]] = -dec
     # duty cycles: moving averages over min(duty_cycle_period, iteration) steps
@@ -540,7 +695,7 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
             for k in range(col_start[c + 1] - col_start[c]):
                 vals[k] += below_inc
             sp_full_update_column(c, vals, False, stim, below_inc, conn_thr, trim_thr,
-                                  col_start, col_nz, pot_input, cinp, cperm, cconn, posm,
+                                  col_start, col_nz, pot_input, cinp, cperm, cconn, posm, bits,
                                   conn_count)
     # boost factors (eq. 6 top)
     code = iprm[4]

@@ -3,14 +3,17 @@
 One step, ``compute(active_input, learn)``:
 
 1. Overlap (eq. 3): for each column, the number of *connected* potential synapses (permanence
-   >= ``syn_perm_connected``) on active input bits: the sum of the active bits' rows of an
-   input-major pool matrix (bit 0 = connected; the rest = position in the column's pool),
-   a vectorised loop, so a step costs the active rows only.
+   >= ``syn_perm_connected``) on active input bits: the active bits' rows of an input-major
+   connected *bit* matrix (one bit per column, 256 bytes per input for 2048 columns) are added
+   into bit-sliced binary counters, 64 columns per word operation, so a step costs the active
+   rows only and the matrix stays in cache.
 2. Eq. 3 again: a column with overlap < ``stimulus_threshold`` (ol_min) or 0 scores 0, otherwise
    ``bf_c * overlap`` while learning (NuPIC boosts during learning only; inference uses the raw
    overlap, so a frozen SP maps an input to one output).
 3. Inhibition (eq. 4): global -- the ``num_active_columns_per_inh_area`` best scores among the
-   eligible columns, exactly that many when enough are eligible; local -- a column wins when fewer
+   eligible columns, exactly that many when enough are eligible (without boosting a radix
+   select straight on the counters' bit planes; the per-column counts are unpacked only when
+   learning or asked for); local -- a column wins when fewer
    than ``round(density * (neighbours + 1))`` neighbours within the inhibition radius score
    higher.  Ties are broken by a fixed random rank per column drawn at construction (NuPIC's old
    ``tieBreaker`` idea, made exact), so no index range is favoured and results are repeatable.
@@ -39,7 +42,9 @@ as a hypercube of side ``(CS_avg * PI_col) ** (1 / D)`` (identical to NuPIC for 
 
 Data layout (for speed; results are exactly those of NuPIC's dense update, checked against
 ``test/unit/reference_sp.py``): each column keeps a compact contiguous list of its nonzero
-synapses (input, float32 permanence, connected flag); zero synapses are implicit, because eq. 5
+synapses (input, float32 permanence, connected flag), mirrored by the input-major pool matrix
+(position in the pool, connected flag) and the connected bit matrix, both updated where a flag
+changes; zero synapses are implicit, because eq. 5
 leaves a zero synapse on an inactive bit at exactly zero.  Learning a column therefore streams
 its nonzero list and looks its active bits up in the pool matrix rows the overlap just read.
 With the stimulus threshold as the eligibility rule a winning column always keeps >= threshold
@@ -256,7 +261,7 @@ class SpatialPooler:
                 _k.sp_full_update_column(c, vals, True, self._stim, self._fprm[2],
                                          self._conn_thr, self._trim_thr, self._col_start,
                                          self._col_nz, self._pot_input, self._cinp,
-                                         self._cperm, self._cconn, self._posm,
+                                         self._cperm, self._cconn, self._posm, self._bits,
                                          self._conn_count)
             del self._perm_full
             self._inh_radius = 0
@@ -273,6 +278,7 @@ class SpatialPooler:
         self._no_offsets = np.zeros((0, self._dims.size), np.int64)
         self._step_key = None
         self._boosted_valid = True
+        self._overlaps_valid = True
 
     # ----------------------------------------------------------------------------- building
     def _hood(self, c):
@@ -321,7 +327,9 @@ class SpatialPooler:
         pool = int(np.diff(self._col_start).max())
         dtype = np.int16 if pool < 16383 else np.int32
         self._posm = np.zeros((self._n_in, C), dtype)
-        self._acc = np.zeros(C, dtype)
+        # connected bits (n_in rows of ceil(C / 64) words), then the overlap's bit planes and
+        # two scratch rows (see _kernels.sp_overlap_planes)
+        self._bits = np.zeros((self._n_in + _k.SP_PLANES + 2, (C + 63) // 64), np.uint64)
         n_syn = self._pot_input.shape[0]
         self._cinp = np.zeros(n_syn, np.int32)       # compact lists of nonzero synapses
         self._cperm = np.zeros(n_syn, np.float32)
@@ -330,11 +338,11 @@ class SpatialPooler:
         self._conn_count = np.zeros(C, np.int64)
         if not _k.sp_build_index(self._col_start, self._pot_input, self._perm_full,
                                  self._conn_thr, self._col_nz, self._cinp, self._cperm,
-                                 self._cconn, self._posm,
+                                 self._cconn, self._posm, self._bits,
                                  self._conn_count):
             raise ValueError('SP state: expected each column\'s potential inputs strictly '
                              'increasing')
-        self._spans = self._input_spans()
+        self._wspan = self._word_spans(self._input_spans())
 
     def _input_spans(self):
         """Per input bit, the shortest cyclic run of columns that holds every column whose
@@ -353,6 +361,27 @@ class SpatialPooler:
             else:                           # the run wraps from column C - 1 to column 0
                 spans[:, i] = cols[g + 1], cols[g] + C - cols[g + 1] + 1
         return spans
+
+    def _word_spans(self, spans):
+        """The column spans as ranges of 64-column words of the bit matrix, (4, n_in) int64:
+        (first, end) and, for a run that wraps past the last column, a second (first, end)
+        from word 0; ranges that would share a word become the whole row."""
+        C = self._n_cols
+        nw = (C + 63) // 64
+        ws = np.zeros((4, self._n_in), np.int64)
+        for i in range(self._n_in):
+            lo, length = int(spans[0, i]), int(spans[1, i])
+            if length == 0:
+                continue
+            hi = lo + length                # exclusive, may pass C (wraps)
+            if hi <= C:
+                ws[:2, i] = lo >> 6, ((hi - 1) >> 6) + 1
+            else:
+                a0, b1 = lo >> 6, ((hi - C - 1) >> 6) + 1
+                ws[:2, i] = (0, nw) if b1 > a0 else (a0, nw)
+                if b1 <= a0:
+                    ws[2:, i] = 0, b1
+        return ws
 
     def _pack(self):
         """Pack the per-column and per-synapse arrays by row (few kernel arguments = cheap
@@ -497,7 +526,7 @@ class SpatialPooler:
             dprm[1] = max(it, 1)
         n = _k.sp_step(idx, learn, self._iprm, self._fprm, dprm, self._dims,
                        self._step_offsets, self._coli, self._colk, self._colf, self._syni,
-                       self._cperm, self._cconn, self._posm, self._spans, self._acc,
+                       self._cperm, self._cconn, self._posm, self._bits, self._wspan,
                        self._delta, self._marks, self._rec_inp, self._scratchf)
         if n < 0:
             dprm[1] = period_before
@@ -505,6 +534,9 @@ class SpatialPooler:
         self._iteration = it
         active = self._out[:n].copy()
         self._boosted_valid = not (self._raw_global and not (learn and self._boosting))
+        # inference with unboosted global inhibition leaves the counts in the bit planes
+        self._overlaps_valid = learn or not self._raw_global
+        self._planes_used = int(idx.shape[0]).bit_length()
         if learn and self._iteration % self._cfg.update_period == 0:
             self._update_inhibition_radius()
             self._update_min_duty_cycles()
@@ -528,13 +560,16 @@ class SpatialPooler:
     @property
     def overlaps(self):
         """Last step's overlap per column (connected synapses on active bits), int32."""
+        if not self._overlaps_valid:
+            _k.sp_unpack_overlaps(self._bits, self._n_in, self._planes_used, self._overlaps)
+            self._overlaps_valid = True
         return _read_only(self._overlaps)
 
     @property
     def boosted_overlaps(self):
         """Last step's eq. 3 score per column (0 below the minimum overlap), float64."""
         if not self._boosted_valid:     # unboosted global steps skip it in the kernel
-            o = self._overlaps
+            o = self.overlaps
             self._boosted[:] = np.where((o > 0) & (o >= self._stim), o, 0)
             self._boosted_valid = True
         return _read_only(self._boosted)
@@ -603,7 +638,7 @@ class SpatialPooler:
             'min_overlap_duty_cycles': self._min_odc.copy(),
             'min_active_duty_cycles': self._min_adc.copy(),
             'boost_factors': self._bf.copy(),
-            'overlaps': self._overlaps.copy(),
+            'overlaps': self.overlaps.copy(),
             'boosted_overlaps': self._boosted.copy(),
             'active_columns': self._active.copy(),
             'scalars': np.array([self._iteration, self._inh_radius], np.int64),

@@ -54,6 +54,28 @@ def test_matches_reference(kw):
     assert np.array_equal(sp.overlap_duty_cycles, ref.odc)
 
 
+@pytest.mark.parametrize('kw', [
+    dict(potential_radius=20, wrap_around=True),      # spans wrap past the last column word
+    dict(potential_radius=20, wrap_around=False),
+    dict(potential_radius=-1, column_dimensions=(10, 20)),   # 200 columns: a partial word
+], ids=['wrap', 'clip', 'partial-word'])
+def test_bit_plane_overlap_and_selection_match_reference(kw):
+    """Several 64-column words: the bit-sliced overlap (inference leaves it in the planes)
+    and the radix selection on them against the dense reference, ties included."""
+    base = dict(input_size=128, column_dimensions=(16, 16), potential_pct=0.6,
+                num_active_columns_per_inh_area=12, stimulus_threshold=1, boost_mode='none')
+    base.update(kw)
+    cfg = SpatialPoolerConfig(**base)
+    sp = SpatialPooler(cfg, seed=7)
+    ref = ReferenceSP(sp)
+    rng = np.random.default_rng(3)
+    for t in range(60):
+        x = random_sdr(rng, 128, int(rng.integers(0, 40)))
+        learn = bool(t % 3 == 0)
+        assert np.array_equal(sp.compute(x, learn), ref.compute(x, learn)), t
+        assert np.array_equal(sp.overlaps, ref.overlaps), t
+
+
 def test_potential_pool_and_initial_permanences():
     cfg = SpatialPoolerConfig(input_size=1024, column_dimensions=(64, 32), potential_radius=16,
                               potential_pct=0.8)
