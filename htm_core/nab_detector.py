@@ -193,13 +193,12 @@ class NabDetector:
             raise ValueError(f'raw_rule must be one of {self.RAW_RULES}, got {raw_rule!r}')
         self.params = nab_params(input_min, input_max, rows, variant=variant)
         self.model = HTMModel(dataclasses.replace(self.params.model_config(), likelihood=None))
-        # The likelihood as NuPIC computed it when NAB's numenta results were made: an
-        # averaged score below the fitted mean gets the *upper* tail probability (> 0.5), so
-        # a well-predicted stretch reads as likely (score 0.0018 for a raw score of 0 against
-        # mean 0.03, sd 0.0173: the most frequent value in NAB's results/numenta files).
-        # NuPIC reflected such values instead only from 2016-09 (commit f664d40).
-        self.likelihood = AnomalyLikelihood(
-            dataclasses.replace(self.params.likelihood, upper_tail_only=True))
+        # The parameter set's likelihood is NuPIC's as it was when NAB's numenta results were
+        # made: an averaged score below the fitted mean gets the *upper* tail probability
+        # (> 0.5), so a well-predicted stretch reads as likely (score 0.0018 for a raw score
+        # of 0 against mean 0.03, sd 0.0173: the most frequent value in NAB's results/numenta
+        # files).  NuPIC reflected such values instead only from 2016-09 (commit f664d40).
+        self.likelihood = AnomalyLikelihood(self.params.likelihood)
         self.spatial_tolerance = float(self.params.extras['spatial_tolerance'])
         self.raw_rule = raw_rule
         self._confident = np.zeros(0, dtype=np.int32)   # columns predicted for this step

@@ -287,7 +287,9 @@ def nab_detector(input_min: float, input_max: float, rows: int,
     the plain one (no backtracking).
 
     Likelihood: learning period floor(P/2), estimation samples P - floor(P/2),
-    re-estimation every 100 records, P = :func:`nab_probationary_period`.  The score NAB
+    re-estimation every 100 records, P = :func:`nab_probationary_period`, upper tail only
+    (with NuPIC's raw scores in NAB's ``results/numenta`` files these settings give NAB's
+    shipped numenta scores to 1e-11 on all 58 files).  The score NAB
     receives is ``log_likelihood(likelihood)``, replaced by 1.0 when the value lies more than
     5 % of the running range outside the running [min, max] (``extras['spatial_tolerance']``).
     """
@@ -329,9 +331,12 @@ def nab_detector(input_min: float, input_max: float, rows: int,
                   max_segments_per_cell=128, max_synapses_per_segment=128)
     p = nab_probationary_period(int(rows))
     learning = p // 2
+    # the upper tail only: NuPIC's rule when NAB's numenta results were made (an average below
+    # the fitted mean reads as likely); NuPIC reflected such averages only from 2016-09
     likelihood = AnomalyLikelihoodConfig(learning_period=learning,
                                          estimation_samples=max(1, p - learning),
-                                         historic_window_size=8640, reestimation_period=100)
+                                         historic_window_size=8640, reestimation_period=100,
+                                         upper_tail_only=True)
     return ModelParams(
         name=f'nab_detector_{variant}', sp=sp, tm=tm, encoder=enc, predictor=None,
         predicted_field=None, likelihood=likelihood, likelihood_field='value',

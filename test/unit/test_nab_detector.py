@@ -157,6 +157,17 @@ def test_confidence_rule_predicts_a_superset_of_predictive_cells(tmp_path):
     assert conf[600:].mean() < 0.5 * pred[600:].mean()
 
 
+def test_parameter_set_carries_the_upper_tail_likelihood():
+    """The NAB parameter set itself holds the likelihood the detector runs (upper tail only,
+    NuPIC's periods for the file length); the detector takes it unchanged."""
+    from htm_core.params import nab_detector as nab_params
+    p = nab_params(0.0, 10.0, 4032)
+    assert p.likelihood.upper_tail_only
+    assert (p.likelihood.learning_period, p.likelihood.estimation_samples) == (302, 302)
+    det = nab_detector.NabDetector(0.0, 10.0, 4032)
+    assert det.likelihood.config == p.likelihood
+
+
 def test_unknown_raw_rule_raises():
     with pytest.raises(ValueError, match='raw_rule'):
         nab_detector.NabDetector(0.0, 1.0, 100, raw_rule='backtracking')
