@@ -645,11 +645,10 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     nb = sp_overlap_planes(active_in, bits, wspan, n_in)
     if iprm[2] == 1 and not (learn and iprm[4] != 0):
         # scores are the overlaps: select on the planes; the counts are unpacked only when
-        # learning needs them (duty cycles) or the wrapper is asked for them
+        # the wrapper is asked for them
         n = sp_select_global_planes(bits, n_in, nb, n_cols, tie_rank, stim, iprm[1], out)
-        if n < 0 or learn:
-            sp_unpack_overlaps(bits, n_in, nb, overlaps)
         if n < 0:
+            sp_unpack_overlaps(bits, n_in, nb, overlaps)
             n = sp_inhibit_global_raw(overlaps, active_in.shape[0], tie_rank, stim, iprm[1],
                                       out)
     elif iprm[2] == 1:
@@ -683,8 +682,16 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     weight = 1.0 / period
     for j in range(n):
         col_mark[out[j]] = 1
+    anyw = bits[n_in + SP_PLANES]       # columns with overlap > 0: any plane bit set
+    for w in range(anyw.shape[0]):
+        anyw[w] = _U0
+    for b in range(nb):
+        plane = bits[n_in + b]
+        for w in range(anyw.shape[0]):
+            anyw[w] |= plane[w]
     for c in range(n_cols):
-        odc[c] = odc[c] * decay + (weight if overlaps[c] > 0 else 0.0)
+        hit = (anyw[c >> 6] >> np.uint64(c & 63)) & _U1
+        odc[c] = odc[c] * decay + (weight if hit != _U0 else 0.0)
         adc[c] = adc[c] * decay + (weight if col_mark[c] == 1 else 0.0)
     for j in range(n):
         col_mark[out[j]] = 0

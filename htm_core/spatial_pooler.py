@@ -534,8 +534,8 @@ class SpatialPooler:
         self._iteration = it
         active = self._out[:n].copy()
         self._boosted_valid = not (self._raw_global and not (learn and self._boosting))
-        # inference with unboosted global inhibition leaves the counts in the bit planes
-        self._overlaps_valid = learn or not self._raw_global
+        # unboosted global inhibition leaves the counts in the bit planes
+        self._overlaps_valid = self._boosted_valid
         self._planes_used = int(idx.shape[0]).bit_length()
         if learn and self._iteration % self._cfg.update_period == 0:
             self._update_inhibition_radius()
