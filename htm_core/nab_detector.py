@@ -219,7 +219,6 @@ class NabDetector:
         ``spatial_tolerance`` (5 %) of the running range beyond the running min/max of the
         records before it (once that range is not empty).
         """
-        from htm_core.anomaly_likelihood import log_likelihood
         result = self.model.compute({'timestamp': timestamp, 'value': value})
         if self.raw_rule == 'predictive':
             raw = result.raw_anomaly
@@ -228,6 +227,13 @@ class NabDetector:
             hit = np.isin(cols, self._confident, assume_unique=True).sum()
             raw = 0.0 if cols.size == 0 else 1.0 - hit / cols.size
             self._confident = self._confident_columns()
+        return self.score_raw(raw, value), raw
+
+    def score_raw(self, raw: float, value: float) -> float:
+        """The detector's output stage alone: anomaly likelihood of the raw anomaly ``raw``,
+        its log score, and the spatial-anomaly rule on ``value`` (state advances one record).
+        """
+        from htm_core.anomaly_likelihood import log_likelihood
         likelihood = self.likelihood.compute(raw, value)
         spatial = False
         if self._min is not None and self._min != self._max:
@@ -237,8 +243,7 @@ class NabDetector:
             self._max = value
         if self._min is None or value < self._min:
             self._min = value
-        score = 1.0 if spatial else min(1.0, max(0.0, log_likelihood(likelihood)))
-        return score, raw
+        return 1.0 if spatial else min(1.0, max(0.0, log_likelihood(likelihood)))
 
 
 def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RULE,
