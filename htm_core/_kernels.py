@@ -446,6 +446,16 @@ def sp_build_index(col_start, pot_input, perm_full, conn_thr, col_nz, cinp, cper
 
 
 @njit(**NUMBA_FLAGS)
+def sp_pool_bits(col_start, pot_input, pool_bits):
+    """Column-major pool membership bits: pool_bits[c, i >> 6] bit i & 63 for each potential
+    input i of column c."""
+    for c in range(col_start.shape[0] - 1):
+        for k in range(col_start[c], col_start[c + 1]):
+            i = pot_input[k]
+            pool_bits[c, i >> 6] |= _U1 << np.uint64(i & 63)
+
+
+@njit(**NUMBA_FLAGS)
 def sp_column_values(c, col_start, col_nz, cinp, cperm, posm, vals):
     """Column c's permanences in pool order into vals[0:pool] (zeros where not listed)."""
     a = col_start[c]
@@ -518,11 +528,12 @@ def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_t
 
 @njit(**NUMBA_FLAGS)
 def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_thr, col_start,
-                    col_nz, pot_input, cinp, cperm, cconn, posm, bits, conn_count, seen, rec_inp,
-                    rec_val, vals):
+                    col_nz, pot_input, cinp, cperm, cconn, posm, bits, pool_bits, conn_count, seen,
+                    rec_inp, rec_val, vals):
     """Eq. 5 on one active column, touching only its compact list of nonzero synapses (a
-    contiguous stream) and its synapses on active bits (found through the pool matrix rows of
-    the active bits, which the overlap has just read): a zero synapse on an inactive bit
+    contiguous stream) and its synapses on active bits (pool membership from the column's row
+    of the column-major pool bit matrix pool_bits, one bit per input): a zero synapse on an
+    inactive bit
     stays exactly zero, clip(0 - dec) = 0.  Identical to NuPIC's dense update; a synapse
     trimmed to zero keeps its untrimmed value in rec_* so the rare raise-to-stimulus-threshold
     path can redo the column exactly."""
@@ -573,7 +584,7 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
         if seen[i] == 1:
             seen[i] = 0
             continue          # nonzero before this step: updated above
-        if posm[i, c] == 0:
+        if (pool_bits[c, i >> 6] >> np.uint64(i & 63)) & _U1 == _U0:
             continue          # not in the pool
         if not grows:
             rec_inp[n_rec] = i
@@ -600,7 +611,7 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
 
 @njit(**NUMBA_FLAGS)
 def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf, syni, cperm,
-            cconn, posm, bits, wspan, delta, marks, rec_inp, scratch):
+            cconn, posm, bits, pool_bits, wspan, delta, marks, rec_inp, scratch):
     """One whole SP step: overlap, eq. 3 scores, inhibition (eq. 4), and when learning eq. 5,
     duty cycles, bump-up of weak columns and the boost factors.  Returns the number of active
     columns written (sorted) into colk[2], or minus the ``check_indices`` code of active_in
@@ -611,7 +622,8 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     (score, boost factor, overlap duty cycle, active duty cycle, their minima) (float64);
     syni = (compact-list input, pool input) per synapse slot; cperm / cconn the compact-list
     permanences and connected flags; bits = connected bit matrix, bit planes and scratch
-    words, wspan = word ranges per input (see sp_overlap_planes); marks = (column scratch,
+    words, pool_bits = pool membership (column-major bits), wspan = word ranges per input
+    (see sp_overlap_planes); marks = (column scratch,
     input scratch) uint8;
     scratch = (recorded values, values).
     iprm = (stim, k_global, use_global, wrap, boost_code) with boost_code 0 none, 1 linear,
@@ -673,7 +685,7 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     for j in range(n):
         sp_learn_column(out[j], active_in, delta, inc, stim, below_inc, conn_thr, trim_thr,
                         col_start, col_nz, pot_input, cinp, cperm, cconn, posm, bits,
-                        conn_count, seen, rec_inp, rec_val, vals)
+                        pool_bits, conn_count, seen, rec_inp, rec_val, vals)
     for k in range(active_in.shape[0]):
         delta[active_in[k]] = -dec
     # duty cycles: moving averages over min(duty_cycle_period, iteration) steps

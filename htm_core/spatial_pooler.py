@@ -343,6 +343,8 @@ class SpatialPooler:
             raise ValueError('SP state: expected each column\'s potential inputs strictly '
                              'increasing')
         self._wspan = self._word_spans(self._input_spans())
+        self._pool_bits = np.zeros((C, (self._n_in + 63) // 64), np.uint64)
+        _k.sp_pool_bits(self._col_start, self._pot_input, self._pool_bits)
 
     def _input_spans(self):
         """Per input bit, the shortest cyclic run of columns that holds every column whose
@@ -526,8 +528,8 @@ class SpatialPooler:
             dprm[1] = max(it, 1)
         n = _k.sp_step(idx, learn, self._iprm, self._fprm, dprm, self._dims,
                        self._step_offsets, self._coli, self._colk, self._colf, self._syni,
-                       self._cperm, self._cconn, self._posm, self._bits, self._wspan,
-                       self._delta, self._marks, self._rec_inp, self._scratchf)
+                       self._cperm, self._cconn, self._posm, self._bits, self._pool_bits,
+                       self._wspan, self._delta, self._marks, self._rec_inp, self._scratchf)
         if n < 0:
             dprm[1] = period_before
             index_error(-n, idx, self._n_in, 'active_input')
