@@ -531,8 +531,8 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
                     col_nz, pot_input, cinp, cperm, cconn, posm, bits, pool_bits, conn_count, seen,
                     rec_inp, rec_val, vals):
     """Eq. 5 on one active column, touching only its compact list of nonzero synapses (a
-    contiguous stream) and its synapses on active bits (pool membership from the column's row
-    of the column-major pool bit matrix pool_bits, one bit per input): a zero synapse on an
+    contiguous stream) and its synapses on active bits (the column's row of the column-major
+    pool bit matrix pool_bits AND the active-input mask in its last row): a zero synapse on an
     inactive bit
     stays exactly zero, clip(0 - dec) = 0.  Identical to NuPIC's dense update; a synapse
     trimmed to zero keeps its untrimmed value in rec_* so the rare raise-to-stimulus-threshold
@@ -579,27 +579,32 @@ def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_th
         p_new = F32_ONE
     grows = not (p_new < trim_thr or p_new == F32_ZERO)
     now_new = 1 if p_new >= conn_thr else 0
-    for j in range(active_in.shape[0]):
-        i = active_in[j]
-        if seen[i] == 1:
-            seen[i] = 0
-            continue          # nonzero before this step: updated above
-        if (pool_bits[c, i >> 6] >> np.uint64(i & 63)) & _U1 == _U0:
-            continue          # not in the pool
-        if not grows:
-            rec_inp[n_rec] = i
-            rec_val[n_rec] = p_new
-            n_rec += 1
-            continue
-        e = a + n_nz
-        cinp[e] = i
-        cperm[e] = p_new
-        cconn[e] = now_new
-        n_nz += 1
-        if now_new == 1:
-            posm[i, c] = posm[i, c] | ONE16
-            set_connected_bit(bits, i, c, True)
-            conn_count[c] += 1
+    # the active inputs of the pool, ascending: the column's pool bits AND the active mask
+    amask = pool_bits[pool_bits.shape[0] - 1]
+    prow = pool_bits[c]
+    for w in range(prow.shape[0]):
+        x = prow[w] & amask[w]
+        while x != _U0:
+            low = x & (~x + _U1)
+            x ^= low
+            i = 64 * w + popcount64(low - _U1)
+            if seen[i] == 1:
+                seen[i] = 0
+                continue          # nonzero before this step: updated above
+            if not grows:
+                rec_inp[n_rec] = i
+                rec_val[n_rec] = p_new
+                n_rec += 1
+                continue
+            e = a + n_nz
+            cinp[e] = i
+            cperm[e] = p_new
+            cconn[e] = now_new
+            n_nz += 1
+            if now_new == 1:
+                posm[i, c] = posm[i, c] | ONE16
+                set_connected_bit(bits, i, c, True)
+                conn_count[c] += 1
     col_nz[c] = n_nz
     if conn_count[c] < stim:
         sp_column_values(c, col_start, col_nz, cinp, cperm, posm, vals)
@@ -644,7 +649,6 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     min_adc = colf[5]
     cinp = syni[0]
     pot_input = syni[1]
-    col_mark = marks[0]
     seen = marks[1]
     rec_val = scratch[0]
     vals = scratch[1]
@@ -680,20 +684,24 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     conn_thr = fprm[3]
     trim_thr = fprm[4]
     # eq. 5: Hebbian update of the potential synapses of each active column
+    amask = pool_bits[pool_bits.shape[0] - 1]
     for k in range(active_in.shape[0]):
-        delta[active_in[k]] = inc
+        i = active_in[k]
+        delta[i] = inc
+        amask[i >> 6] |= _U1 << np.uint64(i & 63)
     for j in range(n):
         sp_learn_column(out[j], active_in, delta, inc, stim, below_inc, conn_thr, trim_thr,
                         col_start, col_nz, pot_input, cinp, cperm, cconn, posm, bits,
                         pool_bits, conn_count, seen, rec_inp, rec_val, vals)
     for k in range(active_in.shape[0]):
-        delta[active_in[k]] = -dec
+        i = active_in[k]
+        delta[i] = -dec
+        amask[i >> 6] = _U0
     # duty cycles: moving averages over min(duty_cycle_period, iteration) steps
     period = dprm[1]
     decay = (period - 1.0) / period
     weight = 1.0 / period
-    for j in range(n):
-        col_mark[out[j]] = 1
+    # (x * decay + weight * 0.0 == x * decay: the same values as a branch, without one)
     anyw = bits[n_in + SP_PLANES]       # columns with overlap > 0: any plane bit set
     for w in range(anyw.shape[0]):
         anyw[w] = _U0
@@ -701,12 +709,15 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
         plane = bits[n_in + b]
         for w in range(anyw.shape[0]):
             anyw[w] |= plane[w]
+    for w in range(anyw.shape[0]):
+        word = anyw[w]
+        o = odc[64 * w:min(64 * w + 64, n_cols)]
+        for s in range(o.shape[0]):
+            o[s] = o[s] * decay + weight * np.float64((word >> np.uint64(s)) & _U1)
     for c in range(n_cols):
-        hit = (anyw[c >> 6] >> np.uint64(c & 63)) & _U1
-        odc[c] = odc[c] * decay + (weight if hit != _U0 else 0.0)
-        adc[c] = adc[c] * decay + (weight if col_mark[c] == 1 else 0.0)
+        adc[c] = adc[c] * decay
     for j in range(n):
-        col_mark[out[j]] = 0
+        adc[out[j]] += weight
     # bump up the columns whose overlap duty cycle fell below the minimum
     for c in range(n_cols):
         if odc[c] < min_odc[c]:

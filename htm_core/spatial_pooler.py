@@ -343,7 +343,8 @@ class SpatialPooler:
             raise ValueError('SP state: expected each column\'s potential inputs strictly '
                              'increasing')
         self._wspan = self._word_spans(self._input_spans())
-        self._pool_bits = np.zeros((C, (self._n_in + 63) // 64), np.uint64)
+        # column-major pool membership bits; the last row is the step's active-input mask
+        self._pool_bits = np.zeros((C + 1, (self._n_in + 63) // 64), np.uint64)
         _k.sp_pool_bits(self._col_start, self._pot_input, self._pool_bits)
 
     def _input_spans(self):
