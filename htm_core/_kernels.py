@@ -1048,6 +1048,23 @@ def _least_used_cell(column, cpc, cell_nseg, rng):
 
 
 @njit(**NUMBA_FLAGS)
+def sort_keys(keys):
+    """Sort int64 keys in place: insertion sort up to 48 keys (the usual count of active
+    or matching segments; no call overhead), numpy's sort above."""
+    n = keys.shape[0]
+    if n > 48:
+        keys.sort()
+        return
+    for j in range(1, n):
+        v = keys[j]
+        m = j - 1
+        while m >= 0 and keys[m] > v:
+            keys[m + 1] = keys[m]
+            m -= 1
+        keys[m + 1] = v
+
+
+@njit(**NUMBA_FLAGS)
 def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_last, syni,
                syn_perm, blk_data, blki, prei, marks, celli, exti):
     """One Temporal Memory step (NuPIC/BAMI): activate cells of the sorted active columns
@@ -1304,8 +1321,8 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
             n_m += 1
     akeys = akeys[:n_a]
     mkeys = mkeys[:n_m]
-    akeys.sort()
-    mkeys.sort()
+    sort_keys(akeys)
+    sort_keys(mkeys)
     n_pred = 0
     last_cell = -1
     for j in range(n_a):

@@ -320,3 +320,14 @@ def test_matching_segment_overlaps_count_active_potential_synapses():
         pre, _ = tm.segment_synapses(int(seg))
         assert tm.segment_cell(int(seg)) == cell
         assert count == sum(int(c) in active for c in pre) >= cfg.min_threshold
+
+
+def test_sort_keys_small_and_large():
+    """The kernel's key sort (insertion sort for the usual few segments, numpy's above)."""
+    from htm_core import _kernels
+    rng = np.random.default_rng(5)
+    for n in list(range(0, 60)) + [200]:
+        keys = rng.integers(-50, 50, n).astype(np.int64)
+        expected = np.sort(keys)
+        _kernels.sort_keys(keys)
+        np.testing.assert_array_equal(keys, expected)
