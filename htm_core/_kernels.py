@@ -8,7 +8,10 @@ live in ``test/unit/reference_sp.py`` and ``test/unit/reference_tm.py``.
 Speed notes: kernels take few arguments (arrays packed by row) because numba's call cost grows
 with their number; the hot loops avoid integer division by runtime values (power-of-two synapse
 stride, shifts) and random access into large arrays (compact per-column synapse lists in the
-SP, the connected flag folded into the TM's presynaptic index entries).
+SP, the connected flag folded into the TM's presynaptic index entries).  The SP's overlap and
+unboosted global inhibition work on bits, 64 columns per word: a connected bit matrix (input
+major), bit-sliced counters and a radix select on their planes; its learning finds a
+column's active pool inputs by AND-ing the column's pool bits with an active-input mask.
 
 Random numbers for the Temporal Memory come from SplitMix64 (Steele, Lea & Flood 2014) on one
 ``uint64`` word, so that the pure-Python reference can draw exactly the same sequence; a bounded
