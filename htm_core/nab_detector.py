@@ -193,13 +193,12 @@ class NabDetector:
             raise ValueError(f'raw_rule must be one of {self.RAW_RULES}, got {raw_rule!r}')
         self.params = nab_params(input_min, input_max, rows, variant=variant)
         self.model = HTMModel(dataclasses.replace(self.params.model_config(), likelihood=None))
-        # The likelihood as NuPIC computed it when NAB's numenta results were made: an
-        # averaged score below the fitted mean gets the *upper* tail probability (> 0.5), so
-        # a well-predicted stretch reads as likely (score 0.0018 for a raw score of 0 against
-        # mean 0.03, sd 0.0173: the most frequent value in NAB's results/numenta files).
-        # NuPIC reflected such values instead only from 2016-09 (commit f664d40).
-        self.likelihood = AnomalyLikelihood(
-            dataclasses.replace(self.params.likelihood, upper_tail_only=True))
+        # The parameter set's likelihood is NuPIC's as it was when NAB's numenta results were
+        # made: an averaged score below the fitted mean gets the *upper* tail probability
+        # (> 0.5), so a well-predicted stretch reads as likely (score 0.0018 for a raw score
+        # of 0 against mean 0.03, sd 0.0173: the most frequent value in NAB's results/numenta
+        # files).  NuPIC reflected such values instead only from 2016-09 (commit f664d40).
+        self.likelihood = AnomalyLikelihood(self.params.likelihood)
         self.spatial_tolerance = float(self.params.extras['spatial_tolerance'])
         self.raw_rule = raw_rule
         self._confident = np.zeros(0, dtype=np.int32)   # columns predicted for this step
@@ -220,7 +219,6 @@ class NabDetector:
         ``spatial_tolerance`` (5 %) of the running range beyond the running min/max of the
         records before it (once that range is not empty).
         """
-        from htm_core.anomaly_likelihood import log_likelihood
         result = self.model.compute({'timestamp': timestamp, 'value': value})
         if self.raw_rule == 'predictive':
             raw = result.raw_anomaly
@@ -229,6 +227,13 @@ class NabDetector:
             hit = np.isin(cols, self._confident, assume_unique=True).sum()
             raw = 0.0 if cols.size == 0 else 1.0 - hit / cols.size
             self._confident = self._confident_columns()
+        return self.score_raw(raw, value), raw
+
+    def score_raw(self, raw: float, value: float) -> float:
+        """The detector's output stage alone: anomaly likelihood of the raw anomaly ``raw``,
+        its log score, and the spatial-anomaly rule on ``value`` (state advances one record).
+        """
+        from htm_core.anomaly_likelihood import log_likelihood
         likelihood = self.likelihood.compute(raw, value)
         spatial = False
         if self._min is not None and self._min != self._max:
@@ -238,8 +243,7 @@ class NabDetector:
             self._max = value
         if self._min is None or value < self._min:
             self._min = value
-        score = 1.0 if spatial else min(1.0, max(0.0, log_likelihood(likelihood)))
-        return score, raw
+        return 1.0 if spatial else min(1.0, max(0.0, log_likelihood(likelihood)))
 
 
 def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RULE,
