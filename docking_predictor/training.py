@@ -18,9 +18,10 @@ Pipeline (:func:`train_agents`):
    match the delay time of different connections" (section 4.2.3).  The demonstrations are
    step-wise with one frame per 30 mm step, the same spacing as continuous walking at one frame
    per control period (section 4.1), so the target of step t is the identity at t + h,
-   linearly interpolated between steps for a fractional h; steps whose target would lie after
-   the demonstration's end are not used (:func:`elman_sequences`).  :func:`horizon_steps` gives
-   h for a latency.
+   linearly interpolated between steps for a fractional h; a target after the
+   demonstration's end continues the last step's change (the robot under latency walks on
+   until its stop takes effect, :func:`elman_sequences`).  :func:`horizon_steps` gives h for a
+   latency.
 
 Trial learning (CACLA in the docking world, after the supervised start) needs the world and
 lives with the world-driving tools (``sim_bridge.docking_experiments``); this module only offers
@@ -161,42 +162,77 @@ def demonstration_percepts(demos, detector: LandmarkDetector | None = None) -> l
 
 
 # -- the two modules -----------------------------------------------------------------------------
-def shifted_targets(identities: np.ndarray, horizon: float) -> np.ndarray:
-    """Identities ``horizon`` steps ahead of each step, (T, 3): linear interpolation between
-    steps, the last step held after the end (the robot stands after its grasp)."""
+def shifted_targets(identities: np.ndarray, horizon: float, after_end: str = 'hold'
+                    ) -> np.ndarray:
+    """Identities ``horizon`` steps ahead of each step, (T, 3), linearly interpolated between
+    steps.
+
+    ``after_end`` says what lies after the last step: ``'hold'`` the last identities (the robot
+    stands after its grasp), ``'extrapolate'`` the last step's change continued (the robot keeps
+    walking at its last step, see :func:`elman_sequences`).
+    """
     ids = np.asarray(identities, dtype=np.float64)
     if ids.ndim != 2 or ids.shape[1] != 3 or len(ids) < 1:
         raise ValueError(f'expected (T, 3) identities, got {ids.shape}')
     if not (math.isfinite(horizon) and horizon >= 0):
         raise ValueError(f'horizon must be >= 0, got {horizon!r}')
-    t = np.minimum(np.arange(len(ids)) + horizon, len(ids) - 1)
-    lo = np.floor(t).astype(np.int64)
-    hi = np.minimum(lo + 1, len(ids) - 1)
+    if after_end not in AFTER_END:
+        raise ValueError(f'after_end must be one of {AFTER_END}, got {after_end!r}')
+    t = np.arange(len(ids)) + horizon
+    if after_end == 'extrapolate' and len(ids) >= 2:
+        step = ids[-1] - ids[-2]
+        extra = int(math.ceil(horizon)) + 1
+        ext = np.vstack([ids, ids[-1] + step * np.arange(1, extra + 1)[:, None]])
+    else:
+        ext = ids
+        t = np.minimum(t, len(ids) - 1)
+    lo = np.minimum(np.floor(t).astype(np.int64), len(ext) - 1)
+    hi = np.minimum(lo + 1, len(ext) - 1)
     f = (t - lo)[:, None]
-    return (1.0 - f) * ids[lo] + f * ids[hi]
+    return (1.0 - f) * ext[lo] + f * ext[hi]
 
 
-def elman_sequences(percepts, code: PopulationCode, horizon: float):
+AFTER_END = ('hold', 'extrapolate', 'drop')
+
+
+def elman_sequences(percepts, code: PopulationCode, horizon: float,
+                    after_end: str = 'extrapolate'):
     """(inputs, targets) cube sequences of the demonstrations for a prediction horizon.
 
-    Only steps whose target lies inside the demonstration are used (t + horizon <= T - 1):
-    after its grasp the demonstrating robot stands still, while a robot under latency keeps
-    walking until its stop takes effect, so targets held after the end would teach the
-    predictor to expect a halt exactly where it has to foresee the overshoot.
+    The target of step t is the identity at t + horizon.  Near the end of a demonstration that
+    lies after its last step, and ``after_end`` decides:
+
+    * ``'extrapolate'`` (default): the last step's change of the identities is continued.  The
+      demonstrating robot stood still after its grasp, but a robot under latency keeps walking
+      for ``horizon`` steps after the frame its stop is decided on (the stop is still on its
+      way), and that overshoot is what the predictor has to foresee.  Holding the last value
+      instead teaches it that the robot halts exactly at the optimal position, and dropping
+      these steps leaves it with no target beyond the optimal position at all: either way the
+      prediction collapses onto the percept near the goal, and the grasp comes a whole horizon
+      late.  Measured in-process with N_h = 200 on the Table 4 seeds: WiFi success 0.20
+      ('drop') -> 0.70 ('extrapolate'); LAN, Table 3 seeds 0.92 -> 1.00.
+    * ``'drop'``: only steps whose target lies inside the demonstration (session 1's choice);
+    * ``'hold'``: the last identities held after the end.
     """
+    if after_end not in AFTER_END:
+        raise ValueError(f'after_end must be one of {AFTER_END}, got {after_end!r}')
     inputs, targets = [], []
     for p in percepts:
         ids = p['identities']
-        n_valid = int(np.sum(np.arange(len(ids)) + horizon <= len(ids) - 1 + 1e-9))
+        n_valid = len(ids)
+        if after_end == 'drop':
+            n_valid = int(np.sum(np.arange(len(ids)) + horizon <= len(ids) - 1 + 1e-9))
         if n_valid < 3:
             continue
+        mode = 'hold' if after_end == 'drop' else after_end
         inputs.append(code.encode_sequence(ids[:n_valid]))
-        targets.append(code.encode_sequence(shifted_targets(ids, horizon)[:n_valid]))
+        targets.append(code.encode_sequence(shifted_targets(ids, horizon, mode)[:n_valid]))
     return inputs, targets
 
 
 def train_elman(percepts, code: PopulationCode, horizon: float, params: ElmanParams,
-                epochs: int, seed: int = 0, holdout: int = 2) -> tuple[ElmanNetwork, dict]:
+                epochs: int, seed: int = 0, holdout: int = 2, after_end: str = 'extrapolate'
+                ) -> tuple[ElmanNetwork, dict]:
     """BPTT on the demonstrations for one horizon; the network and its learning curve.
 
     ``holdout`` demonstrations spread over the list (so not all from one side) are not trained
@@ -205,7 +241,7 @@ def train_elman(percepts, code: PopulationCode, horizon: float, params: ElmanPar
     the reactive agent effectively does).  Curve keys: ``epoch``, ``mse``, ``val_mse``,
     ``val_baseline``, ``train_baseline``, ``seconds``, ``holdout``.
     """
-    inputs, targets = elman_sequences(percepts, code, horizon)
+    inputs, targets = elman_sequences(percepts, code, horizon, after_end)
     if len(inputs) <= holdout:
         raise ValueError(f'need more than {holdout} usable demonstrations, got {len(inputs)}')
     # hold out spread-out demonstrations (not all from one side)
@@ -275,6 +311,7 @@ class TrainingConfig:
     elman : Elman parameters (default: recommended settings at N_h = 300, see the report).
     elman_epochs, cacla_epochs : passes over the demonstrations.
     range_margin : widening of the fitted cube ranges (fraction of the span).
+    after_end : targets after a demonstration's end, see :func:`elman_sequences`.
     seed : seed of every initialisation and shuffle.
     holdout : demonstrations held out of Elman training (for the validation curve).
     """
@@ -285,6 +322,7 @@ class TrainingConfig:
     elman_epochs: int = 40
     cacla_epochs: int = 50
     range_margin: float = 0.1
+    after_end: str = 'extrapolate'
     seed: int = 0
     holdout: int = 2
 
@@ -320,10 +358,12 @@ def train_agents(demos, config: TrainingConfig = TrainingConfig(), log=print) ->
     for name, latency_s in config.latencies:
         h = horizon_steps(latency_s, config.camera_share)
         net, curve = train_elman(percepts, code, h, elman_params, config.elman_epochs,
-                                 seed=config.seed, holdout=config.holdout)
+                                 seed=config.seed, holdout=config.holdout,
+                                 after_end=config.after_end)
         curve['horizon_steps'] = h
         curve['latency_s'] = latency_s
         curve['n_hidden'] = elman_params.n_hidden
+        curve['after_end'] = config.after_end
         curve['params'] = 'recommended' if elman_params.residual else 'custom'
         report['elman'][name] = curve
         log(f'Elman {name} (horizon {h:.2f} steps, N_h {elman_params.n_hidden}): '

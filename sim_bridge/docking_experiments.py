@@ -32,6 +32,7 @@ import time
 import numpy as np
 
 from docking_predictor.agent import DockingAgent
+from docking_predictor.blas import blas_threads_limited
 from docking_predictor import training as T
 from sim_bridge.docking_trials import DockingTrial
 from sim_bridge.worlds.docking import DockingWorld, WalkCommand, quiet_stdout
@@ -258,8 +259,15 @@ def train(bags: str, out: str, config: T.TrainingConfig, trial_trials: int = 0,
     With ``compare_table2`` a second LAN predictor with the paper's literal Table 2 settings
     (eta 0.1, plain output, fan-in initialisation) is trained on the same data for its learning
     curve only (``report['elman']['lan_table2']``, Fig. 4a); the agents use ``config.elman``.
+    numpy's OpenBLAS runs on one thread meanwhile (:mod:`docking_predictor.blas`: the small
+    products of this training were 20x slower with two threads on this shared machine).
     """
     from docking_predictor.params import ElmanParams
+    with blas_threads_limited(1):
+        return _train(bags, out, config, trial_trials, compare_table2, log, ElmanParams)
+
+
+def _train(bags, out, config, trial_trials, compare_table2, log, ElmanParams) -> dict:
     t0 = time.perf_counter()
     demos = T.load_demonstrations(bags)
     res = T.train_agents(demos, config, log=log)
@@ -268,7 +276,8 @@ def train(bags: str, out: str, config: T.TrainingConfig, trial_trials: int = 0,
         h = T.horizon_steps(dict(config.latencies)['lan'], config.camera_share)
         literal = ElmanParams(n_hidden=config.elman.n_hidden, n_input=res['code'].size)
         _, curve = T.train_elman(res['percepts'], res['code'], h, literal, config.elman_epochs,
-                                 seed=config.seed, holdout=config.holdout)
+                                 seed=config.seed, holdout=config.holdout,
+                                 after_end=config.after_end)
         curve.update(horizon_steps=h, n_hidden=literal.n_hidden, params='table2')
         report['elman']['lan_table2'] = curve
         log(f'Elman lan, Table 2 settings (comparison only): held-out MSE '

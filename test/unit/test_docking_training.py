@@ -64,9 +64,25 @@ def test_shifted_targets_interpolate_and_sequences_stop_at_the_end():
     np.testing.assert_allclose(out[:4, 0], [1.5, 2.5, 3.5, 4.5])
     np.testing.assert_allclose(out[4:, 0], [5.0, 5.0])         # held after the end
     code = PopulationCode(PopulationCodeParams(ranges=((0, 5), (0, 50), (-5, 0))))
-    inputs, targets = T.elman_sequences([{'identities': ids}], code, 1.5)
+    inputs, targets = T.elman_sequences([{'identities': ids}], code, 1.5, after_end='drop')
     assert inputs[0].shape == (4, 1000) and targets[0].shape == (4, 1000)   # t + 1.5 <= 5
     np.testing.assert_allclose(targets[0][0], code.encode(out[0]))
+
+
+def test_targets_after_the_end_continue_the_last_step():
+    # a robot under latency walks on after the frame its stop is decided on
+    ids = np.stack([np.arange(6.0), 10 * np.arange(6.0) ** 1.5, -np.arange(6.0)], axis=1)
+    out = T.shifted_targets(ids, 2.5, after_end='extrapolate')
+    np.testing.assert_allclose(out[:, 0], np.arange(6.0) + 2.5)
+    last_step = ids[-1, 1] - ids[-2, 1]
+    assert out[-1, 1] == pytest.approx(ids[-1, 1] + 2.5 * last_step)
+    assert out[3, 1] == pytest.approx(ids[5, 1] + 0.5 * last_step)
+    code = PopulationCode(PopulationCodeParams(ranges=((0, 10), (0, 150), (-10, 0))))
+    inputs, targets = T.elman_sequences([{'identities': ids}], code, 2.5)
+    assert inputs[0].shape == targets[0].shape == (6, 1000)    # every step has a target
+    np.testing.assert_allclose(targets[0][-1], code.encode(out[-1]))
+    with pytest.raises(ValueError):
+        T.elman_sequences([{'identities': ids}], code, 2.5, after_end='guess')
 
 
 def test_cacla_pretraining_from_two_demonstrations_reduces_the_action_error():
