@@ -51,6 +51,7 @@ caller keeps its previous agent).
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import asdict, dataclass, field
 import hashlib
 import json
@@ -60,7 +61,7 @@ import tempfile
 
 import numpy as np
 
-from docking_predictor.cacla import Cacla, motor_inputs
+from docking_predictor.cacla import UNIT_G, UNIT_M, UNIT_O, Cacla, motor_inputs
 from docking_predictor.elman import ElmanNetwork
 from docking_predictor.landmark import LandmarkDetector
 from docking_predictor.params import CaclaParams, ElmanParams, PopulationCodeParams
@@ -193,6 +194,7 @@ class DockingAgent:
         self.elman = elman
         self.cacla = cacla
         self.detector = detector if detector is not None else LandmarkDetector()
+        self.credit_delay = 0
         self.reset()
 
     @classmethod
@@ -214,6 +216,8 @@ class DockingAgent:
         self._bridged = 0
         self._pending = None          # (s_motor, s_grasp, taken (3,)) of the last decision
         self._reward = None           # reward of the pending transition, waiting for s_next
+        self._decisions = deque(maxlen=self.credit_delay + 1)   # the last decisions, oldest
+        # first, for the delayed credit of the direction/torso units (see learn)
 
     def step(self, image_rgb: np.ndarray, predictive: bool, explore: bool = False
              ) -> AgentDecision:
@@ -273,6 +277,7 @@ class DockingAgent:
         self._complete_pending(s_motor)
         taken = np.array([action.direction, action.torso, 1.0 if action.grasp else 0.0])
         self._pending = (s_motor, s_grasp, taken)
+        self._decisions.append(self._pending)
         if action.grasp:
             return _stop('grasp', obs.seen, percept, shown_pred, grasp=True,
                          grasp_prob=action.grasp_prob, bridged=self._bridged)
@@ -286,6 +291,7 @@ class DockingAgent:
         """Stop; a transition waiting for its next state is dropped (there is none)."""
         self._pending = None
         self._reward = None
+        self._decisions.clear()
         return _stop(reason, seen, percept, predicted, bridged=self._bridged)
 
     # -- learning (trial learning, eq. 10-13) -------------------------------------------------
@@ -295,23 +301,51 @@ class DockingAgent:
         Terminal (the trial ended): eq. 12 at once.  Otherwise the update waits for the next
         state (eq. 13) and runs inside the next :meth:`step` that has one; a stop without a
         state (not seen, NaN) drops it.  No-op when no decision is pending.
+
+        Credit under latency (``credit_delay`` = d control steps, default 0): the critic learns
+        on every transition s(t) -> s(t+1) (eq. 11-13), and a positive TD error moves the grasp
+        unit towards the decision taken at s(t) (eq. 10), but the direction and torso units
+        towards the decision taken d steps earlier: a walk command acts only after the command
+        delay and is seen only in a frame that is itself delayed, so the transition from s(t)
+        to s(t+1) shows what the command of about d steps before did, not the one of t.  With
+        d = 0 this is CACLA as printed.  A stop without a state (landmark lost) clears the
+        history.
         """
         if not math.isfinite(reward):
             raise ValueError(f'reward must be finite, got {reward!r}')
         if self._pending is None:
             return None
         if terminal:
-            s_m, s_g, taken = self._pending
+            delta = self._credit(float(reward), None, True)
             self._pending = None
             self._reward = None
-            return self.cacla.update(s_m, taken, float(reward), None, True, s_grasp=s_g)
+            self._decisions.clear()
+            return delta
         self._reward = float(reward)
         return None
 
+    def set_credit_delay(self, steps: int) -> None:
+        """Steps between a walk decision and the transition that shows its effect (see learn)."""
+        if int(steps) != steps or steps < 0:
+            raise ValueError(f'credit delay must be an integer >= 0, got {steps!r}')
+        self.credit_delay = int(steps)
+        self._decisions = deque(self._decisions, maxlen=self.credit_delay + 1)
+
+    def _credit(self, reward: float, s_next, terminal: bool) -> float:
+        """CACLA step for the pending decision (critic, grasp) and the delayed one (walk)."""
+        s_m, s_g, taken = self._pending
+        delta = self.cacla.td_error(s_m, reward, s_next, terminal)
+        if delta > 0:
+            self.cacla.update_actor(s_m, taken, s_g, units=(UNIT_G,))
+            if len(self._decisions) > self.credit_delay:
+                d_m, d_g, d_taken = self._decisions[-1 - self.credit_delay]
+                self.cacla.update_actor(d_m, d_taken, d_g, units=(UNIT_M, UNIT_O))
+        self.cacla.update_critic(s_m, delta)
+        return delta
+
     def _complete_pending(self, s_next: np.ndarray) -> None:
         if self._pending is not None and self._reward is not None:
-            s_m, s_g, taken = self._pending
-            self.cacla.update(s_m, taken, self._reward, s_next, False, s_grasp=s_g)
+            self._credit(self._reward, s_next, False)
         self._pending = None
         self._reward = None
 

@@ -190,20 +190,36 @@ class Cacla:
         s_grasp : state fed to the grasp unit (default ``s_motor``).
         learn_actor : False updates the critic only.
         """
+        self._taken_array(taken)                           # refuse a bad action first
+        delta = self.td_error(s_motor, r, s_next, terminal)
+        if learn_actor and delta > 0:                      # CACLA: only when the value went up
+            self.update_actor(s_motor, taken, s_grasp)
+        self.update_critic(s_motor, delta)
+        return delta
+
+    def update_critic(self, s: np.ndarray, delta: float) -> None:
+        """Eq. 11, ``v <- v + epsilon delta_p s`` (delta_p from :meth:`td_error`)."""
+        if not math.isfinite(delta):
+            raise ValueError(f'TD error must be finite, got {delta}')
+        self.v += self.params.epsilon * float(delta) * self.features(s)
+
+    def update_actor(self, s_motor: np.ndarray, taken: Action | np.ndarray,
+                     s_grasp: np.ndarray | None = None, units=(UNIT_M, UNIT_O, UNIT_G)) -> None:
+        """Eq. 10 for the given action units: ``w^u <- w^u + eta_w (taken^u - a^u(s)) s``.
+
+        The caller applies it only after a positive TD error (CACLA); ``units`` lets the
+        direction/torso units and the grasp unit be credited for different decisions (see
+        :meth:`docking_predictor.agent.DockingAgent.learn`).
+        """
         xm = self.features(s_motor)
         xg = xm if s_grasp is None else self.features(s_grasp)
         target = self._taken_array(taken)
-        delta = self.td_error(s_motor, r, s_next, terminal)
-        if learn_actor and delta > 0:                      # CACLA: only when the value went up
-            out = np.array([self.w_actor[UNIT_M] @ xm, self.w_actor[UNIT_O] @ xm,
-                            self.grasp_probability(self.w_actor[UNIT_G] @ xg)])
-            err = target - out
-            lr = self.params.eta_w
-            self.w_actor[UNIT_M] += lr * err[UNIT_M] * xm            # eq. 10
-            self.w_actor[UNIT_O] += lr * err[UNIT_O] * xm
-            self.w_actor[UNIT_G] += lr * err[UNIT_G] * xg
-        self.v += self.params.epsilon * delta * xm         # eq. 11
-        return delta
+        out = np.array([self.w_actor[UNIT_M] @ xm, self.w_actor[UNIT_O] @ xm,
+                        self.grasp_probability(self.w_actor[UNIT_G] @ xg)])
+        err = target - out
+        lr = self.params.eta_w
+        for u in units:
+            self.w_actor[u] += lr * err[u] * (xg if u == UNIT_G else xm)
 
     def pretrain(self, demonstrations, epochs: int, seed: int = 0) -> dict:
         """Supervised start from demonstration sequences (section 4.1), then trials may follow.

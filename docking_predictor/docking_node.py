@@ -26,8 +26,8 @@ the core gives a throttled warning and the STOP command (zero Twist).
 
 Learning (``learning`` parameter, or ``~/set_learning``): the agent explores (CACLA's Gaussian)
 and learns (eq. 10-13) from the reward of each step, read from the simulator's
-``/sim/docking/state`` (+1 when a grasp took effect in the stopping area with the goblet in
-reach, -1 on a missed grasp or a collision, both terminal; 0 otherwise).  That topic is
+``/sim/docking/state`` (1 when a grasp took effect in the stopping area with the goblet in
+reach, 0 on a missed grasp or a collision, both terminal; 0 otherwise).  That topic is
 the environment's reward channel only: it is subscribed while learning and never steers.  A
 frame waits (at most ``reward_timeout`` s) for the state of its step, so that the reward of the
 previous decision is given before the next one.
@@ -111,8 +111,8 @@ def reward_from_state(state: dict) -> tuple[float, bool]:
     """(reward, terminal) of one docking step from its ground-truth state (seed 001, eq. 12).
 
     Terminal when a grasp took effect or the robot collided, with the reward of
-    :func:`docking_predictor.training.trial_rewards` for the outcome (+1 docked: the grasp in
-    the stopping area with the goblet in reach; -1 a missed grasp or a collision); 0 and not
+    :func:`docking_predictor.training.trial_rewards` for the outcome (1 docked: the grasp in
+    the stopping area with the goblet in reach; 0 a missed grasp or a collision); 0 and not
     terminal otherwise (the in-process trial learning's rewards).
     """
     from docking_predictor.training import trial_rewards

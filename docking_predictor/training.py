@@ -295,8 +295,15 @@ def action_error(cacla: Cacla, percepts, code: PopulationCode) -> dict:
 
 
 def trial_rewards(outcome: str) -> float:
-    """Reward of a trial's last step for CACLA trial learning: +1 docked, -1 otherwise."""
-    return 1.0 if outcome == 'docked' else -1.0
+    """Reward of a trial's last step for CACLA trial learning (eq. 12-13): r = 1 when the
+    docking is achieved, 0 otherwise.
+
+    The paper defines only the reward of reaching the goal ("when the reward is achieved,
+    delta_p = r - c(t)"); every other step, and the end of a failed trial, has r = 0, so a
+    failure is a terminal step without reward (delta_p = -c(t)), and the critic learns the
+    discounted chance of docking from a state.
+    """
+    return 1.0 if outcome == 'docked' else 0.0
 
 
 # -- the whole pipeline --------------------------------------------------------------------------

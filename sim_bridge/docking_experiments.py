@@ -230,31 +230,65 @@ def run_trials_dds(exe: str, model_dir: str, latency: str, seeds, predictive: bo
 
 
 # -- trial learning ------------------------------------------------------------------------------
+TRIAL_LEARNING_SEED0 = 90000     # seeds of the learning episodes (never the evaluation seeds)
+TRIAL_EPISODES = 30              # docking_experiments' default number of learning episodes
+
+
+def credit_delay_steps(latency: str) -> int:
+    """Control steps from a walk decision to the transition that shows it: the prediction
+    horizon of the latency, rounded (LAN 1.61 -> 2, WiFi 3.33 -> 3, none 0)."""
+    return int(round(T.horizon_steps(T.PAPER_LATENCY_S[latency])))
+
+
 def trial_learning(agent: DockingAgent, latency: str, trials: int, seed0: int,
                    predictive: bool, log=print) -> dict:
-    """CACLA trial learning in the world after the supervised start (section 3.3, eq. 10-13):
-    ``trials`` exploring trials with learning on; the docked count per block of 5."""
+    """CACLA trial learning in the world after the supervised start (section 3.3, eq. 10-13).
+
+    ``trials`` episodes with seeds ``seed0``, ``seed0 + 1``, ... (separate from the
+    evaluation seeds), each an exploring trial (Gaussian exploration around the actor,
+    ``CaclaParams.exploration_std``) with learning on: reward 1 when docked, 0 on every other
+    step and at a failed end (:func:`docking_predictor.training.trial_rewards`); the critic
+    learns on every transition, the actor only after a positive TD error, the direction and
+    torso units credited for the decision ``credit_delay_steps(latency)`` steps earlier (the
+    sensorimotor delay, see :meth:`DockingAgent.learn`).  The Elman network is not changed.
+    Returns the docked count per block of 5 episodes and the settings.
+    """
+    if trials < 1:
+        raise ValueError(f'trials must be >= 1, got {trials}')
     cid, world = make_world(latency)
     outcomes = []
+    delay = credit_delay_steps(latency)
+    agent.set_credit_delay(delay)
     try:
         for k in range(trials):
             r = run_agent_trial(world, agent, seed0 + k, predictive, learn=True, explore=True)
             outcomes.append(bool(r['success']))
     finally:
         close_world(cid, world)
+        agent.set_credit_delay(0)
     blocks = [int(sum(outcomes[i:i + 5])) for i in range(0, len(outcomes), 5)]
     log(f'trial learning ({latency}, {"predictive" if predictive else "reactive"}): '
-        f'docked per 5 trials {blocks}')
-    return {'trials': trials, 'docked': int(sum(outcomes)), 'blocks_of_5': blocks}
+        f'{trials} episodes (seeds {seed0}..{seed0 + trials - 1}), docked per 5 episodes '
+        f'{blocks}')
+    return {'trials': trials, 'docked': int(sum(outcomes)), 'blocks_of_5': blocks,
+            'seeds': [seed0, seed0 + trials - 1], 'latency': latency, 'credit_delay': delay,
+            'exploration_std': list(agent.cacla.params.exploration_std)}
 
 
 # -- docking_train -------------------------------------------------------------------------------
 MODEL_NAMES = ('reactive', 'lan', 'wifi')
+# latency a model learns by trials under (reactive_wifi: the reactive agent after WiFi trials)
+MODEL_LATENCY = {'reactive': 'lan', 'reactive_wifi': 'wifi', 'lan': 'lan', 'wifi': 'wifi'}
+DEMONSTRATION_ONLY = 'demonstration_only'   # sub-folder of the agents before trial learning
 
 
 def train(bags: str, out: str, config: T.TrainingConfig, trial_trials: int = 0,
           compare_table2: bool = True, log=print) -> dict:
     """Bags -> model directories ``out/reactive``, ``out/lan``, ``out/wifi``; training report.
+
+    With ``trial_trials`` > 0 every agent then learns by that many trial episodes in the world
+    (:func:`trial_learning`; the reactive one under LAN, and a copy ``out/reactive_wifi``
+    under WiFi); the agents before those trials are kept in ``out/demonstration_only``.
 
     With ``compare_table2`` a second LAN predictor with the paper's literal Table 2 settings
     (eta 0.1, plain output, fan-in initialisation) is trained on the same data for its learning
@@ -283,12 +317,21 @@ def _train(bags, out, config, trial_trials, compare_table2, log, ElmanParams) ->
         log(f'Elman lan, Table 2 settings (comparison only): held-out MSE '
             f'{curve["val_mse"][-1]:.5f} vs identity baseline {curve["val_baseline"]:.5f}')
     report['trial_learning'] = {}
-    if trial_trials > 0:
-        for name, agent in res['agents'].items():
-            latency = 'lan' if name == 'reactive' else name
-            report['trial_learning'][name] = trial_learning(
-                agent, latency, trial_trials, 90000, predictive=name != 'reactive', log=log)
     os.makedirs(out, exist_ok=True)
+    if trial_trials > 0:
+        # the reactive agent learns by trials under each latency, as the predictive ones do
+        r = res['agents']['reactive']
+        res['agents']['reactive_wifi'] = DockingAgent(r.meta, None, T._copy_cacla(r.cacla))
+        # the demonstration-only agents stay beside the trial-learned ones for the comparison
+        for name, agent in res['agents'].items():
+            agent.save(os.path.join(out, DEMONSTRATION_ONLY, name))
+        t1 = time.perf_counter()
+        for name, agent in res['agents'].items():
+            latency = MODEL_LATENCY[name]
+            report['trial_learning'][name] = trial_learning(
+                agent, latency, trial_trials, TRIAL_LEARNING_SEED0,
+                predictive=not name.startswith('reactive'), log=log)
+        report['trial_learning_seconds'] = time.perf_counter() - t1
     for name, agent in res['agents'].items():
         agent.save(os.path.join(out, name))
     pos = PositionMap.fit(res['percepts'])
@@ -378,7 +421,21 @@ def find_trials_dds() -> str | None:
 
 def run_experiments(models: str, out: str, in_process: bool = False, log=print,
                     table3_seeds=TABLE3_SEEDS, table4_seeds=TABLE4_SEEDS) -> dict:
-    """Tables 3 and 4 (+ reactive WiFi) with the models in ``models``; the results dict."""
+    """Tables 3 and 4 (+ reactive WiFi) with the models in ``models``; the results dict.
+
+    When ``models`` holds the agents before trial learning (``demonstration_only``), the same
+    five runs are repeated with them in-process (the pure world is the one the bridge runs:
+    a seed gives the same trial either way) under ``results['demonstration_only']``.
+    """
+    res = _run_set(models, out, in_process, log, table3_seeds, table4_seeds, '')
+    demo = os.path.join(models, DEMONSTRATION_ONLY)
+    if os.path.isfile(os.path.join(demo, 'reactive', 'agent.json')):
+        res['demonstration_only'] = _run_set(demo, out, True, log, table3_seeds, table4_seeds,
+                                             'demonstration only, ')
+    return res
+
+
+def _run_set(models, out, in_process, log, table3_seeds, table4_seeds, label) -> dict:
     exe = None if in_process else find_trials_dds()
     path = 'dds' if exe else 'in_process'
     if not in_process and exe is None:
@@ -388,7 +445,8 @@ def run_experiments(models: str, out: str, in_process: bool = False, log=print,
         'table3_predictive': ('lan', 'lan', table3_seeds, True),
         'table4_lan': ('lan', 'lan', table4_seeds, True),
         'table4_wifi': ('wifi', 'wifi', table4_seeds, True),
-        'wifi_reactive': ('reactive', 'wifi', table4_seeds, False),
+        'wifi_reactive': ('reactive_wifi' if os.path.isfile(os.path.join(
+            models, 'reactive_wifi', 'agent.json')) else 'reactive', 'wifi', table4_seeds, False),
     }
     trials, seconds = {}, {}
     os.makedirs(out, exist_ok=True)
@@ -402,8 +460,8 @@ def run_experiments(models: str, out: str, in_process: bool = False, log=print,
         else:
             agent = DockingAgent.load(model_dir, seed=0)
             trials[key] = run_trials_in_process(agent, latency, seeds, predictive, log=log,
-                                                label=key)
-        seconds[key] = time.perf_counter() - t0
+                                                label=label + key)
+        seconds[label + key] = time.perf_counter() - t0
     return {'path': path, 'trials': trials, 'seconds': seconds}
 
 
@@ -515,6 +573,43 @@ def _row(label, s, paper=None):
     return row
 
 
+def _trial_learning_lines(results: dict, training: dict, summ: dict) -> list:
+    """Report section: the agents before and after CACLA trial learning (empty without it)."""
+    tl = training.get('trial_learning') or {}
+    demo = results.get('demonstration_only')
+    if not tl or demo is None:
+        return ['## Trial learning', '', 'No CACLA trial learning in this run (the agents are '
+                'the demonstration-trained ones).', '']
+    ds = {k: summarise(v) for k, v in demo['trials'].items()}
+    n = next(iter(tl.values()))['trials']
+    lines = [
+        '## Trial learning (CACLA in the sim after the supervised start)', '',
+        f'After the demonstrations every agent ran {n} exploring trial episodes with learning on '
+        '(seeds ' + ', '.join(f'{k} {v["seeds"][0]}..{v["seeds"][1]}' for k, v in tl.items())
+        + ', never the evaluation seeds): reward 1 when docked, 0 otherwise (eq. 12-13), '
+        'critic on every transition (eq. 11, epsilon 0.5, gamma 0.8), actor (eq. 10, eta_w '
+        '0.4) only after a positive TD error, the walk units credited for the decision '
+        'made the sensorimotor delay earlier (LAN 2, WiFi 3 steps), exploration std '
+        f'{tuple(next(iter(tl.values()))["exploration_std"])} (direction rad, torso rad, grasp '
+        'logit). The reactive agent learned under each latency (LAN: `reactive`, WiFi: '
+        '`reactive_wifi`). Docked per block of 5 learning episodes: '
+        + '; '.join(f'{k} {v["blocks_of_5"]}' for k, v in tl.items()) + '.', '',
+        'The same evaluation seeds with the agents before (demonstration only, in-process) and '
+        f'after trial learning ({"over DDS" if results["path"] == "dds" else "in-process"}):',
+        '', '| Run | demonstration only: rate [95% CI] | time (s) | after trial learning: rate '
+        '[95% CI] | time (s) |', '|---|---|---|---|---|']
+    names = {'table3_reactive': 'Table 3, w/o prediction (LAN)',
+             'table3_predictive': 'Table 3, w/ prediction (LAN)',
+             'table4_lan': 'Table 4, LAN', 'table4_wifi': 'Table 4, WiFi',
+             'wifi_reactive': 'WiFi, w/o prediction'}
+    for key, label in names.items():
+        a, b = ds[key], summ[key]
+        lines.append(f'| {label} | {a["success"]}/{a["trials"]} = {a["rate"]:.2f} {_ci(a)} | '
+                     f'{_fmt(a["mean_time"])} | {b["success"]}/{b["trials"]} = '
+                     f'{b["rate"]:.2f} {_ci(b)} | {_fmt(b["mean_time"])} |')
+    return lines + ['']
+
+
 def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
     """report.md, fig4_training.png, fig5_trajectories.png and results.json in ``out``."""
     trials = results['trials']
@@ -578,6 +673,7 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
         f'{_ci(wr)} ({"overlap" if _overlap(t4w, wr) else "disjoint"}). With 20-25 trials, '
         'overlapping intervals mean these trial counts do not establish the difference.', '',
         'Outcomes: ' + '; '.join(f'{k}: {v["outcomes"]}' for k, v in summ.items()), '',
+        *_trial_learning_lines(results, training, summ),
         '## Training (Fig. 4)', '',
         f'16 step-wise demonstrations ({training["steps"]} steps), cube ranges fitted to them: '
         + ', '.join(f'I{i + 1} [{a:.3g}, {b:.3g}]' for i, (a, b) in enumerate(training['ranges']))
@@ -629,6 +725,10 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
                                for k, c in el.items()},
                      'cacla_action_error': ac},
         'fig5_seeds': chosen,
+        'trial_learning': training.get('trial_learning') or {},
+        'demonstration_only': ({k: summarise(v) for k, v in
+                                results['demonstration_only']['trials'].items()}
+                               if 'demonstration_only' in results else None),
         'runtime_s': runtime,
         'trials': {k: [{kk: r.get(kk) for kk in ('seed', 'success', 'outcome', 'time_to_dock',
                                                  'steps', 'start_pose', 'final_pose')}
@@ -660,6 +760,9 @@ def main(argv=None) -> int:
     ap.add_argument('--bags', default='bags', help='demonstration bags (when training)')
     ap.add_argument('--hidden', type=int, default=200, help='Elman N_h when training')
     ap.add_argument('--elman-epochs', type=int, default=50)
+    ap.add_argument('--trial-learning', type=int, default=TRIAL_EPISODES, metavar='N',
+                    help='CACLA trial-learning episodes per agent when training (0: the '
+                    'demonstration-trained agents only)')
     ap.add_argument('--in-process', action='store_true', help='run the trials in-process '
                     'instead of through docking_trials_dds')
     args = ap.parse_args(argv)
@@ -670,14 +773,20 @@ def main(argv=None) -> int:
     if models is None or not os.path.isfile(os.path.join(models, 'training.json')):
         models = models or os.path.join(args.out, 'models')
         t0 = time.perf_counter()
-        train(args.bags, models, _config(args.hidden, args.elman_epochs, 50, False, 0))
+        report = train(args.bags, models, _config(args.hidden, args.elman_epochs, 50, False, 0),
+                       trial_trials=args.trial_learning)
         runtime['training'] = time.perf_counter() - t0
+        if 'trial_learning_seconds' in report:
+            runtime['of which trial learning'] = report['trial_learning_seconds']
     with open(os.path.join(models, 'training.json'), encoding='utf-8') as fh:
         training = json.load(fh)
     if 'training' not in runtime:
         runtime['training (earlier docking_train run)'] = float(training.get('seconds', 0.0))
     results = run_experiments(models, args.out, in_process=args.in_process)
     runtime.update({f'trials {k}': v for k, v in results['seconds'].items()})
+    if 'demonstration_only' in results:
+        runtime.update({f'trials {k}': v for k, v in
+                        results['demonstration_only']['seconds'].items()})
     runtime['total (this run)'] = time.perf_counter() - t_start
     path = write_report(args.out, results, training, runtime)
     print(os.path.abspath(path))

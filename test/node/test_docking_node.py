@@ -124,8 +124,8 @@ def test_reward_and_velocity_mapping():
     assert reward_from_state({'grasp_executed': True, 'in_stopping_area': True,
                               'grasp_reached': True}) == (1.0, True)
     assert reward_from_state({'grasp_executed': True, 'in_stopping_area': False,
-                              'grasp_reached': True}) == (-1.0, True)
-    assert reward_from_state({'collision': True}) == (-1.0, True)
+                              'grasp_reached': True}) == (0.0, True)
+    assert reward_from_state({'collision': True}) == (0.0, True)
     assert reward_from_state({'halted': True}) == (0.0, False)
     vx, vy, wz = decision_velocity(math.pi / 2, 0.5, 0.06)
     assert (vx, vy, wz) == pytest.approx((0.0, 0.05, 0.2))

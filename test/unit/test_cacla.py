@@ -92,7 +92,7 @@ def test_commands_are_clipped_to_the_robot_limits_and_exploration_is_seeded():
     one, two = _raw(), _raw()
     x = [one.act(s, explore=True).direction for _ in range(50)]
     assert x == [two.act(s, explore=True).direction for _ in range(50)]
-    assert np.std(x) == pytest.approx(0.3, rel=0.35)      # exploration_std of the direction
+    assert np.std(x) == pytest.approx(0.1, rel=0.35)      # exploration_std of the direction
 
 
 def test_normalised_input_makes_the_rates_fractions_of_the_error():

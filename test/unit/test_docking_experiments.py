@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from docking_predictor.agent import AgentMeta, DockingAgent
+from docking_predictor.cacla import Cacla
 from docking_predictor.params import ElmanParams
 from sim_bridge import docking_experiments as X
 
@@ -40,3 +41,50 @@ def test_an_agent_trial_runs_in_process_and_logs_every_step():
     assert log.shape[1] == 10 and len(log) == r['steps'] + (r['outcome'] == 'lost')
     traj = np.asarray(r['trajectory'])
     assert traj[-1, 1] < traj[0, 1]          # it walked towards the shelf
+
+
+class _RecordingCacla(Cacla):
+    """The real CACLA, recording every critic update (TD error, actor weights then)."""
+
+    def __init__(self, params, seed=0):
+        super().__init__(params, seed)
+        self.critic_updates = []        # (delta, w_actor after the actor step of that update)
+        self.actor_units = []           # units moved by each actor step
+
+    def update_actor(self, s_motor, taken, s_grasp=None, units=(0, 1, 2)):
+        self.actor_units.append(tuple(units))
+        super().update_actor(s_motor, taken, s_grasp, units)
+
+    def update_critic(self, s, delta):
+        self.critic_updates.append((delta, self.w_actor.copy()))
+        super().update_critic(s, delta)
+
+
+def test_trial_learning_moves_the_actor_only_after_a_positive_td_error():
+    meta = AgentMeta(ranges=((30.0, 140.0), (-0.3, 0.3), (-400.0, 400.0)))
+    agent = DockingAgent.create(meta, with_elman=False, seed=0)
+    cacla = _RecordingCacla(agent.cacla.params, seed=3)
+    cacla.w_actor[2] = -5.0            # walks ahead, never grasps: the trial fails
+    cacla.v[:] = np.random.default_rng(1).normal(2.0, 20.0, cacla.v.shape)  # TD errors of
+    agent.cacla = cacla                                                    # both signs
+    agent.set_credit_delay(2)
+    cid, world = X.make_world('lan')
+    try:
+        r = X.run_agent_trial(world, agent, seed=90000, predictive=False, learn=True,
+                              explore=True, time_limit_s=6.0)
+    finally:
+        X.close_world(cid, world)
+    assert not r['success']
+    deltas = [d for d, _ in cacla.critic_updates]
+    assert len(deltas) >= 5 and min(deltas) < 0 < max(deltas)
+    w_prev = np.zeros_like(cacla.w_actor)
+    w_prev[2] = -5.0
+    for delta, w in cacla.critic_updates:
+        if delta > 0:
+            assert not np.array_equal(w[2], w_prev[2])          # grasp unit: this decision
+        else:
+            np.testing.assert_array_equal(w, w_prev)            # eq. 10 only when delta > 0
+        w_prev = w
+    # the walk units are credited only once a decision 2 steps back exists
+    assert (2,) in cacla.actor_units and (0, 1) in cacla.actor_units
+    assert all(u in ((2,), (0, 1)) for u in cacla.actor_units)
