@@ -34,8 +34,9 @@ previous decision is given before the next one.
 
 Services: ``~/reset`` (std_srvs/Trigger: trial start, Elman context cleared), ``~/save_model``
 (Trigger: :meth:`DockingAgent.save` into ``save_dir`` or ``model_dir``, atomically),
-``~/set_learning`` (SetBool).  A frame stamped before the previous one (the bridge's
-``/sim/reset`` restarts sim time) also starts a new trial.  A model that does not load is a
+``~/set_learning`` (SetBool).  A frame stamped before the previous one (sim time went back,
+e.g. a restarted bridge; the bridge's ``/sim/reset`` keeps its clock running) also starts a new
+trial.  A model that does not load is a
 one-line refusal to start (exit 1); the model folder is written only by ``~/save_model``.
 """
 from __future__ import annotations

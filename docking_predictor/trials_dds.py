@@ -251,15 +251,18 @@ class TrialManager:
 
         def started():
             if 'state' not in holder:
-                i = first_of_trial(self.states, n_states, lambda s: s['stamp_ns'] == 0
+                i = first_of_trial(self.states, n_states, lambda s: s['time'] == 0.0
                                    and at_start(s['pose']))
                 if i is not None:
                     holder['state'] = i
             return 'state' in holder
         self.spin_until(started, self.step_timeout, 'first state of the trial', alive)
         i0 = holder['state']
+        # stamps run on across resets (the bridge's clock): the trial's first frame and state
+        t0_ns = self.states[i0]['stamp_ns']
+        f0_ns = self.states[i0]['image_stamp_ns']
         # run to the outcome; 'lost' needs the estimate of each step's frame (one per state,
-        # in order, from the trial's first frame at stamp 0 on)
+        # in order, from the trial's first frame on)
         end = None
         k = i0
         e0 = None
@@ -273,7 +276,7 @@ class TrialManager:
                 if outcome is None and self.lost_steps is not None:
                     if e0 is None:
                         e0 = first_of_trial(self.estimates, n_est,
-                                            lambda e: e['stamp_ns'] == 0)
+                                            lambda e: e['stamp_ns'] == f0_ns)
                     j = None if e0 is None else e0 + (k - i0)
                     ready = j is not None and j < len(self.estimates)
                     if ready:
@@ -297,16 +300,16 @@ class TrialManager:
         end_ns, image_end_ns = final['stamp_ns'], final['image_stamp_ns']
         states = self.states[i0:k_end + 1]
         # the pose and the estimate of the last step may still be on their way
-        p0 = first_of_trial(self.poses, n_poses, lambda p: p[0] == 0 and at_start(p[1:]))
+        p0 = first_of_trial(self.poses, n_poses, lambda p: p[0] == t0_ns and at_start(p[1:]))
         if e0 is None:
-            e0 = first_of_trial(self.estimates, n_est, lambda e: e['stamp_ns'] == 0)
+            e0 = first_of_trial(self.estimates, n_est, lambda e: e['stamp_ns'] == f0_ns)
 
         def tail_in():
             nonlocal p0, e0
             p0 = p0 if p0 is not None else first_of_trial(
-                self.poses, n_poses, lambda p: p[0] == 0 and at_start(p[1:]))
+                self.poses, n_poses, lambda p: p[0] == t0_ns and at_start(p[1:]))
             e0 = e0 if e0 is not None else first_of_trial(
-                self.estimates, n_est, lambda e: e['stamp_ns'] == 0)
+                self.estimates, n_est, lambda e: e['stamp_ns'] == f0_ns)
             return (p0 is not None and e0 is not None
                     and any(p[0] >= end_ns for p in self.poses[p0:])
                     and any(e['stamp_ns'] >= image_end_ns for e in self.estimates[e0:]))
@@ -324,9 +327,9 @@ class TrialManager:
             return list(e[key]) if e[key] is not None else [None] * 3
 
         def ident_rows(key):
-            return [[e['stamp_ns'] * 1e-9] + ids(e, key) for e in ests]
+            return [[(e['stamp_ns'] - t0_ns) * 1e-9] + ids(e, key) for e in ests]
         success = outcome == 'docked'
-        trajectory = [[ns * 1e-9, x, y, yaw] for ns, x, y, yaw in poses]
+        trajectory = [[(ns - t0_ns) * 1e-9, x, y, yaw] for ns, x, y, yaw in poses]
         stops = {}
         for e in ests:
             if e['stop_reason'] not in ('', 'grasp'):

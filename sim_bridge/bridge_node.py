@@ -21,11 +21,15 @@ next command and never releases a lockstep step by itself.
 with the seed ``trial_seed`` (negative: ``seed`` + the number of resets so far) and, for worlds
 whose ``reset`` takes one (docking), the start pose ``start_pose`` ('x, y, yaw'; empty = the
 world's random start); both are read at the reset.  World info is republished, and the next
-observation is the new trial's first (sim time restarts at 0).  In lockstep the reset takes the
-place of the next step: the command answering the old trial's last observation is dropped.
+observation is the new trial's first.  Sim time on ``/clock`` and in every stamp runs on across
+resets (a bag over several trials stays monotonic): the new trial starts one step after the
+old one's last observation, and the world info's ``bridge.trial_start_ns`` names that start
+(trial time = stamp - trial start).  In lockstep the reset takes the place of the next step:
+the command answering the old trial's last observation is dropped.
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import math
 import inspect
@@ -114,6 +118,7 @@ class BridgeNode(Node):
         self.resets = 0               # /sim/reset calls that took effect
         self.trial_seed = p['seed']
         self._reset_pending = None    # lockstep: (seed, start pose) to apply instead of a step
+        self._trial_start_ns = 0      # sim time of this trial's start: stamps = it + world time
         self._reset_srv = self.create_service(Trigger, topics.SIM_RESET_SERVICE, self._on_reset)
         self._obs = self.world.reset(seed=p['seed'])
         self._publish_world_info()
@@ -261,6 +266,8 @@ class BridgeNode(Node):
         """Reset the world for a new trial; stop the robot; republish the world info."""
         self._reset_pending = None
         kwargs = {} if start is None else {'start_pose': start}
+        step = self.control_period if self.params['mode'] == 'lockstep' else self._tick_dt
+        self._trial_start_ns += int(round((self._obs.time + step) * 1e9))
         self._obs = self.world.reset(seed=seed, **kwargs)
         self.trial_seed = seed
         self.resets += 1
@@ -295,7 +302,20 @@ class BridgeNode(Node):
             return True
         return False
 
+    def _on_graph_clock(self, obs):
+        """The observation with its times on the graph's clock (trial start + world time)."""
+        if not self._trial_start_ns:
+            return obs
+        start = self._trial_start_ns / 1e9
+        changes = {'time': obs.time + start}
+        if getattr(obs, 'image_time', None) is not None:
+            changes['image_time'] = obs.image_time + start
+        if 'trial_start' in {f.name for f in dataclasses.fields(obs)}:
+            changes['trial_start'] = start
+        return dataclasses.replace(obs, **changes)
+
     def _publish_observation(self, obs):
+        obs = self._on_graph_clock(obs)
         for topic, msg in self._io.observation_messages(obs, *self._msg_args):
             self._pubs[topic.name].publish(msg)
 
@@ -303,7 +323,8 @@ class BridgeNode(Node):
         p = self.params
         bridge = {'mode': p['mode'], 'seed': p['seed'], 'control_period': self.control_period,
                   'image_width': p['image_width'], 'image_height': p['image_height'],
-                  'trial_seed': self.trial_seed, 'resets': self.resets}
+                  'trial_seed': self.trial_seed, 'resets': self.resets,
+                  'trial_start_ns': self._trial_start_ns}
         topic = self._io.WORLD_INFO_TOPIC
         self._pubs[topic.name].publish(self._io.world_info(self.description, bridge))
 

@@ -149,18 +149,23 @@ def _command_dict(command) -> dict:
 def state_dict(obs) -> dict:
     """The ground truth of one observation as a JSON-able dict (the DOCKING_STATE payload).
 
-    Keys: ``time`` s and ``stamp_ns``; ``image_time`` s and ``image_stamp_ns`` (None without a
-    frame); ``in_stopping_area``, ``grasp_reached``, ``grasp_executed``, ``halted``,
+    Keys: ``time`` s of the trial (since its reset) and ``stamp_ns`` (the messages' stamp on
+    the graph's clock, which runs on across resets); ``image_time`` s of the trial and
+    ``image_stamp_ns`` of the frame's capture (None without a frame); ``trial_start_ns``
+    (stamp of the trial's start: time = (stamp_ns - trial_start_ns) / 1e9);
+    ``in_stopping_area``, ``grasp_reached``, ``grasp_executed``, ``halted``,
     ``collision`` (bool); ``pose`` [x m, y m, yaw rad]; ``feet`` [[x, y, yaw] left, right];
     ``landmark_px`` [[column, row] x 4] of the frame (None entries behind the camera);
     ``applied`` and ``acting`` commands {direction, speed, turn, grasp}; ``adjusted`` (what the
     world changed in the command); ``command_delay`` s.
     """
+    start_ns = time_to_ns(getattr(obs, 'trial_start', 0.0))
+    stamp_ns = time_to_ns(obs.time)
     image_ns = None if obs.image_time is None else time_to_ns(obs.image_time)
     return {
-        'time': float(obs.time), 'stamp_ns': time_to_ns(obs.time),
-        'image_time': None if obs.image_time is None else float(obs.image_time),
-        'image_stamp_ns': image_ns,
+        'time': (stamp_ns - start_ns) / 1e9, 'stamp_ns': stamp_ns,
+        'image_time': None if image_ns is None else (image_ns - start_ns) / 1e9,
+        'image_stamp_ns': image_ns, 'trial_start_ns': start_ns,
         'in_stopping_area': bool(obs.in_stopping_area),
         'grasp_reached': bool(obs.grasp_reached),
         'grasp_executed': bool(obs.grasp_executed),

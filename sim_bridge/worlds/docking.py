@@ -80,10 +80,31 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 
 from sim_bridge.latency import CommandDelayLine, FrameDelay, FrameHistory, LatencyModel
 from sim_bridge.worlds._pybullet import quiet_stdout, wrap_angle
+
+
+
+def _import_pybullet():
+    """Import pybullet without its "pybullet build time" line (C code, on fd 1 or 2)."""
+    import os
+    import sys
+    sys.stderr.flush()
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        with quiet_stdout():
+            import pybullet
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+    return pybullet
+
+
+pb = _import_pybullet()
 
 
 MODEL_DIR = Path(__file__).resolve().parents[1] / 'models'
@@ -287,6 +308,9 @@ class DockingObservation:
         The (delayed) command that drives the walking step in progress.
     command_delay : float
         s, delay before ``applied`` acts (it then waits for the next step boundary).
+    trial_start : float
+        s, where ``time`` and ``image_time`` count from: 0 from the world (time since reset);
+        a bridge that keeps its clock running across resets shifts both and sets this.
     """
 
     time: float
@@ -304,6 +328,7 @@ class DockingObservation:
     adjusted: tuple[str, ...]
     acting: WalkCommand
     command_delay: float
+    trial_start: float = 0.0
 
 
 @dataclass

@@ -106,21 +106,27 @@ def test_lockstep_reset_replaces_the_next_step_with_the_seeded_start(context):
         g.spin_for(0.2)
         assert g.count(topics.DOCKING_STATE) == n_states + 1
         first = g.states[-1]
-        assert first['stamp_ns'] == 0 and first['time'] == 0.0
+        # trial time restarts at 0, the clock runs on: the reset took the next step's place
+        assert first['time'] == 0.0 and first['stamp_ns'] == 1_200_000_000
+        assert first['trial_start_ns'] == 1_200_000_000
+        assert first['image_stamp_ns'] == 1_200_000_000 and first['image_time'] == 0.0
         assert first['pose'] == pytest.approx([0.8, 0.1, 3.0], abs=1e-12)
         assert first['applied']['speed'] == 0.0, 'the dropped command drove the new trial'
         pose = g.got[topics.GROUND_TRUTH_POSE.name][-1]
-        assert stamp_to_ns(pose.header.stamp) == 0
+        assert stamp_to_ns(pose.header.stamp) == 1_200_000_000
         q = pose.pose.orientation
         assert quaternion_to_yaw(q.x, q.y, q.z, q.w) == pytest.approx(3.0, abs=1e-9)
-        assert stamp_to_ns(g.got[topics.CLOCK.name][-1].clock) == 0
+        clock = [stamp_to_ns(c.clock) for c in g.got[topics.CLOCK.name]]
+        assert clock[-1] == 1_200_000_000
+        assert all(b > a for a, b in zip(clock, clock[1:])), 'the clock went back'
         g.spin_until(lambda: g.count(topics.WORLD_INFO) > n_info, timeout=5.0)
         info = json.loads(g.got[topics.WORLD_INFO.name][-1].data)
         assert info['seed'] == 11 and info['bridge']['trial_seed'] == 11
         assert info['bridge']['resets'] == 1
+        assert info['bridge']['trial_start_ns'] == 1_200_000_000
         assert info['robot']['start_pose'] == pytest.approx([0.8, 0.1, 3.0])
         s = g.step(0.1)                              # the new trial walks from its start
-        assert s['stamp_ns'] == 300_000_000
+        assert s['stamp_ns'] == 1_500_000_000 and s['time'] == pytest.approx(0.3)
         assert math.hypot(s['pose'][0] - 0.8, s['pose'][1] - 0.1) > 0.0
     finally:
         g.close()
@@ -136,8 +142,10 @@ def test_reset_seeds_the_random_start_and_refuses_bad_input(context):
             n = g.count(topics.DOCKING_STATE)
             g.command(0.0)
             g.spin_until(lambda: g.count(topics.DOCKING_STATE) > n)
-            assert g.states[-1]['stamp_ns'] == 0
+            assert g.states[-1]['time'] == 0.0
             starts.append(g.states[-1]['pose'])
+        stamps = [s['stamp_ns'] for s in g.states]
+        assert stamps == [0, 300_000_000, 600_000_000, 900_000_000]   # one step per reset
         assert starts[0] == starts[2] and starts[0] != starts[1]
         x, y, _ = starts[1]
         assert 0.65 <= x <= 0.95 and -0.30 <= y <= 0.30      # the approach area
@@ -148,7 +156,7 @@ def test_reset_seeds_the_random_start_and_refuses_bad_input(context):
         assert not reply.success and 'start_pose' in reply.message
         n = g.count(topics.DOCKING_STATE)
         s = g.step(0.1)                              # still alive, the refused reset did nothing
-        assert g.count(topics.DOCKING_STATE) == n + 1 and s['stamp_ns'] == 0
+        assert g.count(topics.DOCKING_STATE) == n + 1 and s['time'] == 0.0
     finally:
         g.close()
 
@@ -159,6 +167,7 @@ def test_corridor_reset_takes_a_seed_but_no_start_pose(context):
               lockstep_timeout=60.0)
     try:
         g.spin_until(lambda: g.count(topics.GROUND_TRUTH_POSE) == 1)
+        before = stamp_to_ns(g.got[topics.GROUND_TRUTH_POSE.name][-1].header.stamp)
         reply = g.reset(start_pose='1, 2, 3')
         assert not reply.success and 'takes no start_pose' in reply.message
         reply = g.reset(trial_seed=5, start_pose='')
@@ -166,7 +175,8 @@ def test_corridor_reset_takes_a_seed_but_no_start_pose(context):
         n = g.count(topics.GROUND_TRUTH_POSE)
         g.command(0.2)
         g.spin_until(lambda: g.count(topics.GROUND_TRUTH_POSE) > n)
-        assert stamp_to_ns(g.got[topics.GROUND_TRUTH_POSE.name][-1].header.stamp) == 0
+        after = stamp_to_ns(g.got[topics.GROUND_TRUTH_POSE.name][-1].header.stamp)
+        assert after == before + int(round(g.bridge.control_period * 1e9))  # runs on
     finally:
         g.close()
 
@@ -181,10 +191,10 @@ def test_realtime_reset_restarts_the_world_at_once(context):
         assert reply.success and reply.message.endswith(': reset')
         g.spin_until(lambda: g.count(topics.DOCKING_STATE) > n + 3)
         after = g.states[n:]
-        first = next(s for s in after if s['stamp_ns'] == 0)
+        first = next(s for s in after if s['time'] == 0.0)
         assert first['pose'] == pytest.approx([0.9, -0.2, 3.1], abs=1e-12)
-        k = after.index(first)
-        assert [s['stamp_ns'] for s in after[k:k + 3]] == sorted(
-            s['stamp_ns'] for s in after[k:k + 3])     # time runs on from 0
+        assert first['stamp_ns'] == first['trial_start_ns'] > 0
+        stamps = [s['stamp_ns'] for s in g.states]
+        assert all(b > a for a, b in zip(stamps, stamps[1:]))   # monotonic across the reset
     finally:
         g.close()
