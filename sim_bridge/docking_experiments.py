@@ -231,7 +231,7 @@ def run_trials_dds(exe: str, model_dir: str, latency: str, seeds, predictive: bo
 
 # -- trial learning ------------------------------------------------------------------------------
 TRIAL_LEARNING_SEED0 = 90000     # seeds of the learning episodes (never the evaluation seeds)
-TRIAL_EPISODES = 30              # docking_experiments' default number of learning episodes
+TRIAL_EPISODES = 20              # docking_experiments' default number of learning episodes
 
 
 def credit_delay_steps(latency: str) -> int:
@@ -279,16 +279,18 @@ def trial_learning(agent: DockingAgent, latency: str, trials: int, seed0: int,
 MODEL_NAMES = ('reactive', 'lan', 'wifi')
 # latency a model learns by trials under (reactive_wifi: the reactive agent after WiFi trials)
 MODEL_LATENCY = {'reactive': 'lan', 'reactive_wifi': 'wifi', 'lan': 'lan', 'wifi': 'wifi'}
-DEMONSTRATION_ONLY = 'demonstration_only'   # sub-folder of the agents before trial learning
+TRIAL_LEARNED = 'trial_learned'   # sub-folder of the agents after CACLA trial learning
 
 
 def train(bags: str, out: str, config: T.TrainingConfig, trial_trials: int = 0,
           compare_table2: bool = True, log=print) -> dict:
     """Bags -> model directories ``out/reactive``, ``out/lan``, ``out/wifi``; training report.
 
-    With ``trial_trials`` > 0 every agent then learns by that many trial episodes in the world
-    (:func:`trial_learning`; the reactive one under LAN, and a copy ``out/reactive_wifi``
-    under WiFi); the agents before those trials are kept in ``out/demonstration_only``.
+    With ``trial_trials`` > 0 a copy of every agent then learns by that many trial episodes in
+    the world (:func:`trial_learning`; the reactive one under LAN, and a second copy
+    ``reactive_wifi`` under WiFi), saved in ``out/trial_learned``.  ``out/<name>`` stay the
+    demonstration-trained agents that the paper's tables use: trial learning did not help the
+    predictive agents (report section "Trial learning").
 
     With ``compare_table2`` a second LAN predictor with the paper's literal Table 2 settings
     (eta 0.1, plain output, fan-in initialisation) is trained on the same data for its learning
@@ -319,18 +321,18 @@ def _train(bags, out, config, trial_trials, compare_table2, log, ElmanParams) ->
     report['trial_learning'] = {}
     os.makedirs(out, exist_ok=True)
     if trial_trials > 0:
+        learners = {name: DockingAgent(a.meta, a.elman, T._copy_cacla(a.cacla))
+                    for name, a in res['agents'].items()}
         # the reactive agent learns by trials under each latency, as the predictive ones do
         r = res['agents']['reactive']
-        res['agents']['reactive_wifi'] = DockingAgent(r.meta, None, T._copy_cacla(r.cacla))
-        # the demonstration-only agents stay beside the trial-learned ones for the comparison
-        for name, agent in res['agents'].items():
-            agent.save(os.path.join(out, DEMONSTRATION_ONLY, name))
+        learners['reactive_wifi'] = DockingAgent(r.meta, None, T._copy_cacla(r.cacla))
         t1 = time.perf_counter()
-        for name, agent in res['agents'].items():
+        for name, agent in learners.items():
             latency = MODEL_LATENCY[name]
             report['trial_learning'][name] = trial_learning(
                 agent, latency, trial_trials, TRIAL_LEARNING_SEED0,
                 predictive=not name.startswith('reactive'), log=log)
+            agent.save(os.path.join(out, TRIAL_LEARNED, name))
         report['trial_learning_seconds'] = time.perf_counter() - t1
     for name, agent in res['agents'].items():
         agent.save(os.path.join(out, name))
@@ -423,15 +425,15 @@ def run_experiments(models: str, out: str, in_process: bool = False, log=print,
                     table3_seeds=TABLE3_SEEDS, table4_seeds=TABLE4_SEEDS) -> dict:
     """Tables 3 and 4 (+ reactive WiFi) with the models in ``models``; the results dict.
 
-    When ``models`` holds the agents before trial learning (``demonstration_only``), the same
+    When ``models`` also holds the agents after trial learning (``trial_learned``), the same
     five runs are repeated with them in-process (the pure world is the one the bridge runs:
-    a seed gives the same trial either way) under ``results['demonstration_only']``.
+    a seed gives the same trial either way) under ``results['trial_learned']``.
     """
     res = _run_set(models, out, in_process, log, table3_seeds, table4_seeds, '')
-    demo = os.path.join(models, DEMONSTRATION_ONLY)
-    if os.path.isfile(os.path.join(demo, 'reactive', 'agent.json')):
-        res['demonstration_only'] = _run_set(demo, out, True, log, table3_seeds, table4_seeds,
-                                             'demonstration only, ')
+    learned = os.path.join(models, TRIAL_LEARNED)
+    if os.path.isfile(os.path.join(learned, 'reactive', 'agent.json')):
+        res['trial_learned'] = _run_set(learned, out, True, log, table3_seeds, table4_seeds,
+                                        'after trial learning, ')
     return res
 
 
@@ -576,15 +578,16 @@ def _row(label, s, paper=None):
 def _trial_learning_lines(results: dict, training: dict, summ: dict) -> list:
     """Report section: the agents before and after CACLA trial learning (empty without it)."""
     tl = training.get('trial_learning') or {}
-    demo = results.get('demonstration_only')
-    if not tl or demo is None:
+    learned = results.get('trial_learned')
+    if not tl or learned is None:
         return ['## Trial learning', '', 'No CACLA trial learning in this run (the agents are '
                 'the demonstration-trained ones).', '']
-    ds = {k: summarise(v) for k, v in demo['trials'].items()}
+    ls = {k: summarise(v) for k, v in learned['trials'].items()}
     n = next(iter(tl.values()))['trials']
     lines = [
         '## Trial learning (CACLA in the sim after the supervised start)', '',
-        f'After the demonstrations every agent ran {n} exploring trial episodes with learning on '
+        'The tables above use the demonstration-trained agents. A copy of each then ran '
+        f'{n} exploring trial episodes in the lockstep sim with learning on '
         '(seeds ' + ', '.join(f'{k} {v["seeds"][0]}..{v["seeds"][1]}' for k, v in tl.items())
         + ', never the evaluation seeds): reward 1 when docked, 0 otherwise (eq. 12-13), '
         'critic on every transition (eq. 11, epsilon 0.5, gamma 0.8), actor (eq. 10, eta_w '
@@ -594,8 +597,9 @@ def _trial_learning_lines(results: dict, training: dict, summ: dict) -> list:
         'logit). The reactive agent learned under each latency (LAN: `reactive`, WiFi: '
         '`reactive_wifi`). Docked per block of 5 learning episodes: '
         + '; '.join(f'{k} {v["blocks_of_5"]}' for k, v in tl.items()) + '.', '',
-        'The same evaluation seeds with the agents before (demonstration only, in-process) and '
-        f'after trial learning ({"over DDS" if results["path"] == "dds" else "in-process"}):',
+        'The same evaluation seeds with the agents before (demonstration only, '
+        f'{"over DDS" if results["path"] == "dds" else "in-process"}: the tables above) and '
+        'after trial learning (in-process):',
         '', '| Run | demonstration only: rate [95% CI] | time (s) | after trial learning: rate '
         '[95% CI] | time (s) |', '|---|---|---|---|---|']
     names = {'table3_reactive': 'Table 3, w/o prediction (LAN)',
@@ -603,7 +607,7 @@ def _trial_learning_lines(results: dict, training: dict, summ: dict) -> list:
              'table4_lan': 'Table 4, LAN', 'table4_wifi': 'Table 4, WiFi',
              'wifi_reactive': 'WiFi, w/o prediction'}
     for key, label in names.items():
-        a, b = ds[key], summ[key]
+        a, b = summ[key], ls[key]
         lines.append(f'| {label} | {a["success"]}/{a["trials"]} = {a["rate"]:.2f} {_ci(a)} | '
                      f'{_fmt(a["mean_time"])} | {b["success"]}/{b["trials"]} = '
                      f'{b["rate"]:.2f} {_ci(b)} | {_fmt(b["mean_time"])} |')
@@ -726,9 +730,9 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
                      'cacla_action_error': ac},
         'fig5_seeds': chosen,
         'trial_learning': training.get('trial_learning') or {},
-        'demonstration_only': ({k: summarise(v) for k, v in
-                                results['demonstration_only']['trials'].items()}
-                               if 'demonstration_only' in results else None),
+        'trial_learned': ({k: summarise(v) for k, v in
+                           results['trial_learned']['trials'].items()}
+                          if 'trial_learned' in results else None),
         'runtime_s': runtime,
         'trials': {k: [{kk: r.get(kk) for kk in ('seed', 'success', 'outcome', 'time_to_dock',
                                                  'steps', 'start_pose', 'final_pose')}
@@ -784,9 +788,9 @@ def main(argv=None) -> int:
         runtime['training (earlier docking_train run)'] = float(training.get('seconds', 0.0))
     results = run_experiments(models, args.out, in_process=args.in_process)
     runtime.update({f'trials {k}': v for k, v in results['seconds'].items()})
-    if 'demonstration_only' in results:
+    if 'trial_learned' in results:
         runtime.update({f'trials {k}': v for k, v in
-                        results['demonstration_only']['seconds'].items()})
+                        results['trial_learned']['seconds'].items()})
     runtime['total (this run)'] = time.perf_counter() - t_start
     path = write_report(args.out, results, training, runtime)
     print(os.path.abspath(path))
