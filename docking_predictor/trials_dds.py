@@ -26,8 +26,10 @@ end of the approach), so a grasp under latency is not undone by a later frame.
 time_s (sim s at the end), time_to_dock (time_s of a success, else null), duration (= time_s),
 steps, final_pose, trajectory_true (= trajectory) [[t s, x m, y m, yaw rad]], percept and
 predicted [[capture t s, I1, I2, I3] or [t, null, null, null]], log [[t, x, y, yaw, percept I1
-I2 I3, predicted I1 I2 I3] per step], stops {reason: count}, state_stamps_ns,
-image_stamps_ns}], ``n_trials``, ``n_success``,
+I2 I3, predicted I1 I2 I3] per step], stops {reason: count}, trial_start_ns (the graph's stamp
+of the trial's first state: sim time runs on across resets), state_stamps_ns and
+image_stamps_ns (ns since the trial's start)}]; every time in a trial record counts from its
+start, ``n_trials``, ``n_success``,
 ``success_rate``, ``success_ci95`` (Wilson), ``mean_time_s`` and ``var_time_s`` (over the
 successful trials; sample variance), ``step_latency`` (node step and bridge observation ->
 command round trip, median / p90 ms) and ``config``.  The last line printed is the file name.
@@ -346,8 +348,9 @@ class TrialManager:
             'log': [[s['time'], *s['pose'], *ids(e, 'percept'), *ids(e, 'predicted')]
                     for s, e in zip(states, ests)],
             'stops': stops,
-            'state_stamps_ns': [s['stamp_ns'] for s in states],
-            'image_stamps_ns': [s['image_stamp_ns'] for s in states],
+            'trial_start_ns': t0_ns,
+            'state_stamps_ns': [s['stamp_ns'] - t0_ns for s in states],
+            'image_stamps_ns': [s['image_stamp_ns'] - t0_ns for s in states],
             'node_step_ms': [e['step_ms'] for e in ests],
         }
 

@@ -104,6 +104,9 @@ def test_trials_back_to_back_over_dds(model_dir, tmp_path):
     assert result['n_trials'] == 2 and len(result['trials']) == 2
     assert result['success_rate'] == result['n_success'] / 2
     starts = seeded_starts(seeds)
+    first, second = result['trials']
+    # the graph's clock runs on across /sim/reset: the second trial starts after the first
+    assert second['trial_start_ns'] >= first['trial_start_ns'] + first['state_stamps_ns'][-1]
     for i, trial in enumerate(result['trials']):
         assert trial['seed'] == seeds[i]
         assert trial['outcome'] in trials_dds.OUTCOMES
