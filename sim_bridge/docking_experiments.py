@@ -697,8 +697,12 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
         'settings (eta 0.1, plain linear output, fan-in initialisation), trained on the same '
         'data for its curve only. The identity baseline predicts that the cube stays as it is '
         f'(what the reactive agent assumes). N_h is {el["lan"].get("n_hidden")}, not the '
-        'paper\'s 1,500, to keep the '
-        'whole run within minutes (`docking_train --hidden 1500` trains the paper\'s size).',
+        'paper\'s 1,500: measured here, N_h 1,500 gave the same success rates on the Table 3/4 '
+        'seeds (in-process) and took about 160 s for the two predictors instead of 13 s '
+        '(`docking_train --hidden 1500` trains the paper\'s size). Every target after a '
+        'demonstration\'s end continues its last step (`after_end`: the robot under latency '
+        'walks on until its stop takes effect); with those steps dropped (session 1) the '
+        'WiFi prediction collapsed onto the percept near the goal (WiFi success 0.20).',
         '', f'CACLA supervised start: {len(training["cacla"]["curve"]["epoch"])} epochs; on the '
         f'demonstrations direction MSE {ac["mse_direction"]:.4f} rad^2, torso MSE '
         f'{ac["mse_torso"]:.5f} rad^2, grasp errors {ac["grasp_error"]:.3f}.', '',

@@ -108,3 +108,15 @@ def test_elman_beats_the_identity_baseline_on_delayed_sequences():
     # the residual network starts exactly at the baseline: below it only by learning
     assert curve['val_mse'][-1] < 0.9 * curve['val_baseline']
     assert curve['mse'][-1] < curve['mse'][0]
+
+
+def test_blas_threads_can_be_limited_and_restored():
+    from docking_predictor.blas import blas_threads, blas_threads_limited, set_blas_threads
+    before = blas_threads()
+    if before is None:
+        pytest.skip('numpy does not use OpenBLAS here')
+    with blas_threads_limited(1) as previous:
+        assert previous == before and blas_threads() == 1
+    assert blas_threads() == before
+    with pytest.raises(ValueError):
+        set_blas_threads(0)
