@@ -12,3 +12,4 @@ docking:
     image_height: 240            # px
     reward_timeout: 1.0          # wall s a frame waits for its step's state (learning)
     warm_up: true                # compile the kernels before the first frame
+    await_trial_start: false     # after ~/reset, STOP until the bridge's next trial start

@@ -35,8 +35,11 @@ previous decision is given before the next one.
 Services: ``~/reset`` (std_srvs/Trigger: trial start, Elman context cleared), ``~/save_model``
 (Trigger: :meth:`DockingAgent.save` into ``save_dir`` or ``model_dir``, atomically),
 ``~/set_learning`` (SetBool).  A frame stamped before the previous one (sim time went back,
-e.g. a restarted bridge; the bridge's ``/sim/reset`` keeps its clock running) also starts a new
-trial.  A model that does not load is a
+e.g. a restarted bridge) also starts a new trial.  The bridge's ``/sim/reset`` keeps its clock
+running, and frames of the old trial may still arrive after ``~/reset``: with
+``await_trial_start`` those are answered with STOP, without the agent, until the first frame
+stamped at or after the trial start the bridge announces next (``/sim/world_info``,
+``bridge.trial_start_ns``), which starts the trial.  A model that does not load is a
 one-line refusal to start (exit 1); the model folder is written only by ``~/save_model``.
 """
 from __future__ import annotations
@@ -84,6 +87,10 @@ PARAMETERS = register(NODE_NAME, (
               'before it is answered without a reward', 0.0, 60.0, read_only=False),
     ParamSpec('warm_up', True, 'compile the kernels on a throw-away copy of the model before '
               'the first frame (keeps the first lockstep step fast)'),
+    ParamSpec('await_trial_start', False, 'after ~/reset, answer every frame with STOP (the '
+              'agent untouched) until one stamped at or after the trial start that the bridge '
+              'announces next on /sim/world_info (docking_trials_dds: frames of the old trial '
+              'still arrive, and sim time runs on across /sim/reset)'),
 ), 'docking.yaml')
 
 
@@ -159,6 +166,9 @@ class DockingNode(Node):
         self._held = None             # learning: (msg, wall time) waiting for its state
         self._states = deque(maxlen=32)
         self._state_sub = None
+        self._bridge_resets = None    # await_trial_start: resets the world info reported
+        self._awaiting = None         # await_trial_start: resets count at ~/reset, or None
+        self._trial_start_ns = None   # await_trial_start: the announced start being awaited
         self._grasp_pub = self.create_publisher(topics.GRASP.message_class(), topics.GRASP.name,
                                                 topics.GRASP.qos_profile())
         self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
@@ -172,6 +182,10 @@ class DockingNode(Node):
         self.create_subscription(topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name,
                                  self._on_image, topics.HEAD_IMAGE.qos_profile())
         self._set_state_subscription(self.learning)
+        if p['await_trial_start']:
+            t = topics.WORLD_INFO
+            self.create_subscription(t.message_class(), t.name, self._on_world_info,
+                                     t.qos_profile())
         self._hold_timer = self.create_timer(0.05, self._release_held)
         from std_srvs.srv import SetBool, Trigger
         self.create_service(SetBool, '~/set_learning', learning_service(self, 'learning'))
@@ -222,7 +236,20 @@ class DockingNode(Node):
                 self.get_logger().info(f'Learning {"on" if self.learning else "off"}.')
         return SetParametersResult(successful=True)
 
+    def _on_world_info(self, msg):
+        try:
+            bridge = json.loads(msg.data).get('bridge', {})
+            resets, start = int(bridge['resets']), int(bridge['trial_start_ns'])
+        except (ValueError, AttributeError, KeyError, TypeError):
+            return                     # another world's info, or one without trial starts
+        self._bridge_resets = resets
+        if self._awaiting is not None and resets > self._awaiting:
+            self._trial_start_ns = start
+
     def _on_reset(self, request, response):
+        if self.params['await_trial_start']:
+            self._awaiting = self._bridge_resets if self._bridge_resets is not None else -1
+            self._trial_start_ns = None
         self._new_trial('~/reset')
         response.success = True
         response.message = f'trial {self.trials}: Elman context cleared'
@@ -289,6 +316,17 @@ class DockingNode(Node):
     def _answer(self, msg, state):
         t0 = time.perf_counter()
         stamp_ns = stamp_to_ns(msg.header.stamp)
+        if self._awaiting is not None:
+            if self._trial_start_ns is None or stamp_ns < self._trial_start_ns:
+                # a frame of the old trial (or the new one's before its announcement): stand
+                self._publish(False, 0.0, 0.0, 0.0)
+                self._publish_estimate(stamp_ns, None, False, 0.0, 0.0, 0.0, 'awaiting_trial',
+                                       time.perf_counter() - t0)
+                return
+            self._awaiting = self._trial_start_ns = None
+            self.agent.reset()         # the first frame of the new trial: start clean
+            self._grasp_held = self._episode_over = False
+            self._last_stamp = None
         if self._last_stamp is not None and stamp_ns < self._last_stamp:
             self._new_trial('sim time went back')
         self._last_stamp = stamp_ns

@@ -217,8 +217,8 @@ class TrialManager:
         if not all(r.successful for r in results):
             raise TrialError(f'sim_bridge refused the trial parameters: '
                              f'{[r.reason for r in results]}')
-        # the node first: a frame of the old trial answered after this is caught by the node
-        # itself (a frame stamped before the previous one starts a new trial)
+        # the node first: with await_trial_start it answers the old trial's frames that still
+        # arrive with STOP until the frame of the trial start this reset announces
         if not self.call(self.node_reset, self._Trigger.Request(), 'docking reset',
                          alive).success:
             raise TrialError('the docking node refused ~/reset')
@@ -391,7 +391,7 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
             graph.start(NodeProcess('docking', 'docking', params={
                 'model_dir': str(model_dir), 'mode': mode, 'learning': bool(learning),
                 'save_dir': str(save_dir or ''),
-                'hold_grasp': True,
+                'hold_grasp': True, 'await_trial_start': True,
                 'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT},
                 ready=r'docking ready'), ready_timeout=120.0)
             graph.start(NodeProcess('sim_bridge', 'sim_bridge', params={
