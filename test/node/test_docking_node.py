@@ -287,3 +287,36 @@ def test_grasp_is_held_until_the_next_trial(context, model_dir, frames, hold):
         assert len(rig.got['grasp']) == (2 if hold else 1)
     finally:
         rig.close()
+
+
+def test_after_reset_old_frames_stop_until_the_announced_trial_start(context, model_dir,
+                                                                     frames):
+    rig = Rig(context, model_dir, mode='predictive', hold_grasp=True, await_trial_start=True)
+    info_pub = rig.peer.create_publisher(topics.WORLD_INFO.message_class(),
+                                         topics.WORLD_INFO.name, topics.WORLD_INFO.qos_profile())
+
+    def announce(resets, start_ns):
+        body = {'bridge': {'resets': resets, 'trial_start_ns': start_ns}}
+        info_pub.publish(topics.WORLD_INFO.message_class()(data=json.dumps(body)))
+        rig.spin_until(lambda: rig.node._bridge_resets == resets)
+    try:
+        announce(0, 0)
+        w = rig.node.agent.cacla.w_actor
+        w[2] = 20.0                                          # the old trial ends grasping
+        twist, est = rig.send(frames[0])
+        assert est['stop_reason'] == 'grasp'
+        assert rig.call(Trigger, '/docking/reset', Trigger.Request()).success
+        # a frame of the old trial arrives after the reset: STOP, the agent untouched
+        context_before = rig.node.agent.elman.context.copy()
+        twist, est = rig.send(frames[1])
+        assert is_stop(twist) and est['stop_reason'] == 'awaiting_trial'
+        assert not est['command']['grasp'] and est['percept'] is None
+        np.testing.assert_array_equal(rig.node.agent.elman.context, context_before)
+        # the bridge announces the new trial; its first frame starts it: walking, no grasp
+        w[2] = -20.0
+        announce(1, rig.stamp)
+        twist, est = rig.send(frames[2])
+        assert not is_stop(twist) and est['stop_reason'] == '' and not est['grasp_held']
+        assert est['trial'] == 2
+    finally:
+        rig.close()
