@@ -63,6 +63,7 @@ from sensorimotor_common.parameters import declare, ParamSpec, register
 NODE_NAME = 'docking'
 MODES = ('predictive', 'reactive')
 WARN_PERIOD = 5.0               # s between repeats of a throttled warning
+AWAIT_TIMEOUT = 0.5             # wall s a frame after ~/reset waits for the trial start
 # walk mapping of the docking world (sim_bridge/docking_io.py): one 30 mm step per 0.3 s
 STEP_LENGTH = 0.030             # m, a full step (speed 1)
 STEP_PERIOD = 0.3               # s per step
@@ -169,6 +170,7 @@ class DockingNode(Node):
         self._bridge_resets = None    # await_trial_start: resets the world info reported
         self._awaiting = None         # await_trial_start: resets count at ~/reset, or None
         self._trial_start_ns = None   # await_trial_start: the announced start being awaited
+        self._await_held = None       # await_trial_start: (msg, wall time) until it is known
         self._grasp_pub = self.create_publisher(topics.GRASP.message_class(), topics.GRASP.name,
                                                 topics.GRASP.qos_profile())
         self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
@@ -245,6 +247,10 @@ class DockingNode(Node):
         self._bridge_resets = resets
         if self._awaiting is not None and resets > self._awaiting:
             self._trial_start_ns = start
+            if self._await_held is not None:   # the new trial's first frame came first
+                msg, _ = self._await_held
+                self._await_held = None
+                self._take(msg)
 
     def _on_reset(self, request, response):
         if self.params['await_trial_start']:
@@ -287,7 +293,14 @@ class DockingNode(Node):
         return None
 
     def _release_held(self):
-        """A frame waited reward_timeout for its state: answer it without a reward."""
+        """A frame waited reward_timeout for its state: answer it without a reward.  A frame
+        waiting for the trial start (await_trial_start) longer than AWAIT_TIMEOUT is taken as
+        one of the old trial (its answer lets the bridge apply the reset)."""
+        if self._await_held is not None and \
+                time.monotonic() - self._await_held[1] >= AWAIT_TIMEOUT:
+            msg, _ = self._await_held
+            self._await_held = None
+            self._take(msg)
         if self._held is None:
             return
         msg, since = self._held
@@ -299,7 +312,22 @@ class DockingNode(Node):
 
     # --- the step -----------------------------------------------------------------------------
     def _on_image(self, msg):
-        """One frame -> exactly one answer (in learning mode once the step's state is in)."""
+        """One frame -> exactly one answer (in learning mode once the step's state is in).
+
+        After ``~/reset`` with ``await_trial_start`` a frame waits (at most AWAIT_TIMEOUT) for
+        the bridge to announce the new trial's start: it is either a late frame of the old
+        trial (answered STOP) or the new trial's first, whose announcement may come after it.
+        """
+        if self._await_held is not None:     # a newer frame: the held one was an old one
+            held, _ = self._await_held
+            self._await_held = None
+            self._take(held)
+        if self._awaiting is not None and self._trial_start_ns is None:
+            self._await_held = (msg, time.monotonic())
+            return
+        self._take(msg)
+
+    def _take(self, msg):
         if self._held is not None:     # the next frame came first: answer the held one now
             held, _ = self._held
             self._held = None
