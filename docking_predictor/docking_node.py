@@ -26,16 +26,20 @@ the core gives a throttled warning and the STOP command (zero Twist).
 
 Learning (``learning`` parameter, or ``~/set_learning``): the agent explores (CACLA's Gaussian)
 and learns (eq. 10-13) from the reward of each step, read from the simulator's
-``/sim/docking/state`` (+1 when a grasp took effect in the stopping area with the goblet in
-reach, -1 on a missed grasp or a collision, both terminal; 0 otherwise).  That topic is
+``/sim/docking/state`` (1 when a grasp took effect in the stopping area with the goblet in
+reach, 0 on a missed grasp or a collision, both terminal; 0 otherwise).  That topic is
 the environment's reward channel only: it is subscribed while learning and never steers.  A
 frame waits (at most ``reward_timeout`` s) for the state of its step, so that the reward of the
 previous decision is given before the next one.
 
 Services: ``~/reset`` (std_srvs/Trigger: trial start, Elman context cleared), ``~/save_model``
 (Trigger: :meth:`DockingAgent.save` into ``save_dir`` or ``model_dir``, atomically),
-``~/set_learning`` (SetBool).  A frame stamped before the previous one (the bridge's
-``/sim/reset`` restarts sim time) also starts a new trial.  A model that does not load is a
+``~/set_learning`` (SetBool).  A frame stamped before the previous one (sim time went back,
+e.g. a restarted bridge) also starts a new trial.  The bridge's ``/sim/reset`` keeps its clock
+running, and frames of the old trial may still arrive after ``~/reset``: with
+``await_trial_start`` those are answered with STOP, without the agent, until the first frame
+stamped at or after the trial start the bridge announces next (``/sim/world_info``,
+``bridge.trial_start_ns``), which starts the trial.  A model that does not load is a
 one-line refusal to start (exit 1); the model folder is written only by ``~/save_model``.
 """
 from __future__ import annotations
@@ -59,6 +63,7 @@ from sensorimotor_common.parameters import declare, ParamSpec, register
 NODE_NAME = 'docking'
 MODES = ('predictive', 'reactive')
 WARN_PERIOD = 5.0               # s between repeats of a throttled warning
+AWAIT_TIMEOUT = 0.5             # wall s a frame after ~/reset waits for the trial start
 # walk mapping of the docking world (sim_bridge/docking_io.py): one 30 mm step per 0.3 s
 STEP_LENGTH = 0.030             # m, a full step (speed 1)
 STEP_PERIOD = 0.3               # s per step
@@ -83,6 +88,10 @@ PARAMETERS = register(NODE_NAME, (
               'before it is answered without a reward', 0.0, 60.0, read_only=False),
     ParamSpec('warm_up', True, 'compile the kernels on a throw-away copy of the model before '
               'the first frame (keeps the first lockstep step fast)'),
+    ParamSpec('await_trial_start', False, 'after ~/reset, answer every frame with STOP (the '
+              'agent untouched) until one stamped at or after the trial start that the bridge '
+              'announces next on /sim/world_info (docking_trials_dds: frames of the old trial '
+              'still arrive, and sim time runs on across /sim/reset)'),
 ), 'docking.yaml')
 
 
@@ -111,8 +120,8 @@ def reward_from_state(state: dict) -> tuple[float, bool]:
     """(reward, terminal) of one docking step from its ground-truth state (seed 001, eq. 12).
 
     Terminal when a grasp took effect or the robot collided, with the reward of
-    :func:`docking_predictor.training.trial_rewards` for the outcome (+1 docked: the grasp in
-    the stopping area with the goblet in reach; -1 a missed grasp or a collision); 0 and not
+    :func:`docking_predictor.training.trial_rewards` for the outcome (1 docked: the grasp in
+    the stopping area with the goblet in reach; 0 a missed grasp or a collision); 0 and not
     terminal otherwise (the in-process trial learning's rewards).
     """
     from docking_predictor.training import trial_rewards
@@ -158,6 +167,10 @@ class DockingNode(Node):
         self._held = None             # learning: (msg, wall time) waiting for its state
         self._states = deque(maxlen=32)
         self._state_sub = None
+        self._bridge_resets = None    # await_trial_start: resets the world info reported
+        self._awaiting = None         # await_trial_start: resets count at ~/reset, or None
+        self._trial_start_ns = None   # await_trial_start: the announced start being awaited
+        self._await_held = None       # await_trial_start: (msg, wall time) until it is known
         self._grasp_pub = self.create_publisher(topics.GRASP.message_class(), topics.GRASP.name,
                                                 topics.GRASP.qos_profile())
         self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
@@ -171,6 +184,10 @@ class DockingNode(Node):
         self.create_subscription(topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name,
                                  self._on_image, topics.HEAD_IMAGE.qos_profile())
         self._set_state_subscription(self.learning)
+        if p['await_trial_start']:
+            t = topics.WORLD_INFO
+            self.create_subscription(t.message_class(), t.name, self._on_world_info,
+                                     t.qos_profile())
         self._hold_timer = self.create_timer(0.05, self._release_held)
         from std_srvs.srv import SetBool, Trigger
         self.create_service(SetBool, '~/set_learning', learning_service(self, 'learning'))
@@ -221,7 +238,24 @@ class DockingNode(Node):
                 self.get_logger().info(f'Learning {"on" if self.learning else "off"}.')
         return SetParametersResult(successful=True)
 
+    def _on_world_info(self, msg):
+        try:
+            bridge = json.loads(msg.data).get('bridge', {})
+            resets, start = int(bridge['resets']), int(bridge['trial_start_ns'])
+        except (ValueError, AttributeError, KeyError, TypeError):
+            return                     # another world's info, or one without trial starts
+        self._bridge_resets = resets
+        if self._awaiting is not None and resets > self._awaiting:
+            self._trial_start_ns = start
+            if self._await_held is not None:   # the new trial's first frame came first
+                msg, _ = self._await_held
+                self._await_held = None
+                self._take(msg)
+
     def _on_reset(self, request, response):
+        if self.params['await_trial_start']:
+            self._awaiting = self._bridge_resets if self._bridge_resets is not None else -1
+            self._trial_start_ns = None
         self._new_trial('~/reset')
         response.success = True
         response.message = f'trial {self.trials}: Elman context cleared'
@@ -259,7 +293,14 @@ class DockingNode(Node):
         return None
 
     def _release_held(self):
-        """A frame waited reward_timeout for its state: answer it without a reward."""
+        """A frame waited reward_timeout for its state: answer it without a reward.  A frame
+        waiting for the trial start (await_trial_start) longer than AWAIT_TIMEOUT is taken as
+        one of the old trial (its answer lets the bridge apply the reset)."""
+        if self._await_held is not None and \
+                time.monotonic() - self._await_held[1] >= AWAIT_TIMEOUT:
+            msg, _ = self._await_held
+            self._await_held = None
+            self._take(msg)
         if self._held is None:
             return
         msg, since = self._held
@@ -271,7 +312,22 @@ class DockingNode(Node):
 
     # --- the step -----------------------------------------------------------------------------
     def _on_image(self, msg):
-        """One frame -> exactly one answer (in learning mode once the step's state is in)."""
+        """One frame -> exactly one answer (in learning mode once the step's state is in).
+
+        After ``~/reset`` with ``await_trial_start`` a frame waits (at most AWAIT_TIMEOUT) for
+        the bridge to announce the new trial's start: it is either a late frame of the old
+        trial (answered STOP) or the new trial's first, whose announcement may come after it.
+        """
+        if self._await_held is not None:     # a newer frame: the held one was an old one
+            held, _ = self._await_held
+            self._await_held = None
+            self._take(held)
+        if self._awaiting is not None and self._trial_start_ns is None:
+            self._await_held = (msg, time.monotonic())
+            return
+        self._take(msg)
+
+    def _take(self, msg):
         if self._held is not None:     # the next frame came first: answer the held one now
             held, _ = self._held
             self._held = None
@@ -288,6 +344,17 @@ class DockingNode(Node):
     def _answer(self, msg, state):
         t0 = time.perf_counter()
         stamp_ns = stamp_to_ns(msg.header.stamp)
+        if self._awaiting is not None:
+            if self._trial_start_ns is None or stamp_ns < self._trial_start_ns:
+                # a frame of the old trial (or the new one's before its announcement): stand
+                self._publish(False, 0.0, 0.0, 0.0)
+                self._publish_estimate(stamp_ns, None, False, 0.0, 0.0, 0.0, 'awaiting_trial',
+                                       time.perf_counter() - t0)
+                return
+            self._awaiting = self._trial_start_ns = None
+            self.agent.reset()         # the first frame of the new trial: start clean
+            self._grasp_held = self._episode_over = False
+            self._last_stamp = None
         if self._last_stamp is not None and stamp_ns < self._last_stamp:
             self._new_trial('sim time went back')
         self._last_stamp = stamp_ns

@@ -26,8 +26,10 @@ end of the approach), so a grasp under latency is not undone by a later frame.
 time_s (sim s at the end), time_to_dock (time_s of a success, else null), duration (= time_s),
 steps, final_pose, trajectory_true (= trajectory) [[t s, x m, y m, yaw rad]], percept and
 predicted [[capture t s, I1, I2, I3] or [t, null, null, null]], log [[t, x, y, yaw, percept I1
-I2 I3, predicted I1 I2 I3] per step], stops {reason: count}, state_stamps_ns,
-image_stamps_ns}], ``n_trials``, ``n_success``,
+I2 I3, predicted I1 I2 I3] per step], stops {reason: count}, trial_start_ns (the graph's stamp
+of the trial's first state: sim time runs on across resets), state_stamps_ns and
+image_stamps_ns (ns since the trial's start)}]; every time in a trial record counts from its
+start, ``n_trials``, ``n_success``,
 ``success_rate``, ``success_ci95`` (Wilson), ``mean_time_s`` and ``var_time_s`` (over the
 successful trials; sample variance), ``step_latency`` (node step and bridge observation ->
 command round trip, median / p90 ms) and ``config``.  The last line printed is the file name.
@@ -215,8 +217,8 @@ class TrialManager:
         if not all(r.successful for r in results):
             raise TrialError(f'sim_bridge refused the trial parameters: '
                              f'{[r.reason for r in results]}')
-        # the node first: a frame of the old trial answered after this is caught by the node
-        # itself (a frame stamped before the previous one starts a new trial)
+        # the node first: with await_trial_start it answers the old trial's frames that still
+        # arrive with STOP until the frame of the trial start this reset announces
         if not self.call(self.node_reset, self._Trigger.Request(), 'docking reset',
                          alive).success:
             raise TrialError('the docking node refused ~/reset')
@@ -251,15 +253,18 @@ class TrialManager:
 
         def started():
             if 'state' not in holder:
-                i = first_of_trial(self.states, n_states, lambda s: s['stamp_ns'] == 0
+                i = first_of_trial(self.states, n_states, lambda s: s['time'] == 0.0
                                    and at_start(s['pose']))
                 if i is not None:
                     holder['state'] = i
             return 'state' in holder
         self.spin_until(started, self.step_timeout, 'first state of the trial', alive)
         i0 = holder['state']
+        # stamps run on across resets (the bridge's clock): the trial's first frame and state
+        t0_ns = self.states[i0]['stamp_ns']
+        f0_ns = self.states[i0]['image_stamp_ns']
         # run to the outcome; 'lost' needs the estimate of each step's frame (one per state,
-        # in order, from the trial's first frame at stamp 0 on)
+        # in order, from the trial's first frame on)
         end = None
         k = i0
         e0 = None
@@ -273,7 +278,7 @@ class TrialManager:
                 if outcome is None and self.lost_steps is not None:
                     if e0 is None:
                         e0 = first_of_trial(self.estimates, n_est,
-                                            lambda e: e['stamp_ns'] == 0)
+                                            lambda e: e['stamp_ns'] == f0_ns)
                     j = None if e0 is None else e0 + (k - i0)
                     ready = j is not None and j < len(self.estimates)
                     if ready:
@@ -297,16 +302,16 @@ class TrialManager:
         end_ns, image_end_ns = final['stamp_ns'], final['image_stamp_ns']
         states = self.states[i0:k_end + 1]
         # the pose and the estimate of the last step may still be on their way
-        p0 = first_of_trial(self.poses, n_poses, lambda p: p[0] == 0 and at_start(p[1:]))
+        p0 = first_of_trial(self.poses, n_poses, lambda p: p[0] == t0_ns and at_start(p[1:]))
         if e0 is None:
-            e0 = first_of_trial(self.estimates, n_est, lambda e: e['stamp_ns'] == 0)
+            e0 = first_of_trial(self.estimates, n_est, lambda e: e['stamp_ns'] == f0_ns)
 
         def tail_in():
             nonlocal p0, e0
             p0 = p0 if p0 is not None else first_of_trial(
-                self.poses, n_poses, lambda p: p[0] == 0 and at_start(p[1:]))
+                self.poses, n_poses, lambda p: p[0] == t0_ns and at_start(p[1:]))
             e0 = e0 if e0 is not None else first_of_trial(
-                self.estimates, n_est, lambda e: e['stamp_ns'] == 0)
+                self.estimates, n_est, lambda e: e['stamp_ns'] == f0_ns)
             return (p0 is not None and e0 is not None
                     and any(p[0] >= end_ns for p in self.poses[p0:])
                     and any(e['stamp_ns'] >= image_end_ns for e in self.estimates[e0:]))
@@ -324,9 +329,9 @@ class TrialManager:
             return list(e[key]) if e[key] is not None else [None] * 3
 
         def ident_rows(key):
-            return [[e['stamp_ns'] * 1e-9] + ids(e, key) for e in ests]
+            return [[(e['stamp_ns'] - t0_ns) * 1e-9] + ids(e, key) for e in ests]
         success = outcome == 'docked'
-        trajectory = [[ns * 1e-9, x, y, yaw] for ns, x, y, yaw in poses]
+        trajectory = [[(ns - t0_ns) * 1e-9, x, y, yaw] for ns, x, y, yaw in poses]
         stops = {}
         for e in ests:
             if e['stop_reason'] not in ('', 'grasp'):
@@ -343,8 +348,9 @@ class TrialManager:
             'log': [[s['time'], *s['pose'], *ids(e, 'percept'), *ids(e, 'predicted')]
                     for s, e in zip(states, ests)],
             'stops': stops,
-            'state_stamps_ns': [s['stamp_ns'] for s in states],
-            'image_stamps_ns': [s['image_stamp_ns'] for s in states],
+            'trial_start_ns': t0_ns,
+            'state_stamps_ns': [s['stamp_ns'] - t0_ns for s in states],
+            'image_stamps_ns': [s['image_stamp_ns'] - t0_ns for s in states],
             'node_step_ms': [e['step_ms'] for e in ests],
         }
 
@@ -385,7 +391,7 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
             graph.start(NodeProcess('docking', 'docking', params={
                 'model_dir': str(model_dir), 'mode': mode, 'learning': bool(learning),
                 'save_dir': str(save_dir or ''),
-                'hold_grasp': True,
+                'hold_grasp': True, 'await_trial_start': True,
                 'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT},
                 ready=r'docking ready'), ready_timeout=120.0)
             graph.start(NodeProcess('sim_bridge', 'sim_bridge', params={
