@@ -9,9 +9,12 @@ small, deterministic classifier learned from labelled frames of a demonstration:
    ``work_size`` (cv2.resize, INTER_AREA) and converted to CIE L*a*b* (cv2.cvtColor); k-means
    (k-means++ seeding from ``seed``, Lloyd iterations, numpy) over pixels of the training
    frames gives ``n_words`` colour centres.
-2. **Features**: every pixel takes its nearest colour word; per image region the histogram of
-   words is normalised to shares and square-rooted (Hellinger map).  The regions are the
-   central half of width and height (the region the simulator's ground truth looks at, and
+2. **Features**: every pixel takes its nearest colour word (squared Euclidean distance in the
+   8-bit L*a*b* of OpenCV; per frame a numba kernel, :func:`region_word_counts`, that keeps
+   the word of every L*a*b* triple it has seen in a lookup table, so a frame costs tens of
+   microseconds instead of a (pixels x words) distance matrix); per image region the
+   histogram of words is normalised to shares and square-rooted (Hellinger map).  The regions
+   are the central half of width and height (the region the simulator's ground truth looks at, and
    where the paper's ROI lies), its four quadrants, the whole image and the left and right
    eighths (door frames and leaves at the image edges).  The plain shares of the central
    region, times ``centre_share_scale``, are appended: the ground truth is a threshold on the
@@ -33,6 +36,7 @@ from pathlib import Path
 from typing import Sequence
 
 import cv2
+from numba import njit
 import numpy as np
 
 from sensorimotor_common.atomic import atomic_open
@@ -175,9 +179,76 @@ def kmeans(points: np.ndarray, k: int, iterations: int, rng: np.random.Generator
 
 
 def _nearest(points: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """(N,) index of the nearest centre (squared Euclidean) of each of (N, dim) points."""
     d = (points * points).sum(1)[:, None] - 2.0 * points @ centres.T \
         + (centres * centres).sum(1)[None, :]
     return np.argmin(d, axis=1)
+
+
+LUT_SIZE = 1 << 24
+"""Entries of the word lookup table: one per 8-bit L*a*b* triple."""
+_LUT_UNKNOWN = 255
+
+
+def new_word_lut() -> np.ndarray:
+    """An empty (all unknown) lookup table for :func:`region_word_counts`: (2**24,) uint8."""
+    return np.full(LUT_SIZE, _LUT_UNKNOWN, dtype=np.uint8)
+
+
+@njit(cache=True)
+def region_word_counts(lab, words, lut, bounds):
+    """Colour-word histograms of image regions (numba).
+
+    Parameters
+    ----------
+    lab : (H, W, 3) uint8, 8-bit L*a*b* pixels.
+    words : (k, 3) float64, colour words (k < 255).
+    lut : (2**24,) uint8, word of each L*a*b* triple seen so far (255 = not computed yet);
+        filled in place, valid only for these ``words``.
+    bounds : (R, 4) int64, regions as (y0, y1, x0, x1) pixel bounds.
+
+    Returns
+    -------
+    (R, k) float64 word counts per region.  A pixel's word is the first nearest word in
+    squared Euclidean distance (ties: the lower index, as :func:`numpy.argmin`).
+    """
+    h, w = lab.shape[0], lab.shape[1]
+    k = words.shape[0]
+    assign = np.empty((h, w), np.int64)
+    for y in range(h):
+        for x in range(w):
+            l0, a0, b0 = lab[y, x, 0], lab[y, x, 1], lab[y, x, 2]
+            key = (np.int64(l0) << 16) | (np.int64(a0) << 8) | np.int64(b0)
+            j = lut[key]
+            if j == 255:
+                best, bd = 0, np.inf
+                for c in range(k):
+                    d0 = l0 - words[c, 0]
+                    d1 = a0 - words[c, 1]
+                    d2 = b0 - words[c, 2]
+                    d = d0 * d0 + d1 * d1 + d2 * d2
+                    if d < bd:
+                        best, bd = c, d
+                lut[key] = best
+                j = best
+            assign[y, x] = j
+    counts = np.zeros((bounds.shape[0], k), np.float64)
+    for r in range(bounds.shape[0]):
+        for y in range(bounds[r, 0], bounds[r, 1]):
+            for x in range(bounds[r, 2], bounds[r, 3]):
+                counts[r, assign[y, x]] += 1.0
+    return counts
+
+
+def region_word_counts_reference(lab: np.ndarray, words: np.ndarray,
+                                 bounds: np.ndarray) -> np.ndarray:
+    """Plain numpy reference of :func:`region_word_counts` (no table)."""
+    h, w = lab.shape[:2]
+    pts = lab.reshape(-1, 3).astype(np.float64)
+    d = ((pts[:, None, :] - words[None, :, :]) ** 2).sum(axis=2)
+    assign = np.argmin(d, axis=1).reshape(h, w)
+    return np.stack([np.bincount(assign[y0:y1, x0:x1].ravel(), minlength=words.shape[0])
+                     for y0, y1, x0, x1 in bounds]).astype(np.float64)
 
 
 class ImageCategoryClassifier:
@@ -205,6 +276,8 @@ class ImageCategoryClassifier:
         self.bias = None           # (n_classes,) float64
         self.image_shape = None    # (H, W) of the training frames
         self.train_counts = None   # (n_classes,) int64, training frames per class
+        self._lut = None           # (words float64, word lookup table, region bounds)
+        self._lut_words = None     # the words array self._lut was built for
 
     # ---- features -----------------------------------------------------------------------
     @property
@@ -215,10 +288,14 @@ class ImageCategoryClassifier:
     def categories(self) -> tuple:
         return self.config.categories
 
-    def _lab_pixels(self, frame: np.ndarray) -> np.ndarray:
+    def _lab_image(self, frame: np.ndarray) -> np.ndarray:
+        """(h, w, 3) uint8 8-bit L*a*b* of a frame resized to ``work_size``."""
         w, h = self.config.work_size
         small = cv2.resize(frame, (w, h), interpolation=cv2.INTER_AREA)
-        return cv2.cvtColor(small, cv2.COLOR_RGB2Lab).reshape(-1, 3).astype(np.float64)
+        return cv2.cvtColor(small, cv2.COLOR_RGB2Lab)
+
+    def _lab_pixels(self, frame: np.ndarray) -> np.ndarray:
+        return self._lab_image(frame).reshape(-1, 3).astype(np.float64)
 
     @property
     def n_features(self) -> int:
@@ -226,15 +303,25 @@ class ImageCategoryClassifier:
         cfg = self.config
         return cfg.n_words * (len(cfg.regions) + (cfg.centre_share_scale > 0))
 
-    def _region_slices(self):
+    def _region_bounds(self) -> np.ndarray:
+        """(R, 4) int64 (y0, y1, x0, x1) of the feature regions at ``work_size``, then the
+        central region again when its plain shares are appended."""
         w, h = self.config.work_size
         out = []
         for name in self.config.regions + (('centre',) if self.config.centre_share_scale
                                            else ()):
             x0, x1, y0, y1 = REGIONS[name]
-            out.append((slice(int(round(y0 * h)), int(round(y1 * h))),
-                        slice(int(round(x0 * w)), int(round(x1 * w)))))
-        return out
+            out.append((int(round(y0 * h)), int(round(y1 * h)),
+                        int(round(x0 * w)), int(round(x1 * w))))
+        return np.array(out, dtype=np.int64)
+
+    def _kernel_inputs(self):
+        """(words as float64, word lookup table, region bounds), rebuilt when ``words`` is
+        replaced (fit, load)."""
+        if self._lut is None or self._lut_words is not self.words:
+            self._lut_words = self.words
+            self._lut = (self.words.astype(np.float64), new_word_lut(), self._region_bounds())
+        return self._lut
 
     def features(self, frame) -> np.ndarray:
         """Hellinger-mapped colour-word shares per region of one RGB frame, then the plain
@@ -242,19 +329,18 @@ class ImageCategoryClassifier:
         if self.words is None:
             raise ValueError('classifier is not fitted: call fit() or load() first')
         arr = _check_frame(frame)
-        w, h = self.config.work_size
-        words = _nearest(self._lab_pixels(arr), self.words.astype(np.float64)).reshape(h, w)
-        k = self.words.shape[0]
-        parts = []
-        slices = self._region_slices()
-        for i, (ys, xs) in enumerate(slices):
-            counts = np.bincount(words[ys, xs].ravel(), minlength=k).astype(np.float64)
-            share = counts / max(counts.sum(), 1.0)
-            if i < len(self.config.regions):
-                parts.append(np.sqrt(share))
-            else:
-                parts.append(self.config.centre_share_scale * share)
-        return np.concatenate(parts)
+        lab = self._lab_image(arr)
+        words, lut, bounds = self._kernel_inputs()
+        if words.shape[0] < _LUT_UNKNOWN:
+            counts = region_word_counts(lab, words, lut, bounds)
+        else:
+            counts = region_word_counts_reference(lab, words, bounds)
+        share = counts / np.maximum(counts.sum(axis=1, keepdims=True), 1.0)
+        n = len(self.config.regions)
+        parts = np.sqrt(share[:n]).ravel()
+        if share.shape[0] > n:
+            parts = np.concatenate([parts, self.config.centre_share_scale * share[n]])
+        return parts
 
     # ---- training -----------------------------------------------------------------------
     def _label_indices(self, labels, n: int) -> np.ndarray:

@@ -203,3 +203,32 @@ def test_clear_mask_and_route_helpers(world, make_demo):
     assert x == pytest.approx(15.68, abs=0.15) and y == pytest.approx(-6.58, abs=0.25)
     with pytest.raises(ValueError, match='stride'):
         render_frames(world, make_demo, [1], stride=0)
+
+
+def test_word_count_kernel_matches_the_reference_and_its_table():
+    from nav_htm.image_category import (_nearest, new_word_lut, region_word_counts,
+                                        region_word_counts_reference)
+    rng = np.random.default_rng(7)
+    words = rng.uniform(0, 255, (20, 3))
+    words[5] = words[4]                          # a tie: the lower index wins, as argmin
+    bounds = np.array([[0, 30, 0, 40], [10, 20, 5, 35], [0, 30, 0, 5], [29, 30, 39, 40]],
+                      dtype=np.int64)
+    lut = new_word_lut()
+    for trial in range(3):
+        lab = rng.integers(0, 256, (30, 40, 3)).astype(np.uint8)
+        if trial == 2:                           # pixels the table has seen before
+            lab[:15] = lab[15:]
+        want = region_word_counts_reference(lab, words, bounds)
+        got = region_word_counts(lab, words, lut, bounds)
+        assert np.array_equal(got, want)
+        assert got[0].sum() == 30 * 40 and not got[:, 5].any()
+        # the words agree with the training path's nearest-word rule
+        assign = _nearest(lab.reshape(-1, 3).astype(np.float64), words)
+        assert np.array_equal(np.bincount(assign, minlength=20), want[0])
+    seen = lut != 255
+    assert 0 < seen.sum() <= 3 * 30 * 40 and lut[seen].max() < 20
+    # a stale table entry would show: the table, not the words, decides for a seen pixel
+    lab = np.full((30, 40, 3), 9, np.uint8)
+    region_word_counts(lab, words, lut, bounds)
+    lut[(9 << 16) | (9 << 8) | 9] = 3
+    assert region_word_counts(lab, words, lut, bounds)[0, 3] == 30 * 40
