@@ -16,11 +16,13 @@ from typing import Callable
 
 def run_node(make_node: Callable[[], object], name: str, *, args=None,
              until: Callable[[object], bool] | None = None,
-             on_exit: Callable[[object], None] | None = None) -> int:
+             on_exit: Callable[[object], None] | None = None,
+             executor: Callable[[], object] | None = None) -> int:
     """Run one node until ``until(node)`` is true or the context shuts down; the exit code.
 
     ``on_exit(node)`` runs in ``finally`` before the node is destroyed (the context may be shut
-    down by then: print rather than log there).
+    down by then: print rather than log there).  ``executor()`` makes the executor (default
+    ``SingleThreadedExecutor``; e.g. ``rclpy.experimental.EventsExecutor``).
     """
     import rclpy
     from rclpy.exceptions import ParameterException
@@ -34,7 +36,7 @@ def run_node(make_node: Callable[[], object], name: str, *, args=None,
         except (ValueError, OSError, ParameterException) as exc:
             rclpy.logging.get_logger(name).fatal(f'Cannot start: {exc}')
             return 1
-        executor = SingleThreadedExecutor()
+        executor = (executor or SingleThreadedExecutor)()
         executor.add_node(node)
         while rclpy.ok() and not (until is not None and until(node)):
             try:
