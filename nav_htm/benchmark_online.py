@@ -9,8 +9,16 @@ plain frames of the classifier's size) and waits for the ``/cmd_vel`` that answe
 step's latency is the wall time from publishing the observation to receiving the command:
 image transport, classification, eq. (13) encoding, record, SP + TM + predictor + likelihood
 guard, and the command's transport (seed 000: 0.27 s per online step on a 1.73 GHz laptop; goal
-here: under 2 ms median).  Prints median / p90 / p99 / max and the model-step share from the
-node's own log line.
+here: under 2 ms median).
+
+Prints the breakdown of a step into stages (median and p90 of each, ms), from the nodes'
+``stage_log`` files (``time.perf_counter()``, the system's monotonic clock, in each process),
+then the nodes' own summary lines, and last the total::
+
+    Nav-HTM online step through DDS (N steps, WxH frames ...): median X ms, p90 X ms, ...
+
+``--executor single`` runs this process (the robot's side) with rclpy's SingleThreadedExecutor
+instead of the EventsExecutor the two nodes use.
 """
 from __future__ import annotations
 
@@ -34,6 +42,42 @@ def _frames_from_bag(bag: str, limit: int):
     return [(demo.color[k], demo.depth[k]) for k in range(n)]
 
 
+STAGES = (
+    # name, (start, end) timestamps of a step's joined stage rows
+    ('observation -> encoder colour callback', 't0', 't_color'),
+    ('colour -> sample complete (depth callback)', 't_color', 't_complete'),
+    ('image classification', 't_complete', 't_classified'),
+    ('eq. 13 encoding', 't_classified', 't_encoded'),
+    ('record + SDR publish -> nav_htm callback', 't_encoded', 't_record'),
+    ('record decode + SP/TM/predictor step', 't_record', 't_stepped'),
+    # the robot's callback often runs before the node's publish() has returned (2 cores): one
+    ('command publish + transport -> robot callback', 't_stepped', 't_got'),
+)
+"""Stages of one online step, in order; they add up to the total."""
+
+
+def _read_stage_log(path: Path) -> dict:
+    """stamp ns -> stage row of a node's ``stage_log`` file (empty if it is missing)."""
+    import json
+    if not path.is_file():
+        return {}
+    rows = (json.loads(line) for line in path.read_text().splitlines() if line.strip())
+    return {int(r['stamp_ns']): r for r in rows}
+
+
+def stage_breakdown(steps: dict, encoder: dict, model: dict) -> list:
+    """(name, median ms, p90 ms, steps) of each of :data:`STAGES`, over the steps whose stamp
+    all three stage tables hold (``steps``: stamp ns -> {'t0', 't_got'})."""
+    joined = [{**steps[ns], **encoder[ns], **model[ns]} for ns in steps
+              if ns in encoder and ns in model]
+    out = []
+    for name, a, b in STAGES:
+        ms = [(r[b] - r[a]) * 1e3 for r in joined]
+        if ms:
+            out.append((name, _quantile(ms, 0.5), _quantile(ms, 0.9), len(ms)))
+    return out
+
+
 def _quantile(values, q):
     v = sorted(values)
     return v[min(len(v) - 1, int(q * len(v)))]
@@ -46,10 +90,13 @@ def main(argv=None) -> int:
     ap.add_argument('--steps', type=int, default=100, help='timed steps (after 5 warm-up)')
     ap.add_argument('--frames', default=None, help='demonstration bag to take frames from')
     ap.add_argument('--log-dir', default=None, help='folder for the node logs')
+    ap.add_argument('--executor', choices=('events', 'single'), default='events',
+                    help="this process's executor (the nodes use the EventsExecutor)")
     args = ap.parse_args(argv)
 
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
     from nav_msgs.msg import Odometry
     from nav_htm.encoder_node import load_classifier
     from sensorimotor_common import topics
@@ -79,16 +126,21 @@ def main(argv=None) -> int:
                              topics.CMD_VEL.qos_profile())
     pubs = {t.name: node.create_publisher(t.message_class(), t.name, t.qos_profile())
             for t in (topics.ODOM, topics.COLOR_IMAGE, topics.DEPTH_IMAGE)}
-    executor = SingleThreadedExecutor(context=context)
+    executor = (EventsExecutor if args.executor == 'events' else SingleThreadedExecutor)(
+        context=context)
     executor.add_node(node)
-    latencies, to_record = [], []
+    latencies, to_record, steps = [], [], {}
+    stage_logs = {name: log_dir / f'{name}.stages.jsonl' for name in ('nav_htm_encoder',
+                                                                     'nav_htm')}
     try:
         with ProcessGraph(log_dir) as graph:
             common = {'model_dir': str(args.model), 'use_sim_time': False}
             graph.start(NodeProcess('nav_htm_encoder', 'nav_htm_encoder', params=dict(
-                common, motion_source='cmd_vel'), ready=r'nav_htm_encoder ready'))
+                common, motion_source='cmd_vel', stage_log=str(stage_logs['nav_htm_encoder'])),
+                ready=r'nav_htm_encoder ready'))
             graph.start(NodeProcess('nav_htm', 'nav_htm', params=dict(
-                common, closed_loop=True, learn=False), ready=r'nav_htm ready'),
+                common, closed_loop=True, learn=False, stage_log=str(stage_logs['nav_htm'])),
+                ready=r'nav_htm ready'),
                 ready_timeout=120.0)
             deadline = time.monotonic() + 30.0
             while not (all(pubs[t.name].get_subscription_count()
@@ -107,7 +159,8 @@ def main(argv=None) -> int:
                 executor.spin_once(timeout_sec=0.05)
             for k in range(args.steps + 5):
                 colour, depth = frames[k % len(frames)]
-                stamp = ns_to_stamp((k + 1) * 1_000_000_000)
+                ns = (k + 1) * 1_000_000_000
+                stamp = ns_to_stamp(ns)
                 odom = Odometry()
                 odom.header.stamp = stamp
                 msgs = [(topics.ODOM.name, odom),
@@ -123,6 +176,7 @@ def main(argv=None) -> int:
                         raise ProcessGraphError(f'no /cmd_vel for step {k} within 10 s')
                     executor.spin_once(timeout_sec=0.01)  # returns when the command arrives
                 if k >= 5:
+                    steps[ns] = {'t0': t0, 't_got': got[-1]}
                     latencies.append(got[-1] - t0)
                     if records and records[-1] >= t0:
                         to_record.append(records[-1] - t0)
@@ -133,21 +187,30 @@ def main(argv=None) -> int:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+    # the graph has stopped the nodes: their stage logs are written
     ms = [x * 1e3 for x in latencies]
+    breakdown = stage_breakdown(steps, _read_stage_log(stage_logs['nav_htm_encoder']),
+                                _read_stage_log(stage_logs['nav_htm']))
     summaries = []
     for name in ('nav_htm_encoder', 'nav_htm'):
         lines = (log_dir / f'{name}.log').read_text(errors='replace').strip().splitlines()
         summaries += [ln for ln in reversed(lines) if f'{name} stopped' in ln][:1]
+    if breakdown:
+        print(f'stages of a step ({breakdown[0][3]} steps; ms)           median      p90')
+        for name, med, p90, _ in breakdown:
+            print(f'  {name:44s} {med:8.3f} {p90:8.3f}')
+        print(f'  {"sum of the stage medians":44s} {sum(b[1] for b in breakdown):8.3f}')
+    if to_record:
+        rec = [x * 1e3 for x in to_record]
+        print(f'observation -> encoder record (this process): median '
+              f'{_quantile(rec, 0.5):.2f} ms, p90 {_quantile(rec, 0.9):.2f} ms '
+              f'({len(rec)} steps)')
+    for line in summaries:
+        print(line)
     print(f'Nav-HTM online step through DDS ({len(ms)} steps, {w}x{h} frames'
           f'{" from " + args.frames if args.frames else ""}): median {_quantile(ms, 0.5):.2f} '
           f'ms, p90 {_quantile(ms, 0.9):.2f} ms, p99 {_quantile(ms, 0.99):.2f} ms, max '
           f'{max(ms):.2f} ms (paper: 270 ms per online step; goal: median < 2 ms)')
-    if to_record:
-        rec = [x * 1e3 for x in to_record]
-        print(f'observation -> encoder record: median {_quantile(rec, 0.5):.2f} ms, p90 '
-              f'{_quantile(rec, 0.9):.2f} ms ({len(rec)} steps)')
-    for line in summaries:
-        print(line)
     return 0
 
 

@@ -62,7 +62,16 @@ PARAMETERS = register(NODE_NAME, (
               'odometry of one sample; 0 = exact stamps (lockstep)', 0.0, 1.0),
     ParamSpec('depth_wait', 0.5, 'wall seconds to wait for the depth frame of a sample before '
               'encoding it with the depth missing', 0.0, 60.0),
+    ParamSpec('stage_log', '', 'file the per-sample stage times are written to when the node '
+              'stops (JSON lines, see STAGES; nav_htm_benchmark reads it); empty = none'),
 ), 'nav_htm_encoder.yaml')
+
+STAGES = ('stamp_ns', 't_color', 't_complete', 't_classified', 't_encoded', 't_published')
+"""Fields of a stage-time row: the sample's stamp, then ``time.perf_counter()`` (the system's
+monotonic clock, comparable between processes) at the colour frame's callback, at the callback
+that completed the sample (depth or odometry), after the classification, after eq. (13), and
+after both messages were published."""
+
 
 
 def record_json(stamp_ns: int, seq: int, enc, label: str, confidence: float,
@@ -106,10 +115,11 @@ class NavEncoderNode(Node):
         h, w = self.classifier.image_shape
         self.image_size = (w, h)
         self.samples = 0
-        self.stage_times = []         # wall s per sample: (classification, eq. 13 encoding)
+        self.stage_times = []         # per sample: STAGES (stamp, perf_counter times)
         self.warnings = {}            # warning key -> count (tests and the final log line)
         self._color = {}              # stamp ns -> (H, W, 3) uint8 rgb frame
-        self._color_enc = {}
+        self._color_meta = {}         # stamp ns -> (encoding, perf_counter at its callback)
+        self._t_callback = 0.0        # perf_counter at the entry of the current callback
         self._depth = {}              # stamp ns -> (H, W) depth array
         self._odom = {}               # stamp ns -> (v, w)
         self._last = {'color': None, 'depth': None, 'odom': None}
@@ -134,6 +144,8 @@ class NavEncoderNode(Node):
                 self._image_subs.append(sub)
         self.sensors_matched = False
         self.create_timer(0.05, self._check_pending, clock=self._steady)
+        # compile the feature kernel now, not on the first sample
+        self.classifier.predict_index(np.zeros((h, w, 3), np.uint8))
         self.get_logger().info(
             f'nav_htm_encoder ready: classifier {len(self.classifier.categories)} categories at '
             f'{w}x{h}, SDR {self.encoder.width} bits, sample period {p["sample_period"]:g} s, '
@@ -173,6 +185,7 @@ class NavEncoderNode(Node):
 
     # --- subscriptions ------------------------------------------------------------------------
     def _on_color(self, msg):
+        self._t_callback = time.perf_counter()
         ns = stamp_to_ns(msg.header.stamp)
         if msg.encoding not in ('rgb8', 'bgr8'):
             self._warn('encoding', f'Colour image encoding {msg.encoding!r} is not rgb8/bgr8: '
@@ -190,10 +203,11 @@ class NavEncoderNode(Node):
         if not self._fresh('color', ns):
             return
         self._keep(self._color, ns, frame)
-        self._color_enc[ns] = msg.encoding
+        self._color_meta[ns] = (msg.encoding, self._t_callback)
         self._try_sample(ns)
 
     def _on_depth(self, msg):
+        self._t_callback = time.perf_counter()
         ns = stamp_to_ns(msg.header.stamp)
         if msg.encoding not in ('32FC1', '16UC1'):
             self._warn('encoding', f'Depth image encoding {msg.encoding!r} is not 32FC1/16UC1: '
@@ -216,6 +230,7 @@ class NavEncoderNode(Node):
             self._try_sample(match)
 
     def _on_odom(self, msg):
+        self._t_callback = time.perf_counter()
         ns = stamp_to_ns(msg.header.stamp)
         twist = finite_twist(msg.twist.twist)
         if twist is None:
@@ -267,21 +282,21 @@ class NavEncoderNode(Node):
             elif now - since >= self.params['depth_wait']:
                 self._warn('depth', f'No depth frame for the sample at {ns * 1e-9:.3f} s: '
                            'encoded with the depth missing.')
+                self._t_callback = time.perf_counter()
                 self._sample(ns, float('nan'), self._match(self._odom, ns))
 
     def _sample(self, ns: int, depth, odom_ns):
         self._pending_since.pop(ns, None)
         frame = self._color.pop(ns)
-        encoding = self._color_enc.pop(ns, 'rgb8')
+        encoding, t_color = self._color_meta.pop(ns, ('rgb8', self._t_callback))
         for old in [k for k in self._color if k < ns]:
             del self._color[old]
-            self._color_enc.pop(old, None)
+            self._color_meta.pop(old, None)
         v, w = self._odom[odom_ns] if self.params['motion_source'] == 'odom' else self._cmd
-        t0 = time.perf_counter()
         k, confidence = self.classifier.predict_index(frame, encoding)
-        t1 = time.perf_counter()
+        t_classified = time.perf_counter()
         enc = self.encoder.encode_detailed(k, depth, v, w)
-        self.stage_times.append((t1 - t0, time.perf_counter() - t1))
+        t_encoded = time.perf_counter()
         if enc.v_clipped or enc.w_clipped:
             self._warn('range', f'Speed ({v:.3f} m/s, {w:.3f} rad/s) is outside '
                        f'[-50, 50] cm/s or deg/s: clipped.')
@@ -295,17 +310,41 @@ class NavEncoderNode(Node):
             data=record_json(ns, self.samples, enc, label, confidence,
                              self.encoder.config.speed_range)))
         self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
-
+        self.stage_times.append((ns, t_color, self._t_callback, t_classified, t_encoded,
+                                 time.perf_counter()))
 
     def summary(self) -> str:
         """Samples, warnings and stage times, as a log sentence."""
         text = f'{self.samples} samples, warnings {self.warnings}'
         if self.stage_times:
-            cls = sorted(t[0] for t in self.stage_times)
-            enc = sorted(t[1] for t in self.stage_times)
+            cls = sorted(t[3] - t[2] for t in self.stage_times)
+            enc = sorted(t[4] - t[3] for t in self.stage_times)
             text += (f', classification median {cls[len(cls) // 2] * 1e3:.2f} ms, eq. 13 '
                      f'encoding median {enc[len(enc) // 2] * 1e3:.2f} ms')
         return text
+
+    def write_stage_log(self):
+        """Write :attr:`stage_times` to the ``stage_log`` file, if set (atomically)."""
+        write_stage_log(self.params['stage_log'], STAGES, self.stage_times)
+
+
+def events_executor():
+    """rclpy's EventsExecutor (C++ event queue): a callback costs tens of microseconds of
+    executor time where ``SingleThreadedExecutor`` rebuilds its wait set in Python on every
+    turn (measured in nav_htm_benchmark: about 1.5-2 ms less per online step at load 3.5)."""
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor()
+
+
+def write_stage_log(path: str, fields, rows):
+    """Rows of stage times as JSON lines (one object per row, keys ``fields``) to ``path``
+    (temp file + rename); nothing when ``path`` is empty."""
+    if not path:
+        return
+    from sensorimotor_common.atomic import atomic_open
+    with atomic_open(Path(path), 'w') as f:
+        for row in rows:
+            f.write(json.dumps(dict(zip(fields, row))) + '\n')
 
 
 def encoding_of(model_dir: str):
@@ -344,8 +383,12 @@ __all__ = ['NavEncoderNode', 'PARAMETERS', 'decode_record', 'load_classifier', '
 
 def main(args=None):
     """Entry point: ``nav_htm_encoder --ros-args -p model_dir:=MODEL -p use_sim_time:=true``."""
-    return run_node(NavEncoderNode, NODE_NAME, args=args, on_exit=lambda node: print(
-        f'nav_htm_encoder stopped: {node.summary()}.', file=sys.stderr, flush=True))
+    def on_exit(node):
+        print(f'nav_htm_encoder stopped: {node.summary()}.', file=sys.stderr, flush=True)
+        node.write_stage_log()
+
+    return run_node(NavEncoderNode, NODE_NAME, args=args, on_exit=on_exit,
+                    executor=events_executor)
 
 
 if __name__ == '__main__':

@@ -42,7 +42,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from nav_htm.encoder_node import decode_record
+from nav_htm.encoder_node import decode_record, events_executor, write_stage_log
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import ns_to_stamp
 from sensorimotor_common.model_services import learning_service, save_service
@@ -69,7 +69,14 @@ PARAMETERS = register(NODE_NAME, (
               '(seed 000: 15)', -100.0, 100.0),
     ParamSpec('warm_up', True, 'compile the kernels on a throw-away copy of the model before '
               'the first sample (keeps the first lockstep step fast)'),
+    ParamSpec('stage_log', '', 'file the per-step stage times are written to when the node '
+              'stops (JSON lines, see STAGES; nav_htm_benchmark reads it); empty = none'),
 ), 'nav_htm.yaml')
+
+STAGES = ('stamp_ns', 't_record', 't_stepped', 't_commanded', 't_published')
+"""Fields of a stage-time row: the record's stamp, then ``time.perf_counter()`` (the system's
+monotonic clock) at the record's callback, after the model step, after the command was
+published (``/cmd_vel`` in closed loop, else the prediction) and after every message was."""
 
 
 def load_model(model_dir: str):
@@ -106,6 +113,7 @@ class NavHTMNode(Node):
         self.retrievals = 0
         self.max_likelihood = 0.0
         self.step_times = []          # wall s of each model step (the core, not DDS)
+        self.stage_times = []         # per step: STAGES (stamp, perf_counter times)
         self.warnings = {}
         self.last_prediction = None
         self._feedback = None         # closed loop: (v, w) fed back as the next motion input
@@ -181,6 +189,7 @@ class NavHTMNode(Node):
 
     # --- the step -----------------------------------------------------------------------------
     def _on_record(self, msg):
+        t_record = time.perf_counter()
         try:
             rec = decode_record(msg.data)
         except ValueError as exc:
@@ -203,7 +212,8 @@ class NavHTMNode(Node):
         except ValueError as exc:
             self._warn('step', f'Nav-HTM rejected the sample at {ns * 1e-9:.3f} s: {exc}')
             return
-        self.step_times.append(time.perf_counter() - t0)
+        t_stepped = time.perf_counter()
+        self.step_times.append(t_stepped - t0)
         self.steps += 1
         self.last_prediction = pred
         v, w = float(pred.v_mps), float(pred.w_radps)
@@ -220,6 +230,13 @@ class NavHTMNode(Node):
         out.header.stamp = stamp
         out.header.frame_id = 'base_footprint'
         out.twist.linear.x, out.twist.angular.z = v, w
+        # the command first (it is what the robot waits for), the diagnostics after it
+        if self._cmd_pub is not None:
+            self._feedback = (v, w)
+            self._cmd_pub.publish(out.twist)
+        else:
+            self._pred_pub.publish(out)
+        t_commanded = time.perf_counter()
         likelihood = float(pred.likelihood)
         self.max_likelihood = max(self.max_likelihood, likelihood) if math.isfinite(
             likelihood) else self.max_likelihood
@@ -238,10 +255,9 @@ class NavHTMNode(Node):
                 'stamp_ns': ns, 'step': self.steps, 'likelihood': _num(likelihood),
                 'p_threshold': self.params['p_threshold'], 'v_mps': v, 'w_radps': w,
                 'retrieved_from': _jsonable(pred.retrieved_from)})))
-        self._pred_pub.publish(out)
         if self._cmd_pub is not None:
-            self._feedback = (v, w)
-            self._cmd_pub.publish(out.twist)
+            self._pred_pub.publish(out)
+        self.stage_times.append((ns, t_record, t_stepped, t_commanded, time.perf_counter()))
 
     def summary(self) -> str:
         """Steps, retrievals, likelihood and step time, as a log sentence."""
@@ -277,8 +293,12 @@ def _jsonable(x):
 
 def main(args=None):
     """Entry point: ``nav_htm --ros-args -p model_dir:=MODEL -p closed_loop:=true``."""
-    return run_node(NavHTMNode, NODE_NAME, args=args, on_exit=lambda node: print(
-        f'nav_htm stopped: {node.summary()}.', file=sys.stderr, flush=True))
+    def on_exit(node):
+        print(f'nav_htm stopped: {node.summary()}.', file=sys.stderr, flush=True)
+        write_stage_log(node.params['stage_log'], STAGES, node.stage_times)
+
+    return run_node(NavHTMNode, NODE_NAME, args=args, on_exit=on_exit,
+                    executor=events_executor)
 
 
 if __name__ == '__main__':
