@@ -10,3 +10,4 @@ nav_htm:
     impulse_step: 0                   # 1-based prediction that gets the impulse; 0 = none
     impulse_amplitude: 15.0           # cm/s on the predicted translational speed
     warm_up: true                     # compile kernels on a copy before the first sample
+    stage_log: ''                     # per-step stage times file (JSON lines); '' = none

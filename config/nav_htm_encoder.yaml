@@ -8,3 +8,4 @@ nav_htm_encoder:
     motion_source: cmd_vel            # cmd_vel (command in force) or odom (measured twist)
     sync_tolerance: 0.0               # s; 0 = exact stamps (lockstep)
     depth_wait: 0.5                   # wall s to wait for a depth frame, then depth missing
+    stage_log: ''                     # per-sample stage times file (JSON lines); '' = none
