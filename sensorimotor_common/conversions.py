@@ -39,8 +39,14 @@ def image_to_array(msg, expected_encoding: str | None = None) -> np.ndarray:
     if int(msg.step) != row:
         raise ValueError(f'image step {msg.step} does not match {w} px x {channels} x '
                          f'{dtype.itemsize} B = {row}')
-    buf = np.frombuffer(bytes(msg.data) if not isinstance(msg.data, (bytes, memoryview))
-                        else msg.data, dtype=np.uint8)
+    data = msg.data               # array.array('B') from rclpy, or bytes / memoryview
+    try:
+        buf = np.frombuffer(data, dtype=np.uint8)   # any buffer: a view, no copy
+    except (TypeError, ValueError):
+        buf = np.frombuffer(bytes(data), dtype=np.uint8)
+    if buf.flags.writeable:
+        buf = buf.view()
+        buf.flags.writeable = False
     if buf.size != h * row:
         raise ValueError(f'image data has {buf.size} bytes, expected {h} x {row} = {h * row}')
     if msg.is_bigendian and dtype.itemsize > 1:
