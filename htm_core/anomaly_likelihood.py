@@ -190,6 +190,19 @@ class AnomalyLikelihood:
         self._iteration += 1
         return likelihood
 
+    def peek(self, raw_score: float, value: float = float('nan')) -> float:
+        """The likelihood :meth:`compute` would return for this record, leaving the state as
+        it was (a trial; only the small mutable state and one ring-buffer slot are saved)."""
+        w = self.config.historic_window_size
+        slot = self._iteration % w
+        saved = (self._iteration, self._dist, list(self._window), self._total,
+                 list(self._hist_likelihoods), self._scores[slot], self._values[slot])
+        try:
+            return self.compute(raw_score, value)
+        finally:
+            (self._iteration, self._dist, self._window, self._total, self._hist_likelihoods,
+             self._scores[slot], self._values[slot]) = saved
+
     log_likelihood = staticmethod(log_likelihood)
 
     # ---- persistence --------------------------------------------------------------------

@@ -283,7 +283,13 @@ class TemporalMemory:
     @property
     def predicted_columns(self):
         """Columns holding a predictive cell, i.e. predicted for the next step."""
-        return np.unique(self.predictive_cells // self._cfg.cells_per_column).astype(np.int32)
+        cols = (self.predictive_cells // self._cfg.cells_per_column).astype(np.int32)
+        if cols.size > 1:             # the cells are sorted: keep the first of each run
+            keep = np.empty(cols.size, dtype=bool)
+            keep[0] = True
+            np.not_equal(cols[1:], cols[:-1], out=keep[1:])
+            cols = cols[keep]
+        return cols
 
     @property
     def active_segments(self):

@@ -28,8 +28,8 @@ well the model predicted that action: the anomaly (``NavHTMConfig.guard_rule``) 
 of the TM's (the share of the active columns of the speed fields that the TM did not predict)
 and the predictors' surprise at the action.  In :meth:`NavHTM.step`, before the record is
 committed, that anomaly is computed on trial (SP without learning; nothing changes), and its
-likelihood is evaluated on a copy of the likelihood
-state.  Above ``likelihood_threshold`` (P_th = 0.90) the fed-back action is replaced by the
+likelihood is evaluated on trial too (``AnomalyLikelihood.peek``: the state is left as it
+was).  Above ``likelihood_threshold`` (P_th = 0.90) the fed-back action is replaced by the
 remembered demonstration action, retrieved from a memory of the demonstration's
 (record at t-1 -> command in force at t) pairs by the best overlap with the record fed at the
 previous step (ties: the entry nearest the present position along the route), and the
@@ -47,7 +47,6 @@ new one.  No pickle.
 """
 from __future__ import annotations
 
-import copy
 from dataclasses import asdict, dataclass, field
 import json
 import math
@@ -406,12 +405,13 @@ class NavHTM:
             cols = cols[mask[cols]]
         if cols.size == 0:
             return 0.0
-        hit = np.count_nonzero(np.isin(cols, predicted, assume_unique=True))
+        is_predicted = np.zeros(self.htm.sp.num_columns, dtype=bool)
+        is_predicted[np.asarray(predicted, dtype=np.int64)] = True
+        hit = np.count_nonzero(is_predicted[cols])
         return 1.0 - hit / cols.size
 
     def _peek_likelihood(self, raw: float) -> float:
-        trial = copy.deepcopy(self.likelihood)
-        return float(trial.compute(raw))
+        return float(self.likelihood.peek(raw))
 
     def retrieve(self, prev_bits) -> tuple:
         """(memory index, (v m/s, w rad/s)) of the remembered demonstration action that

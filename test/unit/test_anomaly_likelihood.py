@@ -164,3 +164,25 @@ def test_bad_scores_raise(raw):
 def test_bad_config_raises(kw):
     with pytest.raises(ValueError):
         AnomalyLikelihoodConfig(**kw)
+
+
+def test_peek_returns_the_next_likelihood_and_leaves_the_state_unchanged():
+    """A trial likelihood (the Nav-HTM guard's) equals what compute gives next, through
+    probation, the first fit and re-estimations; the stream afterwards is that of a twin
+    that never peeked."""
+    cfg = AnomalyLikelihoodConfig(learning_period=30, estimation_samples=20,
+                                  historic_window_size=60, reestimation_period=7)
+    rng = np.random.default_rng(4)
+    scores = noisy_stream(rng, 300)
+    scores[150] = 1.0
+    a, b = AnomalyLikelihood(cfg), AnomalyLikelihood(cfg)
+    for s in scores:
+        trial = a.peek(float(s))
+        assert a.peek(0.9) == a.peek(0.9)           # peeking twice changes nothing
+        assert trial == a.compute(float(s)) == b.compute(float(s))
+    assert a.get_state().keys() == b.get_state().keys()
+    for key, value in a.get_state().items():
+        np.testing.assert_array_equal(value, b.get_state()[key])
+    with pytest.raises(ValueError):
+        a.peek(1.5)
+    assert a.iteration == b.iteration

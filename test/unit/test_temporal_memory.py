@@ -331,3 +331,16 @@ def test_sort_keys_small_and_large():
         expected = np.sort(keys)
         _kernels.sort_keys(keys)
         np.testing.assert_array_equal(keys, expected)
+
+
+def test_predicted_columns_are_the_unique_columns_of_the_predictive_cells():
+    cfg = small_config()
+    tm = TemporalMemory(cfg, seed=2)
+    seq = patterns(5, cfg.column_count, 10, seed=6)
+    seen_many = False
+    for t in range(40):
+        tm.compute(seq[t % 5], learn=True)
+        expected = np.unique(tm.predictive_cells // cfg.cells_per_column)
+        np.testing.assert_array_equal(tm.predicted_columns, expected)
+        seen_many |= expected.size > 1
+    assert seen_many
