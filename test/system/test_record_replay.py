@@ -279,11 +279,14 @@ def test_sigkilled_recorder_is_salvaged(tmp_path):
 
 
 def test_recorder_with_sim_time_follows_player_clock(live_bag, tmp_path):
-    """bag_play --clock drives a use_sim_time recorder: its log times are bag times again,
-    within about one clock tick of the original (100 Hz at rate 0.5 = 5 ms of bag time; a
-    message published late comes after a tick that is past its time): 50 ms allowed for a
-    loaded machine."""
+    """bag_play --clock drives a use_sim_time recorder: its log times are bag times again
+    (all before the replay began, which wall-clock stamps could not be), typically within
+    about one clock tick of the original (100 Hz at rate 0.5 = 5 ms of bag time).  /clock and
+    /cmd_vel are separate topics, so on a loaded machine a message can arrive some ticks late
+    (seen: 98 ms of bag time = 0.2 s of wall time): the median is held to 20 ms, each message
+    to 1 s."""
     live, original = live_bag
+    replay_started_ns = time.time_ns()
     rec = _start([_exe('bag_record'), '-o', str(tmp_path / 'sim'), '/cmd_vel',
                   '--use-sim-time'], tmp_path, 'rec_sim')
     try:
@@ -304,4 +307,6 @@ def test_recorder_with_sim_time_follows_player_clock(live_bag, tmp_path):
     lag_ms = (np.array([m.log_time for m in src]) - np.array([m.log_time for m in got])) / 1e6
     print(f'sim-time recording lags the bag by {np.median(lag_ms):.2f} ms median, '
           f'{lag_ms.min():.2f} .. {lag_ms.max():.2f} ms')
-    assert np.abs(lag_ms).max() < 50.0
+    assert max(m.log_time for m in got) < replay_started_ns
+    assert abs(np.median(lag_ms)) < 20.0
+    assert np.abs(lag_ms).max() < 1000.0
