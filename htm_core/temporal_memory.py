@@ -262,6 +262,43 @@ class TemporalMemory:
             ctr[key] = 0
         self._anomaly = 0.0
 
+    _ACTIVITY_COUNTERS = (_k.C_NACT, _k.C_NWIN, _k.C_NASEG, _k.C_NMSEG, _k.C_NEXTACT,
+                          _k.C_NEXTWIN, _k.C_NTOUCH, _k.C_NPRED, _k.C_NCORRECT)
+
+    def activity_snapshot(self):
+        """A copy of the activity (active, winner and predictive cells, segment activity,
+        external inputs, anomaly) for :meth:`restore_activity`; connections are not copied."""
+        ctr = self._ctr
+        touched = self._touched[:int(ctr[_k.C_NTOUCH])].copy()
+        return {
+            'counters': ctr[list(self._ACTIVITY_COUNTERS)].copy(),
+            'iteration': int(ctr[_k.C_ITER]), 'anomaly': self._anomaly,
+            'act': self._act[:int(ctr[_k.C_NACT])].copy(),
+            'win': self._win[:int(ctr[_k.C_NWIN])].copy(),
+            'pred': self._pred[:int(ctr[_k.C_NPRED])].copy(),
+            'aseg': self._aseg[:int(ctr[_k.C_NASEG])].copy(),
+            'mseg': self._mseg[:int(ctr[_k.C_NMSEG])].copy(),
+            'touched': touched, 'npot': self._seg_npot[touched].copy(),
+            'nconn': self._seg_nconn[touched].copy(), 'ext': self._exti.copy(),
+        }
+
+    def restore_activity(self, snap):
+        """Put back an :meth:`activity_snapshot`; only valid while no learning step ran since
+        (segments may have changed), else ValueError."""
+        if snap['iteration'] != int(self._ctr[_k.C_ITER]):
+            raise ValueError('restore_activity: expected a snapshot taken after the last '
+                             'learning step')
+        self.reset()
+        for key, v in zip(self._ACTIVITY_COUNTERS, snap['counters']):
+            self._ctr[key] = v
+        for name in ('act', 'win', 'pred', 'aseg', 'mseg', 'touched'):
+            arr = snap[name]
+            getattr(self, '_' + name)[:arr.shape[0]] = arr
+        self._seg_npot[snap['touched']] = snap['npot']
+        self._seg_nconn[snap['touched']] = snap['nconn']
+        self._exti[:] = snap['ext']
+        self._anomaly = snap['anomaly']
+
     # ------------------------------------------------------------------------ inspection
     @property
     def config(self):

@@ -331,3 +331,36 @@ def test_sort_keys_small_and_large():
         expected = np.sort(keys)
         _kernels.sort_keys(keys)
         np.testing.assert_array_equal(keys, expected)
+
+
+def test_activity_snapshot_restores_the_activity_exactly():
+    """Inference replays between a snapshot and its restore leave no trace: the next
+    learning steps (predicted, bursting and growing) equal those of a twin that never
+    replayed; after learning, restoring an older snapshot is refused."""
+    cfg = small_config()
+    a = TemporalMemory(cfg, seed=3)
+    b = TemporalMemory(cfg, seed=3)
+    seq = patterns(6, cfg.column_count, 10, seed=1)
+    for t in range(60):
+        a.compute(seq[t % 6], learn=True)
+        b.compute(seq[t % 6], learn=True)
+    assert a.predictive_cells.size > 0 and a.anomaly == 0.0     # learned
+    snap = a.activity_snapshot()
+    a.reset()
+    for x in patterns(3, cfg.column_count, 10, seed=9) + seq[2:4]:
+        a.compute(x, learn=False)
+    assert not np.array_equal(a.predictive_cells, b.predictive_cells)
+    a.restore_activity(snap)
+    for name in ('active_cells', 'winner_cells', 'predictive_cells'):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    novel = patterns(6, cfg.column_count, 10, seed=4)
+    for x in [seq[0], novel[0], seq[2], novel[1], seq[4], seq[5]]:
+        a.compute(x, learn=True)
+        b.compute(x, learn=True)
+        np.testing.assert_array_equal(a.active_cells, b.active_cells)
+        np.testing.assert_array_equal(a.winner_cells, b.winner_cells)
+        np.testing.assert_array_equal(a.predictive_cells, b.predictive_cells)
+        assert a.anomaly == b.anomaly
+    assert a.num_synapses() == b.num_synapses()
+    with pytest.raises(ValueError, match='restore_activity'):
+        a.restore_activity(snap)
