@@ -1068,6 +1068,104 @@ def sort_keys(keys):
 
 
 @njit(**NUMBA_FLAGS)
+def _segment_activity(learn, iprm, ctr, segi, seg_last, blk_data, blki, prei, celli, exti):
+    """Phase 2 of a TM step: the segment activity (active potential / connected counts,
+    active and matching segments, predictive cells) from the active cells and external
+    inputs in ``celli[1][:C_NACT]`` / ``exti[0][:C_NEXTACT]``; ``learn`` stamps the active
+    segments' last-use iteration."""
+    seg_cell = segi[0]
+    seg_npot = segi[3]
+    seg_nconn = segi[4]
+    aseg = segi[5]
+    mseg = segi[6]
+    touched = segi[7]
+    blk_next = blki[0]
+    p_head = prei[0]
+    p_cnt = prei[2]
+    act_cells = celli[1]
+    pred = celli[3]
+    ext_act_prev = exti[0]
+    act_thr = iprm[P_ACT]
+    min_thr = iprm[P_MIN]
+    shift = iprm[P_SHIFT]
+    n_act = ctr[C_NACT]
+    n_ext = ctr[C_NEXTACT]
+    # segment activity for the next step, from the active presynaptic cells' synapses only
+    n_touch = ctr[C_NTOUCH]
+    for j in range(n_touch):
+        s = touched[j]
+        seg_npot[s] = 0
+        seg_nconn[s] = 0
+    n_touch = 0
+    n_pre_act = n_act + n_ext
+    for j in range(n_pre_act):
+        p = act_cells[j] if j < n_act else ext_act_prev[j - n_act]
+        b = p_head[p]
+        rem = p_cnt[p]
+        while rem > 0:
+            m = min(rem, BLOCK)
+            base = b * BLOCK
+            for e in range(base, base + m):
+                ent = blk_data[e]
+                s = ent >> (shift + 1)
+                v = seg_nconn[s]       # packed: potential count + (connected count << 16)
+                if v == 0:
+                    touched[n_touch] = s
+                    n_touch += 1
+                seg_nconn[s] = v + 1 + ((ent & 1) << 16)
+            rem -= m
+            b = blk_next[b]
+    ctr[C_NTOUCH] = n_touch
+    # unpack the counts; active / matching segments sorted by (cell, id) through one key
+    akeys = np.empty(n_touch, np.int64)
+    mkeys = np.empty(n_touch, np.int64)
+    n_a = 0
+    n_m = 0
+    for j in range(n_touch):
+        s = touched[j]
+        v = seg_nconn[s]
+        n_conn = v >> 16
+        n_pot = v & 0xFFFF
+        seg_npot[s] = n_pot
+        seg_nconn[s] = n_conn
+        key = (np.int64(seg_cell[s]) << 32) | s
+        if n_conn >= act_thr:
+            akeys[n_a] = key
+            n_a += 1
+        if n_pot >= min_thr:
+            mkeys[n_m] = key
+            n_m += 1
+    akeys = akeys[:n_a]
+    mkeys = mkeys[:n_m]
+    sort_keys(akeys)
+    sort_keys(mkeys)
+    n_pred = 0
+    last_cell = -1
+    for j in range(n_a):
+        s = akeys[j] & 0xFFFFFFFF
+        aseg[j] = s
+        cell = seg_cell[s]
+        if cell != last_cell:
+            pred[n_pred] = cell
+            n_pred += 1
+            last_cell = cell
+        if learn:
+            seg_last[s] = ctr[C_ITER]
+    for j in range(n_m):
+        mseg[j] = mkeys[j] & 0xFFFFFFFF
+    ctr[C_NASEG] = n_a
+    ctr[C_NMSEG] = n_m
+    ctr[C_NPRED] = n_pred
+
+
+@njit(**NUMBA_FLAGS)
+def tm_predict(iprm, ctr, segi, seg_last, blk_data, blki, prei, celli, exti):
+    """The segment activity of the cells set active in ``celli[1][:C_NACT]`` (inference only;
+    see :func:`_segment_activity`)."""
+    _segment_activity(False, iprm, ctr, segi, seg_last, blk_data, blki, prei, celli, exti)
+
+
+@njit(**NUMBA_FLAGS)
 def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_last, syni,
                syn_perm, blk_data, blki, prei, marks, celli, exti):
     """One Temporal Memory step (NuPIC/BAMI): activate cells of the sorted active columns
@@ -1086,10 +1184,8 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
     seg_nsyn = segi[1]
     seg_free = segi[2]
     seg_npot = segi[3]
-    seg_nconn = segi[4]
     aseg = segi[5]
     mseg = segi[6]
-    touched = segi[7]
     syn_pre = syni[0]
     syn_loc = syni[1]
     blk_next = blki[0]
@@ -1104,18 +1200,14 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
     cell_nseg = celli[0]
     act_cells = celli[1]
     win_cells = celli[2]
-    pred = celli[3]
     ext_act_prev = exti[0]
     ext_win_prev = exti[1]
     cpc = iprm[P_CPC]
     n_cells = iprm[P_NCELLS]
-    act_thr = iprm[P_ACT]
-    min_thr = iprm[P_MIN]
     max_new = iprm[P_MAXNEW]
     max_seg = iprm[P_MAXSEG]
     S_lim = iprm[P_MAXSYN]
     S = iprm[P_STRIDE]
-    shift = iprm[P_SHIFT]
     init_perm = fprm[0]
     conn_thr = fprm[1]
     inc = fprm[2]
@@ -1277,72 +1369,7 @@ def tm_compute(cols, learn, ext_act, ext_win, iprm, fprm, rng, ctr, segi, seg_la
         ext_win_prev[j] = ext_win[j] + n_cells
     ctr[C_NEXTWIN] = ext_win.shape[0]
 
-    # segment activity for the next step, from the active presynaptic cells' synapses only
-    n_touch = ctr[C_NTOUCH]
-    for j in range(n_touch):
-        s = touched[j]
-        seg_npot[s] = 0
-        seg_nconn[s] = 0
-    n_touch = 0
-    n_pre_act = n_act + ext_act.shape[0]
-    for j in range(n_pre_act):
-        p = act_cells[j] if j < n_act else ext_act_prev[j - n_act]
-        b = p_head[p]
-        rem = p_cnt[p]
-        while rem > 0:
-            m = min(rem, BLOCK)
-            base = b * BLOCK
-            for e in range(base, base + m):
-                ent = blk_data[e]
-                s = ent >> (shift + 1)
-                v = seg_nconn[s]       # packed: potential count + (connected count << 16)
-                if v == 0:
-                    touched[n_touch] = s
-                    n_touch += 1
-                seg_nconn[s] = v + 1 + ((ent & 1) << 16)
-            rem -= m
-            b = blk_next[b]
-    ctr[C_NTOUCH] = n_touch
-    # unpack the counts; active / matching segments sorted by (cell, id) through one key
-    akeys = np.empty(n_touch, np.int64)
-    mkeys = np.empty(n_touch, np.int64)
-    n_a = 0
-    n_m = 0
-    for j in range(n_touch):
-        s = touched[j]
-        v = seg_nconn[s]
-        n_conn = v >> 16
-        n_pot = v & 0xFFFF
-        seg_npot[s] = n_pot
-        seg_nconn[s] = n_conn
-        key = (np.int64(seg_cell[s]) << 32) | s
-        if n_conn >= act_thr:
-            akeys[n_a] = key
-            n_a += 1
-        if n_pot >= min_thr:
-            mkeys[n_m] = key
-            n_m += 1
-    akeys = akeys[:n_a]
-    mkeys = mkeys[:n_m]
-    sort_keys(akeys)
-    sort_keys(mkeys)
-    n_pred = 0
-    last_cell = -1
-    for j in range(n_a):
-        s = akeys[j] & 0xFFFFFFFF
-        aseg[j] = s
-        cell = seg_cell[s]
-        if cell != last_cell:
-            pred[n_pred] = cell
-            n_pred += 1
-            last_cell = cell
-        if learn:
-            seg_last[s] = ctr[C_ITER]
-    for j in range(n_m):
-        mseg[j] = mkeys[j] & 0xFFFFFFFF
-    ctr[C_NASEG] = n_a
-    ctr[C_NMSEG] = n_m
-    ctr[C_NPRED] = n_pred
+    _segment_activity(learn, iprm, ctr, segi, seg_last, blk_data, blki, prei, celli, exti)
     if learn:
         ctr[C_ITER] += 1
     else:

@@ -299,6 +299,25 @@ class TemporalMemory:
         self._exti[:] = snap['ext']
         self._anomaly = snap['anomaly']
 
+    def set_active_cells(self, active_cells, winner_cells=None):
+        """Make ``active_cells`` (sorted unique cell indices) the activity of the last step,
+        with ``winner_cells`` (default: the active ones) as its winners and no external
+        input, and compute the predictions they make (phase 2): an inference-only state
+        change, as :meth:`compute` with ``learn=False`` leaves it (no permanence, segment,
+        iteration or generator change).  The next ``compute`` continues from it."""
+        act = as_index_array(active_cells, self._n_cells, 'active_cells')
+        win = act if winner_cells is None else as_index_array(winner_cells, self._n_cells,
+                                                              'winner_cells')
+        ctr = self._ctr
+        self._act[:act.shape[0]] = act
+        ctr[_k.C_NACT] = act.shape[0]
+        self._win[:win.shape[0]] = win
+        ctr[_k.C_NWIN] = win.shape[0]
+        ctr[_k.C_NEXTACT] = 0
+        ctr[_k.C_NEXTWIN] = 0
+        _k.tm_predict(self._iprm, ctr, self._segi, self._seg_last, self._blk_data, self._blki,
+                      self._prei, self._celli, self._exti)
+
     # ------------------------------------------------------------------------ inspection
     @property
     def config(self):

@@ -364,3 +364,36 @@ def test_activity_snapshot_restores_the_activity_exactly():
     assert a.num_synapses() == b.num_synapses()
     with pytest.raises(ValueError, match='restore_activity'):
         a.restore_activity(snap)
+
+
+def test_set_active_cells_recomputes_the_predictions():
+    """Setting the cells active after some step gives that step's predictions (segment
+    activity) again, inference only: a twin that never left the step learns the same."""
+    cfg = small_config()
+    a = TemporalMemory(cfg, seed=3)
+    b = TemporalMemory(cfg, seed=3)
+    seq = patterns(6, cfg.column_count, 10, seed=1)
+    for t in range(40):
+        a.compute(seq[t % 6], learn=True)
+        b.compute(seq[t % 6], learn=True)
+    cells, winners = a.active_cells.copy(), a.winner_cells.copy()
+    assert a.predictive_cells.size > 0
+    a.reset()
+    for x in patterns(3, cfg.column_count, 10, seed=9):
+        a.compute(x, learn=False)
+    a.set_active_cells(cells, winners)
+    np.testing.assert_array_equal(a.predictive_cells, b.predictive_cells)
+    np.testing.assert_array_equal(a.active_segments, b.active_segments)
+    for x, y in zip(a.matching_segment_overlaps(), b.matching_segment_overlaps()):
+        np.testing.assert_array_equal(x, y)
+    novel = patterns(6, cfg.column_count, 10, seed=4)
+    for x in [seq[4], novel[0], seq[0], novel[1], seq[2], seq[3]]:
+        a.compute(x, learn=True)
+        b.compute(x, learn=True)
+        np.testing.assert_array_equal(a.active_cells, b.active_cells)
+        np.testing.assert_array_equal(a.winner_cells, b.winner_cells)
+        np.testing.assert_array_equal(a.predictive_cells, b.predictive_cells)
+        assert a.anomaly == b.anomaly
+    assert a.num_synapses() == b.num_synapses()
+    with pytest.raises(ValueError, match='active_cells'):
+        a.set_active_cells([cfg.cell_count])
