@@ -11,7 +11,7 @@ files run in parallel processes; within a file the detector is strictly streamin
 Usage::
 
     nab_corpus [--data DIR] [--windows JSON] [--results DIR] [--detector NAME] [-j N]
-               [--variant cpp|tm_cpp] [--raw-rule confidence|predictive]
+               [--variant cpp|tm_cpp] [--raw-rule confidence|predictive|backtrack]
                [--only SUBSTRING ...]
 """
 import argparse

@@ -18,7 +18,8 @@ The detector reproduces the set-up of Numenta's own NAB detector ("numenta", NAB
   are non-zero for every column holding a segment with at least ``activation_threshold``
   active synapses *of any permanence*; ``raw_rule='confidence'`` (default) uses that set on
   this package's Temporal Memory, ``raw_rule='predictive'`` the TM's own predictive cells
-  (connected synapses only).  The backtracking itself is not reproduced.
+  (connected synapses only).  ``raw_rule='backtrack'`` adds the backtracking TM's inference
+  backtracking on a separate inference state (tried; not better, see the README).
 * Anomaly likelihood (NuPIC's rules) with learning period ``floor(P / 2)``, estimation samples
   ``P - floor(P / 2)`` and re-estimation every 100 rows, where ``P = min(floor(0.15 rows), 750)``
   is NAB's probationary period (NAB gives detectors the file length); the tail probability is
@@ -180,9 +181,18 @@ class NabDetector:
         ``activation_threshold`` active synapses of *any* permanence -- the columns of
         non-zero "column confidence" of NuPIC's backtracking TM, whose ``topDownCompute``
         NuPIC's TM region used as the previous prediction in the numenta detector.
+        ``'backtrack'``: ``'confidence'`` on the backtracking TM's *inference* state, kept
+        apart from the Temporal Memory's own (learning) activity as NuPIC kept its inference
+        and learning states apart: when the input was not in sequence (fewer than half of
+        its columns predicted) or the new prediction is thin (fewer predicted columns than
+        half the average input density), the last ``max_inf_backtrack`` inputs are replayed
+        without learning from the farthest back, each start bursting (the plain TM's
+        analogue of the start cells); the first start that stays in sequence up to the
+        present gives the inference activity (see :meth:`_infer`).  Learning is that of
+        ``'confidence'``.
     """
 
-    RAW_RULES = ('predictive', 'confidence')
+    RAW_RULES = ('predictive', 'confidence', 'backtrack')
 
     def __init__(self, input_min: float, input_max: float, rows: int, variant: str = 'cpp',
                  raw_rule: str = DEFAULT_RAW_RULE):
@@ -202,6 +212,10 @@ class NabDetector:
         self.spatial_tolerance = float(self.params.extras['spatial_tolerance'])
         self.raw_rule = raw_rule
         self._confident = np.zeros(0, dtype=np.int32)   # columns predicted for this step
+        self._history = []                              # recent SP outputs (backtrack)
+        self._density = None                            # running mean of active columns
+        self._inf_cells = None                          # inference activity, if apart
+        self.backtracks = 0                             # accepted backtracks (diagnostics)
         self._min = None
         self._max = None
 
@@ -211,6 +225,70 @@ class NabDetector:
         _, cells, npot = tm.matching_segment_overlaps()
         cells = cells[npot >= tm.config.activation_threshold]
         return np.unique(cells // tm.config.cells_per_column).astype(np.int32)
+
+    def _in_sequence(self, anomaly, tm):
+        """NuPIC's two "in sequence" tests: at least ``in_sequence_fraction`` of the input's
+        columns were predicted (``anomaly`` = the TM's own raw anomaly), and at least
+        ``in_sequence_fraction`` x the average input density of columns is predicted next."""
+        frac = float(self.params.extras['in_sequence_fraction'])
+        return (anomaly <= 1.0 - frac
+                and tm.predicted_columns.size >= frac * self._density)
+
+    def _infer(self, cols, anomaly):
+        """The backtracking TM's inference state for this input (``raw_rule='backtrack'``);
+        returns its confident columns.  The Temporal Memory holds its own (learning)
+        activity on entry and on return, so learning is that of ``'confidence'``.
+
+        While the inference activity differs from the learning activity, it is carried as
+        its active cells: they are set active (predictions from the current connections)
+        and the input is inferred from them (``learn=False``).  NuPIC's rules: the average
+        input density is a 0.99 / 0.01 running mean; the history holds the last
+        ``max_inf_backtrack`` + 1 inputs (this one included); when the input is not in
+        sequence, starts are tried from the farthest back, the first one that stays in
+        sequence up to this input is kept and the history drops every input up to it
+        (included); when none works, the activity before the attempt stays and the whole
+        history is dropped.  A start is the bursting of its input (the plain TM has no start
+        cells); the current input as its own start is accepted only if it predicts enough.
+        """
+        tm = self.model.tm
+        n = float(cols.size)
+        self._density = n if self._density is None else 0.99 * self._density + 0.01 * n
+        hist = self._history
+        if len(hist) > int(self.params.extras['max_inf_backtrack']):
+            hist.pop(0)
+        hist.append(cols.copy())
+        learn_snap = inf_snap = None
+        if self._inf_cells is not None:
+            learn_snap = tm.activity_snapshot()
+            tm.set_active_cells(self._inf_cells)
+            tm.compute(cols, learn=False)
+            anomaly = tm.anomaly
+        if not self._in_sequence(anomaly, tm):
+            if learn_snap is None:
+                learn_snap = tm.activity_snapshot()
+            else:
+                inf_snap = tm.activity_snapshot()
+            for start in range(len(hist)):            # farthest first, this input last
+                tm.reset()
+                ok = True
+                for off in range(start, len(hist)):
+                    tm.compute(hist[off], learn=False)
+                    if not self._in_sequence(tm.anomaly if off > start else 0.0, tm):
+                        ok = False
+                        break
+                if ok:
+                    del hist[:start + 1]
+                    self.backtracks += 1
+                    break
+            else:
+                hist.clear()
+                tm.restore_activity(inf_snap if inf_snap is not None else learn_snap)
+        confident = self._confident_columns()
+        if learn_snap is not None:
+            cells = tm.active_cells.copy()
+            tm.restore_activity(learn_snap)
+            self._inf_cells = None if np.array_equal(cells, tm.active_cells) else cells
+        return confident
 
     def handle_record(self, timestamp: datetime.datetime, value: float):
         """Score one record; returns ``(score, raw_anomaly)``, score in [0, 1].
@@ -226,7 +304,10 @@ class NabDetector:
             cols = result.active_columns
             hit = np.isin(cols, self._confident, assume_unique=True).sum()
             raw = 0.0 if cols.size == 0 else 1.0 - hit / cols.size
-            self._confident = self._confident_columns()
+            if self.raw_rule == 'backtrack':
+                self._confident = self._infer(cols, result.raw_anomaly)
+            else:
+                self._confident = self._confident_columns()
         return self.score_raw(raw, value), raw
 
     def score_raw(self, raw: float, value: float) -> float:

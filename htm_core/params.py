@@ -345,7 +345,10 @@ def nab_detector(input_min: float, input_max: float, rows: int,
                'common_models/cluster_params.py and anomaly_params_random_encoder/'
                f'best_single_metric_anomaly_params_{variant}.json',
         extras={'spatial_tolerance': 0.05, 'resolution': resolution, 'probation': p,
-                'pam_length': 3 if variant == 'cpp' else None})
+                'pam_length': 3 if variant == 'cpp' else None,
+                # the backtracking TM's inference backtracking (raw_rule 'backtrack'):
+                # inputs kept, and its "in sequence" fractions
+                'max_inf_backtrack': 10, 'in_sequence_fraction': 0.5})
 
 
 PARAMETER_SETS = {

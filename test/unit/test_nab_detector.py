@@ -217,3 +217,40 @@ def test_corpus_reports_missing_file(tmp_path, capsys):
                           '--results', str(tmp_path / 'r')])
     assert rc == 2
     assert 'missing' in capsys.readouterr().err
+
+
+def _run_rows(det, series):
+    """Raw anomalies, accepted-backtrack counts and history lengths after each row."""
+    raw, count, hist = [], [], []
+    for t, v in zip(series.timestamps, series.values):
+        raw.append(det.handle_record(t, float(v))[1])
+        count.append(det.backtracks)
+        hist.append(len(det._history))
+    return np.array(raw), np.array(count), np.array(hist)
+
+
+def test_backtrack_rule_is_inference_only(tmp_path):
+    """'backtrack' is 'confidence' plus the backtracking TM's inference backtracking, which
+    never touches learning: the Temporal Memory ends with the connections of 'confidence',
+    the raw anomalies are the same up to the row after the first accepted backtrack (a
+    failed attempt puts the activity back exactly), the history never exceeds
+    max_inf_backtrack + 1 inputs, and a break of a learned pattern makes it lock on again."""
+    rows, start = 1500, 1200
+    values = periodic_values(rows, period=48, seed=2)
+    values[start:start + 20] = np.random.default_rng(7).uniform(15, 85, 20).round(3)
+    s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', values))
+    lo, hi = float(s.values.min()), float(s.values.max())
+    conf = nab_detector.NabDetector(lo, hi, rows, raw_rule='confidence')
+    back = nab_detector.NabDetector(lo, hi, rows, raw_rule='backtrack')
+    raw_c, _, _ = _run_rows(conf, s)
+    raw_b, count, hist = _run_rows(back, s)
+    assert count[-1] > 0
+    first = int(np.argmax(count > 0))
+    np.testing.assert_array_equal(raw_b[:first + 1], raw_c[:first + 1])
+    assert not np.array_equal(raw_b, raw_c)
+    assert hist.max() <= back.params.extras['max_inf_backtrack'] + 1
+    assert np.all((raw_b >= 0.0) & (raw_b <= 1.0))
+    assert count[start + 40] > count[start - 1]
+    sc, sb = conf.model.tm.get_state(), back.model.tm.get_state()
+    for key in sc:
+        np.testing.assert_array_equal(sc[key], sb[key], err_msg=key)
