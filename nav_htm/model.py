@@ -354,15 +354,16 @@ class NavHTM:
     def _record(self, category, depth, v_mps, w_radps) -> dict:
         return self.encoder.record(category, depth, v_mps, w_radps)
 
-    def _trial_anomaly(self, bits: np.ndarray, record: dict) -> float:
-        """Guard anomaly the record (``bits``, ``record``) would get now (SP without
-        learning; nothing changes)."""
+    def _trial_anomaly(self, bits: np.ndarray, record: dict) -> tuple:
+        """(guard anomaly, active columns) the record (``bits``, ``record``) would get now
+        (SP without learning; nothing changes: :meth:`_compute` can take both as they are
+        when the record is committed unchanged)."""
         sp = self.htm.sp
         saved = sp._active
         cols = sp.compute(bits, learn=False)
         sp._active = saved
         return self._combined(self._guard_anomaly(cols, self.htm.tm.predicted_columns, False),
-                              self._record_buckets(record), self._prev_probs)
+                              self._record_buckets(record), self._prev_probs), cols
 
     def _record_buckets(self, record: dict) -> dict:
         h = self.htm
@@ -428,16 +429,23 @@ class NavHTM:
         v, w = self.memory_actions[j]
         return j, (float(v), float(w))
 
-    def _compute(self, record: dict, learn: bool, bits=None) -> tuple:
+    def _compute(self, record: dict, learn: bool, bits=None, trial=None) -> tuple:
         """SP -> TM -> next-command predictors for one record; (raw anomaly, predictions), as
         :meth:`htm_core.HTMModel.compute` without its likelihood stage (this model keeps its
-        own); ``self._last_guard_anomaly`` keeps :meth:`_guard_anomaly` of the record."""
+        own); ``self._last_guard_anomaly`` keeps :meth:`_guard_anomaly` of the record.
+        ``trial``: (active columns, guard anomaly) of :meth:`_trial_anomaly` on these very
+        ``bits`` (inference only): a second SP step without learning would give the same."""
         h = self.htm
-        cols = h.sp.compute(h.encoder.encode(record) if bits is None else bits, learn=learn)
-        if not learn:
-            self._last_guard_anomaly = self._combined(
-                self._guard_anomaly(cols, h.tm.predicted_columns, False),
-                self._record_buckets(record), self._prev_probs)
+        if trial is not None and not learn:
+            cols, self._last_guard_anomaly = trial
+            h.sp._active = cols
+        else:
+            cols = h.sp.compute(h.encoder.encode(record) if bits is None else bits,
+                                learn=learn)
+            if not learn:
+                self._last_guard_anomaly = self._combined(
+                    self._guard_anomaly(cols, h.tm.predicted_columns, False),
+                    self._record_buckets(record), self._prev_probs)
         h.tm.compute(cols, learn=learn)
         raw = float(h.tm.anomaly)
         if learn:
@@ -526,8 +534,10 @@ class NavHTM:
         cand_raw = math.nan
         like = math.nan
         retrieved, source = False, None
+        trial = None
         if not learn:
-            cand_raw = self._trial_anomaly(bits, record)
+            cand_raw, cols = self._trial_anomaly(bits, record)
+            trial = (cols, cand_raw)
             like = self._peek_likelihood(cand_raw)
             if guard and like > self.config.likelihood_threshold and self._step > 0:
                 j, remembered = self.retrieve(self._prev_bits)
@@ -536,8 +546,9 @@ class NavHTM:
                     action = remembered
                     enc = self.encoder.encode_detailed(category, depth_or_min_depth, *action)
                     bits, record = enc.indices, enc.record
+                    trial = None
         # (the HTM's MultiEncoder is built from this encoder's config: the same bits)
-        raw, predictions = self._compute(record, learn, bits)
+        raw, predictions = self._compute(record, learn, bits, trial)
         if self._step > 0:
             # the first record after a reset is unpredicted by construction (raw anomaly 1):
             # it is kept out of the likelihood's history
