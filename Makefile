@@ -48,9 +48,14 @@ demo: build
 	$(RUN)/main_job --out reports
 
 # Benchmarks print figures (never asserted in tests); run on an otherwise idle machine.
+# The DDS benchmarks start their nodes as processes; Nav-HTM's needs a model, trained here
+# from the first corridor demonstration (a few seconds; about 40 s on a cold numba cache).
 bench: build
 	$(RUN)/htm_benchmark --config both
 	$(RUN)/docking_benchmark
+	$(RUN)/docking_benchmark_dds
+	$(RUN)/nav_htm_train bags/corridor_demo_1 --out build/bench/nav_htm --overwrite
+	$(RUN)/nav_htm_benchmark --model build/bench/nav_htm
 	$(VENV)/bin/python -m sensorimotor_common.bags
 
 clean:
