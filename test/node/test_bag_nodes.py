@@ -3,6 +3,7 @@ YAML in config/, recording a live publisher, replaying to a raw subscriber."""
 from pathlib import Path
 import time
 
+import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
@@ -210,3 +211,77 @@ def test_qos_override_file_sets_the_publisher_profile(context, tmp_path):
     (tmp_path / 'bad.yaml').write_text('/chatter:\n  reliability: sometimes\n')
     with pytest.raises(ValueError, match='QoS policy'):
         load_qos_overrides(str(tmp_path / 'bad.yaml'))
+
+
+class _FakeTime:
+    """The player's view of time.monotonic(), advanced only by its own waits."""
+
+    def __init__(self):
+        self.now = 100.0
+
+    def monotonic(self):
+        return self.now
+
+
+class _FakeStop:
+    """threading.Event stand-in: wait(s) lets s seconds of fake time pass."""
+
+    def __init__(self, fake):
+        self.fake = fake
+
+    def is_set(self):
+        return False
+
+    def wait(self, seconds):
+        assert seconds >= 0
+        self.fake.now += seconds
+        return False
+
+
+class _FakePub:
+    def __init__(self, fake, log, kind):
+        self.fake, self.log, self.kind = fake, log, kind
+
+    def publish(self, msg):
+        self.log.append((self.kind, self.fake.now, msg))
+
+
+@pytest.mark.parametrize('rate', [1.0, 2.0, 0.5])
+def test_player_schedule_follows_the_log_times(context, tmp_path, monkeypatch, rate):
+    """The pacing rule on a fake clock (deterministic, no wall time): every message goes out
+    exactly at its offset from the first divided by ``rate``, in bag order; /clock ticks
+    every period with the bag time of that moment, starting at the first message's time and
+    never past the last message's."""
+    from sensorimotor_common import play
+    gaps_ns = [0, 3_000_000, 3_000_000, 41_000_000, 7_000_000, 120_000_000, 1_000_000]
+    times = list(np.cumsum(gaps_ns) + 10 ** 9)
+    raw = []
+    with bags.BagWriter(str(tmp_path / 'bag')) as w:
+        w.add_topic('/chatter', 'std_msgs/msg/String', 'reliable')
+        for i, t in enumerate(times):
+            raw.append(serialize_message(String(data=f'm{i}')))
+            w.write('/chatter', int(t), raw[-1])
+    player = BagPlayer(str(tmp_path / 'bag'), context=context, rate=rate, clock_hz=100.0)
+    fake, log = _FakeTime(), []
+    monkeypatch.setattr(play, 'time', fake)
+    player._stop = _FakeStop(fake)
+    player._pubs = {'/chatter': _FakePub(fake, log, 'msg')}
+    player._clock_pub = _FakePub(fake, log, 'clock')
+    try:
+        start = fake.now
+        player._play_once()
+    finally:
+        player.destroy_node()
+    msgs = [(t, m) for kind, t, m in log if kind == 'msg']
+    assert [m for _, m in msgs] == raw
+    expected = [start + (t - times[0]) / rate * 1e-9 for t in times]
+    assert [t for t, _ in msgs] == pytest.approx(expected, abs=1e-9)
+    ticks = [(t, m.clock.sec * 10 ** 9 + m.clock.nanosec) for kind, t, m in log
+             if kind == 'clock']
+    span = (times[-1] - times[0]) / rate * 1e-9
+    assert len(ticks) == pytest.approx(span / 0.01 + 1, abs=1)
+    assert [t for t, _ in ticks] == pytest.approx([start + k * 0.01 for k in range(len(ticks))],
+                                                 abs=1e-9)
+    for t, bag_ns in ticks:
+        assert bag_ns == pytest.approx(times[0] + (t - start) * rate * 1e9, abs=1)
+        assert times[0] <= bag_ns <= times[-1]

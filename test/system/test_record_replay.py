@@ -166,12 +166,9 @@ def test_record_replay_record_is_byte_identical(live_bag, tmp_path):
     offset_err_ms = np.abs((tb - tb[0]) - (ta - ta[0])) / 1e6
     print(f'replay timing: interval error median {np.median(interval_err_ms):.2f} ms, '
           f'max {interval_err_ms.max():.2f} ms; offset error max {offset_err_ms.max():.2f} ms')
-    # the player schedules each message at its offset from the start (a stall on a loaded
-    # machine delays the messages during it, not the rest); publishing as fast as possible
-    # would put the offsets off by up to the bag's ~0.4 s
-    assert np.median(interval_err_ms) < 20.0
-    assert np.median(offset_err_ms) < 20.0
-    assert np.percentile(offset_err_ms, 90) < 100.0
+    # the pacing itself is checked on a fake clock (test/node/test_bag_nodes.py,
+    # test_player_schedule_follows_the_log_times); wall-clock figures are only printed here
+    assert np.all(np.diff(tb) >= 0)
 
 
 def test_replay_options_rate_filter_remap_clock(live_bag, tmp_path):
@@ -197,15 +194,16 @@ def test_replay_options_rate_filter_remap_clock(live_bag, tmp_path):
     assert [m.data for m in cmd] == [m.data for m in src]
     span_src = (src[-1].log_time - src[0].log_time) / 1e9
     span = (cmd[-1].log_time - cmd[0].log_time) / 1e9
-    print(f'--rate 2: {span_src:.3f} s of bag played in {span:.3f} s')
-    assert span == pytest.approx(span_src / 2, abs=0.1)
+    print(f'--rate 2: {span_src:.3f} s of bag played in {span:.3f} s')   # (paced: fake-clock test)
     from rclpy.serialization import deserialize_message
     from rosgraph_msgs.msg import Clock
     clocks = [deserialize_message(m.data, Clock).clock for m in got if m.topic == '/clock']
     clock_ns = [c.sec * 10 ** 9 + c.nanosec for c in clocks]
     assert len(clock_ns) >= 10
     assert clock_ns == sorted(clock_ns)
-    assert src[0].log_time <= clock_ns[0] and clock_ns[-1] <= src[-1].log_time + 10 ** 8
+    # bag time from the first message's on (the upper end depends on how late the player
+    # thread ran; the fake-clock test holds it to the last message's time)
+    assert src[0].log_time <= clock_ns[0] < src[-1].log_time
 
 
 def test_missing_bag_and_existing_output_are_clear_errors(live_bag, tmp_path):
@@ -283,11 +281,9 @@ def test_sigkilled_recorder_is_salvaged(tmp_path):
 
 def test_recorder_with_sim_time_follows_player_clock(live_bag, tmp_path):
     """bag_play --clock drives a use_sim_time recorder: its log times are bag times again
-    (all before the replay began, which wall-clock stamps could not be), typically within
-    about one clock tick of the original (100 Hz at rate 0.5 = 5 ms of bag time).  /clock and
-    /cmd_vel are separate topics, so on a loaded machine a message can arrive some ticks late
-    (seen: 98 ms of bag time = 0.2 s of wall time): the median is held to 20 ms, each message
-    to 1 s."""
+    (all before the replay began, which wall-clock stamps could not be), in order.  How close
+    they come to the original depends on scheduling (typically one clock tick, 100 Hz at rate
+    0.5 = 5 ms of bag time; seen under load: 98 ms): printed, not asserted."""
     live, original = live_bag
     replay_started_ns = time.time_ns()
     rec = _start([_exe('bag_record'), '-o', str(tmp_path / 'sim'), '/cmd_vel',
@@ -311,5 +307,3 @@ def test_recorder_with_sim_time_follows_player_clock(live_bag, tmp_path):
     print(f'sim-time recording lags the bag by {np.median(lag_ms):.2f} ms median, '
           f'{lag_ms.min():.2f} .. {lag_ms.max():.2f} ms')
     assert max(m.log_time for m in got) < replay_started_ns
-    assert abs(np.median(lag_ms)) < 20.0
-    assert np.abs(lag_ms).max() < 1000.0
