@@ -346,6 +346,19 @@ def test_predicted_columns_are_the_unique_columns_of_the_predictive_cells():
     assert seen_many
 
 
+def _assert_twins_learn_alike(a, b, inputs):
+    """Both TMs learn ``inputs`` (predicted, bursting and growing steps) with identical
+    activity, anomaly and synapse count."""
+    for x in inputs:
+        a.compute(x, learn=True)
+        b.compute(x, learn=True)
+        np.testing.assert_array_equal(a.active_cells, b.active_cells)
+        np.testing.assert_array_equal(a.winner_cells, b.winner_cells)
+        np.testing.assert_array_equal(a.predictive_cells, b.predictive_cells)
+        assert a.anomaly == b.anomaly
+    assert a.num_synapses() == b.num_synapses()
+
+
 def test_activity_snapshot_restores_the_activity_exactly():
     """Inference replays between a snapshot and its restore leave no trace: the next
     learning steps (predicted, bursting and growing) equal those of a twin that never
@@ -367,14 +380,7 @@ def test_activity_snapshot_restores_the_activity_exactly():
     for name in ('active_cells', 'winner_cells', 'predictive_cells'):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     novel = patterns(6, cfg.column_count, 10, seed=4)
-    for x in [seq[0], novel[0], seq[2], novel[1], seq[4], seq[5]]:
-        a.compute(x, learn=True)
-        b.compute(x, learn=True)
-        np.testing.assert_array_equal(a.active_cells, b.active_cells)
-        np.testing.assert_array_equal(a.winner_cells, b.winner_cells)
-        np.testing.assert_array_equal(a.predictive_cells, b.predictive_cells)
-        assert a.anomaly == b.anomaly
-    assert a.num_synapses() == b.num_synapses()
+    _assert_twins_learn_alike(a, b, [seq[0], novel[0], seq[2], novel[1], seq[4], seq[5]])
     with pytest.raises(ValueError, match='restore_activity'):
         a.restore_activity(snap)
 
@@ -400,13 +406,6 @@ def test_set_active_cells_recomputes_the_predictions():
     for x, y in zip(a.matching_segment_overlaps(), b.matching_segment_overlaps()):
         np.testing.assert_array_equal(x, y)
     novel = patterns(6, cfg.column_count, 10, seed=4)
-    for x in [seq[4], novel[0], seq[0], novel[1], seq[2], seq[3]]:
-        a.compute(x, learn=True)
-        b.compute(x, learn=True)
-        np.testing.assert_array_equal(a.active_cells, b.active_cells)
-        np.testing.assert_array_equal(a.winner_cells, b.winner_cells)
-        np.testing.assert_array_equal(a.predictive_cells, b.predictive_cells)
-        assert a.anomaly == b.anomaly
-    assert a.num_synapses() == b.num_synapses()
+    _assert_twins_learn_alike(a, b, [seq[4], novel[0], seq[0], novel[1], seq[2], seq[3]])
     with pytest.raises(ValueError, match='active_cells'):
         a.set_active_cells([cfg.cell_count])
