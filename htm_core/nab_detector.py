@@ -47,6 +47,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from htm_core.anomaly_likelihood import AnomalyLikelihood, log_likelihood
+
 PROBATIONARY_PERCENT = 0.15     # NAB config: probationaryPercent
 PROBATIONARY_CAP = 750          # NAB util.getProbationPeriod: min(floor(.15 n), .15 * 5000)
 DEFAULT_RAW_RULE = 'confidence'
@@ -196,7 +198,6 @@ class NabDetector:
 
     def __init__(self, input_min: float, input_max: float, rows: int, variant: str = 'cpp',
                  raw_rule: str = DEFAULT_RAW_RULE):
-        from htm_core.anomaly_likelihood import AnomalyLikelihood
         from htm_core.params import nab_detector as nab_params
         from htm_core.pipeline import HTMModel
         if raw_rule not in self.RAW_RULES:
@@ -314,7 +315,6 @@ class NabDetector:
         """The detector's output stage alone: anomaly likelihood of the raw anomaly ``raw``,
         its log score, and the spatial-anomaly rule on ``value`` (state advances one record).
         """
-        from htm_core.anomaly_likelihood import log_likelihood
         likelihood = self.likelihood.compute(raw, value)
         spatial = False
         if self._min is not None and self._min != self._max:

@@ -41,7 +41,7 @@ from nav_htm.image_category import ImageCategoryClassifier
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import (finite_twist, image_to_array, sdr_to_msg,
                                              stamp_to_ns)
-from sensorimotor_common.node_runner import run_node
+from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
 NODE_NAME = 'nav_htm_encoder'
@@ -71,7 +71,6 @@ STAGES = ('stamp_ns', 't_color', 't_complete', 't_classified', 't_encoded', 't_p
 monotonic clock, comparable between processes) at the colour frame's callback, at the callback
 that completed the sample (depth or odometry), after the classification, after eq. (13), and
 after both messages were published."""
-
 
 
 def record_json(stamp_ns: int, seq: int, enc, label: str, confidence: float,
@@ -326,14 +325,6 @@ class NavEncoderNode(Node):
     def write_stage_log(self):
         """Write :attr:`stage_times` to the ``stage_log`` file, if set (atomically)."""
         write_stage_log(self.params['stage_log'], STAGES, self.stage_times)
-
-
-def events_executor():
-    """rclpy's EventsExecutor (C++ event queue): a callback costs tens of microseconds of
-    executor time where ``SingleThreadedExecutor`` rebuilds its wait set in Python on every
-    turn (measured in nav_htm_benchmark: about 1.5-2 ms less per online step at load 3.5)."""
-    from rclpy.experimental import EventsExecutor
-    return EventsExecutor()
 
 
 def write_stage_log(path: str, fields, rows):

@@ -42,11 +42,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from nav_htm.encoder_node import decode_record, events_executor, write_stage_log
+from nav_htm.encoder_node import decode_record, write_stage_log
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import ns_to_stamp
 from sensorimotor_common.model_services import learning_service, save_service
-from sensorimotor_common.node_runner import run_node
+from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
 NODE_NAME = 'nav_htm'

@@ -22,7 +22,7 @@ def run_node(make_node: Callable[[], object], name: str, *, args=None,
 
     ``on_exit(node)`` runs in ``finally`` before the node is destroyed (the context may be shut
     down by then: print rather than log there).  ``executor()`` makes the executor (default
-    ``SingleThreadedExecutor``; e.g. ``rclpy.experimental.EventsExecutor``).
+    ``SingleThreadedExecutor``; e.g. :func:`events_executor`).
     """
     import rclpy
     from rclpy.exceptions import ParameterException
@@ -54,3 +54,12 @@ def run_node(make_node: Callable[[], object], name: str, *, args=None,
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def events_executor():
+    """rclpy's EventsExecutor (C++ event queue), for ``run_node(..., executor=...)``: a
+    callback costs tens of microseconds of executor time where ``SingleThreadedExecutor``
+    rebuilds its wait set in Python on every turn (measured in nav_htm_benchmark: about
+    1.5-2 ms less per online step at load 3.5)."""
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor()
