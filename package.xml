@@ -28,7 +28,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
   <!-- Not in rosdep's default keys: installed from requirements.txt (pip). -->
-  <!-- numba, pybullet, mcap, mcap-ros2-support, rosbags -->
+  <!-- numba, pybullet, mcap, mcap-ros2-support, rosbags, threadpoolctl -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>ament_flake8</test_depend>

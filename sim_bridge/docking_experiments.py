@@ -32,7 +32,7 @@ import time
 import numpy as np
 
 from docking_predictor.agent import DockingAgent
-from docking_predictor.blas import blas_threads_limited
+from threadpoolctl import threadpool_limits
 from docking_predictor import training as T
 from sim_bridge.docking_trials import DockingTrial
 from sim_bridge.worlds.docking import DockingWorld, WalkCommand, quiet_stdout
@@ -295,11 +295,12 @@ def train(bags: str, out: str, config: T.TrainingConfig, trial_trials: int = 0,
     With ``compare_table2`` a second LAN predictor with the paper's literal Table 2 settings
     (eta 0.1, plain output, fan-in initialisation) is trained on the same data for its learning
     curve only (``report['elman']['lan_table2']``, Fig. 4a); the agents use ``config.elman``.
-    numpy's OpenBLAS runs on one thread meanwhile (:mod:`docking_predictor.blas`: the small
-    products of this training were 20x slower with two threads on this shared machine).
+    numpy's BLAS runs on one thread meanwhile (``threadpoolctl``): the small products of this
+    training (a demonstration is ~17 steps of a 1000-cell cube) were 20x slower with two
+    threads on this shared 2-core machine (one Elman epoch at N_h 200: 2.6 s against 0.11 s).
     """
     from docking_predictor.params import ElmanParams
-    with blas_threads_limited(1):
+    with threadpool_limits(limits=1, user_api='blas'):
         return _train(bags, out, config, trial_trials, compare_table2, log, ElmanParams)
 
 

@@ -110,13 +110,26 @@ def test_elman_beats_the_identity_baseline_on_delayed_sequences():
     assert curve['mse'][-1] < curve['mse'][0]
 
 
-def test_blas_threads_can_be_limited_and_restored():
-    from docking_predictor.blas import blas_threads, blas_threads_limited, set_blas_threads
+def test_training_runs_blas_on_one_thread(monkeypatch, tmp_path):
+    """docking_experiments.train limits numpy's BLAS to one thread while it trains, and
+    gives the previous count back after."""
+    from threadpoolctl import threadpool_info
+
+    from sim_bridge import docking_experiments as DE
+
+    def blas_threads():
+        return [p['num_threads'] for p in threadpool_info() if p['user_api'] == 'blas']
+
     before = blas_threads()
-    if before is None:
-        pytest.skip('numpy does not use OpenBLAS here')
-    with blas_threads_limited(1) as previous:
-        assert previous == before and blas_threads() == 1
+    if not before:
+        pytest.skip('numpy uses no BLAS library threadpoolctl knows here')
+    seen = []
+
+    def fake_train(*args, **kwargs):
+        seen.append(blas_threads())
+        return {}
+
+    monkeypatch.setattr(DE, '_train', fake_train)
+    DE.train(tmp_path / 'bags', tmp_path / 'out', config=None)
+    assert seen == [[1] * len(before)]
     assert blas_threads() == before
-    with pytest.raises(ValueError):
-        set_blas_threads(0)
