@@ -113,6 +113,9 @@ class ImageCategoryConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < 1:
                 raise ValueError(f'{name} must be a positive integer, got {v!r}')
+        if self.n_words > _LUT_UNKNOWN - 1:
+            raise ValueError(f'n_words must be at most {_LUT_UNKNOWN - 1} (the word table '
+                             f'holds uint8 word numbers), got {self.n_words!r}')
         if not (math.isfinite(self.centre_share_scale) and self.centre_share_scale >= 0):
             raise ValueError(f'centre_share_scale must be finite and >= 0, got '
                              f'{self.centre_share_scale!r}')

@@ -205,6 +205,13 @@ def test_clear_mask_and_route_helpers(world, make_demo):
         render_frames(world, make_demo, [1], stride=0)
 
 
+def test_config_refuses_more_words_than_the_table_holds():
+    from nav_htm.image_category import ImageCategoryConfig
+    assert ImageCategoryConfig(n_words=254).n_words == 254
+    with pytest.raises(ValueError, match='at most 254'):
+        ImageCategoryConfig(n_words=255)
+
+
 def test_word_count_kernel_matches_the_reference_and_its_table():
     from nav_htm.image_category import (_nearest, new_word_lut, region_word_counts,
                                         region_word_counts_reference)
