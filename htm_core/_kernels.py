@@ -529,7 +529,7 @@ def sp_full_update_column(c, vals, raise_perm, stim, below_inc, conn_thr, trim_t
     conn_count[c] = n_conn
 
 
-@njit(**NUMBA_FLAGS)
+@njit(inline='always', **NUMBA_FLAGS)
 def sp_learn_column(c, active_in, delta, inc, stim, below_inc, conn_thr, trim_thr, col_start,
                     col_nz, pot_input, cinp, cperm, cconn, posm, bits, pool_bits, conn_count, seen,
                     rec_inp, rec_val, vals):
@@ -824,7 +824,7 @@ C_SIZE = 16
 P_CPC, P_NCELLS, P_ACT, P_MIN, P_MAXNEW, P_MAXSEG, P_MAXSYN, P_NPRE, P_STRIDE, P_SHIFT = range(10)
 
 
-@njit(**NUMBA_FLAGS)
+@njit(inline='always', **NUMBA_FLAGS)
 def _inv_append(p, g, flag, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail,
                 p_cnt, ctr):
     """Append synapse g (connected flag in bit 0 of the entry) to presynaptic cell p's list."""
@@ -852,7 +852,7 @@ def _inv_append(p, g, flag, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_h
     p_cnt[p] = cnt + 1
 
 
-@njit(**NUMBA_FLAGS)
+@njit(inline='always', **NUMBA_FLAGS)
 def _inv_remove(p, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt,
                 ctr):
     cnt = p_cnt[p] - 1
@@ -875,7 +875,7 @@ def _inv_remove(p, g, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head, p
             p_tail[p] = t
 
 
-@njit(**NUMBA_FLAGS)
+@njit(inline='always', **NUMBA_FLAGS)
 def _destroy_synapse(s, k, S, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data, blk_next,
                      blk_prev, blk_free, p_head, p_tail, p_cnt, ctr):
     """Remove synapse k of segment s, keeping the order of the others (creation order)."""
@@ -946,7 +946,7 @@ def _create_segment(cell, max_seg, S, seg_cell, seg_nsyn, seg_last, seg_free, ce
     return s
 
 
-@njit(**NUMBA_FLAGS)
+@njit(inline='always', **NUMBA_FLAGS)
 def _adapt_segment(s, inc, dec, conn_thr, S, pa_mark, seg_cell, seg_nsyn, seg_free, cell_nseg,
                    syn_pre, syn_perm, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head,
                    p_tail, p_cnt, ctr):
@@ -977,7 +977,7 @@ def _adapt_segment(s, inc, dec, conn_thr, S, pa_mark, seg_cell, seg_nsyn, seg_fr
                          blk_data, blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr)
 
 
-@njit(**NUMBA_FLAGS)
+@njit(inline='always', **NUMBA_FLAGS)
 def _grow_synapses(s, n_desired, prev_win, n_prev_win, pw_mark, seg_mark, cand, init_perm,
                    init_flag, S, S_lim, rng, seg_nsyn, syn_pre, syn_perm, syn_loc, blk_data,
                    blk_next, blk_prev, blk_free, p_head, p_tail, p_cnt, ctr):

@@ -9,7 +9,12 @@ potential radius of 16 input bits (config B); TM: 32 cells per column, activatio
 minimum threshold 10, 20 new synapses, increment / decrement 0.1, 128 segments per cell.
 Each configuration runs in its own process so its peak resident memory is its own.  The first
 call (numba compilation, or loading the on-disk cache when ``NUMBA_CACHE_DIR`` holds it) is
-timed apart.  The last line reads ``htm_step learn_us=<median> infer_us=<median>`` (config A).
+timed apart.  Each configuration runs twice: with the stream drawn before timing starts
+("prepared", the headline: only the step is in the loop) and with each input drawn by numpy
+just before its step ("interleaved": the Python work between steps evicts the caches the
+kernels use, as an application's other work would; about twice the prepared figure here).
+The last line reads ``htm_step learn_us=<median> infer_us=<median>`` (config A, the first
+stream run).
 """
 import argparse
 import json
@@ -41,7 +46,11 @@ def make_stream(n_patterns=50, n_bits=1024, n_active=41, n_moved=4, seed=0):
     return step
 
 
-def run_config(name, warmup=500, steps=3000, seed=42, paper=False):
+def run_config(name, warmup=500, steps=3000, seed=42, paper=False, interleaved=False):
+    """Median step times of one configuration.  ``interleaved``: each input is drawn from the
+    stream just before its step (numpy calls between the steps, which evict the caches the
+    kernels were using); otherwise the whole stream is drawn before timing starts (the same
+    inputs in the same order), as a compiled benchmark loop over a prepared stream would."""
     from htm_core.spatial_pooler import SpatialPooler, SpatialPoolerConfig
     from htm_core.temporal_memory import TemporalMemory, TemporalMemoryConfig
     radius = -1 if name == 'A' else 16
@@ -63,6 +72,9 @@ def run_config(name, warmup=500, steps=3000, seed=42, paper=False):
     tm = TemporalMemory(tm_cfg, seed=seed)
     t_init = time.perf_counter() - t0
     stream = make_stream()
+    if not interleaved:
+        prepared = [stream(t) for t in range(warmup + 2 * steps)]
+        stream = prepared.__getitem__
     x = stream(0)
     t0 = time.perf_counter()
     cols = sp.compute(x, learn=True)
@@ -74,7 +86,8 @@ def run_config(name, warmup=500, steps=3000, seed=42, paper=False):
     sp.compute(x, learn=False)
     tm.compute(cols, learn=False)
     clock = time.perf_counter_ns
-    result = {'config': name, 'init_s': t_init, 'first_call_s': t_sp_first + t_tm_first}
+    result = {'config': name, 'init_s': t_init, 'first_call_s': t_sp_first + t_tm_first,
+              'interleaved': interleaved}
     t = 1
     for phase, learn, n in (('warmup', True, warmup - 1), ('learn', True, steps),
                             ('infer', False, steps)):
@@ -121,19 +134,23 @@ def _print_table(results, paper):
     print('stream: 50 SDRs x 41/1024 bits, 4 bits moved per presentation; 500 warm-up, '
           '3000 learn, 3000 infer; wall-clock us, "cpu" = median thread CPU time of SP+TM '
           f'(load average now {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)')
-    print(f'{"config":<28}{"phase":<7}{"SP":>16}{"TM":>16}{"SP+TM":>16}{"cpu":>7}'
-          f'{"htm.core":>10}')
+    print('stream "prepared": drawn before timing; "interleaved": each input drawn with numpy '
+          'just before its step (the numpy calls between steps evict the kernels\' caches)')
+    print(f'{"config":<28}{"stream":<13}{"phase":<7}{"SP":>16}{"TM":>16}{"SP+TM":>16}'
+          f'{"cpu":>7}{"htm.core":>10}')
     for r in results:
         label = ('A: pool whole input 80%' if r['config'] == 'A' else 'B: potential radius 16')
+        mode = 'interleaved' if r.get('interleaved') else 'prepared'
         for phase, ref in (('learn', REFERENCE[r['config']][0]),
                            ('infer', REFERENCE[r['config']][1])):
             p = r[phase]
-            print(f'{label:<28}{phase:<7}'
+            print(f'{label:<28}{mode:<13}{phase:<7}'
                   f'{p["sp_median"]:>8.1f} /{p["sp_p90"]:>6.1f}'
                   f'{p["tm_median"]:>8.1f} /{p["tm_p90"]:>6.1f}'
                   f'{p["sum_median"]:>8.1f} /{p["sum_p90"]:>6.1f}{p["cpu_median"]:>7.1f}'
                   f'{ref:>10.0f}')
             label = ''
+            mode = ''
         print(f'{"":<28}first call (compile or cache load) {r["first_call_s"]:.2f} s, '
               f'construction {r["init_s"]:.2f} s, peak RSS {r["peak_rss_mib"]:.0f} MiB, '
               f'{r["segments"]} segments / {r["synapses"]} synapses, anomaly learn '
@@ -148,25 +165,33 @@ def main(argv=None):
     parser.add_argument('--paper', action='store_true',
                         help='seed 000 Table 1 SP knobs (minimum overlap 5, linear boost 2) '
                              'instead of htm.core defaults (0, no boost)')
+    parser.add_argument('--stream', choices=('prepared', 'interleaved', 'both'),
+                        default='both',
+                        help='draw the inputs before timing (prepared; the headline figure), '
+                             'just before each step (interleaved), or run both')
     parser.add_argument('--json', action='store_true', help='print one JSON result (child)')
     args = parser.parse_args(argv)
     if args.json:
-        print(json.dumps(run_config(args.config, args.warmup, args.steps, paper=args.paper)))
+        print(json.dumps(run_config(args.config, args.warmup, args.steps, paper=args.paper,
+                                    interleaved=args.stream == 'interleaved')))
         return 0
     names = ['A', 'B'] if args.config == 'both' else [args.config]
+    modes = ['prepared', 'interleaved'] if args.stream == 'both' else [args.stream]
     env = os.environ.copy()
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     env['PYTHONPATH'] = os.pathsep.join(p for p in (root, env.get('PYTHONPATH')) if p)
     results = []
     for name in names:
-        out = subprocess.run([sys.executable, '-m', 'htm_core.benchmark', '--json', '--config',
-                              name, '--warmup', str(args.warmup), '--steps', str(args.steps)]
-                             + (['--paper'] if args.paper else []),
-                             capture_output=True, text=True, env=env, check=False)
-        if out.returncode != 0:
-            sys.stderr.write(out.stderr)
-            return out.returncode
-        results.append(json.loads(out.stdout.strip().splitlines()[-1]))
+        for mode in modes:
+            out = subprocess.run([sys.executable, '-m', 'htm_core.benchmark', '--json',
+                                  '--config', name, '--stream', mode,
+                                  '--warmup', str(args.warmup), '--steps', str(args.steps)]
+                                 + (['--paper'] if args.paper else []),
+                                 capture_output=True, text=True, env=env, check=False)
+            if out.returncode != 0:
+                sys.stderr.write(out.stderr)
+                return out.returncode
+            results.append(json.loads(out.stdout.strip().splitlines()[-1]))
     _print_table(results, args.paper)
     main_r = results[0]
     print(f'htm_step learn_us={main_r["learn"]["sum_median"]:.1f} '
