@@ -12,7 +12,7 @@ call (numba compilation, or loading the on-disk cache when ``NUMBA_CACHE_DIR`` h
 timed apart.  Each configuration runs twice: with the stream drawn before timing starts
 ("prepared", the headline: only the step is in the loop) and with each input drawn by numpy
 just before its step ("interleaved": the Python work between steps evicts the caches the
-kernels use, as an application's other work would; about twice the prepared figure here).
+kernels use, as an application's other work would; 1.2-1.5x the prepared figure here).
 The last line reads ``htm_step learn_us=<median> infer_us=<median>`` (config A, the first
 stream run).
 """
