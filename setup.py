@@ -51,6 +51,7 @@ CONSOLE_SCRIPTS = [
     # Nav-HTM nodes (seed 000): encoder, Nav-HTM, closed-loop run, DDS step benchmark
     'nav_htm_encoder = nav_htm.encoder_node:main',
     'nav_htm = nav_htm.nav_htm_node:main',
+    'nav_htm_composed = nav_htm.composed:main',
     'nav_htm_online = nav_htm.online:main',
     'nav_htm_benchmark = nav_htm.benchmark_online:main',
     # Nav-HTM demonstrations, training, offline evaluation and the paper's experiments

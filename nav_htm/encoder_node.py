@@ -73,21 +73,29 @@ that completed the sample (depth or odometry), after the classification, after e
 after both messages were published."""
 
 
-def record_json(stamp_ns: int, seq: int, enc, label: str, confidence: float,
-                speed_range=(-50.0, 50.0)) -> str:
-    """The JSON record of one :class:`~nav_htm.encoding.NavEncoding` (speeds as encoded:
-    clipped to ``speed_range`` cm/s and deg/s, in m/s and rad/s)."""
+def sample_record(stamp_ns: int, seq: int, enc, label: str, confidence: float,
+                  speed_range=(-50.0, 50.0)) -> dict:
+    """The record of one :class:`~nav_htm.encoding.NavEncoding` as the dict that
+    :func:`record_json` serializes (speeds as encoded: clipped to ``speed_range`` cm/s and
+    deg/s, in m/s and rad/s; ``min_depth_m`` None when missing)."""
     lo, hi = speed_range
     tran = min(max(float(enc.record['tran']), lo), hi)
     rot = min(max(float(enc.record['rot']), lo), hi)
-    return json.dumps({
+    return {
         'stamp_ns': int(stamp_ns), 'seq': int(seq), 'bits': enc.indices.tolist(),
         'category': int(enc.record['category']), 'label': label,
         'confidence': float(confidence),
         'min_depth_m': None if enc.depth_missing else float(enc.min_depth),
         'near': bool(enc.near), 'depth_missing': bool(enc.depth_missing),
         'v_mps': tran / 100.0, 'w_radps': math.radians(rot),
-        'v_clipped': bool(enc.v_clipped), 'w_clipped': bool(enc.w_clipped)})
+        'v_clipped': bool(enc.v_clipped), 'w_clipped': bool(enc.w_clipped)}
+
+
+def record_json(stamp_ns: int, seq: int, enc, label: str, confidence: float,
+                speed_range=(-50.0, 50.0)) -> str:
+    """The JSON record of one :class:`~nav_htm.encoding.NavEncoding` (see
+    :func:`sample_record`)."""
+    return json.dumps(sample_record(stamp_ns, seq, enc, label, confidence, speed_range))
 
 
 def load_classifier(model_dir: str, filename: str = CLASSIFIER_FILE) -> ImageCategoryClassifier:
@@ -126,6 +134,9 @@ class NavEncoderNode(Node):
         self._last_sample_ns = None
         self._cmd = (0.0, 0.0)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        # composed process: sink(record dict, perf_counter) gets every sample in-process
+        # before the topics are published (see nav_htm.composed); None = topics only
+        self.sink = None
         self._sdr_pub = self.create_publisher(topics.NAV_SDR.message_class(), topics.NAV_SDR.name,
                                               topics.NAV_SDR.qos_profile())
         self._rec_pub = self.create_publisher(topics.NAV_RECORD.message_class(),
@@ -305,9 +316,13 @@ class NavEncoderNode(Node):
         self._last_sample_ns = ns
         self.samples += 1
         label = self.classifier.categories[k]
-        self._rec_pub.publish(topics.NAV_RECORD.message_class()(
-            data=record_json(ns, self.samples, enc, label, confidence,
-                             self.encoder.config.speed_range)))
+        rec = sample_record(ns, self.samples, enc, label, confidence,
+                            self.encoder.config.speed_range)
+        if self.sink is not None:
+            # composed (nav_htm_composed): the record goes to the Nav-HTM node in this
+            # process first, as the dict decode_record would give; the topics follow
+            self.sink(checked_record(dict(rec)), time.perf_counter())
+        self._rec_pub.publish(topics.NAV_RECORD.message_class()(data=json.dumps(rec)))
         self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
         self.stage_times.append((ns, t_color, self._t_callback, t_classified, t_encoded,
                                  time.perf_counter()))
@@ -355,6 +370,13 @@ def decode_record(text: str, width: int = 1024) -> dict:
         raise ValueError(f'record is not JSON ({exc})') from None
     if not isinstance(rec, dict):
         raise ValueError('record must be a JSON object')
+    return checked_record(rec, width)
+
+
+def checked_record(rec: dict, width: int = 1024) -> dict:
+    """Check a record dict (parsed /nav_htm/record JSON, or :func:`sample_record` handed
+    over in-process) and normalize it in place: ``min_depth_m`` None -> NaN, floats;
+    ValueError naming what is wrong."""
     for key in ('stamp_ns', 'category', 'v_mps', 'w_radps'):
         if key not in rec:
             raise ValueError(f'record has no {key!r}')
@@ -369,7 +391,8 @@ def decode_record(text: str, width: int = 1024) -> dict:
     return rec
 
 
-__all__ = ['NavEncoderNode', 'PARAMETERS', 'decode_record', 'load_classifier', 'record_json']
+__all__ = ['NavEncoderNode', 'PARAMETERS', 'checked_record', 'decode_record', 'load_classifier',
+           'record_json', 'sample_record']
 
 
 def main(args=None):

@@ -101,7 +101,9 @@ def set_threshold(model, p_threshold: float):
 class NavHTMNode(Node):
     """Records in, predicted commands (and in closed loop /cmd_vel) out."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, record_topic: bool = True, **kwargs):
+        """``record_topic=False`` (the composed process, :mod:`nav_htm.composed`): no
+        ``/nav_htm/record`` subscription; the records come in through :meth:`take_record`."""
         super().__init__(NODE_NAME, **kwargs)
         self.params = p = declare(self, PARAMETERS)
         self.model = load_model(p['model_dir'])
@@ -132,13 +134,15 @@ class NavHTMNode(Node):
             self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
                                                   topics.CMD_VEL.name,
                                                   topics.CMD_VEL.qos_profile())
-        self._record_sub = self.create_subscription(
-            topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name, self._on_record,
-            topics.NAV_RECORD.qos_profile())
+        self._record_sub = None
         self.records_matched = False
-        # steady clock: with use_sim_time there is no /clock before the bridge starts
-        self._match_timer = self.create_timer(0.05, self._check_matched,
-                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if record_topic:
+            self._record_sub = self.create_subscription(
+                topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name, self._on_record,
+                topics.NAV_RECORD.qos_profile())
+            # steady clock: with use_sim_time there is no /clock before the bridge starts
+            self._match_timer = self.create_timer(
+                0.05, self._check_matched, clock=Clock(clock_type=ClockType.STEADY_TIME))
         from std_srvs.srv import SetBool, Trigger
         self.create_service(SetBool, '~/set_learning', learning_service(self, 'learn'))
         self.create_service(Trigger, '~/save_model', save_service(
@@ -195,6 +199,12 @@ class NavHTMNode(Node):
         except ValueError as exc:
             self._warn('record', f'Bad record on {topics.NAV_RECORD.name}: {exc}; ignored.')
             return
+        self.take_record(rec, t_record)
+
+    def take_record(self, rec: dict, t_record: float):
+        """One step on a checked record (:func:`~nav_htm.encoder_node.decode_record` of a
+        ``/nav_htm/record`` message, or the encoder's dict handed over in the composed
+        process); ``t_record``: ``time.perf_counter()`` when it came in (stage log)."""
         ns = int(rec['stamp_ns'])
         if self._last_ns is not None and ns <= self._last_ns:
             self._warn('stamp', f'Record stamp {ns * 1e-9:.3f} s not after the last one '

@@ -6,10 +6,12 @@
 Starts, each its own process (:mod:`sensorimotor_common.process_graph`): ``bag_record`` (into
 ``DIR/online_bag``), ``nav_htm_encoder``, ``nav_htm`` (closed loop: from the first motion
 command on it drives ``/cmd_vel`` with its own predictions and feeds them back) and
-``sim_bridge`` (corridor, lockstep, seed S).  This process listens to the ground-truth pose,
-the predictions, the likelihoods and ``/cmd_vel``, and ends the run when the model has
-predicted stop for ``--stop-steps`` samples in a row after moving, or after ``--max-steps``
-(default 1.3 x the demonstration's length).  It then writes ``DIR/online.json``:
+``sim_bridge`` (corridor, lockstep, seed S).  With ``--composed`` the encoder and the Nav-HTM
+node run as one process, ``nav_htm_composed`` (:mod:`nav_htm.composed`).  This process
+listens to the ground-truth pose, the predictions, the likelihoods and ``/cmd_vel``, and ends
+the run when the model has predicted stop for ``--stop-steps`` samples in a row after moving,
+or after ``--max-steps`` (default 1.3 x the demonstration's length).  It then writes
+``DIR/online.json`` (``graph``: ``processes`` or ``composed``):
 
 ``route_driven`` / ``route_demonstrated``
     ``[[t s, x m, y m, yaw rad], ...]``: ground truth of this run and of the demonstration bag.
@@ -272,6 +274,9 @@ def _parser() -> argparse.ArgumentParser:
                     help='end after this many stop predictions in a row')
     ap.add_argument('--timeout', type=float, default=900.0, help='wall seconds for the run')
     ap.add_argument('--no-bag', action='store_true', help='do not record the run')
+    ap.add_argument('--composed', action='store_true',
+                    help='run the encoder and the Nav-HTM node as one process '
+                         '(nav_htm_composed) instead of two')
     return ap
 
 
@@ -303,17 +308,29 @@ def run(args) -> dict:
                 graph.start(NodeProcess('bag_recorder', 'bag_record', arguments=[
                     '--use-sim-time', '-o', str(bag_dir), '--overwrite', *RECORDED_TOPICS,
                     *nav_topics], ready=r'recording into'))
-            graph.start(NodeProcess('nav_htm_encoder', 'nav_htm_encoder', params={
-                'use_sim_time': True, 'model_dir': str(args.model),
-                'motion_source': 'cmd_vel'},
-                params_files=[config_path('nav_htm_encoder.yaml')],
-                ready=r'nav_htm_encoder ready'))
-            graph.start(NodeProcess('nav_htm', 'nav_htm', params={
-                'use_sim_time': True, 'model_dir': str(args.model), 'closed_loop': True,
-                'learn': False, 'impulse_step': int(args.impulse_step),
-                'impulse_amplitude': float(args.impulse_amplitude)},
-                params_files=[config_path('nav_htm.yaml')], ready=r'nav_htm ready'),
-                ready_timeout=120.0)
+            enc_params = {'use_sim_time': True, 'model_dir': str(args.model),
+                          'motion_source': 'cmd_vel'}
+            nav_params = {'use_sim_time': True, 'model_dir': str(args.model),
+                          'closed_loop': True, 'learn': False,
+                          'impulse_step': int(args.impulse_step),
+                          'impulse_amplitude': float(args.impulse_amplitude)}
+            files = [config_path('nav_htm_encoder.yaml'), config_path('nav_htm.yaml')]
+            if args.composed:
+                params = {f'{node}:{k}': v for node, table in (('nav_htm_encoder', enc_params),
+                                                               ('nav_htm', nav_params))
+                          for k, v in table.items()}
+                graph.start(NodeProcess('nav_htm_composed', 'nav_htm_composed', params=params,
+                                        params_files=files, rename=False,
+                                        ready=r'nav_htm_composed ready'), ready_timeout=120.0)
+            else:
+                graph.start(NodeProcess('nav_htm_encoder', 'nav_htm_encoder', params=enc_params,
+                                        params_files=files[:1],
+                                        ready=r'nav_htm_encoder ready'))
+                graph.start(NodeProcess('nav_htm', 'nav_htm', params=nav_params,
+                                        params_files=files[1:], ready=r'nav_htm ready'),
+                            ready_timeout=120.0)
+            enc_log, nav_log = (('nav_htm_composed',) * 2 if args.composed
+                                else ('nav_htm_encoder', 'nav_htm'))
             subscribers = 1 if args.no_bag else 2
             graph.start(NodeProcess('sim_bridge', 'sim_bridge', params={
                 'world': 'corridor', 'mode': 'lockstep', 'seed': int(args.seed), 'gui': False,
@@ -324,8 +341,8 @@ def run(args) -> dict:
             # pose; before that, make sure the encoder reads the bridge's images and the
             # Nav-HTM node the encoder's records (a lost first observation would stall the
             # lockstep and change the run)
-            graph.wait_log('nav_htm_encoder', r'Sensor streams matched', 60.0)
-            graph.wait_log('nav_htm', r'Record stream matched', 60.0)
+            graph.wait_log(enc_log, r'Sensor streams matched', 60.0)
+            graph.wait_log(nav_log, r'Record stream (matched|in-process)', 60.0)
             # the readers see the writers first; give the writers' side time to match too
             # (best-effort images are not resent)
             listener.spin(START_MARGIN)
@@ -339,7 +356,7 @@ def run(args) -> dict:
                 if not graph.nodes['sim_bridge'].alive():
                     status = 'step_budget'
                     break
-                for name in ('nav_htm', 'nav_htm_encoder'):
+                for name in sorted({enc_log, nav_log}):
                     if not graph.nodes[name].alive():
                         raise RuntimeError(f'{name} died; log {graph.nodes[name].log_path}:\n'
                                            f'{graph.nodes[name].log_tail()}')
@@ -356,6 +373,7 @@ def run(args) -> dict:
     finite = [x for x in likes if x is not None]
     return {
         'status': status, 'seed': int(args.seed), 'model': str(args.model),
+        'graph': 'composed' if args.composed else 'processes',
         'demonstration': str(args.demonstration),
         'impulse': {'step': int(args.impulse_step),
                     'amplitude_cm_s': float(args.impulse_amplitude)},

@@ -7,7 +7,8 @@ init, construct, spin until done or shut down, catch KeyboardInterrupt and
 ExternalShutdownException, and in ``finally`` destroy the node and ``rclpy.try_shutdown()``.
 A node that cannot start (a bad parameter, an unloadable model: ``ValueError``, ``OSError`` or
 rclpy's ``ParameterException`` from its constructor) logs one FATAL line and the process exits
-with 1, without a traceback.
+with 1, without a traceback.  :func:`run_nodes` does the same for several nodes in one process
+and one executor (``nav_htm_composed``).
 """
 from __future__ import annotations
 
@@ -24,21 +25,44 @@ def run_node(make_node: Callable[[], object], name: str, *, args=None,
     down by then: print rather than log there).  ``executor()`` makes the executor (default
     ``SingleThreadedExecutor``; e.g. :func:`events_executor`).
     """
+    return run_nodes([make_node], name, args=args,
+                     until=None if until is None else (lambda nodes: until(nodes[0])),
+                     on_exit=None if on_exit is None else (lambda nodes: on_exit(nodes[0])),
+                     executor=executor)
+
+
+def run_nodes(factories, name: str, *, args=None,
+              link: Callable[[list], None] | None = None,
+              until: Callable[[list], bool] | None = None,
+              on_exit: Callable[[list], None] | None = None,
+              executor: Callable[[], object] | None = None) -> int:
+    """:func:`run_node` for several nodes in one process and one executor (a composed
+    process): ``factories`` make the nodes in order, then ``link(nodes)`` wires them
+    together; ``until`` and ``on_exit`` get the list.  A node whose constructor refuses to
+    start (as in :func:`run_node`) ends the process with 1; the nodes already made are
+    destroyed."""
     import rclpy
     from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     rclpy.init(args=args)
-    node = None
+    nodes = []
     try:
         try:
-            node = make_node()
+            for factory in factories:
+                nodes.append(factory())
+            if link is not None:
+                link(nodes)
         except (ValueError, OSError, ParameterException) as exc:
             rclpy.logging.get_logger(name).fatal(f'Cannot start: {exc}')
+            for node in nodes:
+                node.destroy_node()
+            nodes = []
             return 1
         executor = (executor or SingleThreadedExecutor)()
-        executor.add_node(node)
-        while rclpy.ok() and not (until is not None and until(node)):
+        for node in nodes:
+            executor.add_node(node)
+        while rclpy.ok() and not (until is not None and until(nodes)):
             try:
                 executor.spin_once(timeout_sec=0.1)
             except Exception:  # noqa: BLE001
@@ -48,10 +72,11 @@ def run_node(make_node: Callable[[], object], name: str, *, args=None,
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        if nodes:
             if on_exit is not None:
-                on_exit(node)
-            node.destroy_node()
+                on_exit(nodes)
+            for node in nodes:
+                node.destroy_node()
         rclpy.try_shutdown()
     return 0
 

@@ -75,7 +75,10 @@ class NodeProcess:
 
     ``ready`` is a regular expression searched in the process log; the node counts as ready
     when it appears (None: ready as soon as it started).  ``params_files`` and ``params`` go
-    after ``--ros-args`` (``--params-file`` first, so ``-p`` overrides them).
+    after ``--ros-args`` (``--params-file`` first, so ``-p`` overrides them).  ``rename``
+    remaps the node name to ``name`` (``-r __node:=name``); a process of several nodes (e.g.
+    ``nav_htm_composed``) needs ``rename=False``, and ``params`` keys of the form
+    ``node:param`` then reach one of its nodes.
     """
 
     name: str
@@ -88,13 +91,14 @@ class NodeProcess:
     env: dict = field(default_factory=dict)
     ready: str | None = None
     ros_args: bool = True
+    rename: bool = True
 
     def command(self, executable: str | None = None) -> list[str]:
         """The argv of the process (the executable is resolved unless given)."""
         argv = [executable or executable_path(self.executable, self.package)]
         argv += [str(a) for a in self.arguments]
         if self.ros_args:
-            ros = ['-r', f'__node:={self.name}']
+            ros = ['-r', f'__node:={self.name}'] if self.rename else []
             for path in self.params_files:
                 ros += ['--params-file', str(path)]
             for key, value in self.params.items():

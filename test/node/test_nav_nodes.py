@@ -351,3 +351,151 @@ def test_nav_htm_refuses_a_bad_model_and_never_overwrites_it(context, tmp_path):
     assert sorted(p.name for p in bad.iterdir()) == ['nav_htm.json']
     assert (bad / 'nav_htm.json').read_text() == '{"kind": "something else"'
     assert (bad / 'nav_htm.json').stat().st_mtime_ns == stat.st_mtime_ns
+
+
+# --- nav_htm_composed: both nodes in one process, the record handed over in-process -----------
+LABELS = ('background', 'open_door', 'closed_door')
+
+
+@pytest.fixture(scope='module')
+def pair_model_dir(tmp_path_factory, model_dir, nav_model_dir):
+    """One folder with both models: the classifier (32x24) and the NavHTM of :func:`route`."""
+    import shutil
+    folder = tmp_path_factory.mktemp('pair_model')
+    for src in (model_dir, nav_model_dir):
+        for f in Path(src).iterdir():
+            shutil.copy(f, folder / f.name)
+    return folder
+
+
+class PairHarness(Spinning):
+    """Encoder + Nav-HTM node, either wired over the record topic (as two processes are) or
+    composed (:func:`nav_htm.composed.compose`), plus a test node playing the robot."""
+
+    spin_timeout = 10.0
+
+    def __init__(self, context, folder, composed: bool, **nav_params):
+        from nav_htm.composed import compose
+        from nav_htm.nav_htm_node import NavHTMNode
+        self.enc = NavEncoderNode(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in (('model_dir', str(folder)),
+                                               ('motion_source', 'odom'), ('depth_wait', 0.3))])
+        nav_params.update(model_dir=str(folder), warm_up=False)
+        self.nav = NavHTMNode(record_topic=not composed, context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in nav_params.items()])
+        if composed:
+            compose(self.enc, self.nav)
+        self.node = rclpy.create_node('pair_test', context=context)
+        watched = (topics.PREDICTED_CMD, topics.NAV_RECORD, topics.NAV_SDR,
+                   topics.ANOMALY_LIKELIHOOD, topics.CMD_VEL)
+        self.got = {t.name: [] for t in watched}
+        for t in watched:
+            self.node.create_subscription(t.message_class(), t.name, self.got[t.name].append,
+                                          t.qos_profile())
+        self.pubs = {t.name: self.node.create_publisher(t.message_class(), t.name,
+                                                        t.qos_profile())
+                     for t in (topics.COLOR_IMAGE, topics.DEPTH_IMAGE, topics.ODOM,
+                               topics.NAV_RECORD)}
+        self.executor = SingleThreadedExecutor(context=context)
+        for n in (self.enc, self.nav, self.node):
+            self.executor.add_node(n)
+        self.spin_until(lambda: all(self.pubs[t.name].get_subscription_count()
+                                    for t in (topics.COLOR_IMAGE, topics.DEPTH_IMAGE,
+                                              topics.ODOM))
+                        and self.node.count_publishers(topics.PREDICTED_CMD.name)
+                        and (composed or self.nav.records_matched))
+        self.spin_for(0.3)
+
+    def step(self, t, category, depth, v, w):
+        """One observation (lockstep): wait for its prediction and its record."""
+        n = len(self.got[topics.PREDICTED_CMD.name])
+        stamp = ns_to_stamp(int(round(t * 1e9)))
+        odom = Odometry()
+        odom.header.stamp = stamp
+        odom.twist.twist.linear.x, odom.twist.twist.angular.z = v, w
+        self.pubs[topics.ODOM.name].publish(odom)
+        self.pubs[topics.COLOR_IMAGE.name].publish(
+            array_to_image(_frame(LABELS[category]), 'rgb8', stamp))
+        self.pubs[topics.DEPTH_IMAGE.name].publish(
+            array_to_image(np.full((H, W), depth, np.float32), '32FC1', stamp))
+        self.spin_until(lambda: len(self.got[topics.PREDICTED_CMD.name]) > n
+                        and len(self.got[topics.NAV_RECORD.name]) > n
+                        and len(self.got[topics.NAV_SDR.name]) > n)
+
+    def outputs(self) -> dict:
+        g = self.got
+        return {
+            'predictions': [(m.header.stamp.sec, m.twist.linear.x, m.twist.angular.z)
+                            for m in g[topics.PREDICTED_CMD.name]],
+            'records': [json.loads(m.data) for m in g[topics.NAV_RECORD.name]],
+            'sdrs': [msg_to_sdr(m)[0].tolist() for m in g[topics.NAV_SDR.name]],
+            'likelihoods': [json.loads(m.data) for m in g[topics.ANOMALY_LIKELIHOOD.name]],
+            'cmd_vel': [(m.linear.x, m.angular.z) for m in g[topics.CMD_VEL.name]]}
+
+    def close(self):
+        self.executor.shutdown()
+        for n in (self.enc, self.nav, self.node):
+            n.destroy_node()
+
+
+def _pair_run(context, folder, composed, samples, **nav_params):
+    h = PairHarness(context, folder, composed, **nav_params)
+    try:
+        for k, sample in enumerate(samples):
+            h.step(float(k), *sample)
+        h.spin_until(lambda: len(h.got[topics.ANOMALY_LIKELIHOOD.name]) == len(samples))
+        h.spin_for(0.2)
+        return h.outputs(), h
+    finally:
+        h.close()
+
+
+@pytest.mark.parametrize('closed_loop', [False, True])
+def test_composed_pair_predicts_what_the_two_nodes_predict(context, pair_model_dir,
+                                                           closed_loop):
+    from nav_htm.model import NavHTM
+    samples = route()
+    apart, _ = _pair_run(context, pair_model_dir, False, samples, closed_loop=closed_loop)
+    together, h = _pair_run(context, pair_model_dir, True, samples, closed_loop=closed_loop)
+    assert len(together['predictions']) == len(samples)
+    assert together == apart            # predictions, records, SDRs, likelihoods, /cmd_vel
+    assert h.enc.sink is not None and h.nav._record_sub is None
+    assert h.nav.steps == h.enc.samples == len(samples)
+    # the composed pair is the model on the encoder's records (the hand-off lost nothing)
+    reference = NavHTM.load(pair_model_dir)
+    fed = None
+    for rec, like, (sec, v, w) in zip(together['records'], together['likelihoods'],
+                                      together['predictions']):
+        depth = math.nan if rec['min_depth_m'] is None else rec['min_depth_m']
+        v_in, w_in = fed if fed is not None else (rec['v_mps'], rec['w_radps'])
+        assert (like['sent_v_mps'], like['sent_w_radps']) == (v_in, w_in)
+        want = reference.step(rec['category'], depth, v_in, w_in)
+        assert sec * 10**9 == rec['stamp_ns'] and (v, w) == (want.v_mps, want.w_radps)
+        if closed_loop:
+            fed = (v, w)
+    assert [r['category'] for r in together['records']] == [s[0] for s in samples]
+    assert (together['cmd_vel'] == [p[1:] for p in together['predictions']]) == closed_loop
+
+
+def test_composed_nav_node_reads_no_record_topic(context, pair_model_dir):
+    from nav_htm.composed import compose
+    from nav_htm.nav_htm_node import NavHTMNode
+    h = PairHarness(context, pair_model_dir, True)
+    try:
+        h.step(0.0, *route()[0])
+        # a record from elsewhere is not stepped (the encoder's own would be stepped twice)
+        h.pubs[topics.NAV_RECORD.name].publish(topics.NAV_RECORD.message_class()(
+            data=_record(5.0, *route()[1])))
+        h.spin_for(0.3)
+        assert len(h.got[topics.PREDICTED_CMD.name]) == 1 and h.nav.steps == 1
+        h.step(1.0, *route()[1])
+        assert len(h.got[topics.PREDICTED_CMD.name]) == 2 and h.nav.steps == 2
+        other = NavHTMNode(context=context, parameter_overrides=[
+            Parameter('model_dir', value=str(pair_model_dir)), Parameter('warm_up', value=False)])
+        try:
+            with pytest.raises(ValueError, match='must not subscribe'):
+                compose(h.enc, other)
+        finally:
+            other.destroy_node()
+    finally:
+        h.close()

@@ -107,23 +107,30 @@ def model(tmp_path_factory):
     return root, samples, recs
 
 
-def _online(installed, root, name, seed=1):
+def _online(installed, root, name, seed=1, composed=False):
     out = root / name
     proc = subprocess.run([installed['nav_htm_online'], '--model', str(root / 'model'),
                            '--demonstration', str(root / 'demo_bag'), '--seed', str(seed),
                            '--out', str(out), '--max-steps', str(CLOSED_LOOP_STEPS),
                            '--impulse-step', str(IMPULSE_STEP), '--impulse-amplitude', '15',
-                           '--no-bag', '--timeout', '120'],
+                           '--no-bag', '--timeout', '120'] + (['--composed'] if composed
+                                                              else []),
                           capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == str(out / 'online.json')
     return json.loads((out / 'online.json').read_text())
 
 
-def test_closed_loop_follows_the_predictions_deterministically(installed, model):
+@pytest.fixture(scope='module')
+def run_a(installed, model):
+    """The closed loop with the encoder and the Nav-HTM node as two processes."""
+    return _online(installed, model[0], 'run_a')
+
+
+def test_closed_loop_follows_the_predictions_deterministically(installed, model, run_a):
     from nav_htm.model import NavHTM
     root, samples, recs = model
-    a = _online(installed, root, 'run_a')
+    a = run_a
     b = _online(installed, root, 'run_b')
     assert a['steps'] >= CLOSED_LOOP_STEPS - 1
     assert a['route_driven'] == b['route_driven'], 'same seed, different route'
@@ -156,3 +163,16 @@ def test_closed_loop_follows_the_predictions_deterministically(installed, model)
         p = offline.step(d['category'], depth, d['sent_v_mps'], d['sent_w_radps'])
         assert (p.v_mps + (0.15 if d['impulse'] else 0.0), p.w_radps) == pytest.approx((v, w))
     assert [d['category'] for d in likes[:10]] == [r[0] for r in recs[:10]]
+
+
+def test_composed_process_drives_the_same_closed_loop(installed, model, run_a):
+    """nav_htm_composed (encoder and Nav-HTM node in one process, the record handed over
+    in-process) in the same lockstep run: the same records in, the same commands out."""
+    root, _, _ = model
+    c = _online(installed, root, 'run_composed', composed=True)
+    assert c['graph'] == 'composed' and run_a['graph'] == 'processes'
+    assert c['steps'] == run_a['steps'] >= CLOSED_LOOP_STEPS - 1
+    assert c['predictions'] == run_a['predictions']
+    assert c['likelihoods'] == run_a['likelihoods']      # inputs, anomalies, the impulse
+    assert c['route_driven'] == run_a['route_driven']
+    assert c['retrievals'] == run_a['retrievals']
