@@ -38,7 +38,8 @@ import numbers
 
 import numpy as np
 
-from htm_core.encoders import MultiEncoder, encoder_from_config
+from htm_core.encoders import (DepthBitEncoder, MultiEncoder, ScalarEncoder,
+                               encoder_from_config)
 from htm_core.sdr import as_sparse
 
 __all__ = ['CATEGORIES', 'PAPER_LAYOUT', 'NavEncodingConfig', 'NavEncoding', 'MotionDecoding',
@@ -340,6 +341,13 @@ class NavEncoder:
         assert isinstance(self.multi, MultiEncoder)
         self.width = self.multi.width
         self._speed = self.multi.field('tran')
+        # (field, bucket) -> its active bits at the field's offset: every field of this
+        # layout (ScalarEncoder, DepthBitEncoder) encodes a value as the bits of its bucket,
+        # so a record's bits are the concatenation of its buckets' (what MultiEncoder.encode
+        # gives, without building each field's bits again; a few hundred entries at most)
+        self._fields = [(name, enc, self.multi.offsets[name]) for name, enc in self.multi.fields]
+        assert all(type(enc) in (ScalarEncoder, DepthBitEncoder) for _, enc, _ in self._fields)
+        self._bucket_bits = {}
 
     # ---- configuration ----------------------------------------------------------------------
     def encoder_config(self) -> dict:
@@ -461,10 +469,28 @@ class NavEncoder:
             rec['category_echo'] = float(k)
         if self.config.near_echo_active:
             rec['near_echo'] = 1.0 if near else 0.0
-        idx = self.multi.encode(rec)
+        idx = self.encode_record(rec)
         return NavEncoding(indices=idx, record=rec, min_depth=dmin, near=near,
                            depth_missing=missing, v_clipped=not lo <= v_cm <= hi,
                            w_clipped=not lo <= w_deg <= hi)
+
+    def encode_record(self, record: dict) -> np.ndarray:
+        """Sorted int32 active bits of a MultiEncoder record (:meth:`record`): equal to
+        ``self.multi.encode(record)``, from a cache of each field's bits per bucket."""
+        parts = []
+        cache = self._bucket_bits
+        for name, enc, offset in self._fields:
+            value = record[name]
+            try:
+                key = (name, enc.bucket_index(value))
+            except ValueError as exc:
+                raise ValueError(f'field {name!r}: {exc}') from None
+            bits = cache.get(key)
+            if bits is None:
+                bits = cache[key] = (enc.encode(value) + offset).astype(np.int32)
+                bits.flags.writeable = False
+            parts.append(bits)
+        return np.concatenate(parts)
 
     def encode(self, category, depth_image_or_min_depth, v_mps, w_radps) -> np.ndarray:
         """Sorted int32 active bits of the ``total_bits`` SDR of one sample (eq. 13).

@@ -341,6 +341,7 @@ class NavHTM:
         self._prev_bits = None
         self._prev_probs = None
         self._conn, self._conn_key = None, None
+        self._trial_buckets = None    # (record, its buckets) of the last _trial_anomaly
 
     # ---- helpers ----------------------------------------------------------------------------
     @property
@@ -362,8 +363,10 @@ class NavHTM:
         saved = sp._active
         cols = sp.compute(bits, learn=False)
         sp._active = saved
+        buckets = self._record_buckets(record)
+        self._trial_buckets = (record, buckets)    # _compute reuses them for this record
         return self._combined(self._guard_anomaly(cols, self.htm.tm.predicted_columns, False),
-                              self._record_buckets(record), self._prev_probs), cols
+                              buckets, self._prev_probs), cols
 
     def _record_buckets(self, record: dict) -> dict:
         h = self.htm
@@ -377,9 +380,12 @@ class NavHTM:
         ratios = []
         for name, b in buckets.items():
             p = probs.get(name)
-            if p is None or p.size == 0 or not p.max() > 0:
+            if p is None or p.size == 0:
                 return tm_anomaly
-            ratios.append(float(p[b]) / float(p.max()) if 0 <= b < p.size else 0.0)
+            top = float(p.max())
+            if not top > 0:
+                return tm_anomaly
+            ratios.append(float(p[b]) / top if 0 <= b < p.size else 0.0)
         return min(tm_anomaly, 1.0 - min(ratios))
 
     def _field_columns(self) -> np.ndarray | None:
@@ -402,8 +408,10 @@ class NavHTM:
         that the TM did not predict."""
         cols = np.asarray(cols)
         mask = None if learn else self._field_columns()
-        if mask is not None and np.any(mask[cols]):
-            cols = cols[mask[cols]]
+        if mask is not None:
+            inside = mask[cols]
+            if inside.any():
+                cols = cols[inside]
         if cols.size == 0:
             return 0.0
         is_predicted = np.zeros(self.htm.sp.num_columns, dtype=bool)
@@ -451,10 +459,12 @@ class NavHTM:
         if learn:
             self._last_guard_anomaly = raw
         cells = np.asarray(h.tm.active_cells, dtype=np.int32)
+        trial_buckets, self._trial_buckets = self._trial_buckets, None
+        buckets = (trial_buckets[1] if trial_buckets is not None and trial_buckets[0] is record
+                   else self._record_buckets(record))
         out = {}
         for name, pred in h.predictors.items():
-            enc = h._value_encoders[name]
-            out[name] = pred.compute(cells, bucket_index=enc.bucket_index(record[name]),
+            out[name] = pred.compute(cells, bucket_index=buckets[name],
                                      actual_value=float(record[name]), learn=learn,
                                      infer=True)
         return raw, out

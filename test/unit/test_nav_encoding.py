@@ -310,3 +310,27 @@ def test_default_echo_fields_bit_by_bit():
     assert NavEncodingConfig(category_echo_active=0).offsets['near_echo'] == 792
     with pytest.raises(ValueError, match='near_echo_active'):
         NavEncodingConfig(near_echo_active=-1)
+
+
+@pytest.mark.parametrize('config', [NavEncodingConfig(), PAPER_LAYOUT],
+                         ids=['default', 'paper'])
+def test_cached_bucket_bits_equal_the_multi_encoder(config):
+    """encode_detailed concatenates cached per-bucket bits: the same as MultiEncoder.encode,
+    on fresh and on repeated buckets, and a cached array cannot be changed by a caller."""
+    enc = NavEncoder(config)
+    rng = np.random.default_rng(3)
+    depths = [math.nan, 0.05, 0.39, 0.41, 2.0, 3.9, 9.0]
+    for _ in range(400):
+        args = (int(rng.integers(0, len(config.categories))), depths[rng.integers(7)],
+                float(rng.uniform(-0.7, 0.7)), float(rng.uniform(-1.2, 1.2)))
+        got = enc.encode_detailed(*args)
+        want = enc.multi.encode(got.record)
+        assert got.indices.dtype == want.dtype == np.int32
+        assert got.indices.tolist() == want.tolist()
+        assert NavEncoder(config).encode(*args).tolist() == want.tolist()   # cold cache
+    bits = enc.encode(1, 2.0, 0.2, 0.0)
+    bits[:] = 0                                          # the caller's copy only
+    assert enc.encode(1, 2.0, 0.2, 0.0).tolist() == NavEncoder(config).encode(
+        1, 2.0, 0.2, 0.0).tolist()
+    with pytest.raises(ValueError, match="field 'category'"):
+        enc.encode_record(dict(got.record, category=99))
