@@ -139,7 +139,8 @@ class NavEncoderNode(Node):
         self.sink = None
         self._sdr_pub = self.create_publisher(topics.NAV_SDR.message_class(), topics.NAV_SDR.name,
                                               topics.NAV_SDR.qos_profile())
-        self._rec_pub = self.create_publisher(topics.NAV_RECORD.message_class(),
+        self._record_type = topics.NAV_RECORD.message_class()
+        self._rec_pub = self.create_publisher(self._record_type,
                                               topics.NAV_RECORD.name,
                                               topics.NAV_RECORD.qos_profile())
         # only the motion source's topic: every subscription costs the executor a wake-up
@@ -322,7 +323,7 @@ class NavEncoderNode(Node):
             # composed (nav_htm_composed): the record goes to the Nav-HTM node in this
             # process first, as the dict decode_record would give; the topics follow
             self.sink(checked_record(dict(rec)), time.perf_counter())
-        self._rec_pub.publish(topics.NAV_RECORD.message_class()(data=json.dumps(rec)))
+        self._rec_pub.publish(self._record_type(data=json.dumps(rec)))
         self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
         self.stage_times.append((ns, t_color, self._t_callback, t_classified, t_encoded,
                                  time.perf_counter()))

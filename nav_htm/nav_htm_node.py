@@ -130,6 +130,9 @@ class NavHTMNode(Node):
                                               topics.RETRIEVAL_EVENT.name,
                                               topics.RETRIEVAL_EVENT.qos_profile())
         self._cmd_pub = None
+        self._msg_types = {'pred': msg, 'likelihood': topics.ANOMALY_LIKELIHOOD.message_class(),
+                           'retrieval': topics.RETRIEVAL_EVENT.message_class()}
+        self._cmd_msg = topics.CMD_VEL.message_class()()
         if p['closed_loop']:
             self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
                                                   topics.CMD_VEL.name,
@@ -235,22 +238,24 @@ class NavHTMNode(Node):
             v += self.params['impulse_amplitude'] / 100.0
             self.get_logger().info(f'Impulse of {self.params["impulse_amplitude"]:g} cm/s on '
                                    f'prediction {self.steps}.')
-        stamp = ns_to_stamp(ns)
-        out = topics.PREDICTED_CMD.message_class()()
-        out.header.stamp = stamp
-        out.header.frame_id = 'base_footprint'
-        out.twist.linear.x, out.twist.angular.z = v, w
-        # the command first (it is what the robot waits for), the diagnostics after it
+        # the command first (it is what the robot waits for; closed loop: one Twist message
+        # kept and refilled, so nothing is built before it goes out), the diagnostics after
         if self._cmd_pub is not None:
             self._feedback = (v, w)
-            self._cmd_pub.publish(out.twist)
-        else:
+            cmd = self._cmd_msg
+            cmd.linear.x, cmd.angular.z = v, w
+            self._cmd_pub.publish(cmd)
+        out = self._msg_types['pred']()
+        out.header.stamp = ns_to_stamp(ns)
+        out.header.frame_id = 'base_footprint'
+        out.twist.linear.x, out.twist.angular.z = v, w
+        if self._cmd_pub is None:
             self._pred_pub.publish(out)
         t_commanded = time.perf_counter()
         likelihood = float(pred.likelihood)
         self.max_likelihood = max(self.max_likelihood, likelihood) if math.isfinite(
             likelihood) else self.max_likelihood
-        self._lik_pub.publish(topics.ANOMALY_LIKELIHOOD.message_class()(data=json.dumps({
+        self._lik_pub.publish(self._msg_types['likelihood'](data=json.dumps({
             'stamp_ns': ns, 'step': self.steps, 'raw': _num(pred.raw_anomaly),
             'likelihood': _num(likelihood), 'log_likelihood': _num(pred.log_likelihood),
             'retrieved': bool(pred.retrieved), 'impulse': impulse,
@@ -261,7 +266,7 @@ class NavHTMNode(Node):
             'v_mps': v, 'w_radps': w})))
         if pred.retrieved:
             self.retrievals += 1
-            self._ret_pub.publish(topics.RETRIEVAL_EVENT.message_class()(data=json.dumps({
+            self._ret_pub.publish(self._msg_types['retrieval'](data=json.dumps({
                 'stamp_ns': ns, 'step': self.steps, 'likelihood': _num(likelihood),
                 'p_threshold': self.params['p_threshold'], 'v_mps': v, 'w_radps': w,
                 'retrieved_from': _jsonable(pred.retrieved_from)})))
