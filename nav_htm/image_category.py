@@ -243,6 +243,44 @@ def region_word_counts(lab, words, lut, bounds):
     return counts
 
 
+@njit(cache=True)
+def classify_counts(counts, n_regions, centre_scale, mean, weights, bias):
+    """(category, confidence) from :func:`region_word_counts` (numba): the features of
+    :meth:`ImageCategoryClassifier.features` (Hellinger shares of the first ``n_regions``
+    regions, then the last region's plain shares times ``centre_scale`` when there are more
+    rows), the linear layer and the softmax of :meth:`ImageCategoryClassifier.probabilities`
+    in one pass.  The same arithmetic but for the order of the dot products' sums (and the
+    exponential's last bit), so the confidence may differ from ``probabilities`` in the last
+    bits; the category is the first most probable one, as :func:`numpy.argmax`."""
+    n_rows, k = counts.shape
+    n_classes = bias.shape[0]
+    z = bias.copy()
+    i = 0
+    for r in range(n_rows):
+        total = 0.0
+        for j in range(k):
+            total += counts[r, j]
+        total = max(total, 1.0)
+        for j in range(k):
+            share = counts[r, j] / total
+            f = np.sqrt(share) if r < n_regions else centre_scale * share
+            f -= mean[i]
+            for c in range(n_classes):
+                z[c] += f * weights[i, c]
+            i += 1
+    top = z[0]
+    for c in range(1, n_classes):
+        top = max(top, z[c])
+    norm = 0.0
+    best, best_e = 0, -1.0
+    for c in range(n_classes):
+        e = np.exp(z[c] - top)
+        norm += e
+        if e > best_e:
+            best, best_e = c, e
+    return best, best_e / norm
+
+
 def region_word_counts_reference(lab: np.ndarray, words: np.ndarray,
                                  bounds: np.ndarray) -> np.ndarray:
     """Plain numpy reference of :func:`region_word_counts` (no table)."""
@@ -425,10 +463,21 @@ class ImageCategoryClassifier:
         return _softmax(z[None, :])[0]
 
     def predict_index(self, frame, encoding: str = 'rgb8') -> tuple:
-        """(category number, confidence) of one frame."""
-        p = self.probabilities(frame, encoding)
-        k = int(np.argmax(p))
-        return k, float(p[k])
+        """(category number, confidence) of one frame (the encoder node's per-sample call:
+        features, linear layer and softmax in one numba kernel, :func:`classify_counts`; the
+        category of :meth:`probabilities`, the confidence equal to its probability but for
+        the last bits)."""
+        arr = self._checked_input(frame, encoding)
+        words, lut, bounds = self._kernel_inputs()
+        if words.shape[0] >= _LUT_UNKNOWN or self.weights.shape[0] != self.n_features:
+            p = self.probabilities(arr)
+            k = int(np.argmax(p))
+            return k, float(p[k])
+        counts = region_word_counts(self._lab_image(arr), words, lut, bounds)
+        k, confidence = classify_counts(counts, len(self.config.regions),
+                                        float(self.config.centre_share_scale), self.mean,
+                                        self.weights, self.bias)
+        return int(k), float(confidence)
 
     def predict(self, frame, encoding: str = 'rgb8') -> tuple:
         """(category label, confidence in [0, 1]) of one (H, W, 3) uint8 frame.

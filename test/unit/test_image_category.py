@@ -114,6 +114,24 @@ def test_fit_is_deterministic_and_confidences_are_probabilities(data, clf):
         clf.predict(test.images[5])
 
 
+def test_predict_index_kernel_is_the_probabilities_argmax(data, clf):
+    """predict_index (features, linear layer and softmax in one kernel) gives the category
+    of probabilities() on every test frame, its probability within rounding, and the same
+    for a classifier without the plain central shares."""
+    train, test = data
+    plain = ImageCategoryClassifier(ImageCategoryConfig(centre_share_scale=0.0,
+                                                        iterations=100)).fit(
+        train.images[::3], [train.labels[i] for i in range(0, len(train.labels), 3)])
+    for model in (clf, plain):
+        for frame in test.images:
+            p = model.probabilities(frame)
+            k, conf = model.predict_index(frame)
+            assert k == int(np.argmax(p)) and conf == pytest.approx(p[k], rel=1e-12)
+        frame = test.images[3]
+        assert model.predict_index(frame[:, :, ::-1].copy(), 'bgr8') == \
+            model.predict_index(frame)
+
+
 def test_save_load_round_trip_is_exact_and_atomic(tmp_path, data, clf):
     _, test = data
     path = tmp_path / 'category.npz'
