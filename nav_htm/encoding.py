@@ -301,11 +301,13 @@ def roi_min_depth(depth, roi_size=(64, 48), roi_reference=(640, 480)) -> float:
         raise ValueError(f'depth image must be float metres or uint16 millimetres, got dtype '
                          f'{d.dtype}')
     x0, x1, y0, y1 = roi_bounds(d.shape[1], d.shape[0], roi_size, roi_reference)
-    roi = d[y0:y1, x0:x1].astype(np.float64) * scale
+    roi = d[y0:y1, x0:x1]
     valid = roi[roi > 0]                 # NaN compares False, so NaN pixels drop out too
     if valid.size == 0:
         return float('nan')
-    return float(valid.min())
+    # the minimum of the scaled pixels is the scaled minimum (scaling by a positive factor
+    # keeps the order), without converting the ROI first
+    return float(valid.min()) * scale
 
 
 def _finite_real(value, what: str) -> float:
