@@ -74,15 +74,17 @@ after both messages were published."""
 
 
 def sample_record(stamp_ns: int, seq: int, enc, label: str, confidence: float,
-                  speed_range=(-50.0, 50.0)) -> dict:
+                  speed_range=(-50.0, 50.0), bits: bool = True) -> dict:
     """The record of one :class:`~nav_htm.encoding.NavEncoding` as the dict that
     :func:`record_json` serializes (speeds as encoded: clipped to ``speed_range`` cm/s and
-    deg/s, in m/s and rad/s; ``min_depth_m`` None when missing)."""
+    deg/s, in m/s and rad/s; ``min_depth_m`` None when missing); ``bits=False`` leaves the
+    active bits out (the in-process hand-off, which does not read them)."""
     lo, hi = speed_range
     tran = min(max(float(enc.record['tran']), lo), hi)
     rot = min(max(float(enc.record['rot']), lo), hi)
     return {
-        'stamp_ns': int(stamp_ns), 'seq': int(seq), 'bits': enc.indices.tolist(),
+        'stamp_ns': int(stamp_ns), 'seq': int(seq), **({'bits': enc.indices.tolist()}
+                                                       if bits else {}),
         'category': int(enc.record['category']), 'label': label,
         'confidence': float(confidence),
         'min_depth_m': None if enc.depth_missing else float(enc.min_depth),
@@ -317,12 +319,15 @@ class NavEncoderNode(Node):
         self._last_sample_ns = ns
         self.samples += 1
         label = self.classifier.categories[k]
-        rec = sample_record(ns, self.samples, enc, label, confidence,
-                            self.encoder.config.speed_range)
+        speeds = self.encoder.config.speed_range
         if self.sink is not None:
             # composed (nav_htm_composed): the record goes to the Nav-HTM node in this
-            # process first, as the dict decode_record would give; the topics follow
-            self.sink(checked_record(dict(rec)), time.perf_counter())
+            # process first, as the dict decode_record would give (without the bits, which
+            # it does not read); the topics follow
+            self.sink(checked_record(sample_record(ns, self.samples, enc, label, confidence,
+                                                   speeds, bits=False)),
+                      time.perf_counter())
+        rec = sample_record(ns, self.samples, enc, label, confidence, speeds)
         self._rec_pub.publish(self._record_type(data=json.dumps(rec)))
         self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
         self.stage_times.append((ns, t_color, self._t_callback, t_classified, t_encoded,
@@ -386,9 +391,10 @@ def checked_record(rec: dict, width: int = 1024) -> dict:
             raise ValueError(f'record {key} must be a finite number, got {rec[key]!r}')
     d = rec.get('min_depth_m')
     rec['min_depth_m'] = float('nan') if d is None else float(d)
-    bits = np.asarray(rec.get('bits', []), dtype=np.int64)
-    if bits.size and (bits.min() < 0 or bits.max() >= width):
-        raise ValueError(f'record bits outside [0, {width})')
+    if 'bits' in rec:
+        bits = np.asarray(rec['bits'], dtype=np.int64)
+        if bits.size and (bits.min() < 0 or bits.max() >= width):
+            raise ValueError(f'record bits outside [0, {width})')
     return rec
 
 
