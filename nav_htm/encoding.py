@@ -50,6 +50,7 @@ CATEGORIES = ('background', 'open_door', 'closed_door', 'chair', 'cabinet')
 
 _M_TO_CM = 100.0
 _RAD_TO_DEG = 180.0 / math.pi
+_VALUE_CACHE = 4096   # float values whose bits NavEncoder keeps (cleared when full)
 
 
 @dataclass(frozen=True)
@@ -350,6 +351,7 @@ class NavEncoder:
         self._fields = [(name, enc, self.multi.offsets[name]) for name, enc in self.multi.fields]
         assert all(type(enc) in (ScalarEncoder, DepthBitEncoder) for _, enc, _ in self._fields)
         self._bucket_bits = {}
+        self._value_bits = {}     # (field, float value) -> the same arrays (bounded)
 
     # ---- configuration ----------------------------------------------------------------------
     def encoder_config(self) -> dict:
@@ -480,17 +482,24 @@ class NavEncoder:
         """Sorted int32 active bits of a MultiEncoder record (:meth:`record`): equal to
         ``self.multi.encode(record)``, from a cache of each field's bits per bucket."""
         parts = []
-        cache = self._bucket_bits
+        cache, by_value = self._bucket_bits, self._value_bits
         for name, enc, offset in self._fields:
             value = record[name]
-            try:
-                key = (name, enc.bucket_index(value))
-            except ValueError as exc:
-                raise ValueError(f'field {name!r}: {exc}') from None
-            bits = cache.get(key)
+            # a float seen before: its bits (the same value always falls in the same bucket)
+            bits = by_value.get((name, value)) if type(value) is float else None
             if bits is None:
-                bits = cache[key] = (enc.encode(value) + offset).astype(np.int32)
-                bits.flags.writeable = False
+                try:
+                    key = (name, enc.bucket_index(value))
+                except ValueError as exc:
+                    raise ValueError(f'field {name!r}: {exc}') from None
+                bits = cache.get(key)
+                if bits is None:
+                    bits = cache[key] = (enc.encode(value) + offset).astype(np.int32)
+                    bits.flags.writeable = False
+                if type(value) is float:
+                    if len(by_value) >= _VALUE_CACHE:
+                        by_value.clear()
+                    by_value[(name, value)] = bits
             parts.append(bits)
         return np.concatenate(parts)
 

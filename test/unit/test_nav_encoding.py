@@ -314,15 +314,20 @@ def test_default_echo_fields_bit_by_bit():
 
 @pytest.mark.parametrize('config', [NavEncodingConfig(), PAPER_LAYOUT],
                          ids=['default', 'paper'])
-def test_cached_bucket_bits_equal_the_multi_encoder(config):
-    """encode_detailed concatenates cached per-bucket bits: the same as MultiEncoder.encode,
-    on fresh and on repeated buckets, and a cached array cannot be changed by a caller."""
+def test_cached_bucket_bits_equal_the_multi_encoder(config, monkeypatch):
+    """encode_detailed concatenates cached per-bucket (and per-value) bits: the same as
+    MultiEncoder.encode, on fresh and on repeated buckets and values, also after the value
+    cache was cleared, and a cached array cannot be changed by a caller."""
+    import nav_htm.encoding as encoding
+    monkeypatch.setattr(encoding, '_VALUE_CACHE', 64)     # cleared several times below
     enc = NavEncoder(config)
     rng = np.random.default_rng(3)
     depths = [math.nan, 0.05, 0.39, 0.41, 2.0, 3.9, 9.0]
-    for _ in range(400):
-        args = (int(rng.integers(0, len(config.categories))), depths[rng.integers(7)],
-                float(rng.uniform(-0.7, 0.7)), float(rng.uniform(-1.2, 1.2)))
+    speeds = [-0.0, 0.0, 0.1, -0.25, 0.5, 0.9, -0.9]      # repeated values
+    for i in range(600):
+        v = float(rng.uniform(-0.7, 0.7)) if i % 2 else speeds[rng.integers(7)]
+        w = float(rng.uniform(-1.2, 1.2)) if i % 3 else speeds[rng.integers(7)]
+        args = (int(rng.integers(0, len(config.categories))), depths[rng.integers(7)], v, w)
         got = enc.encode_detailed(*args)
         want = enc.multi.encode(got.record)
         assert got.indices.dtype == want.dtype == np.int32
