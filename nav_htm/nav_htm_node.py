@@ -7,7 +7,9 @@ header-less SDR message cannot (the stamp, the exact minimum depth), and in clos
 motion part of the input is replaced by this node's own previous command, which needs the
 fields, not the bits: :meth:`nav_htm.model.NavHTM.step` encodes them again with the same
 :class:`~nav_htm.encoding.NavEncoder`, so the model sees the SDR the encoder published (open
-loop) or that SDR with the fed-back motion bits (closed loop).
+loop) or that SDR with the fed-back motion bits (closed loop).  In ``nav_htm_composed``
+(:mod:`nav_htm.composed`) both nodes share one process and the encoder hands each record to
+:meth:`NavHTMNode.take_record` directly; this node then has no record subscription.
 
 Per record: ``model.step(category, min_depth, v, w, learn)`` (SP + TM + predictor + anomaly
 likelihood with the action retrieval above P_th = 0.90, seed 000 "Anomaly detection"), then
