@@ -327,9 +327,12 @@ class NavEncoderNode(Node):
             self.sink(checked_record(sample_record(ns, self.samples, enc, label, confidence,
                                                    speeds, bits=False)),
                       time.perf_counter())
-        rec = sample_record(ns, self.samples, enc, label, confidence, speeds)
-        self._rec_pub.publish(self._record_type(data=json.dumps(rec)))
-        self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
+        # a topic without a matched subscriber gets no message built (nothing would be sent)
+        if self._rec_pub.get_subscription_count():
+            rec = sample_record(ns, self.samples, enc, label, confidence, speeds)
+            self._rec_pub.publish(self._record_type(data=json.dumps(rec)))
+        if self._sdr_pub.get_subscription_count():
+            self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
         self.stage_times.append((ns, t_color, self._t_callback, t_classified, t_encoded,
                                  time.perf_counter()))
 

@@ -247,32 +247,37 @@ class NavHTMNode(Node):
             cmd = self._cmd_msg
             cmd.linear.x, cmd.angular.z = v, w
             self._cmd_pub.publish(cmd)
-        out = self._msg_types['pred']()
-        out.header.stamp = ns_to_stamp(ns)
-        out.header.frame_id = 'base_footprint'
-        out.twist.linear.x, out.twist.angular.z = v, w
-        if self._cmd_pub is None:
-            self._pred_pub.publish(out)
+        # a topic without a matched subscriber gets no message built (nothing would be sent)
+        out = None
+        if self._pred_pub.get_subscription_count():
+            out = self._msg_types['pred']()
+            out.header.stamp = ns_to_stamp(ns)
+            out.header.frame_id = 'base_footprint'
+            out.twist.linear.x, out.twist.angular.z = v, w
+            if self._cmd_pub is None:
+                self._pred_pub.publish(out)
         t_commanded = time.perf_counter()
         likelihood = float(pred.likelihood)
         self.max_likelihood = max(self.max_likelihood, likelihood) if math.isfinite(
             likelihood) else self.max_likelihood
-        self._lik_pub.publish(self._msg_types['likelihood'](data=json.dumps({
-            'stamp_ns': ns, 'step': self.steps, 'raw': _num(pred.raw_anomaly),
-            'likelihood': _num(likelihood), 'log_likelihood': _num(pred.log_likelihood),
-            'retrieved': bool(pred.retrieved), 'impulse': impulse,
-            'category': int(rec['category']), 'min_depth_m': _num(rec['min_depth_m']),
-            'sent_v_mps': v_in, 'sent_w_radps': w_in,
-            'input_v_mps': float(getattr(pred, 'input_v_mps', v_in)),
-            'input_w_radps': float(getattr(pred, 'input_w_radps', w_in)),
-            'v_mps': v, 'w_radps': w})))
         if pred.retrieved:
             self.retrievals += 1
+        if self._lik_pub.get_subscription_count():
+            self._lik_pub.publish(self._msg_types['likelihood'](data=json.dumps({
+                'stamp_ns': ns, 'step': self.steps, 'raw': _num(pred.raw_anomaly),
+                'likelihood': _num(likelihood), 'log_likelihood': _num(pred.log_likelihood),
+                'retrieved': bool(pred.retrieved), 'impulse': impulse,
+                'category': int(rec['category']), 'min_depth_m': _num(rec['min_depth_m']),
+                'sent_v_mps': v_in, 'sent_w_radps': w_in,
+                'input_v_mps': float(getattr(pred, 'input_v_mps', v_in)),
+                'input_w_radps': float(getattr(pred, 'input_w_radps', w_in)),
+                'v_mps': v, 'w_radps': w})))
+        if pred.retrieved and self._ret_pub.get_subscription_count():
             self._ret_pub.publish(self._msg_types['retrieval'](data=json.dumps({
                 'stamp_ns': ns, 'step': self.steps, 'likelihood': _num(likelihood),
                 'p_threshold': self.params['p_threshold'], 'v_mps': v, 'w_radps': w,
                 'retrieved_from': _jsonable(pred.retrieved_from)})))
-        if self._cmd_pub is not None:
+        if self._cmd_pub is not None and out is not None:
             self._pred_pub.publish(out)
         self.stage_times.append((ns, t_record, t_stepped, t_commanded, time.perf_counter()))
 

@@ -406,8 +406,8 @@ class PairHarness(Spinning):
                         and (composed or self.nav.records_matched))
         self.spin_for(0.3)
 
-    def step(self, t, category, depth, v, w):
-        """One observation (lockstep): wait for its prediction and its record."""
+    def step(self, t, category, depth, v, w, wait_sdr=True):
+        """One observation (lockstep): wait for its prediction, its record and its SDR."""
         n = len(self.got[topics.PREDICTED_CMD.name])
         stamp = ns_to_stamp(int(round(t * 1e9)))
         odom = Odometry()
@@ -420,7 +420,7 @@ class PairHarness(Spinning):
             array_to_image(np.full((H, W), depth, np.float32), '32FC1', stamp))
         self.spin_until(lambda: len(self.got[topics.PREDICTED_CMD.name]) > n
                         and len(self.got[topics.NAV_RECORD.name]) > n
-                        and len(self.got[topics.NAV_SDR.name]) > n)
+                        and (len(self.got[topics.NAV_SDR.name]) > n or not wait_sdr))
 
     def outputs(self) -> dict:
         g = self.got
@@ -497,5 +497,40 @@ def test_composed_nav_node_reads_no_record_topic(context, pair_model_dir):
                 compose(h.enc, other)
         finally:
             other.destroy_node()
+    finally:
+        h.close()
+
+
+def test_topics_without_subscribers_are_skipped_and_a_late_subscriber_gets_them(
+        context, pair_model_dir):
+    """The encoder and the Nav-HTM node build no message for a topic nobody subscribes
+    (nothing would be sent): the step still happens, and a subscriber that comes later gets
+    the next samples' messages."""
+    h = PairHarness(context, pair_model_dir, True)
+    try:
+        h.step(0.0, *route()[0])
+        late = rclpy.create_node('late_listener', context=context)
+        h.executor.add_node(late)
+        sdrs, likes = [], []
+        late.create_subscription(topics.NAV_SDR.message_class(), topics.NAV_SDR.name,
+                                 sdrs.append, topics.NAV_SDR.qos_profile())
+        late.create_subscription(topics.ANOMALY_LIKELIHOOD.message_class(),
+                                 topics.ANOMALY_LIKELIHOOD.name, likes.append,
+                                 topics.ANOMALY_LIKELIHOOD.qos_profile())
+        h.spin_until(lambda: h.enc._sdr_pub.get_subscription_count() == 2
+                     and h.nav._lik_pub.get_subscription_count() == 2)
+        h.node.destroy_subscription(next(s for s in h.node.subscriptions
+                                         if s.topic_name == topics.NAV_SDR.name))
+        h.spin_until(lambda: h.enc._sdr_pub.get_subscription_count() == 1)
+        h.step(1.0, *route()[1], wait_sdr=False)
+        h.spin_until(lambda: sdrs and len(likes) == 1)
+        assert msg_to_sdr(sdrs[0])[0].tolist() == h.outputs()['records'][1]['bits']
+        assert json.loads(likes[0].data)['step'] == 2
+        late.destroy_node()
+        h.spin_until(lambda: h.enc._sdr_pub.get_subscription_count() == 0)
+        n = len(h.got[topics.NAV_SDR.name])
+        h.step(2.0, *route()[2], wait_sdr=False)   # nobody subscribes the SDR: still a step
+        h.spin_for(0.2)
+        assert h.enc.samples == h.nav.steps == 3 and len(h.got[topics.NAV_SDR.name]) == n
     finally:
         h.close()
