@@ -274,14 +274,19 @@ class MultiStepPredictor:
         steps = self.config.steps
         n_steps = len(steps)
         actual = self._actual[:nb].copy()
+        if self.use_numba and nb > 0:
+            # the kernel writes every entry of the four outputs
+            probs = np.empty((n_steps, nb))
+            bucket = np.empty(n_steps, dtype=np.int64)
+            value = np.empty(n_steps)
+            expect = np.empty(n_steps)
+            _infer_kernel(self._weights, rows, nb, actual, probs, bucket, value, expect)
+            return Prediction(steps, probs, bucket, value, expect, actual)
         probs = np.zeros((n_steps, nb))
         bucket = np.full(n_steps, -1, dtype=np.int64)
         value = np.full(n_steps, np.nan)
         expect = np.full(n_steps, np.nan)
         if nb == 0:
-            return Prediction(steps, probs, bucket, value, expect, actual)
-        if self.use_numba:
-            _infer_kernel(self._weights, rows, nb, actual, probs, bucket, value, expect)
             return Prediction(steps, probs, bucket, value, expect, actual)
         for s in range(n_steps):
             probs[s] = _softmax_reference(self._weights[s], rows, nb)
