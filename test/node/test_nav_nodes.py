@@ -534,3 +534,20 @@ def test_topics_without_subscribers_are_skipped_and_a_late_subscriber_gets_them(
         assert h.enc.samples == h.nav.steps == 3 and len(h.got[topics.NAV_SDR.name]) == n
     finally:
         h.close()
+
+
+def test_composed_process_refuses_a_bad_model_in_one_line(tmp_path, model_dir):
+    """nav_htm_composed (as a process) with a folder holding only the classifier: the
+    encoder starts, the Nav-HTM node refuses, one FATAL line, exit 1, no traceback."""
+    import shutil
+    shutil.copy(Path(model_dir) / 'image_category.npz', tmp_path / 'image_category.npz')
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
+    proc = subprocess.run([sys.executable, '-c', 'import sys; from nav_htm.composed '
+                           'import main; sys.exit(main())', '--ros-args', '-p',
+                           f'model_dir:={tmp_path}'], capture_output=True, text=True,
+                          timeout=120, env=env)
+    assert proc.returncode == 1
+    fatal = [ln for ln in (proc.stdout + proc.stderr).splitlines() if 'FATAL' in ln]
+    assert len(fatal) == 1 and 'Cannot start' in fatal[0] and 'Nav-HTM model' in fatal[0]
+    assert 'Traceback' not in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['image_category.npz']
