@@ -73,21 +73,31 @@ that completed the sample (depth or odometry), after the classification, after e
 after both messages were published."""
 
 
-def record_json(stamp_ns: int, seq: int, enc, label: str, confidence: float,
-                speed_range=(-50.0, 50.0)) -> str:
-    """The JSON record of one :class:`~nav_htm.encoding.NavEncoding` (speeds as encoded:
-    clipped to ``speed_range`` cm/s and deg/s, in m/s and rad/s)."""
+def sample_record(stamp_ns: int, seq: int, enc, label: str, confidence: float,
+                  speed_range=(-50.0, 50.0), bits: bool = True) -> dict:
+    """The record of one :class:`~nav_htm.encoding.NavEncoding` as the dict that
+    :func:`record_json` serializes (speeds as encoded: clipped to ``speed_range`` cm/s and
+    deg/s, in m/s and rad/s; ``min_depth_m`` None when missing); ``bits=False`` leaves the
+    active bits out (the in-process hand-off, which does not read them)."""
     lo, hi = speed_range
     tran = min(max(float(enc.record['tran']), lo), hi)
     rot = min(max(float(enc.record['rot']), lo), hi)
-    return json.dumps({
-        'stamp_ns': int(stamp_ns), 'seq': int(seq), 'bits': enc.indices.tolist(),
+    return {
+        'stamp_ns': int(stamp_ns), 'seq': int(seq), **({'bits': enc.indices.tolist()}
+                                                       if bits else {}),
         'category': int(enc.record['category']), 'label': label,
         'confidence': float(confidence),
         'min_depth_m': None if enc.depth_missing else float(enc.min_depth),
         'near': bool(enc.near), 'depth_missing': bool(enc.depth_missing),
         'v_mps': tran / 100.0, 'w_radps': math.radians(rot),
-        'v_clipped': bool(enc.v_clipped), 'w_clipped': bool(enc.w_clipped)})
+        'v_clipped': bool(enc.v_clipped), 'w_clipped': bool(enc.w_clipped)}
+
+
+def record_json(stamp_ns: int, seq: int, enc, label: str, confidence: float,
+                speed_range=(-50.0, 50.0)) -> str:
+    """The JSON record of one :class:`~nav_htm.encoding.NavEncoding` (see
+    :func:`sample_record`)."""
+    return json.dumps(sample_record(stamp_ns, seq, enc, label, confidence, speed_range))
 
 
 def load_classifier(model_dir: str, filename: str = CLASSIFIER_FILE) -> ImageCategoryClassifier:
@@ -126,9 +136,13 @@ class NavEncoderNode(Node):
         self._last_sample_ns = None
         self._cmd = (0.0, 0.0)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        # composed process: sink(record dict, perf_counter) gets every sample in-process
+        # before the topics are published (see nav_htm.composed); None = topics only
+        self.sink = None
         self._sdr_pub = self.create_publisher(topics.NAV_SDR.message_class(), topics.NAV_SDR.name,
                                               topics.NAV_SDR.qos_profile())
-        self._rec_pub = self.create_publisher(topics.NAV_RECORD.message_class(),
+        self._record_type = topics.NAV_RECORD.message_class()
+        self._rec_pub = self.create_publisher(self._record_type,
                                               topics.NAV_RECORD.name,
                                               topics.NAV_RECORD.qos_profile())
         # only the motion source's topic: every subscription costs the executor a wake-up
@@ -305,10 +319,20 @@ class NavEncoderNode(Node):
         self._last_sample_ns = ns
         self.samples += 1
         label = self.classifier.categories[k]
-        self._rec_pub.publish(topics.NAV_RECORD.message_class()(
-            data=record_json(ns, self.samples, enc, label, confidence,
-                             self.encoder.config.speed_range)))
-        self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
+        speeds = self.encoder.config.speed_range
+        if self.sink is not None:
+            # composed (nav_htm_composed): the record goes to the Nav-HTM node in this
+            # process first, as the dict decode_record would give (without the bits, which
+            # it does not read); the topics follow
+            self.sink(checked_record(sample_record(ns, self.samples, enc, label, confidence,
+                                                   speeds, bits=False)),
+                      time.perf_counter())
+        # a topic without a matched subscriber gets no message built (nothing would be sent)
+        if self._rec_pub.get_subscription_count():
+            rec = sample_record(ns, self.samples, enc, label, confidence, speeds)
+            self._rec_pub.publish(self._record_type(data=json.dumps(rec)))
+        if self._sdr_pub.get_subscription_count():
+            self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
         self.stage_times.append((ns, t_color, self._t_callback, t_classified, t_encoded,
                                  time.perf_counter()))
 
@@ -355,6 +379,13 @@ def decode_record(text: str, width: int = 1024) -> dict:
         raise ValueError(f'record is not JSON ({exc})') from None
     if not isinstance(rec, dict):
         raise ValueError('record must be a JSON object')
+    return checked_record(rec, width)
+
+
+def checked_record(rec: dict, width: int = 1024) -> dict:
+    """Check a record dict (parsed /nav_htm/record JSON, or :func:`sample_record` handed
+    over in-process) and normalize it in place: ``min_depth_m`` None -> NaN, floats;
+    ValueError naming what is wrong."""
     for key in ('stamp_ns', 'category', 'v_mps', 'w_radps'):
         if key not in rec:
             raise ValueError(f'record has no {key!r}')
@@ -363,13 +394,15 @@ def decode_record(text: str, width: int = 1024) -> dict:
             raise ValueError(f'record {key} must be a finite number, got {rec[key]!r}')
     d = rec.get('min_depth_m')
     rec['min_depth_m'] = float('nan') if d is None else float(d)
-    bits = np.asarray(rec.get('bits', []), dtype=np.int64)
-    if bits.size and (bits.min() < 0 or bits.max() >= width):
-        raise ValueError(f'record bits outside [0, {width})')
+    if 'bits' in rec:
+        bits = np.asarray(rec['bits'], dtype=np.int64)
+        if bits.size and (bits.min() < 0 or bits.max() >= width):
+            raise ValueError(f'record bits outside [0, {width})')
     return rec
 
 
-__all__ = ['NavEncoderNode', 'PARAMETERS', 'decode_record', 'load_classifier', 'record_json']
+__all__ = ['NavEncoderNode', 'PARAMETERS', 'checked_record', 'decode_record', 'load_classifier',
+           'record_json', 'sample_record']
 
 
 def main(args=None):

@@ -38,7 +38,8 @@ import numbers
 
 import numpy as np
 
-from htm_core.encoders import MultiEncoder, encoder_from_config
+from htm_core.encoders import (DepthBitEncoder, MultiEncoder, ScalarEncoder,
+                               encoder_from_config)
 from htm_core.sdr import as_sparse
 
 __all__ = ['CATEGORIES', 'PAPER_LAYOUT', 'NavEncodingConfig', 'NavEncoding', 'MotionDecoding',
@@ -49,6 +50,7 @@ CATEGORIES = ('background', 'open_door', 'closed_door', 'chair', 'cabinet')
 
 _M_TO_CM = 100.0
 _RAD_TO_DEG = 180.0 / math.pi
+_VALUE_CACHE = 4096   # float values whose bits NavEncoder keeps (cleared when full)
 
 
 @dataclass(frozen=True)
@@ -300,11 +302,13 @@ def roi_min_depth(depth, roi_size=(64, 48), roi_reference=(640, 480)) -> float:
         raise ValueError(f'depth image must be float metres or uint16 millimetres, got dtype '
                          f'{d.dtype}')
     x0, x1, y0, y1 = roi_bounds(d.shape[1], d.shape[0], roi_size, roi_reference)
-    roi = d[y0:y1, x0:x1].astype(np.float64) * scale
+    roi = d[y0:y1, x0:x1]
     valid = roi[roi > 0]                 # NaN compares False, so NaN pixels drop out too
     if valid.size == 0:
         return float('nan')
-    return float(valid.min())
+    # the minimum of the scaled pixels is the scaled minimum (scaling by a positive factor
+    # keeps the order), without converting the ROI first
+    return float(valid.min()) * scale
 
 
 def _finite_real(value, what: str) -> float:
@@ -340,6 +344,14 @@ class NavEncoder:
         assert isinstance(self.multi, MultiEncoder)
         self.width = self.multi.width
         self._speed = self.multi.field('tran')
+        # (field, bucket) -> its active bits at the field's offset: every field of this
+        # layout (ScalarEncoder, DepthBitEncoder) encodes a value as the bits of its bucket,
+        # so a record's bits are the concatenation of its buckets' (what MultiEncoder.encode
+        # gives, without building each field's bits again; a few hundred entries at most)
+        self._fields = [(name, enc, self.multi.offsets[name]) for name, enc in self.multi.fields]
+        assert all(type(enc) in (ScalarEncoder, DepthBitEncoder) for _, enc, _ in self._fields)
+        self._bucket_bits = {}
+        self._value_bits = {}     # (field, float value) -> the same arrays (bounded)
 
     # ---- configuration ----------------------------------------------------------------------
     def encoder_config(self) -> dict:
@@ -461,10 +473,35 @@ class NavEncoder:
             rec['category_echo'] = float(k)
         if self.config.near_echo_active:
             rec['near_echo'] = 1.0 if near else 0.0
-        idx = self.multi.encode(rec)
+        idx = self.encode_record(rec)
         return NavEncoding(indices=idx, record=rec, min_depth=dmin, near=near,
                            depth_missing=missing, v_clipped=not lo <= v_cm <= hi,
                            w_clipped=not lo <= w_deg <= hi)
+
+    def encode_record(self, record: dict) -> np.ndarray:
+        """Sorted int32 active bits of a MultiEncoder record (:meth:`record`): equal to
+        ``self.multi.encode(record)``, from a cache of each field's bits per bucket."""
+        parts = []
+        cache, by_value = self._bucket_bits, self._value_bits
+        for name, enc, offset in self._fields:
+            value = record[name]
+            # a float seen before: its bits (the same value always falls in the same bucket)
+            bits = by_value.get((name, value)) if type(value) is float else None
+            if bits is None:
+                try:
+                    key = (name, enc.bucket_index(value))
+                except ValueError as exc:
+                    raise ValueError(f'field {name!r}: {exc}') from None
+                bits = cache.get(key)
+                if bits is None:
+                    bits = cache[key] = (enc.encode(value) + offset).astype(np.int32)
+                    bits.flags.writeable = False
+                if type(value) is float:
+                    if len(by_value) >= _VALUE_CACHE:
+                        by_value.clear()
+                    by_value[(name, value)] = bits
+            parts.append(bits)
+        return np.concatenate(parts)
 
     def encode(self, category, depth_image_or_min_depth, v_mps, w_radps) -> np.ndarray:
         """Sorted int32 active bits of the ``total_bits`` SDR of one sample (eq. 13).

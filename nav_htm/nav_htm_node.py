@@ -7,7 +7,9 @@ header-less SDR message cannot (the stamp, the exact minimum depth), and in clos
 motion part of the input is replaced by this node's own previous command, which needs the
 fields, not the bits: :meth:`nav_htm.model.NavHTM.step` encodes them again with the same
 :class:`~nav_htm.encoding.NavEncoder`, so the model sees the SDR the encoder published (open
-loop) or that SDR with the fed-back motion bits (closed loop).
+loop) or that SDR with the fed-back motion bits (closed loop).  In ``nav_htm_composed``
+(:mod:`nav_htm.composed`) both nodes share one process and the encoder hands each record to
+:meth:`NavHTMNode.take_record` directly; this node then has no record subscription.
 
 Per record: ``model.step(category, min_depth, v, w, learn)`` (SP + TM + predictor + anomaly
 likelihood with the action retrieval above P_th = 0.90, seed 000 "Anomaly detection"), then
@@ -101,7 +103,9 @@ def set_threshold(model, p_threshold: float):
 class NavHTMNode(Node):
     """Records in, predicted commands (and in closed loop /cmd_vel) out."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, record_topic: bool = True, **kwargs):
+        """``record_topic=False`` (the composed process, :mod:`nav_htm.composed`): no
+        ``/nav_htm/record`` subscription; the records come in through :meth:`take_record`."""
         super().__init__(NODE_NAME, **kwargs)
         self.params = p = declare(self, PARAMETERS)
         self.model = load_model(p['model_dir'])
@@ -128,17 +132,22 @@ class NavHTMNode(Node):
                                               topics.RETRIEVAL_EVENT.name,
                                               topics.RETRIEVAL_EVENT.qos_profile())
         self._cmd_pub = None
+        self._msg_types = {'pred': msg, 'likelihood': topics.ANOMALY_LIKELIHOOD.message_class(),
+                           'retrieval': topics.RETRIEVAL_EVENT.message_class()}
+        self._cmd_msg = topics.CMD_VEL.message_class()()
         if p['closed_loop']:
             self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
                                                   topics.CMD_VEL.name,
                                                   topics.CMD_VEL.qos_profile())
-        self._record_sub = self.create_subscription(
-            topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name, self._on_record,
-            topics.NAV_RECORD.qos_profile())
+        self._record_sub = None
         self.records_matched = False
-        # steady clock: with use_sim_time there is no /clock before the bridge starts
-        self._match_timer = self.create_timer(0.05, self._check_matched,
-                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        if record_topic:
+            self._record_sub = self.create_subscription(
+                topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name, self._on_record,
+                topics.NAV_RECORD.qos_profile())
+            # steady clock: with use_sim_time there is no /clock before the bridge starts
+            self._match_timer = self.create_timer(
+                0.05, self._check_matched, clock=Clock(clock_type=ClockType.STEADY_TIME))
         from std_srvs.srv import SetBool, Trigger
         self.create_service(SetBool, '~/set_learning', learning_service(self, 'learn'))
         self.create_service(Trigger, '~/save_model', save_service(
@@ -195,6 +204,12 @@ class NavHTMNode(Node):
         except ValueError as exc:
             self._warn('record', f'Bad record on {topics.NAV_RECORD.name}: {exc}; ignored.')
             return
+        self.take_record(rec, t_record)
+
+    def take_record(self, rec: dict, t_record: float):
+        """One step on a checked record (:func:`~nav_htm.encoder_node.decode_record` of a
+        ``/nav_htm/record`` message, or the encoder's dict handed over in the composed
+        process); ``t_record``: ``time.perf_counter()`` when it came in (stage log)."""
         ns = int(rec['stamp_ns'])
         if self._last_ns is not None and ns <= self._last_ns:
             self._warn('stamp', f'Record stamp {ns * 1e-9:.3f} s not after the last one '
@@ -225,37 +240,44 @@ class NavHTMNode(Node):
             v += self.params['impulse_amplitude'] / 100.0
             self.get_logger().info(f'Impulse of {self.params["impulse_amplitude"]:g} cm/s on '
                                    f'prediction {self.steps}.')
-        stamp = ns_to_stamp(ns)
-        out = topics.PREDICTED_CMD.message_class()()
-        out.header.stamp = stamp
-        out.header.frame_id = 'base_footprint'
-        out.twist.linear.x, out.twist.angular.z = v, w
-        # the command first (it is what the robot waits for), the diagnostics after it
+        # the command first (it is what the robot waits for; closed loop: one Twist message
+        # kept and refilled, so nothing is built before it goes out), the diagnostics after
         if self._cmd_pub is not None:
             self._feedback = (v, w)
-            self._cmd_pub.publish(out.twist)
-        else:
-            self._pred_pub.publish(out)
+            cmd = self._cmd_msg
+            cmd.linear.x, cmd.angular.z = v, w
+            self._cmd_pub.publish(cmd)
+        # a topic without a matched subscriber gets no message built (nothing would be sent)
+        out = None
+        if self._pred_pub.get_subscription_count():
+            out = self._msg_types['pred']()
+            out.header.stamp = ns_to_stamp(ns)
+            out.header.frame_id = 'base_footprint'
+            out.twist.linear.x, out.twist.angular.z = v, w
+            if self._cmd_pub is None:
+                self._pred_pub.publish(out)
         t_commanded = time.perf_counter()
         likelihood = float(pred.likelihood)
         self.max_likelihood = max(self.max_likelihood, likelihood) if math.isfinite(
             likelihood) else self.max_likelihood
-        self._lik_pub.publish(topics.ANOMALY_LIKELIHOOD.message_class()(data=json.dumps({
-            'stamp_ns': ns, 'step': self.steps, 'raw': _num(pred.raw_anomaly),
-            'likelihood': _num(likelihood), 'log_likelihood': _num(pred.log_likelihood),
-            'retrieved': bool(pred.retrieved), 'impulse': impulse,
-            'category': int(rec['category']), 'min_depth_m': _num(rec['min_depth_m']),
-            'sent_v_mps': v_in, 'sent_w_radps': w_in,
-            'input_v_mps': float(getattr(pred, 'input_v_mps', v_in)),
-            'input_w_radps': float(getattr(pred, 'input_w_radps', w_in)),
-            'v_mps': v, 'w_radps': w})))
         if pred.retrieved:
             self.retrievals += 1
-            self._ret_pub.publish(topics.RETRIEVAL_EVENT.message_class()(data=json.dumps({
+        if self._lik_pub.get_subscription_count():
+            self._lik_pub.publish(self._msg_types['likelihood'](data=json.dumps({
+                'stamp_ns': ns, 'step': self.steps, 'raw': _num(pred.raw_anomaly),
+                'likelihood': _num(likelihood), 'log_likelihood': _num(pred.log_likelihood),
+                'retrieved': bool(pred.retrieved), 'impulse': impulse,
+                'category': int(rec['category']), 'min_depth_m': _num(rec['min_depth_m']),
+                'sent_v_mps': v_in, 'sent_w_radps': w_in,
+                'input_v_mps': float(getattr(pred, 'input_v_mps', v_in)),
+                'input_w_radps': float(getattr(pred, 'input_w_radps', w_in)),
+                'v_mps': v, 'w_radps': w})))
+        if pred.retrieved and self._ret_pub.get_subscription_count():
+            self._ret_pub.publish(self._msg_types['retrieval'](data=json.dumps({
                 'stamp_ns': ns, 'step': self.steps, 'likelihood': _num(likelihood),
                 'p_threshold': self.params['p_threshold'], 'v_mps': v, 'w_radps': w,
                 'retrieved_from': _jsonable(pred.retrieved_from)})))
-        if self._cmd_pub is not None:
+        if self._cmd_pub is not None and out is not None:
             self._pred_pub.publish(out)
         self.stage_times.append((ns, t_record, t_stepped, t_commanded, time.perf_counter()))
 
