@@ -12,6 +12,7 @@ Usage::
 
     nab_corpus [--data DIR] [--windows JSON] [--results DIR] [--detector NAME] [-j N]
                [--variant cpp|tm_cpp] [--raw-rule confidence|predictive|backtrack]
+               [--tm plain|backtracking] [--tm-seed N]
                [--only SUBSTRING ...]
 """
 import argparse
@@ -63,17 +64,19 @@ def result_path(results_dir, detector, relpath):
 
 def _run_one(task):
     """Detect one series and write its results file; returns (relpath, rows, seconds)."""
-    data_dir, relpath, out_path, windows, variant, raw_rule = task
+    data_dir, relpath, out_path, windows, variant, raw_rule, tm, tm_seed = task
     t0 = time.perf_counter()
     series = nab_detector.read_series(os.path.join(data_dir, relpath))
-    scores = nab_detector.detect(series, variant=variant, raw_rule=raw_rule)
+    scores = nab_detector.detect(series, variant=variant, raw_rule=raw_rule, tm=tm,
+                                 tm_seed=tm_seed)
     labels = window_labels(series.timestamps, windows)
     nab_detector.write_scores(out_path, series, scores, labels)
     return relpath, len(series.values), time.perf_counter() - t0
 
 
 def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, only=None,
-               variant='cpp', raw_rule=nab_detector.DEFAULT_RAW_RULE, log=print):
+               variant='cpp', raw_rule=nab_detector.DEFAULT_RAW_RULE, log=print,
+               tm=nab_detector.DEFAULT_TM, tm_seed=None):
     """Run the detector on every file named in the windows file.
 
     Parameters
@@ -92,6 +95,10 @@ def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, 
         TM parameter set of Numenta's detector (:func:`htm_core.params.nab_detector`).
     raw_rule : str
         Raw anomaly rule of :class:`htm_core.nab_detector.NabDetector`.
+    tm : str
+        ``'plain'`` or ``'backtracking'`` (:class:`htm_core.nab_detector.NabDetector`).
+    tm_seed : int, optional
+        TM seed (default: the parameter set's).
 
     Returns
     -------
@@ -112,7 +119,7 @@ def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, 
     # Longest files first so the two workers finish together.
     files.sort(key=lambda p: -os.path.getsize(os.path.join(data_dir, p)))
     tasks = [(data_dir, p, result_path(results_dir, detector, p), windows[p], variant,
-              raw_rule) for p in files]
+              raw_rule, tm, tm_seed) for p in files]
     t0 = time.perf_counter()
     rows = 0
     log(f'nab_corpus: {len(files)} files from {data_dir} -> '
@@ -152,6 +159,10 @@ def main(argv=None):
     ap.add_argument('--raw-rule', choices=nab_detector.NabDetector.RAW_RULES,
                     default=nab_detector.DEFAULT_RAW_RULE,
                     help='raw anomaly rule (default: %(default)s)')
+    ap.add_argument('--tm', choices=nab_detector.TM_KINDS, default=nab_detector.DEFAULT_TM,
+                    help='temporal memory (default: %(default)s)')
+    ap.add_argument('--tm-seed', type=int, default=None,
+                    help="TM seed (default: the parameter set's, 1960)")
     ap.add_argument('--only', nargs='+', metavar='SUBSTRING',
                     help='only files whose path contains one of these (for debugging)')
     args = ap.parse_args(argv)
@@ -160,7 +171,7 @@ def main(argv=None):
     try:
         run_corpus(args.data, windows, args.results, args.detector, args.jobs, args.only,
                    variant=args.variant, raw_rule=args.raw_rule,
-                   log=lambda m: print(m, flush=True))
+                   log=lambda m: print(m, flush=True), tm=args.tm, tm_seed=args.tm_seed)
     except ValueError as e:
         print(f'nab_corpus: error: {e}', file=sys.stderr)
         return 2

@@ -52,6 +52,8 @@ from htm_core.anomaly_likelihood import AnomalyLikelihood, log_likelihood
 PROBATIONARY_PERCENT = 0.15     # NAB config: probationaryPercent
 PROBATIONARY_CAP = 750          # NAB util.getProbationPeriod: min(floor(.15 n), .15 * 5000)
 DEFAULT_RAW_RULE = 'confidence'
+TM_KINDS = ('plain', 'backtracking')
+DEFAULT_TM = 'plain'
 
 
 class Series(NamedTuple):
@@ -197,13 +199,27 @@ class NabDetector:
     RAW_RULES = ('predictive', 'confidence', 'backtrack')
 
     def __init__(self, input_min: float, input_max: float, rows: int, variant: str = 'cpp',
-                 raw_rule: str = DEFAULT_RAW_RULE):
+                 raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None):
         from htm_core.params import nab_detector as nab_params
         from htm_core.pipeline import HTMModel
         if raw_rule not in self.RAW_RULES:
             raise ValueError(f'raw_rule must be one of {self.RAW_RULES}, got {raw_rule!r}')
+        if tm not in TM_KINDS:
+            raise ValueError(f'tm must be one of {TM_KINDS}, got {tm!r}')
+        if tm == 'backtracking' and raw_rule != 'confidence':
+            raise ValueError("tm='backtracking' computes its own inference state: use "
+                             "raw_rule='confidence'")
         self.params = nab_params(input_min, input_max, rows, variant=variant)
+        if tm_seed is not None:
+            self.params = self.params.with_changes(tm_seed=int(tm_seed))
         self.model = HTMModel(dataclasses.replace(self.params.model_config(), likelihood=None))
+        self.tm_kind = tm
+        self.btm = None
+        if tm == 'backtracking':
+            from htm_core.backtracking_tm import BacktrackingTM, BacktrackingTMConfig
+            self.btm = BacktrackingTM(
+                BacktrackingTMConfig(**self.params.extras['backtracking_tm']),
+                seed=self.params.tm_seed)
         # The parameter set's likelihood is NuPIC's as it was when NAB's numenta results were
         # made: an averaged score below the fitted mean gets the *upper* tail probability
         # (> 0.5), so a well-predicted stretch reads as likely (score 0.0018 for a raw score
@@ -298,6 +314,14 @@ class NabDetector:
         ``spatial_tolerance`` (5 %) of the running range beyond the running min/max of the
         records before it (once that range is not empty).
         """
+        if self.btm is not None:
+            bits, _ = self.model.encode({'timestamp': timestamp, 'value': value})
+            cols = self.model.sp.compute(bits, learn=True)
+            hit = np.isin(cols, self._confident, assume_unique=True).sum()
+            raw = 0.0 if cols.size == 0 else 1.0 - hit / cols.size
+            self.btm.compute(cols, learn=True)
+            self._confident = self.btm.confident_columns
+            return self.score_raw(raw, value), raw
         result = self.model.compute({'timestamp': timestamp, 'value': value})
         if self.raw_rule == 'predictive':
             raw = result.raw_anomaly
@@ -328,7 +352,7 @@ class NabDetector:
 
 
 def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RULE,
-           return_raw: bool = False):
+           return_raw: bool = False, tm: str = DEFAULT_TM, tm_seed: int = None):
     """Anomaly scores of a whole series, computed row by row in streaming order.
 
     Returns
@@ -339,7 +363,7 @@ def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RUL
     values = series.values
     n = len(values)
     det = NabDetector(float(values.min()), float(values.max()), n, variant=variant,
-                      raw_rule=raw_rule)
+                      raw_rule=raw_rule, tm=tm, tm_seed=tm_seed)
     scores = np.empty(n)
     raw = np.empty(n)
     for i in range(n):
@@ -348,10 +372,11 @@ def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RUL
 
 
 def run_file(input_csv, output_csv, variant: str = 'cpp',
-             raw_rule: str = DEFAULT_RAW_RULE) -> int:
+             raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None) -> int:
     """``nab_detector`` on one file: read, score, write; returns the number of rows."""
     series = read_series(input_csv)
-    write_scores(output_csv, series, detect(series, variant=variant, raw_rule=raw_rule))
+    write_scores(output_csv, series, detect(series, variant=variant, raw_rule=raw_rule, tm=tm,
+                                            tm_seed=tm_seed))
     return len(series.values)
 
 
@@ -367,11 +392,16 @@ def main(argv=None) -> int:
                     help="TM parameter set of Numenta's detector (default: %(default)s)")
     ap.add_argument('--raw-rule', choices=NabDetector.RAW_RULES, default=DEFAULT_RAW_RULE,
                     help='previous prediction the raw anomaly uses (default: %(default)s)')
+    ap.add_argument('--tm', choices=TM_KINDS, default=DEFAULT_TM,
+                    help="temporal memory: this package's ('plain') or NuPIC's backtracking "
+                         "rules ('backtracking'; raw rule confidence) (default: %(default)s)")
+    ap.add_argument('--tm-seed', type=int, default=None,
+                    help="TM seed (default: the parameter set's, 1960)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     try:
         rows = run_file(args.input_csv, args.output_csv, variant=args.variant,
-                        raw_rule=args.raw_rule)
+                        raw_rule=args.raw_rule, tm=args.tm, tm_seed=args.tm_seed)
     except ValueError as e:
         print(f'nab_detector: error: {e}', file=sys.stderr)
         return 2

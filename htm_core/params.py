@@ -61,7 +61,8 @@ from .anomaly_likelihood import AnomalyLikelihoodConfig
 from .predictor import PredictorConfig
 
 __all__ = ['ModelParams', 'nav_htm', 'nav_htm_encoder_config', 'arm_recall',
-           'benchmark_stream', 'nab_detector', 'nab_probationary_period', 'PARAMETER_SETS']
+           'benchmark_stream', 'nab_detector', 'nab_backtracking_tm', 'nab_probationary_period',
+           'PARAMETER_SETS']
 
 
 @dataclass(frozen=True)
@@ -346,9 +347,39 @@ def nab_detector(input_min: float, input_max: float, rows: int,
                f'best_single_metric_anomaly_params_{variant}.json',
         extras={'spatial_tolerance': 0.05, 'resolution': resolution, 'probation': p,
                 'pam_length': 3 if variant == 'cpp' else None,
+                # keyword arguments of htm_core.backtracking_tm.BacktrackingTMConfig
+                # (tm='backtracking'): this set's TM values plus the BacktrackingTM
+                # defaults NAB's detector left in place (pamLength 3 from the set)
+                'backtracking_tm': nab_backtracking_tm(tm),
                 # the backtracking TM's inference backtracking (raw_rule 'backtrack'):
                 # inputs kept, and its "in sequence" fractions
                 'max_inf_backtrack': 10, 'in_sequence_fraction': 0.5})
+
+
+def nab_backtracking_tm(tm: dict) -> dict:
+    """The backtracking TM of NAB's numenta detector (``tm='backtracking'``), as keyword
+    arguments of :class:`htm_core.backtracking_tm.BacktrackingTMConfig`.
+
+    From the TM keywords ``tm`` of :func:`nab_detector`: columns, cells, activationThreshold,
+    minThreshold, newSynapseCount, initialPerm, connectedPerm, permanenceInc / Dec,
+    maxSegmentsPerCell, maxSynapsesPerSegment.  pamLength 3 is the set's
+    (best_single_metric_anomaly_params_cpp.json, which also sets globalDecay 0 and maxAge
+    0).  Values NAB's detector did not set, so NuPIC's TM region took the defaults of
+    BacktrackingTMCPP (numenta/nupic backtracking_tm_cpp.py): permanenceMax 1.0,
+    segUpdateValidDuration 5, maxInfBacktrack 10, maxLrnBacktrack 5, maxSeqLength 32,
+    doPooling off.
+    """
+    return dict(column_count=tm['column_count'], cells_per_column=tm['cells_per_column'],
+                activation_threshold=tm['activation_threshold'],
+                min_threshold=tm['min_threshold'], new_synapse_count=tm['max_new_synapse_count'],
+                max_segments_per_cell=tm['max_segments_per_cell'],
+                max_synapses_per_segment=tm['max_synapses_per_segment'],
+                initial_permanence=tm['initial_permanence'],
+                connected_permanence=tm['connected_permanence'], permanence_max=1.0,
+                permanence_increment=tm['permanence_increment'],
+                permanence_decrement=tm['permanence_decrement'],
+                segment_update_valid_duration=5, pam_length=3, max_inf_backtrack=10,
+                max_lrn_backtrack=5, max_seq_length=32)
 
 
 PARAMETER_SETS = {

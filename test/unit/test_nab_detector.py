@@ -254,3 +254,36 @@ def test_backtrack_rule_is_inference_only(tmp_path):
     sc, sb = conf.model.tm.get_state(), back.model.tm.get_state()
     for key in sc:
         np.testing.assert_array_equal(sc[key], sb[key], err_msg=key)
+
+
+def test_backtracking_tm_detector(tmp_path):
+    """tm='backtracking': the raw anomaly compares the input with the previous step's
+    confident columns of the backtracking TM; it learns a periodic stream (low raw anomaly),
+    a break of the pattern raises it, the run is deterministic per TM seed, the seed is the
+    parameter set's by default, and only the confidence rule goes with it."""
+    rows, start = 1500, 1200
+    values = periodic_values(rows, period=48, seed=2)
+    values[start:start + 20] = np.random.default_rng(7).uniform(15, 85, 20).round(3)
+    s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', values))
+    scores, raw = nab_detector.detect(s, tm='backtracking', return_raw=True)
+    assert raw[0] == 1.0                                    # nothing predicted at first
+    assert np.all((scores >= 0.0) & (scores <= 1.0))
+    assert raw[900:start].mean() < 0.1
+    assert raw[start:start + 20].mean() > 4 * raw[900:start].mean()
+    again = nab_detector.detect(s, tm='backtracking', tm_seed=1960)
+    np.testing.assert_array_equal(scores, again)
+    other = nab_detector.detect(s, tm='backtracking', tm_seed=7)
+    assert not np.array_equal(scores, other)
+    det = nab_detector.NabDetector(0.0, 1.0, 100, tm='backtracking')
+    assert det.btm.config.pam_length == 3 and det.btm.config.max_seq_length == 32
+    with pytest.raises(ValueError, match='confidence'):
+        nab_detector.NabDetector(0.0, 1.0, 100, tm='backtracking', raw_rule='predictive')
+    with pytest.raises(ValueError, match='tm must be one of'):
+        nab_detector.NabDetector(0.0, 1.0, 100, tm='other')
+
+
+def test_tm_seed_changes_the_plain_detector(tmp_path):
+    s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', periodic_values(300)))
+    base = nab_detector.detect(s)
+    np.testing.assert_array_equal(base, nab_detector.detect(s, tm_seed=1960))
+    assert not np.array_equal(base, nab_detector.detect(s, tm_seed=7))
