@@ -12,7 +12,7 @@ Usage::
 
     nab_corpus [--data DIR] [--windows JSON] [--results DIR] [--detector NAME] [-j N]
                [--variant cpp|tm_cpp] [--raw-rule confidence|predictive|backtrack]
-               [--tm plain|backtracking] [--tm-seed N]
+               [--tm backtracking|plain] [--tm-seed N]
                [--only SUBSTRING ...]
 """
 import argparse
@@ -96,7 +96,7 @@ def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, 
     raw_rule : str
         Raw anomaly rule of :class:`htm_core.nab_detector.NabDetector`.
     tm : str
-        ``'plain'`` or ``'backtracking'`` (:class:`htm_core.nab_detector.NabDetector`).
+        ``'backtracking'`` (default) or ``'plain'`` (:class:`htm_core.nab_detector.NabDetector`).
     tm_seed : int, optional
         TM seed (default: the parameter set's).
 

@@ -10,16 +10,23 @@ The detector reproduces the set-up of Numenta's own NAB detector ("numenta", NAB
   file's min/max are an input NAB hands every detector (``AnomalyDetector.inputMin/inputMax``);
   Numenta's detector reads them, and so does this one.
 * Spatial Pooler (2048 columns, 40 active, global inhibition, potential pool = whole input at
-  80 %, connected 0.2, +0.003 / -0.0005, no boosting) and Temporal Memory (32 cells per column,
-  :func:`htm_core.params.nab_detector` ``variant='cpp'``: the parameters NAB's detector gave
-  NuPIC's backtracking TM) learning on every row.
-* Raw anomaly: the fraction of active columns not predicted at the previous row.  NuPIC's TM
-  region took the previous prediction from the backtracking TM's column confidences, which
-  are non-zero for every column holding a segment with at least ``activation_threshold``
-  active synapses *of any permanence*; ``raw_rule='confidence'`` (default) uses that set on
-  this package's Temporal Memory, ``raw_rule='predictive'`` the TM's own predictive cells
-  (connected synapses only).  ``raw_rule='backtrack'`` adds the backtracking TM's inference
-  backtracking on a separate inference state (tried; not better, see the README).
+  80 %, connected 0.2, +0.003 / -0.0005, no boosting) learning on every row.
+* Temporal memory, learning on every row.  Default (``tm='backtracking'``): NuPIC's
+  backtracking TM, the TM NAB's numenta detector ran (:mod:`htm_core.backtracking_tm`: one
+  learning cell per column, queued segment updates applied when the column turns on, the
+  pamLength grace period, learning and inference backtracking from start cells), with the
+  parameters of :func:`htm_core.params.nab_backtracking_tm` (the ``variant='cpp'`` set plus
+  the BacktrackingTMCPP defaults NAB's detector left, e.g. maxSeqLength 32).  Raw anomaly:
+  the fraction of active columns outside the previous row's *confident* columns (non-zero
+  column confidence: a segment with at least ``activation_threshold`` active synapses of
+  any permanence), the prediction NuPIC's TM region gave the anomaly score.  Mean NAB
+  standard score over TM seeds 1960 / 7 / 11 / 23: 69.2 (the plain TM's 66.7), see the
+  README.
+* ``tm='plain'``: this package's Temporal Memory (32 cells per column, ``variant='cpp'``
+  parameters), with a choice of previous prediction: ``raw_rule='confidence'`` the same
+  column-confidence set computed on the plain TM, ``raw_rule='predictive'`` the TM's own
+  predictive cells (connected synapses only), ``raw_rule='backtrack'`` adds the backtracking
+  TM's inference backtracking on a separate inference state (tried; not better).
 * Anomaly likelihood (NuPIC's rules) with learning period ``floor(P / 2)``, estimation samples
   ``P - floor(P / 2)`` and re-estimation every 100 rows, where ``P = min(floor(0.15 rows), 750)``
   is NAB's probationary period (NAB gives detectors the file length); the tail probability is
@@ -53,7 +60,7 @@ PROBATIONARY_PERCENT = 0.15     # NAB config: probationaryPercent
 PROBATIONARY_CAP = 750          # NAB util.getProbationPeriod: min(floor(.15 n), .15 * 5000)
 DEFAULT_RAW_RULE = 'confidence'
 TM_KINDS = ('plain', 'backtracking')
-DEFAULT_TM = 'plain'
+DEFAULT_TM = 'backtracking'
 
 
 class Series(NamedTuple):
@@ -179,12 +186,14 @@ class NabDetector:
         (the set NAB's numenta detector ran) or ``'tm_cpp'``.
     raw_rule : str
         Which previous-step prediction the raw anomaly compares the active columns with.
+        ``'confidence'``: columns holding a segment with at least ``activation_threshold``
+        active synapses of *any* permanence -- the columns of non-zero "column confidence"
+        of NuPIC's backtracking TM, whose ``topDownCompute`` NuPIC's TM region used as the
+        previous prediction in the numenta detector.  The only rule of
+        ``tm='backtracking'``; the others need ``tm='plain'``.
         ``'predictive'``: columns holding a predictive cell (a segment with at least
         ``activation_threshold`` active *connected* synapses; the Temporal Memory's own
-        anomaly).  ``'confidence'``: columns holding a segment with at least
-        ``activation_threshold`` active synapses of *any* permanence -- the columns of
-        non-zero "column confidence" of NuPIC's backtracking TM, whose ``topDownCompute``
-        NuPIC's TM region used as the previous prediction in the numenta detector.
+        anomaly).
         ``'backtrack'``: ``'confidence'`` on the backtracking TM's *inference* state, kept
         apart from the Temporal Memory's own (learning) activity as NuPIC kept its inference
         and learning states apart: when the input was not in sequence (fewer than half of
@@ -194,6 +203,13 @@ class NabDetector:
         analogue of the start cells); the first start that stays in sequence up to the
         present gives the inference activity (see :meth:`_infer`).  Learning is that of
         ``'confidence'``.
+    tm : str
+        ``'backtracking'`` (default): :class:`htm_core.backtracking_tm.BacktrackingTM` with
+        :func:`htm_core.params.nab_backtracking_tm`, fed the Spatial Pooler's columns
+        (``self.model`` then supplies the encoder and SP only).  ``'plain'``: the
+        :class:`htm_core.pipeline.HTMModel`'s own Temporal Memory.
+    tm_seed : int, optional
+        TM seed (default: the parameter set's, 1960).
     """
 
     RAW_RULES = ('predictive', 'confidence', 'backtrack')
@@ -207,8 +223,9 @@ class NabDetector:
         if tm not in TM_KINDS:
             raise ValueError(f'tm must be one of {TM_KINDS}, got {tm!r}')
         if tm == 'backtracking' and raw_rule != 'confidence':
-            raise ValueError("tm='backtracking' computes its own inference state: use "
-                             "raw_rule='confidence'")
+            raise ValueError(f"raw_rule {raw_rule!r} is a rule of the plain Temporal Memory: "
+                             "use tm='plain' (the backtracking TM's raw anomaly is its own "
+                             "column confidence)")
         self.params = nab_params(input_min, input_max, rows, variant=variant)
         if tm_seed is not None:
             self.params = self.params.with_changes(tm_seed=int(tm_seed))
@@ -391,10 +408,12 @@ def main(argv=None) -> int:
     ap.add_argument('--variant', choices=('cpp', 'tm_cpp'), default='cpp',
                     help="TM parameter set of Numenta's detector (default: %(default)s)")
     ap.add_argument('--raw-rule', choices=NabDetector.RAW_RULES, default=DEFAULT_RAW_RULE,
-                    help='previous prediction the raw anomaly uses (default: %(default)s)')
+                    help='previous prediction the raw anomaly uses; predictive and backtrack '
+                         'need --tm plain (default: %(default)s)')
     ap.add_argument('--tm', choices=TM_KINDS, default=DEFAULT_TM,
-                    help="temporal memory: this package's ('plain') or NuPIC's backtracking "
-                         "rules ('backtracking'; raw rule confidence) (default: %(default)s)")
+                    help="temporal memory: NuPIC's backtracking rules ('backtracking', raw "
+                         "rule confidence only) or this package's ('plain') "
+                         "(default: %(default)s)")
     ap.add_argument('--tm-seed', type=int, default=None,
                     help="TM seed (default: the parameter set's, 1960)")
     args = ap.parse_args(argv)

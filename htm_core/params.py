@@ -284,8 +284,9 @@ def nab_detector(input_min: float, input_max: float, rows: int,
     maxSynapsesPerSegment 32, seed 1960.  ``variant='tm_cpp'`` is NuPIC's set for the plain
     Temporal Memory (best_single_metric_anomaly_params_tm_cpp.json): activationThreshold 20,
     minThreshold 13, newSynapseCount 31, initialPerm 0.24, permanenceInc 0.04, permanenceDec
-    0.008, predictedSegmentDecrement 0.001, maxSynapsesPerSegment 128.  This package's TM is
-    the plain one (no backtracking).
+    0.008, predictedSegmentDecrement 0.001, maxSynapsesPerSegment 128.  ``tm`` is for this
+    package's plain Temporal Memory; the NAB detector's default backtracking TM takes
+    ``extras['backtracking_tm']`` (:func:`nab_backtracking_tm`).
 
     Likelihood: learning period floor(P/2), estimation samples P - floor(P/2),
     re-estimation every 100 records, P = :func:`nab_probationary_period`, upper tail only

@@ -126,14 +126,15 @@ def test_detector_is_deterministic(tmp_path):
     np.testing.assert_array_equal(nab_detector.detect(s), nab_detector.detect(s))
 
 
-def test_pattern_break_scores_high_after_probation(tmp_path):
+@pytest.mark.parametrize('tm', ['backtracking', 'plain'])
+def test_pattern_break_scores_high_after_probation(tmp_path, tm):
     """An in-range break of a learned periodic pattern (no spatial rule) scores high."""
     rows, start = 3000, 2600
     values = periodic_values(rows, period=48, seed=2)
     # 20 rows of random values inside the range: no spatial anomaly, but no learned sequence.
     values[start:start + 20] = np.random.default_rng(7).uniform(15, 85, 20).round(3)
     s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', values))
-    scores, raw = nab_detector.detect(s, return_raw=True)
+    scores, raw = nab_detector.detect(s, return_raw=True, tm=tm)
     assert nab_detector.probationary_rows(rows) == 450
     # Learned by then: the raw anomaly of the clean stretch before the break is low ...
     assert raw[2000:start].mean() < 0.1
@@ -142,8 +143,12 @@ def test_pattern_break_scores_high_after_probation(tmp_path):
     assert np.median(scores[2000:start]) < LOG_HALF
     # ... the break is a raw anomaly and a likelihood anomaly well above the clean stretch.
     assert raw[start:start + 20].mean() > 4 * raw[2000:start].mean()
-    assert scores[start:start + 25].max() > 0.5
-    assert scores[start:start + 25].max() > scores[1500:start].max() + 0.3
+    if tm == 'plain':
+        assert scores[start:start + 25].max() > 0.5
+        assert scores[start:start + 25].max() > scores[1500:start].max() + 0.3
+    else:   # its likelihood rises less on this series (0.39 against the clean 0.06)
+        assert scores[start:start + 25].max() > 0.3
+        assert scores[start:start + 25].max() > 5 * scores[1500:start].max()
 
 
 def test_confidence_rule_predicts_a_superset_of_predictive_cells(tmp_path):
@@ -151,8 +156,8 @@ def test_confidence_rule_predicts_a_superset_of_predictive_cells(tmp_path):
     rule does not change learning) it predicts every column the predictive cells predict:
     its raw anomaly is never higher, and on a periodic stream clearly lower."""
     s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', periodic_values(1200, seed=6)))
-    _, conf = nab_detector.detect(s, raw_rule='confidence', return_raw=True)
-    _, pred = nab_detector.detect(s, raw_rule='predictive', return_raw=True)
+    _, conf = nab_detector.detect(s, raw_rule='confidence', return_raw=True, tm='plain')
+    _, pred = nab_detector.detect(s, raw_rule='predictive', return_raw=True, tm='plain')
     assert np.all(conf <= pred + 1e-12)
     assert conf[600:].mean() < 0.5 * pred[600:].mean()
 
@@ -240,8 +245,8 @@ def test_backtrack_rule_is_inference_only(tmp_path):
     values[start:start + 20] = np.random.default_rng(7).uniform(15, 85, 20).round(3)
     s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', values))
     lo, hi = float(s.values.min()), float(s.values.max())
-    conf = nab_detector.NabDetector(lo, hi, rows, raw_rule='confidence')
-    back = nab_detector.NabDetector(lo, hi, rows, raw_rule='backtrack')
+    conf = nab_detector.NabDetector(lo, hi, rows, raw_rule='confidence', tm='plain')
+    back = nab_detector.NabDetector(lo, hi, rows, raw_rule='backtrack', tm='plain')
     raw_c, _, _ = _run_rows(conf, s)
     raw_b, count, hist = _run_rows(back, s)
     assert count[-1] > 0
@@ -266,6 +271,7 @@ def test_backtracking_tm_detector(tmp_path):
     values[start:start + 20] = np.random.default_rng(7).uniform(15, 85, 20).round(3)
     s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', values))
     scores, raw = nab_detector.detect(s, tm='backtracking', return_raw=True)
+    assert nab_detector.DEFAULT_TM == 'backtracking'
     assert raw[0] == 1.0                                    # nothing predicted at first
     assert np.all((scores >= 0.0) & (scores <= 1.0))
     assert raw[900:start].mean() < 0.1
@@ -276,14 +282,14 @@ def test_backtracking_tm_detector(tmp_path):
     assert not np.array_equal(scores, other)
     det = nab_detector.NabDetector(0.0, 1.0, 100, tm='backtracking')
     assert det.btm.config.pam_length == 3 and det.btm.config.max_seq_length == 32
-    with pytest.raises(ValueError, match='confidence'):
-        nab_detector.NabDetector(0.0, 1.0, 100, tm='backtracking', raw_rule='predictive')
+    with pytest.raises(ValueError, match="tm='plain'"):
+        nab_detector.NabDetector(0.0, 1.0, 100, raw_rule='predictive')
     with pytest.raises(ValueError, match='tm must be one of'):
         nab_detector.NabDetector(0.0, 1.0, 100, tm='other')
 
 
 def test_tm_seed_changes_the_plain_detector(tmp_path):
     s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', periodic_values(300)))
-    base = nab_detector.detect(s)
-    np.testing.assert_array_equal(base, nab_detector.detect(s, tm_seed=1960))
-    assert not np.array_equal(base, nab_detector.detect(s, tm_seed=7))
+    base = nab_detector.detect(s, tm='plain')
+    np.testing.assert_array_equal(base, nab_detector.detect(s, tm='plain', tm_seed=1960))
+    assert not np.array_equal(base, nab_detector.detect(s, tm='plain', tm_seed=7))
