@@ -10,16 +10,23 @@ The detector reproduces the set-up of Numenta's own NAB detector ("numenta", NAB
   file's min/max are an input NAB hands every detector (``AnomalyDetector.inputMin/inputMax``);
   Numenta's detector reads them, and so does this one.
 * Spatial Pooler (2048 columns, 40 active, global inhibition, potential pool = whole input at
-  80 %, connected 0.2, +0.003 / -0.0005, no boosting) and Temporal Memory (32 cells per column,
-  :func:`htm_core.params.nab_detector` ``variant='cpp'``: the parameters NAB's detector gave
-  NuPIC's backtracking TM) learning on every row.
-* Raw anomaly: the fraction of active columns not predicted at the previous row.  NuPIC's TM
-  region took the previous prediction from the backtracking TM's column confidences, which
-  are non-zero for every column holding a segment with at least ``activation_threshold``
-  active synapses *of any permanence*; ``raw_rule='confidence'`` (default) uses that set on
-  this package's Temporal Memory, ``raw_rule='predictive'`` the TM's own predictive cells
-  (connected synapses only).  ``raw_rule='backtrack'`` adds the backtracking TM's inference
-  backtracking on a separate inference state (tried; not better, see the README).
+  80 %, connected 0.2, +0.003 / -0.0005, no boosting) learning on every row.
+* Temporal memory, learning on every row.  Default (``tm='backtracking'``): NuPIC's
+  backtracking TM, the TM NAB's numenta detector ran (:mod:`htm_core.backtracking_tm`: one
+  learning cell per column, queued segment updates applied when the column turns on, the
+  pamLength grace period, learning and inference backtracking from start cells), with the
+  parameters of :func:`htm_core.params.nab_backtracking_tm` (the ``variant='cpp'`` set plus
+  the BacktrackingTMCPP defaults NAB's detector left, e.g. maxSeqLength 32).  Raw anomaly:
+  the fraction of active columns outside the previous row's *confident* columns (non-zero
+  column confidence: a segment with at least ``activation_threshold`` active synapses of
+  any permanence), the prediction NuPIC's TM region gave the anomaly score.  Mean NAB
+  standard score over TM seeds 1960 / 7 / 11 / 23: 69.2 (the plain TM's 66.7), see the
+  README.
+* ``tm='plain'``: this package's Temporal Memory (32 cells per column, ``variant='cpp'``
+  parameters), with a choice of previous prediction: ``raw_rule='confidence'`` the same
+  column-confidence set computed on the plain TM, ``raw_rule='predictive'`` the TM's own
+  predictive cells (connected synapses only), ``raw_rule='backtrack'`` adds the backtracking
+  TM's inference backtracking on a separate inference state (tried; not better).
 * Anomaly likelihood (NuPIC's rules) with learning period ``floor(P / 2)``, estimation samples
   ``P - floor(P / 2)`` and re-estimation every 100 rows, where ``P = min(floor(0.15 rows), 750)``
   is NAB's probationary period (NAB gives detectors the file length); the tail probability is
@@ -52,6 +59,8 @@ from htm_core.anomaly_likelihood import AnomalyLikelihood, log_likelihood
 PROBATIONARY_PERCENT = 0.15     # NAB config: probationaryPercent
 PROBATIONARY_CAP = 750          # NAB util.getProbationPeriod: min(floor(.15 n), .15 * 5000)
 DEFAULT_RAW_RULE = 'confidence'
+TM_KINDS = ('plain', 'backtracking')
+DEFAULT_TM = 'backtracking'
 
 
 class Series(NamedTuple):
@@ -177,12 +186,14 @@ class NabDetector:
         (the set NAB's numenta detector ran) or ``'tm_cpp'``.
     raw_rule : str
         Which previous-step prediction the raw anomaly compares the active columns with.
+        ``'confidence'``: columns holding a segment with at least ``activation_threshold``
+        active synapses of *any* permanence -- the columns of non-zero "column confidence"
+        of NuPIC's backtracking TM, whose ``topDownCompute`` NuPIC's TM region used as the
+        previous prediction in the numenta detector.  The only rule of
+        ``tm='backtracking'``; the others need ``tm='plain'``.
         ``'predictive'``: columns holding a predictive cell (a segment with at least
         ``activation_threshold`` active *connected* synapses; the Temporal Memory's own
-        anomaly).  ``'confidence'``: columns holding a segment with at least
-        ``activation_threshold`` active synapses of *any* permanence -- the columns of
-        non-zero "column confidence" of NuPIC's backtracking TM, whose ``topDownCompute``
-        NuPIC's TM region used as the previous prediction in the numenta detector.
+        anomaly).
         ``'backtrack'``: ``'confidence'`` on the backtracking TM's *inference* state, kept
         apart from the Temporal Memory's own (learning) activity as NuPIC kept its inference
         and learning states apart: when the input was not in sequence (fewer than half of
@@ -192,18 +203,40 @@ class NabDetector:
         analogue of the start cells); the first start that stays in sequence up to the
         present gives the inference activity (see :meth:`_infer`).  Learning is that of
         ``'confidence'``.
+    tm : str
+        ``'backtracking'`` (default): :class:`htm_core.backtracking_tm.BacktrackingTM` with
+        :func:`htm_core.params.nab_backtracking_tm`, fed the Spatial Pooler's columns
+        (``self.model`` then supplies the encoder and SP only).  ``'plain'``: the
+        :class:`htm_core.pipeline.HTMModel`'s own Temporal Memory.
+    tm_seed : int, optional
+        TM seed (default: the parameter set's, 1960).
     """
 
     RAW_RULES = ('predictive', 'confidence', 'backtrack')
 
     def __init__(self, input_min: float, input_max: float, rows: int, variant: str = 'cpp',
-                 raw_rule: str = DEFAULT_RAW_RULE):
+                 raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None):
         from htm_core.params import nab_detector as nab_params
         from htm_core.pipeline import HTMModel
         if raw_rule not in self.RAW_RULES:
             raise ValueError(f'raw_rule must be one of {self.RAW_RULES}, got {raw_rule!r}')
+        if tm not in TM_KINDS:
+            raise ValueError(f'tm must be one of {TM_KINDS}, got {tm!r}')
+        if tm == 'backtracking' and raw_rule != 'confidence':
+            raise ValueError(f"raw_rule {raw_rule!r} is a rule of the plain Temporal Memory: "
+                             "use tm='plain' (the backtracking TM's raw anomaly is its own "
+                             "column confidence)")
         self.params = nab_params(input_min, input_max, rows, variant=variant)
+        if tm_seed is not None:
+            self.params = self.params.with_changes(tm_seed=int(tm_seed))
         self.model = HTMModel(dataclasses.replace(self.params.model_config(), likelihood=None))
+        self.tm_kind = tm
+        self.btm = None
+        if tm == 'backtracking':
+            from htm_core.backtracking_tm import BacktrackingTM, BacktrackingTMConfig
+            self.btm = BacktrackingTM(
+                BacktrackingTMConfig(**self.params.extras['backtracking_tm']),
+                seed=self.params.tm_seed)
         # The parameter set's likelihood is NuPIC's as it was when NAB's numenta results were
         # made: an averaged score below the fitted mean gets the *upper* tail probability
         # (> 0.5), so a well-predicted stretch reads as likely (score 0.0018 for a raw score
@@ -298,6 +331,14 @@ class NabDetector:
         ``spatial_tolerance`` (5 %) of the running range beyond the running min/max of the
         records before it (once that range is not empty).
         """
+        if self.btm is not None:
+            bits, _ = self.model.encode({'timestamp': timestamp, 'value': value})
+            cols = self.model.sp.compute(bits, learn=True)
+            hit = np.isin(cols, self._confident, assume_unique=True).sum()
+            raw = 0.0 if cols.size == 0 else 1.0 - hit / cols.size
+            self.btm.compute(cols, learn=True)
+            self._confident = self.btm.confident_columns
+            return self.score_raw(raw, value), raw
         result = self.model.compute({'timestamp': timestamp, 'value': value})
         if self.raw_rule == 'predictive':
             raw = result.raw_anomaly
@@ -328,7 +369,7 @@ class NabDetector:
 
 
 def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RULE,
-           return_raw: bool = False):
+           return_raw: bool = False, tm: str = DEFAULT_TM, tm_seed: int = None):
     """Anomaly scores of a whole series, computed row by row in streaming order.
 
     Returns
@@ -339,7 +380,7 @@ def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RUL
     values = series.values
     n = len(values)
     det = NabDetector(float(values.min()), float(values.max()), n, variant=variant,
-                      raw_rule=raw_rule)
+                      raw_rule=raw_rule, tm=tm, tm_seed=tm_seed)
     scores = np.empty(n)
     raw = np.empty(n)
     for i in range(n):
@@ -348,10 +389,11 @@ def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RUL
 
 
 def run_file(input_csv, output_csv, variant: str = 'cpp',
-             raw_rule: str = DEFAULT_RAW_RULE) -> int:
+             raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None) -> int:
     """``nab_detector`` on one file: read, score, write; returns the number of rows."""
     series = read_series(input_csv)
-    write_scores(output_csv, series, detect(series, variant=variant, raw_rule=raw_rule))
+    write_scores(output_csv, series, detect(series, variant=variant, raw_rule=raw_rule, tm=tm,
+                                            tm_seed=tm_seed))
     return len(series.values)
 
 
@@ -366,12 +408,19 @@ def main(argv=None) -> int:
     ap.add_argument('--variant', choices=('cpp', 'tm_cpp'), default='cpp',
                     help="TM parameter set of Numenta's detector (default: %(default)s)")
     ap.add_argument('--raw-rule', choices=NabDetector.RAW_RULES, default=DEFAULT_RAW_RULE,
-                    help='previous prediction the raw anomaly uses (default: %(default)s)')
+                    help='previous prediction the raw anomaly uses; predictive and backtrack '
+                         'need --tm plain (default: %(default)s)')
+    ap.add_argument('--tm', choices=TM_KINDS, default=DEFAULT_TM,
+                    help="temporal memory: NuPIC's backtracking rules ('backtracking', raw "
+                         "rule confidence only) or this package's ('plain') "
+                         "(default: %(default)s)")
+    ap.add_argument('--tm-seed', type=int, default=None,
+                    help="TM seed (default: the parameter set's, 1960)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     try:
         rows = run_file(args.input_csv, args.output_csv, variant=args.variant,
-                        raw_rule=args.raw_rule)
+                        raw_rule=args.raw_rule, tm=args.tm, tm_seed=args.tm_seed)
     except ValueError as e:
         print(f'nab_detector: error: {e}', file=sys.stderr)
         return 2
