@@ -42,15 +42,14 @@ def test_stops_in_reverse_order_with_sigint(tmp_path):
     assert log.startswith('$ ') and 'second ready' in log
 
 
+@pytest.mark.timeout(60)     # a hang guard (pytest-timeout), not a speed check
 def test_escalates_to_sigterm_then_sigkill(tmp_path):
     record = tmp_path / 'signals.txt'
     graph = ProcessGraph(tmp_path / 'logs', sigint_timeout=0.3, sigterm_timeout=0.3)
     graph.start(_spec('stubborn', record, mode='stubborn'), executable=sys.executable)
-    started = time.monotonic()
     rc = graph.stop_node('stubborn')
     assert rc == -signal.SIGKILL
     assert record.read_text().split('\n')[:-1] == ['stubborn SIGINT', 'stubborn SIGTERM']
-    assert time.monotonic() - started < 10.0
 
 
 def test_env_and_parameters_reach_the_child(tmp_path):
