@@ -25,9 +25,8 @@ from __future__ import annotations
 
 import sys
 
-from nav_htm.encoder_node import NavEncoderNode
+from nav_htm.encoder_node import NavEncoderNode, write_stage_log
 from nav_htm.nav_htm_node import NavHTMNode, STAGES as NAV_STAGES
-from nav_htm.encoder_node import write_stage_log
 from sensorimotor_common.node_runner import events_executor, run_nodes
 
 PROCESS_NAME = 'nav_htm_composed'

@@ -319,17 +319,17 @@ class NavEncoderNode(Node):
         self._last_sample_ns = ns
         self.samples += 1
         label = self.classifier.categories[k]
-        speeds = self.encoder.config.speed_range
+        # a topic without a matched subscriber gets no message built (nothing would be sent)
+        publish_record = self._rec_pub.get_subscription_count() > 0
+        rec = sample_record(ns, self.samples, enc, label, confidence,
+                            self.encoder.config.speed_range, bits=publish_record)
         if self.sink is not None:
             # composed (nav_htm_composed): the record goes to the Nav-HTM node in this
             # process first, as the dict decode_record would give (without the bits, which
-            # it does not read); the topics follow
-            self.sink(checked_record(sample_record(ns, self.samples, enc, label, confidence,
-                                                   speeds, bits=False)),
+            # it does not read; a copy, as checking normalizes in place); the topics follow
+            self.sink(checked_record({k: v for k, v in rec.items() if k != 'bits'}),
                       time.perf_counter())
-        # a topic without a matched subscriber gets no message built (nothing would be sent)
-        if self._rec_pub.get_subscription_count():
-            rec = sample_record(ns, self.samples, enc, label, confidence, speeds)
+        if publish_record:
             self._rec_pub.publish(self._record_type(data=json.dumps(rec)))
         if self._sdr_pub.get_subscription_count():
             self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
