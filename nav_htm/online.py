@@ -22,6 +22,10 @@ or after ``--max-steps`` (default 1.3 x the demonstration's length).  It then wr
     door's wall inside its opening; stop distance before the closed door (``closed_door_ok``:
     0.40 +- 0.10 m) and before the chair, with the direction of the turn there; whether the
     run ended stopped 0.40 +- 0.10 m before the cabinet.  See :func:`behaviours`.
+The run ends at the first sample at which the model has predicted stop ``--stop-steps`` times
+in a row after moving (:func:`run_end`): the lockstep sim runs on while this process notices,
+so everything stamped later is cut off (``steps_observed`` counts it) and a run is the same
+from one start to the next.
 ``steps``, ``retrievals`` (the events), ``likelihoods`` per step, ``max_likelihood``,
 ``latency_ms`` (ground-truth pose of an observation arriving here -> the ``/cmd_vel`` it
 caused arriving here: sensors -> encoder -> Nav-HTM -> command through DDS).
@@ -39,7 +43,7 @@ import sys
 import tempfile
 import time
 
-__all__ = ['behaviours', 'stop_distance', 'route_from_bag', 'main']
+__all__ = ['behaviours', 'stop_distance', 'route_from_bag', 'run_end', 'main']
 
 TOLERANCE = 0.10  # m, seed 000: "stops 40 cm before the closed door" within 10 cm
 LINE_BAND = 0.5   # m; poses this close to a landmark's approach line count for its stop
@@ -160,6 +164,27 @@ def route_from_bag(bag: str) -> tuple[list, dict | None]:
     return dedup, world
 
 
+def _is_stop(v: float, w: float) -> bool:
+    return abs(v) < 1e-3 and abs(w) < 1e-3
+
+
+def run_end(predictions, stop_steps: int) -> int | None:
+    """Index of the prediction that ends a closed-loop run, or None when none does.
+
+    ``predictions`` are ``(stamp, v m/s, w rad/s)`` in stamp order; the run ends at the first
+    prediction that completes ``stop_steps`` stop predictions in a row after a moving one.
+    """
+    moved, run = False, 0
+    for i, (_, v, w) in enumerate(predictions):
+        if _is_stop(v, w):
+            run += 1
+            if moved and run >= stop_steps:
+                return i
+        else:
+            moved, run = True, 0
+    return None
+
+
 def _quantiles(values_s) -> dict:
     v = sorted(values_s)
     if not v:
@@ -246,7 +271,7 @@ class _Listener:
         """Samples at the end of the predictions that predict stop (after having moved)."""
         n = 0
         for _, v, w in reversed(self.predictions):
-            if abs(v) < 1e-3 and abs(w) < 1e-3:
+            if _is_stop(v, w):
                 n += 1
             else:
                 return n
@@ -366,10 +391,23 @@ def run(args) -> dict:
         listener.executor.shutdown()
         listener.node.destroy_node()
         rclpy.try_shutdown(context=context)
-    route = [[ns * 1e-9, *listener.poses[ns]] for ns in sorted(listener.poses)]
+    predictions = sorted(listener.predictions)
+    steps_observed = len(predictions)
+    end = run_end(predictions, args.stop_steps) if status == 'stopped' else None
+    likelihoods, retrievals = listener.likelihoods, listener.retrievals
+    pose_stamps = sorted(listener.poses)
+    if end is not None:
+        # the run ends at the prediction that completed the stop; what the lockstep sim did
+        # before this process noticed is not part of it
+        t_end = predictions[end][0]
+        predictions = predictions[:end + 1]
+        pose_stamps = [ns for ns in pose_stamps if ns <= t_end]
+        likelihoods = [d for d in likelihoods if d.get('stamp_ns', t_end) <= t_end]
+        retrievals = [d for d in retrievals if d.get('stamp_ns', t_end) <= t_end]
+    route = [[ns * 1e-9, *listener.poses[ns]] for ns in pose_stamps]
     end_err = (math.hypot(route[-1][1] - demo_route[-1][1], route[-1][2] - demo_route[-1][2])
                if route else None)
-    likes = [d.get('likelihood') for d in listener.likelihoods]
+    likes = [d.get('likelihood') for d in likelihoods]
     finite = [x for x in likes if x is not None]
     return {
         'status': status, 'seed': int(args.seed), 'model': str(args.model),
@@ -381,11 +419,11 @@ def run(args) -> dict:
         'end_pose_error_m': end_err,
         'behaviours': behaviours(route, world),
         'behaviours_demonstrated': behaviours(demo_route, world),
-        'steps': len(listener.predictions), 'demonstration_steps': len(demo_route),
-        'max_steps': max_steps,
-        'predictions': [[ns * 1e-9, v, w] for ns, v, w in listener.predictions],
-        'likelihoods': listener.likelihoods,
-        'retrievals': listener.retrievals, 'n_retrievals': len(listener.retrievals),
+        'steps': len(predictions), 'steps_observed': steps_observed,
+        'demonstration_steps': len(demo_route), 'max_steps': max_steps,
+        'predictions': [[ns * 1e-9, v, w] for ns, v, w in predictions],
+        'likelihoods': likelihoods,
+        'retrievals': retrievals, 'n_retrievals': len(retrievals),
         'max_likelihood': max(finite) if finite else None,
         'latency_ms': _quantiles(listener.latencies),
         'wall_seconds': time.monotonic() - t_start,

@@ -5,7 +5,7 @@ import pytest
 
 pybullet = pytest.importorskip('pybullet')
 
-from nav_htm.online import behaviours, stop_distance  # noqa: E402
+from nav_htm.online import behaviours, run_end, stop_distance  # noqa: E402
 
 
 @pytest.fixture(scope='module')
@@ -82,3 +82,16 @@ def test_stop_distance_counts_only_poses_on_the_approach_line(world):
     assert stop_distance([[0, face - 1.0, 3.0, 0.0]], closed) is None
     assert stop_distance([[0, face - 1.0, 0.1, 0.0], [1, face - 0.3, 0.1, 0.0]],
                          closed) == pytest.approx(0.3)
+
+
+def test_the_run_ends_at_the_prediction_that_completes_the_stop():
+    go, stop = (0.2, 0.0), (0.0, 0.0)
+    preds = [(i, *c) for i, c in enumerate([stop, stop, go, go, stop, stop, (0.0, 0.35), stop,
+                                             stop, stop, stop, stop, stop, (0.0, 0.35)])]
+    # leading stops before the first move do not count; a turn on the spot breaks the run
+    assert run_end(preds, 3) == 9
+    assert run_end(preds, 2) == 5
+    assert run_end(preds, 7) is None
+    assert run_end([(i, 0.0, 0.0) for i in range(10)], 3) is None
+    # what came after the end changes nothing: the run is the same however late it is noticed
+    assert run_end(preds[:10], 3) == run_end(preds, 3)
