@@ -1134,6 +1134,7 @@ def _segment_activity(learn, iprm, ctr, segi, seg_last, blk_data, blki, prei, ce
         seg_npot[s] = 0
         seg_nconn[s] = 0
     n_touch = 0
+    n_slots = touched.shape[0]
     n_pre_act = n_act + n_ext
     for j in range(n_pre_act):
         if j + 2 < n_act:   # the first index block of the cell two ahead
@@ -1151,9 +1152,11 @@ def _segment_activity(learn, iprm, ctr, segi, seg_last, blk_data, blki, prei, ce
                 ent = blk_data[e]
                 s = ent >> (shift + 1)
                 v = seg_nconn[s]       # packed: potential count + (connected count << 16)
-                if v == 0:
+                # first touch of s: append it (written always, kept only then: no data-
+                # dependent branch; when every segment is touched nothing new can come)
+                if n_touch < n_slots:
                     touched[n_touch] = s
-                    n_touch += 1
+                n_touch += v == 0
                 seg_nconn[s] = v + 1 + ((ent & 1) << 16)
             rem -= m
             b = blk_next[b]
