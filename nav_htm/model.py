@@ -57,6 +57,7 @@ import time
 from typing import Sequence
 
 import numpy as np
+from numba import njit
 
 from htm_core.anomaly_likelihood import (AnomalyLikelihood, AnomalyLikelihoodConfig,
                                          log_likelihood)
@@ -76,6 +77,53 @@ MANIFEST = 'nav_htm.json'
 
 _M_TO_CM = 100.0
 _RAD_TO_DEG = 180.0 / math.pi
+
+
+@njit(cache=True, nogil=True)
+def unpredicted_share(cols, predictive_cells, cells_per_column, field_mask, use_mask, scratch):
+    """Share of the active columns ``cols`` that hold none of ``predictive_cells`` (the TM's
+    prediction made at the previous step), counting only the columns of ``field_mask`` when
+    ``use_mask`` and at least one active column lies in it; 0.0 without active columns.
+
+    ``cols``: (k,) int column indices; ``predictive_cells``: (m,) int cell indices;
+    ``field_mask``: (columns,) bool; ``scratch``: (columns,) bool, all False (left so).
+    """
+    for j in range(predictive_cells.shape[0]):
+        scratch[predictive_cells[j] // cells_per_column] = True
+    restrict = False
+    if use_mask:
+        for j in range(cols.shape[0]):
+            if field_mask[cols[j]]:
+                restrict = True
+                break
+    total = 0
+    hit = 0
+    for j in range(cols.shape[0]):
+        c = cols[j]
+        if restrict and not field_mask[c]:
+            continue
+        total += 1
+        if scratch[c]:
+            hit += 1
+    for j in range(predictive_cells.shape[0]):
+        scratch[predictive_cells[j] // cells_per_column] = False
+    if total == 0:
+        return 0.0
+    return 1.0 - hit / total
+
+
+def unpredicted_share_reference(cols, predicted_columns, field_mask) -> float:
+    """Plain numpy version of :func:`unpredicted_share` (for the tests), from the predicted
+    columns; ``field_mask`` None counts every active column."""
+    cols = np.asarray(cols)
+    if field_mask is not None:
+        inside = field_mask[cols]
+        if inside.any():
+            cols = cols[inside]
+    if cols.size == 0:
+        return 0.0
+    hit = np.count_nonzero(np.isin(cols, np.asarray(predicted_columns)))
+    return 1.0 - hit / cols.size
 
 
 def _default_likelihood() -> AnomalyLikelihoodConfig:
@@ -365,7 +413,7 @@ class NavHTM:
         sp._active = saved
         buckets = self._record_buckets(record)
         self._trial_buckets = (record, buckets)    # _compute reuses them for this record
-        return self._combined(self._guard_anomaly(cols, self.htm.tm.predicted_columns, False),
+        return self._combined(self._guard_anomaly(cols, False),
                               buckets, self._prev_probs), cols
 
     def _record_buckets(self, record: dict) -> dict:
@@ -403,21 +451,25 @@ class NavHTM:
             self._fcols_key = key
         return self._fcols
 
-    def _guard_anomaly(self, cols, predicted, learn: bool) -> float:
-        """Share of the active columns (only those of ``anomaly_fields`` when not learning)
-        that the TM did not predict."""
-        cols = np.asarray(cols)
+    def _guard_anomaly(self, cols, learn: bool) -> float:
+        """Share of the active columns ``cols`` (only those of ``anomaly_fields`` when not
+        learning) that the TM's present prediction (its predictive cells) did not predict
+        (:func:`unpredicted_share`)."""
+        n_cols = self.htm.sp.num_columns
         mask = None if learn else self._field_columns()
-        if mask is not None:
-            inside = mask[cols]
-            if inside.any():
-                cols = cols[inside]
-        if cols.size == 0:
-            return 0.0
-        is_predicted = np.zeros(self.htm.sp.num_columns, dtype=bool)
-        is_predicted[np.asarray(predicted, dtype=np.int64)] = True
-        hit = np.count_nonzero(is_predicted[cols])
-        return 1.0 - hit / cols.size
+        scratch = getattr(self, '_guard_scratch', None)
+        if scratch is None or scratch.size != n_cols:
+            scratch = self._guard_scratch = np.zeros(n_cols, dtype=np.bool_)
+        return float(unpredicted_share(
+            np.asarray(cols), np.asarray(self.htm.tm.predictive_cells),
+            self.htm.config.tm.cells_per_column,
+            self._no_mask(n_cols) if mask is None else mask, mask is not None, scratch))
+
+    def _no_mask(self, n_cols: int) -> np.ndarray:
+        m = getattr(self, '_empty_mask', None)
+        if m is None or m.size != n_cols:
+            m = self._empty_mask = np.zeros(n_cols, dtype=np.bool_)
+        return m
 
     def _peek_likelihood(self, raw: float) -> float:
         return float(self.likelihood.peek(raw))
@@ -452,7 +504,7 @@ class NavHTM:
                                 learn=learn)
             if not learn:
                 self._last_guard_anomaly = self._combined(
-                    self._guard_anomaly(cols, h.tm.predicted_columns, False),
+                    self._guard_anomaly(cols, False),
                     self._record_buckets(record), self._prev_probs)
         h.tm.compute(cols, learn=learn)
         raw = float(h.tm.anomaly)
@@ -628,7 +680,7 @@ class NavHTM:
         out = []
         for bits, targets in encoded:
             cols = h.sp.compute(bits, learn=False)
-            g = (self._guard_anomaly(cols, h.tm.predicted_columns, learn=False) if guard
+            g = (self._guard_anomaly(cols, learn=False) if guard
                  else math.nan)
             h.tm.compute(cols, learn=False)
             out.append((np.asarray(h.tm.active_cells, dtype=np.int32).copy(), targets, g))

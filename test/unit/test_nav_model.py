@@ -221,3 +221,30 @@ def test_guard_rule_tm_uses_the_tm_anomaly_alone(trained):
                for p, q in zip(a[1:], b[1:]))
     with pytest.raises(ValueError, match='guard_rule'):
         NavHTMConfig(guard_rule='both')
+
+
+def test_unpredicted_share_kernel_matches_the_reference():
+    from nav_htm.model import unpredicted_share, unpredicted_share_reference
+    rng = np.random.default_rng(5)
+    n_cols, cpc = 256, 4
+    scratch = np.zeros(n_cols, dtype=np.bool_)
+    for trial in range(300):
+        cols = np.sort(rng.choice(n_cols, rng.integers(0, 30), replace=False)).astype(np.int32)
+        if trial % 3 == 0:
+            rng.shuffle(cols)             # the kernel does not need sorted columns
+        cells = np.sort(rng.choice(n_cols * cpc, rng.integers(0, 60), replace=False))
+        if trial % 5 == 0 and cols.size:   # some predicted exactly
+            cells = np.union1d(cells, cols[:3] * cpc + 1)
+        mask = rng.random(n_cols) < (0.0 if trial % 7 == 0 else 0.3)
+        for use in (False, True):
+            got = unpredicted_share(cols, cells, cpc, mask, use, scratch)
+            want = unpredicted_share_reference(cols, np.unique(cells // cpc),
+                                               mask if use else None)
+            assert got == want
+            assert not scratch.any()
+    # every active column predicted -> 0; none -> 1; a mask without active columns: all count
+    cols = np.array([3, 7], np.int32)
+    assert unpredicted_share(cols, np.array([12, 29]), cpc, mask, False, scratch) == 0.0
+    assert unpredicted_share(cols, np.array([0]), cpc, mask, False, scratch) == 1.0
+    none = np.zeros(n_cols, dtype=np.bool_)
+    assert unpredicted_share(cols, np.array([12]), cpc, none, True, scratch) == 0.5
