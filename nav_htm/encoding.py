@@ -37,6 +37,7 @@ import math
 import numbers
 
 import numpy as np
+from numba import njit
 
 from htm_core.encoders import (DepthBitEncoder, MultiEncoder, ScalarEncoder,
                                encoder_from_config)
@@ -302,13 +303,38 @@ def roi_min_depth(depth, roi_size=(64, 48), roi_reference=(640, 480)) -> float:
         raise ValueError(f'depth image must be float metres or uint16 millimetres, got dtype '
                          f'{d.dtype}')
     x0, x1, y0, y1 = roi_bounds(d.shape[1], d.shape[0], roi_size, roi_reference)
-    roi = d[y0:y1, x0:x1]
-    valid = roi[roi > 0]                 # NaN compares False, so NaN pixels drop out too
-    if valid.size == 0:
+    found, low = _roi_min_positive(d, y0, y1, x0, x1)
+    if not found:
         return float('nan')
     # the minimum of the scaled pixels is the scaled minimum (scaling by a positive factor
     # keeps the order), without converting the ROI first
-    return float(valid.min()) * scale
+    return float(low) * scale
+
+
+@njit(cache=True, nogil=True)
+def _roi_min_positive(depth, y0, y1, x0, x1):
+    """(any pixel > 0, smallest pixel > 0) of ``depth[y0:y1, x0:x1]`` (NaN compares
+    False, so NaN pixels drop out too); :func:`roi_min_depth` without the checks."""
+    found = False
+    low = depth[0, 0]        # (a value of the dtype; replaced by the first valid pixel)
+    for y in range(y0, y1):
+        for x in range(x0, x1):
+            v = depth[y, x]
+            if v > 0 and (not found or v < low):
+                low = v
+                found = True
+    return found, low
+
+
+def roi_min_depth_reference(depth, roi_size=(64, 48), roi_reference=(640, 480)) -> float:
+    """Plain numpy version of :func:`roi_min_depth` (for the tests)."""
+    d = np.asarray(depth)
+    x0, x1, y0, y1 = roi_bounds(d.shape[1], d.shape[0], roi_size, roi_reference)
+    roi = d[y0:y1, x0:x1]
+    valid = roi[roi > 0]
+    if valid.size == 0:
+        return float('nan')
+    return float(valid.min()) * (1e-3 if d.dtype == np.uint16 else 1.0)
 
 
 def _finite_real(value, what: str) -> float:

@@ -6,7 +6,7 @@ import pytest
 
 from htm_core.params import nav_htm_encoder_config
 from nav_htm.encoding import (CATEGORIES, NavEncoder, NavEncodingConfig, PAPER_LAYOUT,
-                              roi_bounds, roi_min_depth)
+                              roi_bounds, roi_min_depth, roi_min_depth_reference)
 
 FAR = 3.0        # m, beyond the 0.40 m threshold
 
@@ -339,3 +339,22 @@ def test_cached_bucket_bits_equal_the_multi_encoder(config, monkeypatch):
         1, 2.0, 0.2, 0.0).tolist()
     with pytest.raises(ValueError, match="field 'category'"):
         enc.encode_record(dict(got.record, category=99))
+
+
+def test_roi_min_depth_kernel_matches_the_reference():
+    rng = np.random.default_rng(3)
+    for trial in range(200):
+        h, w = ((120, 160), (480, 640), (7, 9), (1, 1))[trial % 4]
+        if trial % 2:
+            img = rng.integers(0, 3000, (h, w)).astype(np.uint16)
+            img[rng.random((h, w)) < 0.3] = 0
+        else:
+            img = rng.uniform(-0.5, 8.0, (h, w)).astype(np.float32 if trial % 4 else np.float64)
+            img[rng.random((h, w)) < 0.3] = np.nan
+            img[rng.random((h, w)) < 0.05] = np.inf
+        if trial % 10 == 0:
+            img[:] = 0                     # no valid pixel: NaN
+        views = (img, np.asfortranarray(img), img[::-1, ::-1])
+        for v in views:
+            got, want = roi_min_depth(v), roi_min_depth_reference(v)
+            assert (math.isnan(got) and math.isnan(want)) or got == want
