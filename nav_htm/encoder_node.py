@@ -126,8 +126,8 @@ class NavEncoderNode(Node):
         self.samples = 0
         self.stage_times = []         # per sample: STAGES (stamp, perf_counter times)
         self.warnings = {}            # warning key -> count (tests and the final log line)
-        self._color = {}              # stamp ns -> (H, W, 3) uint8 rgb frame
-        self._color_meta = {}         # stamp ns -> (encoding, perf_counter at its callback)
+        # stamp ns -> ((H, W, 3) uint8 frame, its encoding, perf_counter at its callback)
+        self._color = {}
         self._t_callback = 0.0        # perf_counter at the entry of the current callback
         self._depth = {}              # stamp ns -> (H, W) depth array
         self._odom = {}               # stamp ns -> (v, w)
@@ -215,8 +215,7 @@ class NavEncoderNode(Node):
             return
         if not self._fresh('color', ns):
             return
-        self._keep(self._color, ns, frame)
-        self._color_meta[ns] = (msg.encoding, self._t_callback)
+        self._keep(self._color, ns, (frame, msg.encoding, self._t_callback))
         self._try_sample(ns)
 
     def _on_depth(self, msg):
@@ -300,11 +299,9 @@ class NavEncoderNode(Node):
 
     def _sample(self, ns: int, depth, odom_ns):
         self._pending_since.pop(ns, None)
-        frame = self._color.pop(ns)
-        encoding, t_color = self._color_meta.pop(ns, ('rgb8', self._t_callback))
+        frame, encoding, t_color = self._color.pop(ns)
         for old in [k for k in self._color if k < ns]:
             del self._color[old]
-            self._color_meta.pop(old, None)
         v, w = self._odom[odom_ns] if self.params['motion_source'] == 'odom' else self._cmd
         k, confidence = self.classifier.predict_index(frame, encoding)
         t_classified = time.perf_counter()

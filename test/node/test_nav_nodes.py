@@ -167,6 +167,27 @@ def test_encoder_warns_on_bad_input_and_keeps_running(context, model_dir):
         h.close()
 
 
+def test_a_camera_faster_than_the_sample_period_leaves_nothing_behind(context, model_dir):
+    """30 frames at 10 Hz with 1 Hz sampling: 3 samples, and every per-stamp buffer of the
+    node stays bounded (a frame that is never sampled leaves nothing behind)."""
+    from nav_htm.encoder_node import _BUFFER
+    h = EncoderHarness(context, model_dir)
+    try:
+        for k in range(30):
+            h.publish(k * 0.1)
+            h.spin_for(0.02)
+        h.spin_until(lambda: len(h.records) >= 3)
+        h.spin_for(0.2)
+        assert [r['stamp_ns'] for r in h.records] == [0, 10**9, 2 * 10**9]
+        stamp_tables = {name: v for name, v in vars(h.enc).items()
+                        if isinstance(v, dict) and v and all(isinstance(k, int) for k in v)}
+        assert stamp_tables                       # the colour, depth and odometry buffers
+        assert all(len(v) <= _BUFFER for v in stamp_tables.values()), \
+            {name: len(v) for name, v in stamp_tables.items()}
+    finally:
+        h.close()
+
+
 def test_encoder_refuses_to_start_without_a_classifier(context, tmp_path):
     with pytest.raises(ValueError, match='no image category classifier'):
         NavEncoderNode(context=context, parameter_overrides=[
