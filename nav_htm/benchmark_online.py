@@ -3,9 +3,9 @@
     nav_htm_benchmark --model MODEL_DIR [--steps 100] [--frames BAG] [--graph both]
 
 Starts the Nav-HTM nodes (closed loop, learning off) as processes and plays the part of the
-robot in this process: per step it publishes ``/odom``, the colour image and the depth image
-of one stamp (frames from a demonstration bag when given, else plain frames of the
-classifier's size) and waits for the ``/cmd_vel`` that answers them.  A step's latency is the
+robot in this process: per step it publishes the colour image, the depth image and ``/odom``
+of one stamp, in that order (frames from a demonstration bag when given, else plain frames of
+the classifier's size), and waits for the ``/cmd_vel`` that answers them.  A step's latency is the
 wall time from publishing the observation to receiving the command: image transport,
 classification, eq. (13) encoding, record, SP + TM + predictor + likelihood guard, and the
 command's transport (seed 000: 0.27 s per online step on a 1.73 GHz laptop; goal here: under
@@ -158,9 +158,11 @@ def run_graph(kind: str, robot, frames, args, log_dir: Path) -> dict:
             stamp = ns_to_stamp(ns)
             odom = Odometry()
             odom.header.stamp = stamp
-            msgs = [(topics.ODOM.name, odom),
-                    (topics.COLOR_IMAGE.name, array_to_image(colour, 'rgb8', stamp)),
-                    (topics.DEPTH_IMAGE.name, array_to_image(depth, '32FC1', stamp))]
+            # the images first: the sample waits for them; odometry (read by the encoder
+            # only with motion_source odom) after them, as a separate driver would send it
+            msgs = [(topics.COLOR_IMAGE.name, array_to_image(colour, 'rgb8', stamp)),
+                    (topics.DEPTH_IMAGE.name, array_to_image(depth, '32FC1', stamp)),
+                    (topics.ODOM.name, odom)]
             n = len(got)
             t0 = time.perf_counter()
             for name, msg in msgs:
