@@ -43,7 +43,6 @@ import os
 from pathlib import Path
 import re
 import sys
-import tempfile
 import time
 
 import numpy as np
@@ -382,7 +381,8 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
     if not (Path(model_dir) / 'agent.json').is_file():
         raise ValueError(f'{model_dir} holds no docking model (agent.json)')
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    log_dir = log_dir or tempfile.mkdtemp(prefix='docking_trials_')
+    # the node logs go beside the results file unless a folder is given (never left in /tmp)
+    log_dir = log_dir or str(Path(out).with_suffix('')) + '.logs'
     trials = []
     manager = TrialManager(time_limit_s, step_timeout, lost_steps)
     wall0 = time.monotonic()
@@ -462,7 +462,8 @@ def main(argv=None) -> int:
                         'explores and learns from the docking reward')
     parser.add_argument('--save-dir', default=None, help='save the (learned) model here after '
                         'the last trial')
-    parser.add_argument('--log-dir', default=None, help='folder of the node logs')
+    parser.add_argument('--log-dir', default=None, help='folder of the node logs (default: '
+                        'beside --out, OUT without .json + .logs)')
     args = parser.parse_args(argv)
     try:
         if args.seeds:

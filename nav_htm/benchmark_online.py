@@ -227,7 +227,8 @@ def main(argv=None) -> int:
     ap.add_argument('--model', required=True, help='model folder written by nav_htm_train')
     ap.add_argument('--steps', type=int, default=100, help='timed steps (after 5 warm-up)')
     ap.add_argument('--frames', default=None, help='demonstration bag to take frames from')
-    ap.add_argument('--log-dir', default=None, help='folder for the node logs')
+    ap.add_argument('--log-dir', default=None, help='folder for the node logs, kept (default: a '
+                    'temporary folder, removed at the end)')
     ap.add_argument('--graph', choices=('both', *GRAPHS), default='both',
                     help='node graph(s) to time: the two nodes as processes, the composed '
                          'process, or both (one after the other; default)')
@@ -253,7 +254,9 @@ def main(argv=None) -> int:
         colour = np.full((h, w, 3), 128, np.uint8)
         frames = [(colour, np.full((h, w), 3.0, np.float32))]
     frames_text = f'{w}x{h} frames{" from " + args.frames if args.frames else ""}'
-    log_dir = Path(args.log_dir or tempfile.mkdtemp(prefix='nav_htm_benchmark-'))
+    # node logs and stage logs: in --log-dir when given, else in a folder removed at the end
+    scratch = None if args.log_dir else tempfile.TemporaryDirectory(prefix='nav_htm_benchmark-')
+    log_dir = Path(args.log_dir or scratch.name)
     kinds = list(GRAPHS) if args.graph == 'both' else [args.graph]
     context = rclpy.Context()
     rclpy.init(context=context)
@@ -276,12 +279,15 @@ def main(argv=None) -> int:
             results[kind] = run_graph(kind, (node, pubs, executor, got, records), frames,
                                       args, log_dir / kind if len(kinds) > 1 else log_dir)
     except ProcessGraphError as exc:
-        print(f'nav_htm_benchmark: {exc}', file=sys.stderr)
+        print(f'nav_htm_benchmark: {exc} (node logs kept in {log_dir})', file=sys.stderr)
+        scratch = None          # kept for the diagnosis
         return 1
     finally:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+        if scratch is not None:
+            scratch.cleanup()
     print('\n\n'.join(_report(kind, results[kind], frames_text) for kind in kinds))
     return 0
 
