@@ -44,7 +44,7 @@ def as_sparse(indices, width: int) -> np.ndarray:
         return np.zeros(0, dtype=np.int32)
     if arr.ndim != 1:
         raise ValueError(f'SDR indices must be a 1-D array, got shape {arr.shape}')
-    if arr.dtype.kind in 'iu' and check_indices(arr, width) == 0:
+    if arr.dtype.kind in 'iu' and arr.dtype.isnative and check_indices(arr, width) == 0:
         return arr.astype(np.int32)        # already sorted and unique: the common case
     if arr.dtype.kind not in 'iu':
         if arr.dtype.kind == 'f' and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):

@@ -74,3 +74,12 @@ def test_from_dense_rejects_non_binary():
 def test_as_sparse_accepts_integer_floats_and_empty():
     assert as_sparse(np.array([2.0, 1.0]), 4).tolist() == [1, 2]
     assert as_sparse([], 4).dtype == np.int32
+
+
+def test_as_sparse_takes_every_integer_dtype_and_byte_order():
+    for dtype in (np.int8, np.uint8, np.int16, np.uint16, np.int32, np.uint32, np.int64,
+                  np.uint64, '>i4', '>i8', '<u4'):
+        assert as_sparse(np.array([5, 1, 3, 3], dtype=dtype), 8).tolist() == [1, 3, 5]
+        assert as_sparse(np.array([1, 3, 5], dtype=dtype), 8).dtype == np.int32
+        with pytest.raises(ValueError, match='out of range'):
+            as_sparse(np.array([1, 9], dtype=dtype), 8)
