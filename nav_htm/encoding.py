@@ -295,6 +295,8 @@ def roi_min_depth(depth, roi_size=(64, 48), roi_reference=(640, 480)) -> float:
     d = np.asarray(depth)
     if d.ndim != 2 or d.shape[0] < 1 or d.shape[1] < 1:
         raise ValueError(f'depth image must be 2-D (H, W), got shape {d.shape}')
+    if not d.dtype.isnative:             # e.g. a big-endian image: the same values, native
+        d = d.astype(d.dtype.newbyteorder('='))
     if d.dtype == np.uint16:
         scale = 1e-3
     elif d.dtype.kind == 'f':
@@ -334,7 +336,7 @@ def roi_min_depth_reference(depth, roi_size=(64, 48), roi_reference=(640, 480)) 
     valid = roi[roi > 0]
     if valid.size == 0:
         return float('nan')
-    return float(valid.min()) * (1e-3 if d.dtype == np.uint16 else 1.0)
+    return float(valid.min()) * (1e-3 if d.dtype.kind == 'u' else 1.0)
 
 
 def _finite_real(value, what: str) -> float:

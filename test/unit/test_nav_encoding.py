@@ -354,7 +354,8 @@ def test_roi_min_depth_kernel_matches_the_reference():
             img[rng.random((h, w)) < 0.05] = np.inf
         if trial % 10 == 0:
             img[:] = 0                     # no valid pixel: NaN
-        views = (img, np.asfortranarray(img), img[::-1, ::-1])
+        views = (img, np.asfortranarray(img), img[::-1, ::-1],
+                 img.astype(img.dtype.newbyteorder('>')))
         for v in views:
             got, want = roi_min_depth(v), roi_min_depth_reference(v)
             assert (math.isnan(got) and math.isnan(want)) or got == want
