@@ -390,6 +390,9 @@ class NavHTM:
         self._prev_probs = None
         self._conn, self._conn_key = None, None
         self._trial_buckets = None    # (record, its buckets) of the last _trial_anomaly
+        n_cols = self.htm.sp.num_columns
+        self._guard_scratch = np.zeros(n_cols, dtype=np.bool_)   # all False between calls
+        self._no_field_mask = np.zeros(n_cols, dtype=np.bool_)   # (unused when no mask)
 
     # ---- helpers ----------------------------------------------------------------------------
     @property
@@ -455,21 +458,12 @@ class NavHTM:
         """Share of the active columns ``cols`` (only those of ``anomaly_fields`` when not
         learning) that the TM's present prediction (its predictive cells) did not predict
         (:func:`unpredicted_share`)."""
-        n_cols = self.htm.sp.num_columns
         mask = None if learn else self._field_columns()
-        scratch = getattr(self, '_guard_scratch', None)
-        if scratch is None or scratch.size != n_cols:
-            scratch = self._guard_scratch = np.zeros(n_cols, dtype=np.bool_)
         return float(unpredicted_share(
             np.asarray(cols), np.asarray(self.htm.tm.predictive_cells),
             self.htm.config.tm.cells_per_column,
-            self._no_mask(n_cols) if mask is None else mask, mask is not None, scratch))
-
-    def _no_mask(self, n_cols: int) -> np.ndarray:
-        m = getattr(self, '_empty_mask', None)
-        if m is None or m.size != n_cols:
-            m = self._empty_mask = np.zeros(n_cols, dtype=np.bool_)
-        return m
+            self._no_field_mask if mask is None else mask, mask is not None,
+            self._guard_scratch))
 
     def _peek_likelihood(self, raw: float) -> float:
         return float(self.likelihood.peek(raw))
