@@ -31,15 +31,20 @@ from htm_core._kernels import BLOCK, rng_below, _inv_append, _inv_remove
 FLAGS = dict(cache=True, nogil=True, fastmath=False)
 
 # integer parameters (ip)
+# (P_M: synapse slots per segment in the pool; P_MAXSYN: maxSynapsesPerSegment; P_FREE: the
+# synapse-freeing rule, FREE_FIXED or FREE_0410)
 P_COLS, P_CPC, P_ACT, P_MIN, P_NEW, P_MAXSEG, P_M, P_VALID, P_PAM, P_INFBT, P_LRNBT, \
-    P_MAXSEQ, P_SIZE = range(13)
+    P_MAXSEQ, P_MAXSYN, P_FREE, P_SIZE = range(15)
+FREE_FIXED, FREE_0410 = 0, 1
 # float parameters (fp)
 F_INIT, F_CONN, F_MAX, F_DEC, F_INC, F_SIZE = range(6)
 # counters (ctr, int64)
 C_IT, C_NFREE, C_HW, C_PAM, C_SEQLEN, C_NUPD, C_NTOUCH, C_MARK, C_NINFH, C_NLRNH, \
-    C_NIACT, C_NPRED, C_NPRED1, C_NBT, C_NLBT, C_VISITS, C_NPROP, C_SIZE = range(18)
+    C_NIACT, C_NPRED, C_NPRED1, C_NBT, C_NLBT, C_VISITS, C_NPROP, C_NGHOST, C_NSTALE, C_NCLAMP, \
+    C_SIZE = range(21)
 # segment integer fields (segi columns)
-SG_CELL, SG_SLOT, SG_N, SG_LAST, SG_POS, SG_TOT, SG_DCIT, SG_SIZE = range(8)
+# (SG_GHOST: synapses of the segment missing from the presynaptic index, rule FREE_0410)
+SG_CELL, SG_SLOT, SG_N, SG_LAST, SG_POS, SG_TOT, SG_DCIT, SG_GHOST, SG_SIZE = range(9)
 # learning state rows
 L_ACT, L_ACT1, L_PRED, L_PRED1 = range(4)
 # update record fields (updi columns)
@@ -99,7 +104,9 @@ def _index_remove(node, src, syn_loc, blk_data, blki, prei, bctr):
 
 @njit(**FLAGS)
 def _set_flag(node, flag, syn_loc, blk_data):
-    blk_data[syn_loc[node]] = (node << 1) | flag
+    loc = syn_loc[node]
+    if loc >= 0:                     # a ghost synapse (syn_loc -1) has no index entry
+        blk_data[loc] = (node << 1) | flag
 
 
 @njit(**FLAGS)
@@ -107,14 +114,18 @@ def _remove_synapse(s, k, M, segi, syn_src, syn_perm, syn_loc, blk_data, blki, p
     """Remove synapse k of segment s (the segment's last synapse takes its place)."""
     n = segi[s, SG_N]
     node = s * M + k
-    _index_remove(node, syn_src[node], syn_loc, blk_data, blki, prei, bctr)
+    if syn_loc[node] >= 0:
+        _index_remove(node, syn_src[node], syn_loc, blk_data, blki, prei, bctr)
+    else:                            # a ghost: in the segment only
+        segi[s, SG_GHOST] -= 1
     last = s * M + n - 1
     if last != node:
         syn_src[node] = syn_src[last]
         syn_perm[node] = syn_perm[last]
         loc = syn_loc[last]
         syn_loc[node] = loc
-        blk_data[loc] = (node << 1) | (blk_data[loc] & 1)
+        if loc >= 0:
+            blk_data[loc] = (node << 1) | (blk_data[loc] & 1)
     segi[s, SG_N] = n - 1
 
 
@@ -166,6 +177,7 @@ def _new_segment(cell, it, ctr, segi, segdc, seg_free, cell_slots, cell_nslots):
     segi[s, SG_POS] = 1
     segi[s, SG_TOT] = 1
     segi[s, SG_DCIT] = it
+    segi[s, SG_GHOST] = 0
     segdc[s] = 1.0 / it
     return s
 
@@ -314,6 +326,159 @@ def compute_update(cell, s, lrn_row, grow, ip, ctr, rng, segi, syn_src, updi, up
 
 
 @njit(**FLAGS)
+def _stale_free_case(s, u, upd, ip, fp, segi, syn_src, syn_perm, updi, upd_src, mark):
+    """True when the update of existing segment ``s`` both removes synapses by the decrement
+    (permanence <= 0) and has to free synapses for its new ones: the one case in which
+    nupic.core 0.4.10 (rule FREE_0410) frees by segment positions taken before the removals."""
+    M = ip[P_M]
+    n0 = segi[s, SG_N]
+    dec = fp[F_DEC]
+    r = 0
+    on_seg = 0
+    for k in range(n0):
+        node = s * M + k
+        if mark[syn_src[node]] == upd:
+            on_seg += 1
+        elif np.float32(syn_perm[node] - dec) <= 0:
+            r += 1
+    if r == 0:
+        return False
+    n_new = updi[u, U_N] - on_seg
+    return n0 - r + n_new - ip[P_MAXSYN] > 0
+
+
+@njit(**FLAGS)
+def _adapt_0410(s, u, upd, ip, fp, ctr, segi, syn_src, syn_perm, syn_loc, blk_data, blki, prei,
+                bctr, updi, upd_src, mark):
+    """Update ``u`` on existing segment ``s`` by nupic.core 0.4.10's adaptSegment (the
+    version behind NAB's shipped numenta results) in the case :func:`_stale_free_case`.
+
+    On the segment's synapses in presynaptic-cell order: -dec to those outside the update,
+    the ones at <= 0 removed (the rest close up, the positions past the new end keep their
+    old entries), +inc to those in the update; then the synapses to free are chosen by the
+    positions the synapses had *before* the removals (the weakest of the "inactive"
+    positions, then "active" positions at permanence + max), reading whatever each position
+    holds now.  A chosen position inside the segment frees the synapse there; one past its
+    end frees nothing, but the presynaptic cell read there loses its index entry (0.4.10
+    erased the forward link of every cell it listed as removed): if that cell still has a
+    synapse on the segment, the synapse stays as a *ghost* (in the segment, invisible to
+    forward propagation).  The new synapses are added in full, so the segment can exceed
+    maxSynapsesPerSegment (up to the pool's ``P_M`` slots; more new synapses are dropped and
+    counted in ``C_NCLAMP``)."""
+    M = ip[P_M]
+    n0 = segi[s, SG_N]
+    dec = fp[F_DEC]
+    inc = fp[F_INC]
+    pmax = fp[F_MAX]
+    conn = fp[F_CONN]
+    init = fp[F_INIT]
+    src0 = np.empty(n0, np.int32)
+    perm0 = np.empty(n0, np.float32)
+    gh0 = np.empty(n0, np.bool_)
+    for k in range(n0):
+        node = s * M + k
+        src0[k] = syn_src[node]
+        perm0[k] = syn_perm[node]
+        gh0[k] = syn_loc[node] < 0
+    order = np.argsort(src0)
+    src0 = src0[order]
+    perm0 = perm0[order]
+    gh0 = gh0[order]
+    in_u = np.empty(n0, np.bool_)
+    for i in range(n0):
+        in_u[i] = mark[src0[i]] == upd
+        if not in_u[i]:
+            perm0[i] = np.float32(perm0[i] - dec)
+    # memory of the synapse array: the survivors close up, the tail keeps its entries
+    msrc = src0.copy()
+    mperm = perm0.copy()
+    mgh = gh0.copy()
+    n1 = 0
+    for i in range(n0):
+        if not in_u[i] and perm0[i] <= 0:
+            continue
+        msrc[n1] = src0[i]
+        mperm[n1] = perm0[i]
+        mgh[n1] = gh0[i]
+        n1 += 1
+    for p in range(n1):
+        if mark[msrc[p]] == upd:
+            mperm[p] = min(np.float32(mperm[p] + inc), pmax)
+    ctr[C_MARK] += 2
+    present = ctr[C_MARK] - 1        # update cells already on the segment
+    freed = ctr[C_MARK]              # cells listed as removed by the freeing
+    for i in range(n0):
+        if in_u[i]:
+            mark[src0[i]] = present
+    n_new = 0
+    for i in range(updi[u, U_N]):
+        if mark[upd_src[u, i]] == upd:
+            n_new += 1
+    to_free = n1 + n_new - ip[P_MAXSYN]
+    # candidates by the positions of before the removals, stable by permanence
+    cidx = np.empty(n0, np.int64)
+    cperm = np.empty(n0, np.float32)
+    nc = 0
+    for i in range(n0):
+        if not in_u[i]:
+            cidx[nc] = i
+            cperm[nc] = mperm[i]
+            nc += 1
+    if nc < to_free:
+        for i in range(n0):
+            if in_u[i]:
+                cidx[nc] = i
+                cperm[nc] = np.float32(mperm[i] + pmax)
+                nc += 1
+    for a in range(1, nc):                       # stable insertion sort
+        ci = cidx[a]
+        cp = cperm[a]
+        b = a - 1
+        while b >= 0 and cperm[b] > cp:
+            cidx[b + 1] = cidx[b]
+            cperm[b + 1] = cperm[b]
+            b -= 1
+        cidx[b + 1] = ci
+        cperm[b + 1] = cp
+    if to_free > nc:
+        to_free = nc
+    gone = np.zeros(n0, np.bool_)
+    for t in range(to_free):
+        d = cidx[t]
+        gone[d] = True
+        mark[msrc[d]] = freed
+        if d >= n1:
+            ctr[C_NSTALE] += 1
+    # rebuild the segment: survivors not freed (ghosts where their cell was listed), then
+    # the new synapses
+    while segi[s, SG_N] > 0:
+        _remove_synapse(s, segi[s, SG_N] - 1, M, segi, syn_src, syn_perm, syn_loc, blk_data, blki,
+                        prei, bctr)
+    for p in range(n1):
+        if p < n0 and gone[p]:
+            continue
+        src = msrc[p]
+        ghost = mgh[p] or mark[src] == freed
+        _add_synapse(s, src, mperm[p], conn, M, segi, syn_src, syn_perm, syn_loc, blk_data, blki,
+                     prei, bctr)
+        if ghost:
+            node = s * M + segi[s, SG_N] - 1
+            _index_remove(node, src, syn_loc, blk_data, blki, prei, bctr)
+            syn_loc[node] = -1
+            segi[s, SG_GHOST] += 1
+            ctr[C_NGHOST] += 1
+    for i in range(updi[u, U_N]):
+        src = upd_src[u, i]
+        if mark[src] == upd:
+            if segi[s, SG_N] < M:
+                _add_synapse(s, src, init, conn, M, segi, syn_src, syn_perm, syn_loc, blk_data,
+                             blki, prei, bctr)
+            else:
+                ctr[C_NCLAMP] += 1
+            mark[src] = present
+
+
+@njit(**FLAGS)
 def adapt_segment(u, ip, fp, ctr, segi, segdc, syn_src, syn_perm, syn_loc, blk_data, blki, prei,
                   bctr, seg_free, cell_slots, cell_nslots, updi, upd_src, mark, tmp_f, tmp_i):
     """Apply queued update ``u``: on an existing segment, +inc to its synapses from the
@@ -342,6 +507,14 @@ def adapt_segment(u, ip, fp, ctr, segi, segdc, syn_src, syn_perm, syn_loc, blk_d
     present = ctr[C_MARK]           # ... that already has a synapse on the segment
     for i in range(nu):
         mark[upd_src[u, i]] = upd
+    if ip[P_FREE] == FREE_0410 and _stale_free_case(s, u, upd, ip, fp, segi, syn_src, syn_perm,
+                                                    updi, upd_src, mark):
+        _adapt_0410(s, u, upd, ip, fp, ctr, segi, syn_src, syn_perm, syn_loc, blk_data, blki,
+                    prei, bctr, updi, upd_src, mark)
+        if segi[s, SG_N] == 0:
+            _release_segment(s, M, ctr, segi, syn_src, syn_perm, syn_loc, blk_data, blki, prei,
+                             bctr, seg_free, cell_slots)
+        return
     dec = fp[F_DEC]
     inc = fp[F_INC]
     pmax = fp[F_MAX]
@@ -378,7 +551,7 @@ def adapt_segment(u, ip, fp, ctr, segi, segdc, syn_src, syn_perm, syn_loc, blk_d
     # outside the update first (ties in presynaptic-cell order), then (permanence + max)
     # the update's own
     n = segi[s, SG_N]
-    excess = n + n_new - M
+    excess = n + n_new - ip[P_MAXSYN]
     if excess > 0:
         nin = 0
         for k in range(n):
@@ -496,6 +669,49 @@ def cell_for_new_segment(col, ip, ctr, rng, segi, segdc, syn_src, syn_perm, syn_
 # Learning state
 # ---------------------------------------------------------------------------------------------
 @njit(**FLAGS)
+def _best_t1_with_ghosts(c, s_fwd, lrn_row, ip, segi, syn_src, syn_loc, act_all, cell_slots,
+                         cell_nslots):
+    """The best matching segment of column ``c`` for learnPhase1 when some of its segments
+    hold ghost synapses: NuPIC counts this activity on the segments themselves, ghosts
+    included (forward propagation, ``act_all``, misses them).  ``s_fwd``: the answer
+    without ghosts, returned when the column has none."""
+    cpc = ip[P_CPC]
+    M = ip[P_M]
+    base = c * cpc
+    any_ghost = False
+    for i in range(cpc):
+        for j in range(cell_nslots[base + i]):
+            sj = cell_slots[base + i, j]
+            if sj >= 0 and segi[sj, SG_GHOST] > 0:
+                any_ghost = True
+    if not any_ghost:
+        return s_fwd
+    best = -1
+    best_act = 0
+    for i in range(cpc):
+        cell = base + i
+        for j in range(cell_nslots[cell]):
+            sj = cell_slots[cell, j]
+            if sj < 0 or segi[sj, SG_N] == 0:
+                continue
+            a = act_all[sj]
+            if segi[sj, SG_GHOST] > 0:
+                for k in range(segi[sj, SG_N]):
+                    node = sj * M + k
+                    if syn_loc[node] < 0:
+                        src = syn_src[node]
+                        if lrn_row[src // cpc] == src:
+                            a += 1
+            if a < ip[P_MIN]:
+                continue
+            if best < 0 or _better(a, cell, j, best_act, segi[best, SG_CELL],
+                                   segi[best, SG_SLOT]):
+                best = sj
+                best_act = a
+    return best
+
+
+@njit(**FLAGS)
 def learn_phase1(cols, read_only, ip, fp, ctr, rng, lrn, segi, segdc, syn_src, syn_perm, syn_loc,
                  blk_data, blki, prei, bctr, seg_free, cell_slots, cell_nslots, updi, upd_src,
                  mark, tmp_f, tmp_i, act_all, act_conn, touched, col_seg, col_act, cols_hit,
@@ -526,6 +742,9 @@ def learn_phase1(cols, read_only, ip, fp, ctr, rng, lrn, segi, segdc, syn_src, s
         if read_only:
             continue
         s = col_seg[c]
+        if ctr[C_NGHOST] > 0:
+            s = _best_t1_with_ghosts(c, s, lrn[L_ACT1], ip, segi, syn_src, syn_loc, act_all,
+                                     cell_slots, cell_nslots)
         if s >= 0 and segi[s, SG_CELL] >= 0:
             cell = segi[s, SG_CELL]
             lrn[L_ACT, c] = cell
@@ -698,8 +917,8 @@ def infer_phase1(cols, use_start, cpc, ctr, inf_act, inf_pred1):
 
 
 @njit(**FLAGS)
-def infer_phase2(avg_density, ip, fp, ctr, segi, syn_perm, syn_loc, blk_data, blki, prei, bctr,
-                 inf_act, inf_pred, pred_list, conf, conf_list, act_all, act_conn, touched):
+def infer_phase2(avg_density, ip, fp, ctr, segi, syn_src, syn_perm, syn_loc, blk_data, blki, prei,
+                 bctr, inf_act, inf_pred, pred_list, conf, conf_list, act_all, act_conn, touched):
     """Inference prediction from the inference active cells: a cell is predicted when one
     of its segments has >= activationThreshold active *connected* synapses; a column is
     confident (non-zero column confidence) when one of its segments has
@@ -726,7 +945,20 @@ def infer_phase2(avg_density, ip, fp, ctr, segi, syn_perm, syn_loc, blk_data, bl
             conf[col] = True
             conf_list[1 + n_conf] = col
             n_conf += 1
-        if act_conn[s] >= thr and not inf_pred[cell]:
+        n_conn = act_conn[s]
+        if n_conn < thr and segi[s, SG_GHOST] > 0:
+            # NuPIC tests the prediction on the segment itself: its ghosts count too
+            M = ip[P_M]
+            conn = fp[F_CONN]
+            for k in range(segi[s, SG_N]):
+                node = s * M + k
+                if syn_loc[node] < 0 and syn_perm[node] >= conn:
+                    src = syn_src[node]
+                    for q in range(ctr[C_NIACT]):
+                        if inf_act[q] == src:
+                            n_conn += 1
+                            break
+        if n_conn >= thr and not inf_pred[cell]:
             inf_pred[cell] = True
             pred_list[n_pred] = cell
             n_pred += 1
@@ -757,9 +989,10 @@ def _copy_pred(src_mask, src_list, n_src, dst_mask, dst_list, n_dst):
 
 
 @njit(**FLAGS)
-def infer_backtrack(avg_density, hist, hist_n, ip, fp, ctr, segi, syn_perm, syn_loc, blk_data,
-                    blki, prei, bctr, inf_act, inf_pred, pred_list, inf_pred1, pred1_list, conf,
-                    conf_list, act_all, act_conn, touched, bak_act, bak_pred1, bak_pred1_list):
+def infer_backtrack(avg_density, hist, hist_n, ip, fp, ctr, segi, syn_src, syn_perm, syn_loc,
+                    blk_data, blki, prei, bctr, inf_act, inf_pred, pred_list, inf_pred1,
+                    pred1_list, conf, conf_list, act_all, act_conn, touched, bak_act, bak_pred1,
+                    bak_pred1_list):
     """Replay the inference history from start cells at the farthest input first; the
     first start that stays in sequence to the present gives the inference state, and the
     history drops every input up to it.  If none does, the active cells of entry stay and
@@ -781,9 +1014,9 @@ def infer_backtrack(avg_density, hist, hist_n, ip, fp, ctr, segi, syn_perm, syn_
                                   inf_pred1)
             if not in_seq:
                 break
-            in_seq = infer_phase2(avg_density, ip, fp, ctr, segi, syn_perm, syn_loc, blk_data,
-                                  blki, prei, bctr, inf_act, inf_pred, pred_list, conf, conf_list,
-                                  act_all, act_conn, touched)
+            in_seq = infer_phase2(avg_density, ip, fp, ctr, segi, syn_src, syn_perm, syn_loc,
+                                  blk_data, blki, prei, bctr, inf_act, inf_pred, pred_list,
+                                  conf, conf_list, act_all, act_conn, touched)
             if not in_seq:
                 break
         if in_seq:
@@ -792,8 +1025,9 @@ def infer_backtrack(avg_density, hist, hist_n, ip, fp, ctr, segi, syn_perm, syn_
     if cand < 0:
         inf_act[:n_act0] = bak_act[:n_act0]
         ctr[C_NIACT] = n_act0
-        infer_phase2(avg_density, ip, fp, ctr, segi, syn_perm, syn_loc, blk_data, blki, prei, bctr,
-                     inf_act, inf_pred, pred_list, conf, conf_list, act_all, act_conn, touched)
+        infer_phase2(avg_density, ip, fp, ctr, segi, syn_src, syn_perm, syn_loc, blk_data, blki,
+                     prei, bctr, inf_act, inf_pred, pred_list, conf, conf_list, act_all,
+                     act_conn, touched)
         ctr[C_NINFH] = 0
     else:
         ctr[C_NINFH] = _pop_front(hist, hist_n, nh, cand + 1)
@@ -846,14 +1080,14 @@ def bt_compute(cols, learn, ip, fp, ctr, dens, rng, lrn, col_on, segi, segdc, sy
     ctr[C_NINFH] = _push_hist(inf_hist, inf_hist_n, ctr[C_NINFH], ip[P_INFBT], cols)
     in_seq = infer_phase1(cols, False, cpc, ctr, inf_act, inf_pred1)
     if in_seq:
-        in_seq = infer_phase2(avg, ip, fp, ctr, segi, syn_perm, syn_loc, blk_data, blki, prei,
-                              bctr, inf_act, inf_pred, pred_list, conf, conf_list, act_all,
+        in_seq = infer_phase2(avg, ip, fp, ctr, segi, syn_src, syn_perm, syn_loc, blk_data, blki,
+                              prei, bctr, inf_act, inf_pred, pred_list, conf, conf_list, act_all,
                               act_conn, touched)
     if not in_seq:
-        infer_backtrack(avg, inf_hist, inf_hist_n, ip, fp, ctr, segi, syn_perm, syn_loc, blk_data,
-                        blki, prei, bctr, inf_act, inf_pred, pred_list, inf_pred1, pred1_list,
-                        conf, conf_list, act_all, act_conn, touched, bak_act, bak_pred1,
-                        bak_pred1_list)
+        infer_backtrack(avg, inf_hist, inf_hist_n, ip, fp, ctr, segi, syn_src, syn_perm, syn_loc,
+                        blk_data, blki, prei, bctr, inf_act, inf_pred, pred_list, inf_pred1,
+                        pred1_list, conf, conf_list, act_all, act_conn, touched, bak_act,
+                        bak_pred1, bak_pred1_list)
     if not learn:
         return
     # ---- learning

@@ -37,7 +37,19 @@ Learning state (one *learning cell* per active column at most)
       synapses from the update's cells, -``permanence_decrement`` to its other synapses
       (removed at permanence <= 0), new synapses at ``initial_permanence``; when they would
       exceed ``max_synapses_per_segment`` the weakest synapses outside the update are freed
-      first.
+      first (``synapse_free_rule='fixed'``, the default).
+    * ``synapse_free_rule='nupic_core_0.4.10'``: the freeing of nupic.core 0.4.10 (with
+      NuPIC 0.5.6 the release behind NAB's shipped numenta results; changed in nupic.core
+      in 2017-02).  It differs only when an update both removes synapses by the decrement
+      and has to free some: the synapses to free are then picked by their positions in the
+      segment (presynaptic-cell order) of *before* the removals, reading what each position
+      holds after the survivors closed up (positions past the new end still hold their old
+      entries).  So the wrong synapses can be freed; a position past the end frees nothing
+      (the segment then grows past ``max_synapses_per_segment``); and the presynaptic cell
+      read there loses its forward link to the segment, which leaves its synapse, if it has
+      one, as a *ghost*: on the segment (updates, learning-segment choice and the
+      connected-synapse prediction test count it) but absent from forward propagation (the
+      activity that selects segments for confidence and the learning prediction).
 
 Inference state (``active_cells``, ``predicted_cells``, ``confident_columns``)
     * Active cells: in each active column its predicted cells, or all its cells (burst).
@@ -67,7 +79,9 @@ import numpy as np
 from htm_core import _bt_kernels as _k
 from htm_core import _kernels as _kk
 
-__all__ = ['BacktrackingTMConfig', 'BacktrackingTM']
+__all__ = ['BacktrackingTMConfig', 'BacktrackingTM', 'FREE_RULES']
+
+FREE_RULES = ('fixed', 'nupic_core_0.4.10')
 
 
 @dataclass(frozen=True)
@@ -91,6 +105,10 @@ class BacktrackingTMConfig:
     max_inf_backtrack: int = 10             # maxInfBacktrack
     max_lrn_backtrack: int = 5              # maxLrnBacktrack
     max_seq_length: int = 32                # maxSeqLength (0: no limit)
+    # which synapses an update frees when a segment is full (see the module doc):
+    # 'fixed' (NuPIC's rule as meant, nupic.core from 2017-02) or 'nupic_core_0.4.10' (the
+    # nupic.core release behind NAB's shipped numenta results)
+    synapse_free_rule: str = 'fixed'
 
     def __post_init__(self):
         def need(ok, what):
@@ -117,6 +135,8 @@ class BacktrackingTMConfig:
         need(self.max_seq_length >= 0, 'max_seq_length must be >= 0')
         need(self.segment_update_valid_duration >= 0,
              'segment_update_valid_duration must be >= 0')
+        need(self.synapse_free_rule in FREE_RULES,
+             f'synapse_free_rule must be one of {FREE_RULES}')
 
     @property
     def cell_count(self):
@@ -141,14 +161,20 @@ class BacktrackingTM:
         c = config
         self._cfg = c
         ncols, cpc, n = c.column_count, c.cells_per_column, c.cell_count
+        old_rule = c.synapse_free_rule == 'nupic_core_0.4.10'
+        # pool slots per segment: 0.4.10's rule can overfill a segment
         M = c.max_synapses_per_segment
+        if old_rule:
+            M += c.max_synapses_per_segment // 2 + 1
         self._M = M
         self._ip = np.zeros(_k.P_SIZE, np.int64)
         self._ip[[_k.P_COLS, _k.P_CPC, _k.P_ACT, _k.P_MIN, _k.P_NEW, _k.P_MAXSEG, _k.P_M,
-                  _k.P_VALID, _k.P_PAM, _k.P_INFBT, _k.P_LRNBT, _k.P_MAXSEQ]] = [
+                  _k.P_VALID, _k.P_PAM, _k.P_INFBT, _k.P_LRNBT, _k.P_MAXSEQ, _k.P_MAXSYN,
+                  _k.P_FREE]] = [
             ncols, cpc, c.activation_threshold, c.min_threshold, c.new_synapse_count,
             c.max_segments_per_cell, M, c.segment_update_valid_duration, c.pam_length,
-            c.max_inf_backtrack, c.max_lrn_backtrack, c.max_seq_length]
+            c.max_inf_backtrack, c.max_lrn_backtrack, c.max_seq_length,
+            c.max_synapses_per_segment, _k.FREE_0410 if old_rule else _k.FREE_FIXED]
         self._fp = np.zeros(_k.F_SIZE, np.float32)
         self._fp[[_k.F_INIT, _k.F_CONN, _k.F_MAX, _k.F_DEC, _k.F_INC]] = [
             c.initial_permanence, c.connected_permanence, c.permanence_max,
@@ -339,6 +365,21 @@ class BacktrackingTM:
     def num_synapses(self) -> int:
         return int(self._segi[self._live_segments(), _k.SG_N].sum())
 
+    def num_ghost_synapses(self) -> int:
+        """Synapses on segments but missing from forward propagation (only under
+        ``synapse_free_rule='nupic_core_0.4.10'``)."""
+        return int(self._segi[self._live_segments(), _k.SG_GHOST].sum())
+
+    @property
+    def stale_frees(self) -> int:
+        """Times 0.4.10's rule chose a position past a segment's end (diagnostics)."""
+        return int(self._ctr[_k.C_NSTALE])
+
+    @property
+    def clamped_synapses(self) -> int:
+        """New synapses dropped because a segment's pool slots were full (0.4.10 rule)."""
+        return int(self._ctr[_k.C_NCLAMP])
+
     def segments_of_cell(self, cell) -> list:
         """Pool slots of the cell's segments, in the cell's segment order."""
         row = self._cell_slots[int(cell), :self._cell_nslots[int(cell)]]
@@ -366,6 +407,10 @@ class BacktrackingTM:
             assert self._cell_slots[cell, slot] == s
             n = self._segi[s, _k.SG_N]
             assert 0 < n <= M
+            if self._cfg.synapse_free_rule == 'fixed':
+                assert n <= self._cfg.max_synapses_per_segment
+                assert self._segi[s, _k.SG_GHOST] == 0
+            assert self._segi[s, _k.SG_GHOST] == np.sum(self._syn_loc[s * M:s * M + n] < 0)
             src = self._syn_src[s * M:s * M + n]
             assert np.unique(src).size == n, 'duplicate presynaptic cell on a segment'
             perm = self._syn_perm[s * M:s * M + n]
@@ -388,4 +433,4 @@ class BacktrackingTM:
                     seen += 1
                 left -= min(B, left)
                 b = int(self._blki[0, b])
-        assert seen == self.num_synapses()
+        assert seen == self.num_synapses() - self.num_ghost_synapses()
