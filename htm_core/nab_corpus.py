@@ -13,6 +13,7 @@ Usage::
     nab_corpus [--data DIR] [--windows JSON] [--results DIR] [--detector NAME] [-j N]
                [--variant cpp|tm_cpp] [--raw-rule confidence|predictive|backtrack]
                [--tm backtracking|plain] [--tm-seed N]
+               [--free-rule fixed|nupic_core_0.4.10] [--sp-seed N]
                [--only SUBSTRING ...]
 """
 import argparse
@@ -64,11 +65,11 @@ def result_path(results_dir, detector, relpath):
 
 def _run_one(task):
     """Detect one series and write its results file; returns (relpath, rows, seconds)."""
-    data_dir, relpath, out_path, windows, variant, raw_rule, tm, tm_seed = task
+    data_dir, relpath, out_path, windows, variant, raw_rule, tm, tm_seed, free_rule, sp_seed = task
     t0 = time.perf_counter()
     series = nab_detector.read_series(os.path.join(data_dir, relpath))
     scores = nab_detector.detect(series, variant=variant, raw_rule=raw_rule, tm=tm,
-                                 tm_seed=tm_seed)
+                                 tm_seed=tm_seed, free_rule=free_rule, sp_seed=sp_seed)
     labels = window_labels(series.timestamps, windows)
     nab_detector.write_scores(out_path, series, scores, labels)
     return relpath, len(series.values), time.perf_counter() - t0
@@ -76,7 +77,7 @@ def _run_one(task):
 
 def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, only=None,
                variant='cpp', raw_rule=nab_detector.DEFAULT_RAW_RULE, log=print,
-               tm=nab_detector.DEFAULT_TM, tm_seed=None):
+               tm=nab_detector.DEFAULT_TM, tm_seed=None, free_rule=None, sp_seed=None):
     """Run the detector on every file named in the windows file.
 
     Parameters
@@ -99,6 +100,10 @@ def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, 
         ``'backtracking'`` (default) or ``'plain'`` (:class:`htm_core.nab_detector.NabDetector`).
     tm_seed : int, optional
         TM seed (default: the parameter set's).
+    free_rule : str, optional
+        The backtracking TM's synapse-freeing rule (default: the parameter set's).
+    sp_seed : int, optional
+        SP seed (default: the parameter set's).
 
     Returns
     -------
@@ -119,7 +124,7 @@ def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, 
     # Longest files first so the two workers finish together.
     files.sort(key=lambda p: -os.path.getsize(os.path.join(data_dir, p)))
     tasks = [(data_dir, p, result_path(results_dir, detector, p), windows[p], variant,
-              raw_rule, tm, tm_seed) for p in files]
+              raw_rule, tm, tm_seed, free_rule, sp_seed) for p in files]
     t0 = time.perf_counter()
     rows = 0
     log(f'nab_corpus: {len(files)} files from {data_dir} -> '
@@ -163,6 +168,11 @@ def main(argv=None):
                     help='temporal memory (default: %(default)s)')
     ap.add_argument('--tm-seed', type=int, default=None,
                     help="TM seed (default: the parameter set's, 1960)")
+    ap.add_argument('--free-rule', choices=nab_detector.FREE_RULES, default=None,
+                    help="backtracking TM's synapse-freeing rule (default: the parameter "
+                         "set's)")
+    ap.add_argument('--sp-seed', type=int, default=None,
+                    help="SP seed (default: the parameter set's, 1956)")
     ap.add_argument('--only', nargs='+', metavar='SUBSTRING',
                     help='only files whose path contains one of these (for debugging)')
     args = ap.parse_args(argv)
@@ -171,7 +181,8 @@ def main(argv=None):
     try:
         run_corpus(args.data, windows, args.results, args.detector, args.jobs, args.only,
                    variant=args.variant, raw_rule=args.raw_rule,
-                   log=lambda m: print(m, flush=True), tm=args.tm, tm_seed=args.tm_seed)
+                   log=lambda m: print(m, flush=True), tm=args.tm, tm_seed=args.tm_seed,
+                   free_rule=args.free_rule, sp_seed=args.sp_seed)
     except ValueError as e:
         print(f'nab_corpus: error: {e}', file=sys.stderr)
         return 2

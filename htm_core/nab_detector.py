@@ -55,6 +55,7 @@ from typing import NamedTuple
 import numpy as np
 
 from htm_core.anomaly_likelihood import AnomalyLikelihood, log_likelihood
+from htm_core.backtracking_tm import FREE_RULES
 
 PROBATIONARY_PERCENT = 0.15     # NAB config: probationaryPercent
 PROBATIONARY_CAP = 750          # NAB util.getProbationPeriod: min(floor(.15 n), .15 * 5000)
@@ -210,12 +211,20 @@ class NabDetector:
         :class:`htm_core.pipeline.HTMModel`'s own Temporal Memory.
     tm_seed : int, optional
         TM seed (default: the parameter set's, 1960).
+    free_rule : str, optional
+        The backtracking TM's ``synapse_free_rule`` (default: the parameter set's, see
+        :func:`htm_core.params.nab_backtracking_tm`).
+    sp_seed : int, optional
+        Spatial Pooler seed (default: the parameter set's, 1956): another draw of the SP's
+        potential pools and initial permanences (for measuring, as NuPIC's own draw differs
+        from ours anyway).
     """
 
     RAW_RULES = ('predictive', 'confidence', 'backtrack')
 
     def __init__(self, input_min: float, input_max: float, rows: int, variant: str = 'cpp',
-                 raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None):
+                 raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None,
+                 free_rule: str = None, sp_seed: int = None):
         from htm_core.params import nab_detector as nab_params
         from htm_core.pipeline import HTMModel
         if raw_rule not in self.RAW_RULES:
@@ -229,14 +238,17 @@ class NabDetector:
         self.params = nab_params(input_min, input_max, rows, variant=variant)
         if tm_seed is not None:
             self.params = self.params.with_changes(tm_seed=int(tm_seed))
+        if sp_seed is not None:
+            self.params = self.params.with_changes(sp_seed=int(sp_seed))
         self.model = HTMModel(dataclasses.replace(self.params.model_config(), likelihood=None))
         self.tm_kind = tm
         self.btm = None
         if tm == 'backtracking':
             from htm_core.backtracking_tm import BacktrackingTM, BacktrackingTMConfig
-            self.btm = BacktrackingTM(
-                BacktrackingTMConfig(**self.params.extras['backtracking_tm']),
-                seed=self.params.tm_seed)
+            kw = dict(self.params.extras['backtracking_tm'])
+            if free_rule is not None:
+                kw['synapse_free_rule'] = free_rule
+            self.btm = BacktrackingTM(BacktrackingTMConfig(**kw), seed=self.params.tm_seed)
         # The parameter set's likelihood is NuPIC's as it was when NAB's numenta results were
         # made: an averaged score below the fitted mean gets the *upper* tail probability
         # (> 0.5), so a well-predicted stretch reads as likely (score 0.0018 for a raw score
@@ -369,7 +381,8 @@ class NabDetector:
 
 
 def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RULE,
-           return_raw: bool = False, tm: str = DEFAULT_TM, tm_seed: int = None):
+           return_raw: bool = False, tm: str = DEFAULT_TM, tm_seed: int = None,
+           free_rule: str = None, sp_seed: int = None):
     """Anomaly scores of a whole series, computed row by row in streaming order.
 
     Returns
@@ -380,7 +393,8 @@ def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RUL
     values = series.values
     n = len(values)
     det = NabDetector(float(values.min()), float(values.max()), n, variant=variant,
-                      raw_rule=raw_rule, tm=tm, tm_seed=tm_seed)
+                      raw_rule=raw_rule, tm=tm, tm_seed=tm_seed, free_rule=free_rule,
+                      sp_seed=sp_seed)
     scores = np.empty(n)
     raw = np.empty(n)
     for i in range(n):
@@ -389,11 +403,13 @@ def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RUL
 
 
 def run_file(input_csv, output_csv, variant: str = 'cpp',
-             raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None) -> int:
+             raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None,
+             free_rule: str = None, sp_seed: int = None) -> int:
     """``nab_detector`` on one file: read, score, write; returns the number of rows."""
     series = read_series(input_csv)
     write_scores(output_csv, series, detect(series, variant=variant, raw_rule=raw_rule, tm=tm,
-                                            tm_seed=tm_seed))
+                                            tm_seed=tm_seed, free_rule=free_rule,
+                                            sp_seed=sp_seed))
     return len(series.values)
 
 
@@ -416,11 +432,17 @@ def main(argv=None) -> int:
                          "(default: %(default)s)")
     ap.add_argument('--tm-seed', type=int, default=None,
                     help="TM seed (default: the parameter set's, 1960)")
+    ap.add_argument('--free-rule', choices=FREE_RULES, default=None,
+                    help="backtracking TM's synapse-freeing rule (default: the parameter "
+                         "set's)")
+    ap.add_argument('--sp-seed', type=int, default=None,
+                    help="SP seed (default: the parameter set's, 1956)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     try:
         rows = run_file(args.input_csv, args.output_csv, variant=args.variant,
-                        raw_rule=args.raw_rule, tm=args.tm, tm_seed=args.tm_seed)
+                        raw_rule=args.raw_rule, tm=args.tm, tm_seed=args.tm_seed,
+                        free_rule=args.free_rule, sp_seed=args.sp_seed)
     except ValueError as e:
         print(f'nab_detector: error: {e}', file=sys.stderr)
         return 2

@@ -368,7 +368,9 @@ def nab_backtracking_tm(tm: dict) -> dict:
     0).  Values NAB's detector did not set, so NuPIC's TM region took the defaults of
     BacktrackingTMCPP (numenta/nupic backtracking_tm_cpp.py): permanenceMax 1.0,
     segUpdateValidDuration 5, maxInfBacktrack 10, maxLrnBacktrack 5, maxSeqLength 32,
-    doPooling off.
+    doPooling off.  Synapse freeing: ``'fixed'`` (NuPIC's rule as meant; nupic.core 0.4.10,
+    the release behind NAB's shipped numenta results, freed by stale positions in one case,
+    ``synapse_free_rule='nupic_core_0.4.10'``, which scored lower here: see the README).
     """
     return dict(column_count=tm['column_count'], cells_per_column=tm['cells_per_column'],
                 activation_threshold=tm['activation_threshold'],
@@ -380,7 +382,7 @@ def nab_backtracking_tm(tm: dict) -> dict:
                 permanence_increment=tm['permanence_increment'],
                 permanence_decrement=tm['permanence_decrement'],
                 segment_update_valid_duration=5, pam_length=3, max_inf_backtrack=10,
-                max_lrn_backtrack=5, max_seq_length=32)
+                max_lrn_backtrack=5, max_seq_length=32, synapse_free_rule='fixed')
 
 
 PARAMETER_SETS = {

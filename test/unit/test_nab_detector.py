@@ -293,3 +293,21 @@ def test_tm_seed_changes_the_plain_detector(tmp_path):
     base = nab_detector.detect(s, tm='plain')
     np.testing.assert_array_equal(base, nab_detector.detect(s, tm='plain', tm_seed=1960))
     assert not np.array_equal(base, nab_detector.detect(s, tm='plain', tm_seed=7))
+
+
+def test_free_rule_and_sp_seed_options(tmp_path):
+    """The backtracking TM's synapse-freeing rule is the parameter set's ('fixed') unless
+    given; the SP seed is the parameter set's (1956) unless given, and another one gives
+    another SP (another run)."""
+    det = nab_detector.NabDetector(0.0, 1.0, 100)
+    assert det.btm.config.synapse_free_rule == 'fixed'
+    assert det.params.sp_seed == 1956
+    det = nab_detector.NabDetector(0.0, 1.0, 100, free_rule='nupic_core_0.4.10', sp_seed=3)
+    assert det.btm.config.synapse_free_rule == 'nupic_core_0.4.10'
+    assert det.params.sp_seed == 3
+    s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', periodic_values(300)))
+    base = nab_detector.detect(s)
+    np.testing.assert_array_equal(base, nab_detector.detect(s, sp_seed=1956))
+    assert not np.array_equal(base, nab_detector.detect(s, sp_seed=3))
+    old = nab_detector.detect(s, free_rule='nupic_core_0.4.10')
+    assert np.all((old >= 0.0) & (old <= 1.0))
