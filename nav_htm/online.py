@@ -164,10 +164,6 @@ def route_from_bag(bag: str) -> tuple[list, dict | None]:
     return dedup, world
 
 
-def _is_stop(v: float, w: float) -> bool:
-    return abs(v) < 1e-3 and abs(w) < 1e-3
-
-
 def run_end(predictions, stop_steps: int) -> int | None:
     """Index of the prediction that ends a closed-loop run, or None when none does.
 
@@ -176,7 +172,7 @@ def run_end(predictions, stop_steps: int) -> int | None:
     """
     moved, run = False, 0
     for i, (_, v, w) in enumerate(predictions):
-        if _is_stop(v, w):
+        if abs(v) < 1e-3 and abs(w) < 1e-3:      # stop
             run += 1
             if moved and run >= stop_steps:
                 return i
@@ -266,16 +262,6 @@ class _Listener:
 
     def _on_ret(self, msg):
         self.retrievals.append(json.loads(msg.data))
-
-    def stopped_for(self) -> int:
-        """Samples at the end of the predictions that predict stop (after having moved)."""
-        n = 0
-        for _, v, w in reversed(self.predictions):
-            if _is_stop(v, w):
-                n += 1
-            else:
-                return n
-        return 0   # never moved
 
     def spin(self, seconds: float):
         deadline = time.monotonic() + seconds
@@ -375,7 +361,7 @@ def run(args) -> dict:
             deadline = time.monotonic() + args.timeout
             while time.monotonic() < deadline:
                 listener.spin(0.2)
-                if listener.stopped_for() >= args.stop_steps:
+                if run_end(sorted(listener.predictions), args.stop_steps) is not None:
                     status = 'stopped'
                     break
                 if not graph.nodes['sim_bridge'].alive():
