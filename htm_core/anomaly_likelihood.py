@@ -98,6 +98,7 @@ class AnomalyLikelihood:
         self._window = []                   # raw scores of the moving average
         self._total = 0.0
         self._hist_likelihoods = []         # last unfiltered tail probabilities
+        self._estimated_at = -1             # iteration whose fit is already in place
 
     @property
     def iteration(self) -> int:
@@ -141,6 +142,17 @@ class AnomalyLikelihood:
         self._window = scores[-a:].tolist()
         self._total = float(sum(self._window))
 
+    def _fit_if_due(self) -> None:
+        """Fit the distribution when this record is due for it (the first record after
+        probation, then every ``reestimation_period``-th), once per record: the fit reads
+        only the history before the record, so a :meth:`peek` may make it early."""
+        cfg = self.config
+        if self._iteration < cfg.probationary_period or self._estimated_at == self._iteration:
+            return
+        if self._dist is None or self._iteration % cfg.reestimation_period == 0:
+            self._estimate()
+            self._estimated_at = self._iteration
+
     def compute(self, raw_score: float, value: float = float('nan')) -> float:
         """Likelihood for one record.
 
@@ -170,8 +182,7 @@ class AnomalyLikelihood:
         if self._iteration < cfg.probationary_period:
             likelihood = 0.5
         else:
-            if self._dist is None or self._iteration % cfg.reestimation_period == 0:
-                self._estimate()
+            self._fit_if_due()
             if len(self._window) == cfg.averaging_window:
                 self._total -= self._window.pop(0)
             self._window.append(s)
@@ -192,7 +203,10 @@ class AnomalyLikelihood:
 
     def peek(self, raw_score: float, value: float = float('nan')) -> float:
         """The likelihood :meth:`compute` would return for this record, leaving the state as
-        it was (a trial; only the small mutable state and one ring-buffer slot are saved)."""
+        it was (a trial; only the small mutable state and one ring-buffer slot are saved).
+        A fit due at this record is made here and kept, so the :meth:`compute` that follows
+        does not fit again."""
+        self._fit_if_due()
         w = self.config.historic_window_size
         slot = self._iteration % w
         saved = (self._iteration, self._dist, list(self._window), self._total,

@@ -186,3 +186,30 @@ def test_peek_returns_the_next_likelihood_and_leaves_the_state_unchanged():
     with pytest.raises(ValueError):
         a.peek(1.5)
     assert a.iteration == b.iteration
+
+
+def test_a_peek_then_compute_fits_once_per_due_record(monkeypatch):
+    """The fit due at a record (first after probation, then every reestimation_period-th)
+    runs once when the record is peeked and then computed, and a state saved between the
+    two loads into a likelihood that continues identically."""
+    cfg = AnomalyLikelihoodConfig(learning_period=30, estimation_samples=20,
+                                  historic_window_size=60, reestimation_period=7)
+    scores = noisy_stream(np.random.default_rng(5), 120)
+    fits = []
+    real = AnomalyLikelihood._estimate
+
+    def counting(self):
+        fits.append(self.iteration)
+        real(self)
+
+    monkeypatch.setattr(AnomalyLikelihood, '_estimate', counting)
+    a, b = AnomalyLikelihood(cfg), AnomalyLikelihood(cfg)
+    for i, s in enumerate(scores):
+        a.peek(float(s))
+        if i == 56:                             # due (56 = 8 x 7); peeked, not computed
+            a = AnomalyLikelihood.from_state(cfg, a.get_state())
+        assert a.compute(float(s)) == b.compute(float(s))
+    first = cfg.probationary_period
+    due = [first] + [i for i in range(first + 1, len(scores)) if i % 7 == 0]
+    # b fits once per due record; a once too, plus the refit of the reloaded copy at 56
+    assert sorted(fits) == sorted(due + due + [56])
