@@ -5,6 +5,7 @@ drawing is tested separately) and repeats every rule of htm_core/spatial_pooler.
 a (columns x inputs) permanence matrix, in float32 like the kernels.
 """
 import itertools
+import math
 
 import numpy as np
 
@@ -125,7 +126,9 @@ class ReferenceSP:
             else:
                 target = np.array([np.mean(self.adc[[c] + self.neighbours(c)])
                                    for c in range(self.C)])
-            self.bf = np.exp((target - self.adc) * cfg.boost_strength)
+            # the scalar libm exp, as the kernel's: numpy's vectorised exp may differ in
+            # the last bit on some CPUs, and the boosted scores are compared for ties
+            self.bf = np.array([math.exp(v) for v in (target - self.adc) * cfg.boost_strength])
         if self.iteration % cfg.update_period == 0:
             self.update_radius()
             self.update_min_duty_cycles()
