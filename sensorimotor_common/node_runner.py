@@ -8,7 +8,8 @@ ExternalShutdownException, and in ``finally`` destroy the node and ``rclpy.try_s
 A node that cannot start (a bad parameter, an unloadable model: ``ValueError``, ``OSError`` or
 rclpy's ``ParameterException`` from its constructor) logs one FATAL line and the process exits
 with 1, without a traceback.  :func:`run_nodes` does the same for several nodes in one process
-and one executor (``nav_htm_composed``).
+and one executor (``nav_htm_composed``).  Their loop, :func:`spin_until`, is also the loop of
+``bag_record`` and ``bag_play``: a signal in the middle of a callback ends it as a shutdown.
 """
 from __future__ import annotations
 
@@ -62,13 +63,7 @@ def run_nodes(factories, name: str, *, args=None,
         executor = (executor or SingleThreadedExecutor)()
         for node in nodes:
             executor.add_node(node)
-        while rclpy.ok() and not (until is not None and until(nodes)):
-            try:
-                executor.spin_once(timeout_sec=0.1)
-            except Exception:  # noqa: BLE001
-                if rclpy.ok():
-                    raise
-                break  # SIGTERM shut the context down in the middle of a callback
+        spin_until(executor, lambda: until is not None and until(nodes))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -79,6 +74,22 @@ def run_nodes(factories, name: str, *, args=None,
                 node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def spin_until(executor, done: Callable[[], bool], context=None) -> None:
+    """Spin ``executor`` until ``done()`` or ``context`` (default: the global one) shuts
+    down.  An exception a callback raises once the context is shut down (a SIGINT / SIGTERM
+    in the middle of it: the callback's next rclpy call fails) ends the loop like the
+    shutdown itself; any other exception propagates."""
+    import rclpy
+
+    while rclpy.ok(context=context) and not done():
+        try:
+            executor.spin_once(timeout_sec=0.1)
+        except Exception:  # noqa: BLE001
+            if rclpy.ok(context=context):
+                raise
+            return
 
 
 def events_executor():

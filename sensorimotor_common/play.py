@@ -25,6 +25,7 @@ import yaml
 from sensorimotor_common import topics as topic_table
 from sensorimotor_common.bags import (BagError, bag_topics, playback_qos, qos_from_dict,
                                       read_messages, RecoveryStats, split_ros_args)
+from sensorimotor_common.node_runner import spin_until
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
 
@@ -317,8 +318,7 @@ def main(args=None):
                          wait_timeout=opts.wait_timeout, recover=opts.recover)
         executor.add_node(node)
         node.start()
-        while rclpy.ok() and not node.done.is_set():
-            executor.spin_once(timeout_sec=0.1)
+        spin_until(executor, node.done.is_set)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (BagError, ValueError) as exc:

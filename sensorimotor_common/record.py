@@ -29,6 +29,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensorimotor_common import topics as topic_table
 from sensorimotor_common.bags import (BagError, BagWriter, message_definition, qos_to_dict,
                                       split_ros_args)
+from sensorimotor_common.node_runner import spin_until
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
 DEFAULT_EXCLUDE = r'^/(rosout|parameter_events)$'
@@ -310,8 +311,7 @@ def main(args=None):
         node.get_logger().info(f'recording into {node.writer.path}')
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not node.done:
-            executor.spin_once(timeout_sec=0.1)
+        spin_until(executor, lambda: node.done)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (BagError, ValueError, OSError) as exc:

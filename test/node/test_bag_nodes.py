@@ -285,3 +285,36 @@ def test_player_schedule_follows_the_log_times(context, tmp_path, monkeypatch, r
     for t, bag_ns in ticks:
         assert bag_ns == pytest.approx(times[0] + (t - start) * rate * 1e9, abs=1)
         assert times[0] <= bag_ns <= times[-1]
+
+
+
+def test_spin_until_ends_quietly_when_a_callback_fails_after_shutdown(tmp_path):
+    """SIGTERM in the middle of a callback: rclpy's handler shuts the context down, the
+    callback's next rclpy call raises (bag_record's discovery timer crashed the recorder
+    with a traceback and exit code 1 this way); the loop ends as on shutdown, the bag stays
+    readable.  With the context alive, a callback's exception still propagates."""
+    from sensorimotor_common.node_runner import spin_until
+
+    class SignalDuringDiscovery:
+        def spin_once(self, timeout_sec=None):
+            rclpy.shutdown(context=ctx)          # what the SIGTERM handler does
+            rec._discover()                      # the due timer callback, on a dead context
+
+    class FailingCallback:
+        def spin_once(self, timeout_sec=None):
+            raise ValueError('a bug in a callback')
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    rec = BagRecorder(str(tmp_path / 'bag'), ['/cmd_vel'], context=ctx)
+    try:
+        with pytest.raises(ValueError, match='a bug'):
+            spin_until(FailingCallback(), lambda: False, context=ctx)
+        spin_until(SignalDuringDiscovery(), lambda: False, context=ctx)
+        assert not ctx.ok()
+    finally:
+        rec.writer.close()
+        rec.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    assert list(bags.read_messages(str(tmp_path / 'bag'))) == []
+    assert bags.read_metadata(str(tmp_path / 'bag')) is not None
