@@ -55,6 +55,7 @@ OUTCOMES = ('docked', 'grasp_missed', 'collision', 'time_limit', 'lost')
 # halted without the landmark in view for more than this many steps: 'lost' (the agent never
 # walks blind, so nothing can change any more; sim_bridge.docking_experiments.LOST_STEPS)
 LOST_STEPS = 3
+FRAME_MISSED = object()     # a frame the node never answered (FrameEstimates)
 LATENCIES = ('none', 'lan', 'wifi')
 MODES = ('predictive', 'reactive')
 IMAGE_WIDTH, IMAGE_HEIGHT = 320, 240
@@ -66,6 +67,27 @@ class TrialError(RuntimeError):
 
 
 # --- pure parts (no ROS) ---------------------------------------------------------------------
+class FrameEstimates:
+    """The docking node's estimates (``/docking/estimate`` dicts, appended to ``source`` as
+    they arrive, from index ``start`` on) by frame stamp.  ``of(stamp_ns)`` is the estimate of
+    that frame; :data:`FRAME_MISSED` once the node has answered a later frame without it (the
+    frame never reached the node: the camera topic is best-effort, and the bridge steps on
+    after lockstep_timeout; the node answers frames in order); None while it may still come."""
+
+    def __init__(self, source: list, start: int = 0):
+        self._source, self._scanned = source, int(start)
+        self._by_stamp, self._latest = {}, -1
+
+    def of(self, stamp_ns: int):
+        for e in self._source[self._scanned:]:
+            self._by_stamp[e['stamp_ns']] = e
+            self._latest = max(self._latest, e['stamp_ns'])
+        self._scanned = len(self._source)
+        if stamp_ns in self._by_stamp:
+            return self._by_stamp[stamp_ns]
+        return FRAME_MISSED if self._latest > stamp_ns else None
+
+
 def outcome_from_state(state: dict, time_limit_s: float) -> str | None:
     """The trial's outcome at this docking state, or None while it goes on.
 
@@ -262,11 +284,13 @@ class TrialManager:
         # stamps run on across resets (the bridge's clock): the trial's first frame and state
         t0_ns = self.states[i0]['stamp_ns']
         f0_ns = self.states[i0]['image_stamp_ns']
-        # run to the outcome; 'lost' needs the estimate of each step's frame (one per state,
-        # in order, from the trial's first frame on)
+        # run to the outcome; 'lost' needs the estimate of each step's frame, found by its
+        # stamp.  A frame can miss the node (the camera topic is best-effort; the bridge steps
+        # on after lockstep_timeout): once the node has answered a later frame, that frame's
+        # estimate will not come, and its step counts as neither seen nor unseen.
+        frame_estimates = FrameEstimates(self.estimates, n_est)
         end = None
         k = i0
-        e0 = None
         blind = 0
         deadline = time.monotonic() + self.step_timeout
         while end is None:
@@ -275,16 +299,12 @@ class TrialManager:
                 outcome = outcome_from_state(state, self.time_limit_s)
                 ready = True
                 if outcome is None and self.lost_steps is not None:
-                    if e0 is None:
-                        e0 = first_of_trial(self.estimates, n_est,
-                                            lambda e: e['stamp_ns'] == f0_ns)
-                    j = None if e0 is None else e0 + (k - i0)
-                    ready = j is not None and j < len(self.estimates)
-                    if ready:
-                        seen = self.estimates[j]['stop_reason'] != 'not_seen'
-                        blind = 0 if seen else blind + 1
-                        if blind > self.lost_steps and state['halted']:
-                            outcome = 'lost'
+                    est = frame_estimates.of(state['image_stamp_ns'])
+                    ready = est is not None
+                    if ready and est is not FRAME_MISSED:
+                        blind = 0 if est['stop_reason'] != 'not_seen' else blind + 1
+                    if ready and blind > self.lost_steps and state['halted']:
+                        outcome = 'lost'
                 if ready:
                     if outcome is not None:
                         end = (k, outcome)
@@ -302,15 +322,16 @@ class TrialManager:
         states = self.states[i0:k_end + 1]
         # the pose and the estimate of the last step may still be on their way
         p0 = first_of_trial(self.poses, n_poses, lambda p: p[0] == t0_ns and at_start(p[1:]))
-        if e0 is None:
-            e0 = first_of_trial(self.estimates, n_est, lambda e: e['stamp_ns'] == f0_ns)
+        # the first estimate of the trial: of its first frame, or of the first that reached
+        # the node
+        e0 = first_of_trial(self.estimates, n_est, lambda e: e['stamp_ns'] >= f0_ns)
 
         def tail_in():
             nonlocal p0, e0
             p0 = p0 if p0 is not None else first_of_trial(
                 self.poses, n_poses, lambda p: p[0] == t0_ns and at_start(p[1:]))
             e0 = e0 if e0 is not None else first_of_trial(
-                self.estimates, n_est, lambda e: e['stamp_ns'] == f0_ns)
+                self.estimates, n_est, lambda e: e['stamp_ns'] >= f0_ns)
             return (p0 is not None and e0 is not None
                     and any(p[0] >= end_ns for p in self.poses[p0:])
                     and any(e['stamp_ns'] >= image_end_ns for e in self.estimates[e0:]))
@@ -322,10 +343,12 @@ class TrialManager:
         trial_id = self.estimates[e0]['trial'] if e0 is not None else None
         ests = [e for e in (self.estimates[e0:] if e0 is not None else [])
                 if e['trial'] == trial_id and e['stamp_ns'] <= image_end_ns]
-        ests = ests[:len(states)]   # one estimate per answered frame of the trial
+        stamps = {st['image_stamp_ns'] for st in states}
+        ests = [e for e in ests if e['stamp_ns'] in stamps]   # one per answered frame
+        est_of = {e['stamp_ns']: e for e in ests}
 
         def ids(e, key):
-            return list(e[key]) if e[key] is not None else [None] * 3
+            return list(e[key]) if e is not None and e[key] is not None else [None] * 3
 
         def ident_rows(key):
             return [[(e['stamp_ns'] - t0_ns) * 1e-9] + ids(e, key) for e in ests]
@@ -343,9 +366,11 @@ class TrialManager:
             'final_pose': [float(v) for v in final['pose']],
             'trajectory_true': trajectory, 'trajectory': trajectory,
             'percept': ident_rows('percept'), 'predicted': ident_rows('predicted'),
-            # per step: the state's time and true pose with the estimate of its frame
-            'log': [[s['time'], *s['pose'], *ids(e, 'percept'), *ids(e, 'predicted')]
-                    for s, e in zip(states, ests)],
+            # per step: the state's time and true pose with the estimate of its frame (None
+            # where the frame did not reach the node)
+            'log': [[st['time'], *st['pose'], *ids(est_of.get(st['image_stamp_ns']), 'percept'),
+                     *ids(est_of.get(st['image_stamp_ns']), 'predicted')] for st in states],
+            'frames_missed': sum(1 for st in states if st['image_stamp_ns'] not in est_of),
             'stops': stops,
             'trial_start_ns': t0_ns,
             'state_stamps_ns': [s['stamp_ns'] - t0_ns for s in states],

@@ -73,3 +73,19 @@ def test_cli_refuses_a_folder_without_a_model(tmp_path, capsys):
     assert trials_dds.main(['--model-dir', str(tmp_path), '--out', str(out)]) == 1
     assert 'holds no docking model' in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_frame_estimates_by_stamp_and_missed_frames():
+    """The trial manager pairs each step with the estimate of its frame by stamp; a frame
+    the node never answered (lost on the best-effort camera topic) is missed once a later
+    frame's estimate is in, and is waited for until then (a lost first frame of a trial
+    left the manager waiting 30 s for an estimate that could not come)."""
+    from docking_predictor.trials_dds import FRAME_MISSED, FrameEstimates
+    source = [{'stamp_ns': 200, 'trial': 1}, {'stamp_ns': 100, 'trial': 2}]
+    fe = FrameEstimates(source, start=1)            # entries before `start`: another trial
+    assert fe.of(100) is source[1]
+    assert fe.of(200) is None                       # may still come
+    source.append({'stamp_ns': 300})
+    assert fe.of(200) is FRAME_MISSED               # the node answered a later frame
+    assert fe.of(300) is source[2]
+    assert fe.of(400) is None
