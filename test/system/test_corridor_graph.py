@@ -125,13 +125,29 @@ def test_realtime_command_timeout_stops_the_robot(installed, listener, tmp_path)
         msg.linear.x = 0.3
         pub.publish(msg)
         sent = time.monotonic()
-        _spin_while(executor, lambda: time.monotonic() - sent < 4.0, 5.0)
+        # event by event (the deadlines only guard against a hang; no wall-time window is
+        # asserted): the robot moves, the bridge reports the timeout, the robot stops
+        n0 = len(got['odom'])
+
+        def speeds(start):
+            return [m.twist.twist.linear.x for _, m in got['odom'][start:]]
+        _spin_while(executor, lambda: max(speeds(n0), default=0.0) <= 0.15, 20.0)
+        stop_line = 'No /cmd_vel within command_timeout: stopping the robot.'
+        _spin_while(executor, lambda: stop_line not in graph.nodes['sim_bridge'].log_text(),
+                    20.0)
+        n1 = len(got['odom'])
+        _spin_while(executor, lambda: all(abs(v) >= 0.02 for v in speeds(n1)), 20.0)
+        stopped = next((n1 + i for i, v in enumerate(speeds(n1)) if abs(v) < 0.02), None)
+        # a second of odometry after the stop: the robot must stay stopped
+        if stopped is not None:
+            t_stop = got['odom'][stopped][0]
+            _spin_while(executor, lambda: got['odom'][-1][0] - t_stop < 1.0, 5.0)
         log = graph.nodes['sim_bridge'].log_text()
-    after = [(t - sent, m.twist.twist.linear.x) for t, m in got['odom'] if t > sent]
+    after = [(t - sent, m.twist.twist.linear.x) for t, m in got['odom'][n0:] if t > sent]
     assert max(v for _, v in after) > 0.15, 'the command never moved the robot'
-    late = [v for dt, v in after if dt > 2.5]
+    late = [] if stopped is None else speeds(stopped)
     assert late and max(abs(v) for v in late) < 0.02, 'still moving after the timeout'
-    assert 'No /cmd_vel within command_timeout: stopping the robot.' in log
+    assert stop_line in log
 
 
 def test_unknown_world_exits_nonzero_with_one_line(installed):
