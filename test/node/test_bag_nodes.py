@@ -287,7 +287,6 @@ def test_player_schedule_follows_the_log_times(context, tmp_path, monkeypatch, r
         assert times[0] <= bag_ns <= times[-1]
 
 
-
 def test_spin_until_ends_quietly_when_a_callback_fails_after_shutdown(tmp_path):
     """SIGTERM in the middle of a callback: rclpy's handler shuts the context down, the
     callback's next rclpy call raises (bag_record's discovery timer crashed the recorder
