@@ -24,6 +24,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .nupic_random import NupicRandom
 from .sdr import SDR, as_sparse
 
 __all__ = [
@@ -306,13 +307,23 @@ class RandomDistributedScalarEncoder(Encoder):
         Seed of the generator that draws the bits.
     max_buckets : int
         Number of buckets (NuPIC: 1000).  max_overlap : int  Overlap bound for far buckets.
+    generator : str
+        ``'numpy'`` (default): numpy's PCG64 draws the bits.  ``'nupic'``: nupic.core's
+        generator (:mod:`htm_core.nupic_random`) draws them as NuPIC's RDSE did -- the middle
+        bucket is the first ``w`` of a shuffled ``0 .. n-1``, each new bit one
+        ``uint32_below(n)`` -- so a seed gives NuPIC's own buckets.
     """
 
     type_name = 'RandomDistributedScalarEncoder'
+    GENERATORS = ('numpy', 'nupic')
 
     def __init__(self, resolution: float, w: int = 21, n: int = 400, offset=None,
-                 seed: int = 42, max_buckets: int = 1000, max_overlap: int = 2, name: str = ''):
+                 seed: int = 42, max_buckets: int = 1000, max_overlap: int = 2, name: str = '',
+                 generator: str = 'numpy'):
         self.resolution = _number(resolution, 'resolution')
+        if generator not in self.GENERATORS:
+            raise ValueError(f'generator must be one of {self.GENERATORS}, got {generator!r}')
+        self.generator = generator
         if not (self.resolution > 0 and math.isfinite(self.resolution)):
             raise ValueError(f'resolution must be a positive number, got {resolution}')
         self.w = _positive_int(w, 'w')
@@ -330,10 +341,16 @@ class RandomDistributedScalarEncoder(Encoder):
         self.name = str(name)
         self.width = self.n
         self._initial_offset = None if offset is None else _number(offset, 'offset')
-        self._rng = np.random.default_rng(self.seed)
         self._middle = self.max_buckets // 2
         self._buckets = np.full((self.max_buckets, self.w), -1, dtype=np.int32)
-        self._buckets[self._middle] = self._rng.permutation(self.n)[: self.w]
+        if generator == 'nupic':
+            self._rng = NupicRandom(self.seed)
+            order = np.arange(self.n, dtype=np.uint32)
+            self._rng.shuffle(order)
+            self._buckets[self._middle] = order[: self.w]
+        else:
+            self._rng = np.random.default_rng(self.seed)
+            self._buckets[self._middle] = self._rng.permutation(self.n)[: self.w]
         self._min_index = self._max_index = self._middle
         self._offset = self._initial_offset
 
@@ -385,8 +402,9 @@ class RandomDistributedScalarEncoder(Encoder):
         old = self._buckets[from_index]
         rep = old.copy()
         slot = new_index % self.w
+        draw = self._rng.uint32 if self.generator == 'nupic' else self._rng.integers
         for _ in range(100000):
-            bit = int(self._rng.integers(self.n))
+            bit = int(draw(self.n))
             rep[slot] = bit
             if bit not in old and self._representation_ok(rep, new_index):
                 return rep
@@ -424,14 +442,15 @@ class RandomDistributedScalarEncoder(Encoder):
         return {'type': self.type_name, 'resolution': self.resolution, 'w': self.w, 'n': self.n,
                 'offset': self._initial_offset, 'seed': self.seed,
                 'max_buckets': self.max_buckets, 'max_overlap': self.max_overlap,
-                'name': self.name}
+                'name': self.name, 'generator': self.generator}
 
     def get_state(self) -> dict:
         return {
             'buckets': self._buckets.copy(),
             'index_range': np.array([self._min_index, self._max_index], dtype=np.int64),
             'offset': np.array([np.nan if self._offset is None else self._offset]),
-            'rng': rng_state_to_array(self._rng),
+            'rng': (self._rng.state.copy() if self.generator == 'nupic'
+                    else rng_state_to_array(self._rng)),
         }
 
     def set_state(self, state: Mapping[str, np.ndarray]) -> None:
@@ -448,7 +467,11 @@ class RandomDistributedScalarEncoder(Encoder):
         if buckets[lo:hi + 1].min() < 0 or buckets[lo:hi + 1].max() >= self.n:
             raise ValueError('RDSE buckets hold bits out of range')
         off = float(np.asarray(state['offset']).reshape(-1)[0])
-        self._rng = rng_from_array(state['rng'])
+        if self.generator == 'nupic':
+            rng = NupicRandom(state=np.asarray(state['rng']))
+        else:
+            rng = rng_from_array(state['rng'])
+        self._rng = rng
         self._buckets = buckets.copy()
         self._min_index, self._max_index = lo, hi
         self._offset = None if math.isnan(off) else off

@@ -204,6 +204,31 @@ def test_rdse_state_round_trip():
         b.set_state({**a.get_state(), 'buckets': np.zeros((3, 21), np.int32)})
 
 
+def test_rdse_nupic_generator_draws_nupics_buckets():
+    """generator='nupic': the middle bucket is the first w of nupic::Random(42)'s shuffle of
+    0..n-1 and a new bucket's bit is the first uint32_below(n) draw that passes the rules
+    (numbers printed by nupic.core 0.4.10, see test_nupic_random.py)."""
+    shuffled = [300, 333, 282, 346, 265, 100, 94, 316, 312, 331, 80, 66, 218, 120, 171, 235,
+                149, 361, 314, 41, 119]
+    enc = RandomDistributedScalarEncoder(resolution=1.0, seed=42, generator='nupic')
+    assert enc.encode(0.0).tolist() == sorted(shuffled)
+    # bucket 501 replaces slot 501 % 21 = 18 (bit 314); the draws are 80 (already in the
+    # bucket: drawn again), then 69
+    up = shuffled.copy()
+    up[18] = 69
+    assert enc.encode(1.0).tolist() == sorted(up)
+    b = encoder_from_config(enc.get_config(), enc.get_state())
+    assert b.generator == 'nupic'
+    for v in (9.0, -4.0, 1.0):
+        assert np.array_equal(enc.encode(v), b.encode(v))
+    numpy_one = RandomDistributedScalarEncoder(resolution=1.0, seed=42)
+    assert not np.array_equal(numpy_one.encode(0.0), enc.encode(0.0))
+    with pytest.raises(ValueError, match='generator'):
+        RandomDistributedScalarEncoder(resolution=1.0, generator='mt19937')
+    with pytest.raises(ValueError, match='nupic random state'):
+        b.set_state({**enc.get_state(), 'rng': np.zeros(5, np.uint32)})
+
+
 @pytest.mark.parametrize('kw', [dict(resolution=0), dict(resolution=1, w=20),
                                 dict(resolution=1, n=100), dict(resolution=float('nan'))])
 def test_rdse_bad_config_raises(kw):
