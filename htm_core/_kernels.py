@@ -27,6 +27,8 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from htm_core.nupic_random import real64
+
 NUMBA_FLAGS = dict(cache=True, nogil=True, fastmath=False)
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
@@ -447,6 +449,23 @@ def sp_inhibit_local(overlaps, boosted, tie_rank, stim, density, dims, offsets, 
 
 
 @njit(**NUMBA_FLAGS)
+def sp_nupic_initial_permanences(st, thr, span, trim, out):
+    """nupic.core 0.4.10's initial permanences of one pool (``out``, float32, one per
+    potential input in ascending order), drawn from the nupic.core generator state ``st``
+    (:mod:`htm_core.nupic_random`): per input one draw ``<= 0.5`` chooses connected, a second
+    gives ``float32(thr + span u)`` or ``float32(thr u)``; then round5_ (float32 product by
+    1e5, truncation, division in double, float32) and 0 below ``trim``."""
+    for k in range(out.shape[0]):
+        if real64(st) <= 0.5:
+            v = np.float32(np.float64(thr) + np.float64(span) * real64(st))
+        else:
+            v = np.float32(np.float64(thr) * real64(st))
+        q = np.float32(v * np.float32(100000.0))
+        v = np.float32(np.float64(np.float32(np.int64(q))) / 100000.0)
+        out[k] = F32_ZERO if v < trim else v
+
+
+@njit(**NUMBA_FLAGS)
 def sp_build_index(col_start, pot_input, perm_full, conn_thr, col_nz, cinp, cperm, cconn, posm,
                    bits, conn_count):
     """From the pools (col_start, pot_input) and their permanences perm_full (pool order)
@@ -665,8 +684,9 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     (see sp_overlap_planes); marks = (column scratch,
     input scratch) uint8;
     scratch = (recorded values, values).
-    iprm = (stim, k_global, use_global, wrap, boost_code) with boost_code 0 none, 1 linear,
-    2 exponential with a global target, 3 exponential with the neighbourhood mean as target;
+    iprm = (stim, k_global, use_global, wrap, boost_code, f32_duty) with boost_code 0 none,
+    1 linear, 2 exponential with a global target, 3 exponential with the neighbourhood mean as
+    target, and f32_duty 1 for nupic.core's float32 duty-cycle arithmetic;
     fprm = (inc, dec, below_inc, conn_thr, trim_thr) float32;
     dprm = (local density, period, max_boost, boost_strength, global target density)."""
     col_start = coli[0]
@@ -710,6 +730,16 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
         sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
         n = sp_inhibit_local(overlaps, boosted, tie_rank, stim, dprm[0], dims, offsets,
                              iprm[3] == 1, out)
+    if iprm[5] == 1 and iprm[2] == 1 and stim <= 0 and n < iprm[1]:
+        # nupic.core 0.4.10 with stimulus threshold 0: zero-overlap columns win the remaining
+        # places, highest index first (its winner list puts later columns before equal ones)
+        c = n_cols - 1
+        while n < iprm[1] and c >= 0:
+            if overlaps[c] == 0:
+                out[n] = c
+                n += 1
+            c -= 1
+        out[:n].sort()
     if not learn:
         return n
     inc = fprm[0]
@@ -749,15 +779,34 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
         plane = bits[n_in + b]
         for w in range(anyw.shape[0]):
             anyw[w] |= plane[w]
-    for w in range(anyw.shape[0]):
-        word = anyw[w]
-        o = odc[64 * w:min(64 * w + 64, n_cols)]
-        for s in range(o.shape[0]):
-            o[s] = o[s] * decay + weight * np.float64((word >> np.uint64(s)) & _U1)
-    for c in range(n_cols):
-        adc[c] = adc[c] * decay
-    for j in range(n):
-        adc[out[j]] += weight
+    if iprm[5] == 1:
+        # nupic.core's float32 update (d * (period - 1) + new) / period, each op in float32
+        p32 = np.float32(period)
+        pm1 = np.float32(period - 1.0)
+        for w in range(anyw.shape[0]):
+            word = anyw[w]
+            o = odc[64 * w:min(64 * w + 64, n_cols)]
+            for s in range(o.shape[0]):
+                hit = np.float32((word >> np.uint64(s)) & _U1)
+                o[s] = (np.float32(o[s]) * pm1 + hit) / p32
+        for j in range(n):                  # winners: -(d + 1) < 0 marks them (exact)
+            adc[out[j]] = -(adc[out[j]] + 1.0)
+        for c in range(n_cols):
+            d = adc[c]
+            if d < 0.0:
+                adc[c] = (np.float32(-d - 1.0) * pm1 + np.float32(1.0)) / p32
+            else:
+                adc[c] = (np.float32(d) * pm1) / p32
+    else:
+        for w in range(anyw.shape[0]):
+            word = anyw[w]
+            o = odc[64 * w:min(64 * w + 64, n_cols)]
+            for s in range(o.shape[0]):
+                o[s] = o[s] * decay + weight * np.float64((word >> np.uint64(s)) & _U1)
+        for c in range(n_cols):
+            adc[c] = adc[c] * decay
+        for j in range(n):
+            adc[out[j]] += weight
     # bump up the columns whose overlap duty cycle fell below the minimum
     for c in range(n_cols):
         if odc[c] < min_odc[c]:

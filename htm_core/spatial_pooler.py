@@ -51,6 +51,15 @@ With the stimulus threshold as the eligibility rule a winning column always keep
 connected synapses, so the raise-to-threshold step acts at construction (and stays in place
 for exactness).
 
+``nupic_exact=True`` reproduces nupic.core 0.4.10's SpatialPooler bit for bit (checked
+against nupic.core itself, see the README): pools and permanences drawn from nupic.core's
+generator in its order (:meth:`SpatialPooler._init_pools_nupic`), ties of global inhibition to
+the higher column index, a synapse connected at permanence >= ``syn_perm_connected`` exactly
+(no epsilon), float32 duty cycles and minima, and with stimulus threshold 0 zero-overlap
+columns filling the places that columns with overlap leave (highest index first).  It covers
+the configurations NuPIC ran for NAB (global inhibition, no boosting); boost factors and the
+local rules keep this package's float64 arithmetic.
+
 Seed 000 Table 1 reading: Th_per = 0.2 ("threshold for the permanence of potential synapse") is
 ``syn_perm_connected``, the value the issue's benchmark also uses; Th_syn_per = 0.1 equals
 NuPIC's old default ``synPermConnected`` and is the alternative reading (set
@@ -94,6 +103,7 @@ class SpatialPoolerConfig:
     boost_strength: float = 0.0
     update_period: int = 50
     wrap_around: bool = True
+    nupic_exact: bool = False     # nupic.core 0.4.10's draws and float32 arithmetic (below)
 
     def __post_init__(self):
         dims = tuple(int(d) for d in np.atleast_1d(self.column_dimensions))
@@ -235,7 +245,8 @@ class SpatialPooler:
         self._n_cols = config.num_columns
         self._n_in = int(config.input_size)
         self._dims = np.asarray(config.column_dimensions, dtype=np.int64)
-        self._conn_thr = np.float32(config.syn_perm_connected - _PERMANENCE_EPSILON)
+        eps = 0.0 if config.nupic_exact else _PERMANENCE_EPSILON
+        self._conn_thr = np.float32(np.float32(config.syn_perm_connected) - eps)
         self._trim_thr = np.float32(config.syn_perm_active_inc / 2.0)
         self._fprm = np.array([config.syn_perm_active_inc, config.syn_perm_inactive_dec,
                                config.syn_perm_below_stimulus_inc, self._conn_thr,
@@ -244,7 +255,10 @@ class SpatialPooler:
         C = self._n_cols
         if _state is None:
             self._rng = np.random.Generator(np.random.PCG64(seed))
-            self._init_pools()
+            if config.nupic_exact:
+                self._init_pools_nupic(seed)
+            else:
+                self._init_pools()
             self._odc = np.zeros(C)
             self._adc = np.zeros(C)
             self._min_odc = np.zeros(C)
@@ -319,6 +333,66 @@ class SpatialPooler:
             self._pot_input[a:a + n_pot] = pot
             self._perm_full[a:a + n_pot] = p
         self._tie_rank = self._rng.permutation(C).astype(np.int32)
+
+    def _init_pools_nupic(self, seed):
+        """Pools and permanences drawn as nupic.core 0.4.10's SpatialPooler::initialize drew
+        them from ``nupic::Random(seed)`` (:mod:`htm_core.nupic_random`), float32 as there:
+
+        * one ``real64`` per column first (its unused ``tieBreaker``);
+        * per column in index order: the centre ``floor((c + 0.5) * float32(N / C))``; the
+          neighbourhood in NuPIC's iteration order (wrapping: ``centre - r + k`` mod N for
+          ``k < min(2r + 1, N)``; else the clipped range, ascending); ``round(size *
+          float32(pct))`` of it by selection sampling; then over the pool in ascending input
+          order one ``real64 <= 0.5`` (connected?) and one ``real64`` for the value:
+          ``float32(thr + (1 - thr) u)`` or ``float32(thr u)``, rounded down to 1e-5 as
+          ``round5_`` does (float32 product, truncation, division in double), 0 below the trim
+          threshold;
+        * ties of global inhibition go to the higher column index (``addToWinners_``).
+        """
+        from htm_core.nupic_random import NupicRandom, real64, sample_into
+        cfg = self._cfg
+        C, N = self._n_cols, self._n_in
+        rng = NupicRandom(int(seed))
+        st = rng.state
+        for _ in range(C):
+            real64(st)
+        if cfg.potential_radius < 0:
+            radius = N
+        else:
+            radius = min(int(cfg.potential_radius), N)      # SpatialPooler caps it at N
+        pct = np.float32(cfg.potential_pct)
+        thr = np.float32(cfg.syn_perm_connected)
+        span = np.float32(np.float32(1.0) - thr)
+        trim = np.float32(np.float32(cfg.syn_perm_active_inc) / 2.0)
+        step = np.float64(np.float32(N) / np.float32(C))
+        pools, perms = [], []
+        for c in range(C):
+            center = int(np.floor((c + 0.5) * step))
+            if cfg.wrap_around:
+                hood = (center - radius + np.arange(min(2 * radius + 1, N))) % N
+            else:
+                hood = np.arange(max(0, center - radius), min(N - 1, center + radius) + 1)
+            hood = hood.astype(np.uint32)
+            x = np.float32(hood.size) * pct                   # size_t * float: float
+            n_pot = int(np.floor(x + np.float32(0.5))) if x >= 0 else 0
+            chosen = np.empty(n_pot, np.uint32)
+            sample_into(st, hood, chosen)
+            pot = np.sort(chosen.astype(np.int32))
+            p = np.empty(n_pot, np.float32)
+            _k.sp_nupic_initial_permanences(st, thr, span, trim, p)
+            pools.append(pot)
+            perms.append(p)
+        sizes = np.array([a.size for a in pools], np.int64)
+        if sizes.min() < self._stim:
+            c = int(np.argmin(sizes))
+            raise ValueError(f'SpatialPoolerConfig: expected stimulus_threshold '
+                             f'({self._stim}) <= potential pool size ({sizes[c]}) of column '
+                             f'{c}; raise potential_radius or potential_pct')
+        self._col_start = np.zeros(C + 1, np.int64)
+        np.cumsum(sizes, out=self._col_start[1:])
+        self._pot_input = np.concatenate(pools).astype(np.int32)
+        self._perm_full = np.concatenate(perms).astype(np.float32)
+        self._tie_rank = np.arange(C, dtype=np.int32)
 
     def _build_index(self):
         """Connected flags, the input-major pool matrix and, per column, the list of
@@ -454,7 +528,11 @@ class SpatialPooler:
 
     def _update_min_duty_cycles(self):
         cfg = self._cfg
-        if self._use_global():
+        if self._use_global() and cfg.nupic_exact:          # float32, as nupic.core
+            f32 = np.float32
+            self._min_odc[:] = f32(f32(cfg.min_pct_overlap_duty_cycles) * f32(self._odc.max()))
+            self._min_adc[:] = f32(f32(cfg.min_pct_active_duty_cycles) * f32(self._adc.max()))
+        elif self._use_global():
             self._min_odc[:] = cfg.min_pct_overlap_duty_cycles * self._odc.max()
             self._min_adc[:] = cfg.min_pct_active_duty_cycles * self._adc.max()
         else:
@@ -485,7 +563,7 @@ class SpatialPooler:
         use_global = self._use_global()
         self._step_offsets = self._no_offsets if use_global else self._offsets()
         self._iprm = np.array([self._stim, self._k_global(), use_global, self._cfg.wrap_around,
-                               self._boost_code()], np.int64)
+                               self._boost_code(), self._cfg.nupic_exact], np.int64)
         period = float(min(self._cfg.duty_cycle_period, max(self._iteration, 1)))
         self._dprm = np.array([0.0 if use_global else self._density(), period,
                                self._cfg.max_boost, self._cfg.boost_strength,

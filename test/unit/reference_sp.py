@@ -2,7 +2,9 @@
 
 It starts from the fast SP's initial potential pools, permanences and tie-break ranks (their
 drawing is tested separately) and repeats every rule of htm_core/spatial_pooler.py with numpy on
-a (columns x inputs) permanence matrix, in float32 like the kernels.
+a (columns x inputs) permanence matrix, in float32 like the kernels.  With ``nupic_exact``:
+connected at permanence >= the threshold exactly, float32 duty cycles and their minima, and
+(global inhibition, stimulus threshold 0) zero-overlap columns eligible, as nupic.core 0.4.10.
 """
 import itertools
 import math
@@ -25,7 +27,8 @@ class ReferenceSP:
             self.perm[c, pot] = perm
         state = sp.get_state()
         self.rank = state['tie_rank'].copy()
-        self.thr = np.float32(cfg.syn_perm_connected - 1e-6)
+        self.exact = cfg.nupic_exact
+        self.thr = np.float32(np.float32(cfg.syn_perm_connected) - (0.0 if self.exact else 1e-6))
         self.trim = np.float32(cfg.syn_perm_active_inc / 2.0)
         self.inc = np.float32(cfg.syn_perm_active_inc)
         self.dec = np.float32(cfg.syn_perm_inactive_dec)
@@ -81,6 +84,8 @@ class ReferenceSP:
         connected = self.potential & (self.perm >= self.thr)
         overlaps = connected[:, x].sum(axis=1)
         eligible = (overlaps > 0) & (overlaps >= cfg.stimulus_threshold)
+        if self.exact and self.use_global():
+            eligible = overlaps >= cfg.stimulus_threshold
         score = np.where(eligible, self.bf * overlaps if learn else overlaps.astype(float), 0.0)
         if learn:
             self.iteration += 1
@@ -110,8 +115,16 @@ class ReferenceSP:
         decay, weight = (period - 1.0) / period, 1.0 / period
         is_active = np.zeros(self.C, bool)
         is_active[active] = True
-        self.odc = self.odc * decay + np.where(overlaps > 0, weight, 0.0)
-        self.adc = self.adc * decay + np.where(is_active, weight, 0.0)
+        if self.exact:
+            f32 = np.float32
+            p, pm1 = f32(period), f32(period - 1.0)
+            self.odc = ((self.odc.astype(f32) * pm1 + (overlaps > 0).astype(f32)) / p
+                        ).astype(np.float64)
+            self.adc = ((self.adc.astype(f32) * pm1 + is_active.astype(f32)) / p
+                        ).astype(np.float64)
+        else:
+            self.odc = self.odc * decay + np.where(overlaps > 0, weight, 0.0)
+            self.adc = self.adc * decay + np.where(is_active, weight, 0.0)
         bump = np.full(self.N, self.below, np.float32)
         for c in np.flatnonzero(self.odc < self.min_odc):
             self.update_column(c, bump, False)
@@ -146,7 +159,11 @@ class ReferenceSP:
 
     def update_min_duty_cycles(self):
         cfg = self.cfg
-        if self.use_global():
+        if self.use_global() and self.exact:
+            f32 = np.float32
+            self.min_odc[:] = f32(f32(cfg.min_pct_overlap_duty_cycles) * f32(self.odc.max()))
+            self.min_adc[:] = f32(f32(cfg.min_pct_active_duty_cycles) * f32(self.adc.max()))
+        elif self.use_global():
             self.min_odc[:] = cfg.min_pct_overlap_duty_cycles * self.odc.max()
             self.min_adc[:] = cfg.min_pct_active_duty_cycles * self.adc.max()
         else:

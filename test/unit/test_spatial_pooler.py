@@ -32,8 +32,10 @@ def random_sdr(rng, n, w):
     dict(global_inhibition=True, boost_mode='exponential', boost_strength=3.0),
     dict(global_inhibition=True, stimulus_threshold=6, syn_perm_inactive_dec=0.2,
          syn_perm_below_stimulus_inc=0.05),
+    dict(global_inhibition=True, boost_mode='none', stimulus_threshold=0, nupic_exact=True,
+         syn_perm_active_inc=0.003, syn_perm_inactive_dec=0.0005),
 ], ids=['global-linear', 'global-whole-pool', 'local-wrap', 'local-clip', 'global-exp',
-        'fast-decay'])
+        'fast-decay', 'nupic-exact'])
 def test_matches_reference(kw):
     cfg = small_config(**kw)
     sp = SpatialPooler(cfg, seed=2)
@@ -42,6 +44,8 @@ def test_matches_reference(kw):
     pats = [random_sdr(rng, 64, 8) for _ in range(5)]
     for t in range(120):
         x = pats[t % 5] if rng.random() < 0.7 else random_sdr(rng, 64, 8)
+        if cfg.nupic_exact and t % 17 == 3:
+            x = x[:1] if t % 2 else x[:0]       # too few overlaps: zero-overlap winners
         learn = bool(rng.random() < 0.85)
         assert np.array_equal(sp.compute(x, learn), ref.compute(x, learn)), t
         assert np.array_equal(sp.overlaps, ref.overlaps)
@@ -306,3 +310,48 @@ def test_bad_config_raises():
         small_config(syn_perm_active_inc=0.5, syn_perm_connected=0.2)
     with pytest.raises(ValueError, match='stimulus_threshold'):
         SpatialPooler(small_config(potential_radius=1, stimulus_threshold=5), seed=1)
+
+
+def nab_sp_config(**kw):
+    """The SP of NAB's numenta detector (454 input bits), nupic.core-exact."""
+    base = dict(input_size=454, column_dimensions=(2048,), potential_radius=454,
+                potential_pct=0.8, stimulus_threshold=0, syn_perm_active_inc=0.003,
+                syn_perm_inactive_dec=0.0005, duty_cycle_period=1000, boost_mode='none',
+                max_boost=1.0, nupic_exact=True)
+    base.update(kw)
+    return SpatialPoolerConfig(**base)
+
+
+def test_nupic_exact_initialisation_and_ties_match_nupic_core():
+    """nupic_exact draws the pools and permanences of nupic.core 0.4.10's SpatialPooler for
+    the same seed.  Expected values: printed by nupic.core 0.4.10's SpatialPooler itself
+    (built unmodified beside the project; numbers only): per column, the pool size, its
+    first (input, permanence) pairs, the connected and zero counts; then the winners of
+    an empty input (every overlap 0: the 40 highest indices) and of input bit 5."""
+    sp = SpatialPooler(nab_sp_config(), seed=1956)
+    expected = {
+        0: [(0, 0.973550022), (1, 0.926240027), (2, 0.136179999), (3, 0.0426199995),
+            (4, 0.0333999991), (5, 0.979510009)],
+        777: [(1, 0.0490900017), (3, 0.126660004), (4, 0.384860009), (5, 0.139290005),
+              (6, 0.115110002), (7, 0.753539979)],
+        2047: [(0, 0.413439989), (1, 0.942579985), (2, 0.982819974), (3, 0.769330025),
+               (4, 0.499350011), (5, 0.0684200004)],
+    }
+    counts = {0: (191, 0), 777: (174, 0), 2047: (179, 4)}
+    for c, pairs in expected.items():
+        pot, perm = sp.permanences(c)
+        assert pot.size == 363
+        assert pot[:6].tolist() == [i for i, _ in pairs]
+        assert perm[:6].tolist() == [float(np.float32(p)) for _, p in pairs]
+        assert (int(np.count_nonzero(perm >= np.float32(0.2))),
+                int(np.count_nonzero(perm == 0))) == counts[c]
+        assert sp.connected_counts()[c] == counts[c][0]
+    assert sp.compute(np.zeros(0, np.int32)).tolist() == list(range(2008, 2048))
+    assert sp.compute(np.array([5], np.int32)).tolist() == [
+        1945, 1952, 1957, 1958, 1959, 1963, 1965, 1968, 1969, 1971, 1972, 1977, 1978, 1979,
+        1980, 1985, 1991, 1993, 1994, 1996, 1998, 1999, 2000, 2001, 2005, 2007, 2008, 2013,
+        2016, 2021, 2024, 2025, 2026, 2033, 2035, 2036, 2038, 2042, 2045, 2046]
+    # the package's own draws differ, but keep the pool size rule
+    own = SpatialPooler(nab_sp_config(nupic_exact=False), seed=1956)
+    assert own.permanences(0)[0].size == 363
+    assert not np.array_equal(own.permanences(0)[1], sp.permanences(0)[1])
