@@ -180,7 +180,9 @@ class BacktrackingTM:
             c.initial_permanence, c.connected_permanence, c.permanence_max,
             c.permanence_decrement, c.permanence_increment]
         self._ctr = np.zeros(_k.C_SIZE, np.int64)
-        self._ctr[_k.C_PAM] = c.pam_length + 1
+        # NuPIC constructed Cells4 (counter pamLength + 1), then called setPamLength, which
+        # sets the counter to pamLength: the first start-over is due after pamLength steps
+        self._ctr[_k.C_PAM] = c.pam_length
         self._dens = np.zeros(1, np.float64)
         self._rng = np.array([np.random.SeedSequence(seed).generate_state(1, np.uint64)[0]],
                              np.uint64)

@@ -367,8 +367,10 @@ def nab_backtracking_tm(tm: dict) -> dict:
     (best_single_metric_anomaly_params_cpp.json, which also sets globalDecay 0 and maxAge
     0).  Values NAB's detector did not set, so NuPIC's TM region took the defaults of
     BacktrackingTMCPP (numenta/nupic backtracking_tm_cpp.py): permanenceMax 1.0,
-    segUpdateValidDuration 5, maxInfBacktrack 10, maxLrnBacktrack 5, maxSeqLength 32,
-    doPooling off.  Synapse freeing: ``'fixed'`` (NuPIC's rule as meant; nupic.core 0.4.10,
+    maxInfBacktrack 10, maxLrnBacktrack 5, maxSeqLength 32, doPooling off, and
+    segUpdateValidDuration 1: the default is 5, but NuPIC's TM constructor sets it to 1
+    whenever doPooling is off (TP.py, "no point having larger expiration if we are not doing
+    pooling"), and Cells4 received that 1.  Synapse freeing: ``'fixed'`` (NuPIC's rule as meant; nupic.core 0.4.10,
     the release behind NAB's shipped numenta results, freed by stale positions in one case,
     ``synapse_free_rule='nupic_core_0.4.10'``, which scored lower here: see the README).
     """
@@ -381,7 +383,7 @@ def nab_backtracking_tm(tm: dict) -> dict:
                 connected_permanence=tm['connected_permanence'], permanence_max=1.0,
                 permanence_increment=tm['permanence_increment'],
                 permanence_decrement=tm['permanence_decrement'],
-                segment_update_valid_duration=5, pam_length=3, max_inf_backtrack=10,
+                segment_update_valid_duration=1, pam_length=3, max_inf_backtrack=10,
                 max_lrn_backtrack=5, max_seq_length=32, synapse_free_rule='fixed')
 
 

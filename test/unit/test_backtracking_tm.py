@@ -119,8 +119,9 @@ def test_new_segments_never_go_on_start_cells_and_synapse_to_learning_cells():
 
 
 def test_pam_length_grace_then_start_cells():
-    """Unpredictable input: the grace counter runs down from pamLength (+1 at the start),
-    then the learning state starts over on the start cells (cell 0 of each column)."""
+    """Unpredictable input: the grace counter runs down from pamLength (NuPIC's setPamLength
+    sets it so at the start), then the learning state starts over on the start cells (cell 0
+    of each column), every pamLength steps."""
     for pam in (3, 5):
         tm = BacktrackingTM(small_config(pam_length=pam), seed=4)
         rng = np.random.default_rng(pam)
@@ -132,8 +133,8 @@ def test_pam_length_grace_then_start_cells():
                 starts.append(step)
                 assert tm.pam_counter == pam
             else:
-                assert tm.pam_counter < pam + 1
-        assert starts == list(range(pam + 1, 4 * pam + 3, pam))
+                assert tm.pam_counter < pam
+        assert starts == list(range(pam, 4 * pam + 3, pam))
 
 
 def test_one_bad_input_does_not_restart_the_learning_state():
@@ -255,7 +256,7 @@ def test_same_seed_same_run_other_seed_other_run():
         out = []
         for p in seq * 4:
             tm.compute(p)
-            out.append(tm.confident_columns.tolist())
+            out.append((tm.confident_columns.tolist(), tm.learn_cells.tolist()))
         return out, tm.num_synapses()
 
     assert run(1) == run(1)
