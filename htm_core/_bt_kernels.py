@@ -27,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from htm_core._kernels import BLOCK, rng_below, _inv_append, _inv_remove
+from htm_core.nupic_random import uint32_below
 
 FLAGS = dict(cache=True, nogil=True, fastmath=False)
 
@@ -58,6 +59,15 @@ DC_ALPHAS = np.array([0.0, 0.0032, 0.0010, 0.00032, 0.00010, 0.000032, 0.000010,
 # ---------------------------------------------------------------------------------------------
 # Segment duty cycle (positive activations)
 # ---------------------------------------------------------------------------------------------
+@njit(**FLAGS)
+def draw_below(rng, n):
+    """Uniform integer in [0, n): SplitMix64 on ``rng[0]`` for a 1-word ``rng``; nupic.core's
+    generator on ``rng[1:]`` (its uint32[33] state held in uint64 words) for a 34-word one."""
+    if rng.shape[0] == 1:
+        return rng_below(rng, n)
+    return uint32_below(rng[1:], n)
+
+
 @njit(**FLAGS)
 def duty_cycle(s, it, active, read_only, segi, segdc):
     """Positive-activation duty cycle of segment ``s`` at learning iteration ``it``: the
@@ -307,9 +317,24 @@ def compute_update(cell, s, lrn_row, grow, ip, ctr, rng, segi, syn_src, updi, up
                 for i in range(nc):
                     upd_src[u, n] = cand_buf[i]
                     n += 1
+            elif rng.shape[0] > 1:
+                # nupic.core's chooseCellsToLearnFrom: one draw for a single cell, else
+                # selection sampling in cell order; the update's cells end sorted
+                if want == 1:
+                    upd_src[u, n] = cand_buf[uint32_below(rng[1:], nc)]
+                    n += 1
+                else:
+                    taken = 0
+                    for i in range(nc):
+                        if uint32_below(rng[1:], nc - i) < want - taken:
+                            upd_src[u, n] = cand_buf[i]
+                            n += 1
+                            taken += 1
+                            if taken == want:
+                                break
             else:
                 for i in range(want):          # partial Fisher-Yates draw
-                    j = i + rng_below(rng, nc - i)
+                    j = i + draw_below(rng, nc - i)
                     t = cand_buf[i]
                     cand_buf[i] = cand_buf[j]
                     cand_buf[j] = t
@@ -317,6 +342,8 @@ def compute_update(cell, s, lrn_row, grow, ip, ctr, rng, segi, syn_src, updi, up
                     n += 1
     if n == 0:
         return False
+    if rng.shape[0] > 1:
+        upd_src[u, :n].sort()            # nupic.core keeps an update's cells sorted
     updi[u, U_CELL] = cell
     updi[u, U_SEG] = s
     updi[u, U_TIME] = ctr[C_IT]
@@ -640,7 +667,7 @@ def cell_for_new_segment(col, ip, ctr, rng, segi, segdc, syn_src, syn_perm, syn_
             cand_buf[nc] = base + i
             nc += 1
     if nc > 0:
-        return cand_buf[rng_below(rng, nc)]
+        return cand_buf[draw_below(rng, nc)]
     best_s = -1
     best_dc = 1.0
     it = ctr[C_IT]

@@ -69,6 +69,13 @@ Inference state (``active_cells``, ``predicted_cells``, ``confident_columns``)
 Learning runs after inference in each step, so the confident columns of step t come from
 the segments as they were before step t's learning.  Global decay and ``maxAge`` (0 in
 the NAB set) are not implemented.
+
+Random draws: SplitMix64 by default; with ``nupic_exact`` nupic.core's generator
+(:mod:`htm_core.nupic_random`, seeded with the TM seed) in Cells4's way -- the new-segment
+cell is one ``uint32_below`` over the eligible cells, the new synapses' cells one draw when
+a single cell is wanted, else selection sampling in cell order, and an update's cells are
+kept sorted.  With the 0.4.10 freeing rule this is Cells4 step for step (checked row by row
+against nupic.core 0.4.10's Cells4 on NAB data; see the README).
 """
 from __future__ import annotations
 
@@ -109,6 +116,9 @@ class BacktrackingTMConfig:
     # 'fixed' (NuPIC's rule as meant, nupic.core from 2017-02) or 'nupic_core_0.4.10' (the
     # nupic.core release behind NAB's shipped numenta results)
     synapse_free_rule: str = 'fixed'
+    # draw the new-segment cell and the new synapses' cells from nupic.core's generator
+    # (htm_core.nupic_random, seeded with the TM seed) in Cells4's way, instead of SplitMix64
+    nupic_exact: bool = False
 
     def __post_init__(self):
         def need(ok, what):
@@ -184,8 +194,12 @@ class BacktrackingTM:
         # sets the counter to pamLength: the first start-over is due after pamLength steps
         self._ctr[_k.C_PAM] = c.pam_length
         self._dens = np.zeros(1, np.float64)
-        self._rng = np.array([np.random.SeedSequence(seed).generate_state(1, np.uint64)[0]],
-                             np.uint64)
+        if c.nupic_exact:
+            from htm_core.nupic_random import seeded_state
+            self._rng = np.concatenate([[0], seeded_state(seed)]).astype(np.uint64)
+        else:
+            self._rng = np.array([np.random.SeedSequence(seed).generate_state(1, np.uint64)[0]],
+                                 np.uint64)
         self._lrn = np.full((4, ncols), -1, np.int32)
         self._col_on = np.zeros(ncols, np.bool_)
         self._prei = np.zeros((3, n), np.int32)

@@ -65,11 +65,13 @@ def result_path(results_dir, detector, relpath):
 
 def _run_one(task):
     """Detect one series and write its results file; returns (relpath, rows, seconds)."""
-    data_dir, relpath, out_path, windows, variant, raw_rule, tm, tm_seed, free_rule, sp_seed = task
+    (data_dir, relpath, out_path, windows, variant, raw_rule, tm, tm_seed, free_rule, sp_seed,
+     nupic_exact) = task
     t0 = time.perf_counter()
     series = nab_detector.read_series(os.path.join(data_dir, relpath))
     scores = nab_detector.detect(series, variant=variant, raw_rule=raw_rule, tm=tm,
-                                 tm_seed=tm_seed, free_rule=free_rule, sp_seed=sp_seed)
+                                 tm_seed=tm_seed, free_rule=free_rule, sp_seed=sp_seed,
+                                 nupic_exact=nupic_exact)
     labels = window_labels(series.timestamps, windows)
     nab_detector.write_scores(out_path, series, scores, labels)
     return relpath, len(series.values), time.perf_counter() - t0
@@ -77,7 +79,8 @@ def _run_one(task):
 
 def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, only=None,
                variant='cpp', raw_rule=nab_detector.DEFAULT_RAW_RULE, log=print,
-               tm=nab_detector.DEFAULT_TM, tm_seed=None, free_rule=None, sp_seed=None):
+               tm=nab_detector.DEFAULT_TM, tm_seed=None, free_rule=None, sp_seed=None,
+               nupic_exact=None):
     """Run the detector on every file named in the windows file.
 
     Parameters
@@ -104,6 +107,9 @@ def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, 
         The backtracking TM's synapse-freeing rule (default: the parameter set's).
     sp_seed : int, optional
         SP seed (default: the parameter set's).
+    nupic_exact : bool, optional
+        NuPIC's draws bit for bit (default with the backtracking TM; see
+        :class:`htm_core.nab_detector.NabDetector`).
 
     Returns
     -------
@@ -124,7 +130,7 @@ def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, 
     # Longest files first so the two workers finish together.
     files.sort(key=lambda p: -os.path.getsize(os.path.join(data_dir, p)))
     tasks = [(data_dir, p, result_path(results_dir, detector, p), windows[p], variant,
-              raw_rule, tm, tm_seed, free_rule, sp_seed) for p in files]
+              raw_rule, tm, tm_seed, free_rule, sp_seed, nupic_exact) for p in files]
     t0 = time.perf_counter()
     rows = 0
     log(f'nab_corpus: {len(files)} files from {data_dir} -> '
@@ -173,6 +179,7 @@ def main(argv=None):
                          "set's)")
     ap.add_argument('--sp-seed', type=int, default=None,
                     help="SP seed (default: the parameter set's, 1956)")
+    nab_detector.add_nupic_exact_option(ap)
     ap.add_argument('--only', nargs='+', metavar='SUBSTRING',
                     help='only files whose path contains one of these (for debugging)')
     args = ap.parse_args(argv)
@@ -182,7 +189,8 @@ def main(argv=None):
         run_corpus(args.data, windows, args.results, args.detector, args.jobs, args.only,
                    variant=args.variant, raw_rule=args.raw_rule,
                    log=lambda m: print(m, flush=True), tm=args.tm, tm_seed=args.tm_seed,
-                   free_rule=args.free_rule, sp_seed=args.sp_seed)
+                   free_rule=args.free_rule, sp_seed=args.sp_seed,
+                   nupic_exact=args.nupic_exact)
     except ValueError as e:
         print(f'nab_corpus: error: {e}', file=sys.stderr)
         return 2

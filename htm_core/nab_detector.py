@@ -19,9 +19,8 @@ The detector reproduces the set-up of Numenta's own NAB detector ("numenta", NAB
   the BacktrackingTMCPP defaults NAB's detector left, e.g. maxSeqLength 32).  Raw anomaly:
   the fraction of active columns outside the previous row's *confident* columns (non-zero
   column confidence: a segment with at least ``activation_threshold`` active synapses of
-  any permanence), the prediction NuPIC's TM region gave the anomaly score.  Mean NAB
-  standard score over TM seeds 1960 / 7 / 11 / 23: 69.2 (the plain TM's 66.7), see the
-  README.
+  any permanence), the prediction NuPIC's TM region gave the anomaly score (see the README
+  for the scores).
 * ``tm='plain'``: this package's Temporal Memory (32 cells per column, ``variant='cpp'``
   parameters), with a choice of previous prediction: ``raw_rule='confidence'`` the same
   column-confidence set computed on the plain TM, ``raw_rule='predictive'`` the TM's own
@@ -34,6 +33,14 @@ The detector reproduces the set-up of Numenta's own NAB detector ("numenta", NAB
   score is the log-likelihood ``log(1.0000000001 - L) / log(1e-10)``.
 * Numenta's "spatial anomaly" rule: a value more than 5 % of the running range beyond the
   running min/max seen so far scores 1.
+
+By default (``nupic_exact``) every random choice is NuPIC's own: the RDSE buckets, the SP's
+pools and permanences and the TM's new-segment cells and synapse samples are drawn from
+nupic.core's generator (:mod:`htm_core.nupic_random`) with the parameter set's seeds, in the
+order NuPIC drew them, with nupic.core 0.4.10's float32 arithmetic and tie rules.  The raw
+scores then equal those of NAB's shipped ``results/numenta`` files on all 58 files (365558
+rows), and the NAB scores are NuPIC's: 70.1 / 63.1 / 74.3 with NAB's shipped thresholds.
+``nupic_exact=False`` keeps the same rules with this package's own generators.
 
 Row ``t`` is scored from rows ``0..t`` only (the file's min/max excepted, as above).
 
@@ -216,15 +223,26 @@ class NabDetector:
         :func:`htm_core.params.nab_backtracking_tm`).
     sp_seed : int, optional
         Spatial Pooler seed (default: the parameter set's, 1956): another draw of the SP's
-        potential pools and initial permanences (for measuring, as NuPIC's own draw differs
-        from ours anyway).
+        potential pools and initial permanences.
+    nupic_exact : bool, optional
+        Reproduce NuPIC's detector bit for bit (default with ``tm='backtracking'``): every
+        random choice (RDSE buckets, SP pools and permanences, the TM's new-segment cells and
+        synapse samples) is drawn from nupic.core's generator
+        (:mod:`htm_core.nupic_random`) in NuPIC's order, ties of the SP's inhibition go to the
+        higher column index, SP duty cycles are float32 and a synapse is connected at
+        permanence >= 0.2 exactly (nupic.core 0.4.10), the TM frees synapses by 0.4.10's rule,
+        and the raw score is rounded to float32 as NuPIC's TM region output it.  With the
+        seeds of the parameter set (RDSE 42, SP 1956, TM 1960) the raw scores equal those
+        in NAB's shipped ``results/numenta`` files on all 58 files (see the README).
+        ``False``: this package's own generators (seeded from the same seeds) and float64
+        duty cycles -- the same rules, another draw.
     """
 
     RAW_RULES = ('predictive', 'confidence', 'backtrack')
 
     def __init__(self, input_min: float, input_max: float, rows: int, variant: str = 'cpp',
                  raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None,
-                 free_rule: str = None, sp_seed: int = None):
+                 free_rule: str = None, sp_seed: int = None, nupic_exact: bool = None):
         from htm_core.params import nab_detector as nab_params
         from htm_core.pipeline import HTMModel
         if raw_rule not in self.RAW_RULES:
@@ -240,12 +258,26 @@ class NabDetector:
             self.params = self.params.with_changes(tm_seed=int(tm_seed))
         if sp_seed is not None:
             self.params = self.params.with_changes(sp_seed=int(sp_seed))
+        if nupic_exact is None:
+            nupic_exact = tm == 'backtracking'
+        if nupic_exact:
+            if tm != 'backtracking':
+                raise ValueError("nupic_exact reproduces NuPIC's detector: it needs "
+                                 "tm='backtracking'")
+            enc = dict(self.params.encoder)
+            enc['fields'] = [[name, dict(sub, generator='nupic')
+                              if sub['type'] == 'RandomDistributedScalarEncoder' else sub]
+                             for name, sub in enc['fields']]
+            self.params = self.params.with_changes(sp={'nupic_exact': True}, encoder=enc)
+        self.nupic_exact = bool(nupic_exact)
         self.model = HTMModel(dataclasses.replace(self.params.model_config(), likelihood=None))
         self.tm_kind = tm
         self.btm = None
         if tm == 'backtracking':
             from htm_core.backtracking_tm import BacktrackingTM, BacktrackingTMConfig
             kw = dict(self.params.extras['backtracking_tm'])
+            if nupic_exact:
+                kw.update(nupic_exact=True, synapse_free_rule='nupic_core_0.4.10')
             if free_rule is not None:
                 kw['synapse_free_rule'] = free_rule
             self.btm = BacktrackingTM(BacktrackingTMConfig(**kw), seed=self.params.tm_seed)
@@ -347,7 +379,9 @@ class NabDetector:
             bits, _ = self.model.encode({'timestamp': timestamp, 'value': value})
             cols = self.model.sp.compute(bits, learn=True)
             hit = np.isin(cols, self._confident, assume_unique=True).sum()
-            raw = 0.0 if cols.size == 0 else 1.0 - hit / cols.size
+            raw = 0.0 if cols.size == 0 else (cols.size - hit) / cols.size
+            if self.nupic_exact:
+                raw = float(np.float32(raw))    # NuPIC's TM region output was float32
             self.btm.compute(cols, learn=True)
             self._confident = self.btm.confident_columns
             return self.score_raw(raw, value), raw
@@ -382,7 +416,7 @@ class NabDetector:
 
 def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RULE,
            return_raw: bool = False, tm: str = DEFAULT_TM, tm_seed: int = None,
-           free_rule: str = None, sp_seed: int = None):
+           free_rule: str = None, sp_seed: int = None, nupic_exact: bool = None):
     """Anomaly scores of a whole series, computed row by row in streaming order.
 
     Returns
@@ -394,7 +428,7 @@ def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RUL
     n = len(values)
     det = NabDetector(float(values.min()), float(values.max()), n, variant=variant,
                       raw_rule=raw_rule, tm=tm, tm_seed=tm_seed, free_rule=free_rule,
-                      sp_seed=sp_seed)
+                      sp_seed=sp_seed, nupic_exact=nupic_exact)
     scores = np.empty(n)
     raw = np.empty(n)
     for i in range(n):
@@ -404,13 +438,22 @@ def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RUL
 
 def run_file(input_csv, output_csv, variant: str = 'cpp',
              raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None,
-             free_rule: str = None, sp_seed: int = None) -> int:
+             free_rule: str = None, sp_seed: int = None, nupic_exact: bool = None) -> int:
     """``nab_detector`` on one file: read, score, write; returns the number of rows."""
     series = read_series(input_csv)
     write_scores(output_csv, series, detect(series, variant=variant, raw_rule=raw_rule, tm=tm,
                                             tm_seed=tm_seed, free_rule=free_rule,
-                                            sp_seed=sp_seed))
+                                            sp_seed=sp_seed, nupic_exact=nupic_exact))
     return len(series.values)
+
+
+def add_nupic_exact_option(ap) -> None:
+    """``--nupic-exact`` / ``--no-nupic-exact`` (shared with nab_corpus)."""
+    import argparse
+    ap.add_argument('--nupic-exact', action=argparse.BooleanOptionalAction, default=None,
+                    help="reproduce NuPIC's draws and float32 arithmetic bit for bit (default "
+                         "with --tm backtracking); --no-nupic-exact: this package's own "
+                         "random generators")
 
 
 def main(argv=None) -> int:
@@ -437,12 +480,14 @@ def main(argv=None) -> int:
                          "set's)")
     ap.add_argument('--sp-seed', type=int, default=None,
                     help="SP seed (default: the parameter set's, 1956)")
+    add_nupic_exact_option(ap)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     try:
         rows = run_file(args.input_csv, args.output_csv, variant=args.variant,
                         raw_rule=args.raw_rule, tm=args.tm, tm_seed=args.tm_seed,
-                        free_rule=args.free_rule, sp_seed=args.sp_seed)
+                        free_rule=args.free_rule, sp_seed=args.sp_seed,
+                        nupic_exact=args.nupic_exact)
     except ValueError as e:
         print(f'nab_detector: error: {e}', file=sys.stderr)
         return 2

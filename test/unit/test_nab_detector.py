@@ -3,6 +3,7 @@ import csv
 import datetime
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -146,9 +147,10 @@ def test_pattern_break_scores_high_after_probation(tmp_path, tm):
     if tm == 'plain':
         assert scores[start:start + 25].max() > 0.5
         assert scores[start:start + 25].max() > scores[1500:start].max() + 0.3
-    else:   # its likelihood rises less on this series (0.39 against the clean 0.06)
+    else:   # NuPIC's detector: its likelihood rises less on this series (0.32 against the
+        # clean stretch's highest, 0.07)
         assert scores[start:start + 25].max() > 0.3
-        assert scores[start:start + 25].max() > 5 * scores[1500:start].max()
+        assert scores[start:start + 25].max() > 4 * scores[1500:start].max()
 
 
 def test_confidence_rule_predicts_a_superset_of_predictive_cells(tmp_path):
@@ -296,18 +298,57 @@ def test_tm_seed_changes_the_plain_detector(tmp_path):
 
 
 def test_free_rule_and_sp_seed_options(tmp_path):
-    """The backtracking TM's synapse-freeing rule is the parameter set's ('fixed') unless
-    given; the SP seed is the parameter set's (1956) unless given, and another one gives
-    another SP (another run)."""
+    """The backtracking TM frees synapses by nupic.core 0.4.10's rule when the detector
+    reproduces NuPIC (the default), else by the parameter set's ('fixed') unless given; the
+    SP seed is the parameter set's (1956) unless given, and another one gives another SP
+    (another run)."""
     det = nab_detector.NabDetector(0.0, 1.0, 100)
-    assert det.btm.config.synapse_free_rule == 'fixed'
-    assert det.params.sp_seed == 1956
-    det = nab_detector.NabDetector(0.0, 1.0, 100, free_rule='nupic_core_0.4.10', sp_seed=3)
+    assert det.nupic_exact and det.btm.config.nupic_exact
     assert det.btm.config.synapse_free_rule == 'nupic_core_0.4.10'
+    assert det.params.sp_seed == 1956
+    det = nab_detector.NabDetector(0.0, 1.0, 100, nupic_exact=False)
+    assert det.btm.config.synapse_free_rule == 'fixed' and not det.btm.config.nupic_exact
+    det = nab_detector.NabDetector(0.0, 1.0, 100, free_rule='fixed', sp_seed=3)
+    assert det.btm.config.synapse_free_rule == 'fixed'
     assert det.params.sp_seed == 3
     s = nab_detector.read_series(write_csv(tmp_path / 'a.csv', periodic_values(300)))
     base = nab_detector.detect(s)
     np.testing.assert_array_equal(base, nab_detector.detect(s, sp_seed=1956))
     assert not np.array_equal(base, nab_detector.detect(s, sp_seed=3))
-    old = nab_detector.detect(s, free_rule='nupic_core_0.4.10')
-    assert np.all((old >= 0.0) & (old <= 1.0))
+    own = nab_detector.detect(s, nupic_exact=False)
+    assert np.all((own >= 0.0) & (own <= 1.0)) and not np.array_equal(base, own)
+    with pytest.raises(ValueError, match='nupic_exact'):
+        nab_detector.NabDetector(0.0, 1.0, 100, tm='plain', nupic_exact=True)
+    assert not nab_detector.NabDetector(0.0, 1.0, 100, tm='plain').nupic_exact
+
+
+def read_nab_fixture(path):
+    """(input_min, input_max, rows, series, raw) of a test/unit/data NAB fixture."""
+    with open(path) as f:
+        lines = f.read().splitlines()
+    meta = dict(kv.split('=') for kv in lines[4].lstrip('# ').split())
+    body = [ln.split(',') for ln in lines[6:]]
+    stamps = [datetime.datetime.fromisoformat(t) for t, _, _ in body]
+    values = np.array([float(v) for _, v, _ in body])
+    raw = np.array([float(r) for _, _, r in body])
+    return (float(meta['input_min']), float(meta['input_max']), int(meta['rows']),
+            stamps, values, raw)
+
+
+def test_reproduces_nupics_raw_scores_on_nab_data():
+    """The default detector draws every random choice as NuPIC did and so gives, row for
+    row, the raw anomaly scores NuPIC 0.5.6 / nupic.core 0.4.10 gave NAB's nyc_taxi (the
+    first 1500 rows of NAB's shipped results/numenta file; the whole corpus, 58 files and
+    365558 rows, matches too: see the README).  The package's own draws do not."""
+    lo, hi, rows, stamps, values, expected = read_nab_fixture(
+        Path(__file__).parent / 'data' / 'nab_numenta_nyc_taxi_head.csv')
+    assert len(values) == 1500 and rows == 10320
+    for exact in (True, False):
+        det = nab_detector.NabDetector(lo, hi, rows, nupic_exact=exact)
+        raw = np.array([det.handle_record(t, v)[1] for t, v in zip(stamps, values)])
+        if exact:
+            # NAB's CSV holds NuPIC's float32 scores to 11 digits
+            np.testing.assert_allclose(raw, expected, rtol=0, atol=1e-10)
+            assert 0.0 < raw[100:].mean() < 0.3        # it learns, and it is not trivial
+        else:
+            assert np.abs(raw - expected).max() > 0.1
