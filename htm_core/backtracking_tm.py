@@ -107,7 +107,8 @@ class BacktrackingTMConfig:
     permanence_max: float = 1.0             # permanenceMax
     permanence_increment: float = 0.1       # permanenceInc
     permanence_decrement: float = 0.1       # permanenceDec
-    segment_update_valid_duration: int = 5  # segUpdateValidDuration
+    # segUpdateValidDuration: NuPIC forces 1 when doPooling is off, and this TM never pools
+    segment_update_valid_duration: int = 1
     pam_length: int = 3                     # pamLength
     max_inf_backtrack: int = 10             # maxInfBacktrack
     max_lrn_backtrack: int = 5              # maxLrnBacktrack
