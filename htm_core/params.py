@@ -370,9 +370,10 @@ def nab_backtracking_tm(tm: dict) -> dict:
     maxInfBacktrack 10, maxLrnBacktrack 5, maxSeqLength 32, doPooling off, and
     segUpdateValidDuration 1: the default is 5, but NuPIC's TM constructor sets it to 1
     whenever doPooling is off (TP.py, "no point having larger expiration if we are not doing
-    pooling"), and Cells4 received that 1.  Synapse freeing: ``'fixed'`` (NuPIC's rule as meant; nupic.core 0.4.10,
-    the release behind NAB's shipped numenta results, freed by stale positions in one case,
-    ``synapse_free_rule='nupic_core_0.4.10'``, which scored lower here: see the README).
+    pooling"), and Cells4 received that 1.  Synapse freeing: ``'fixed'`` (NuPIC's rule as
+    meant); the NAB detector's default ``nupic_exact`` mode replaces it with
+    ``'nupic_core_0.4.10'`` (the release behind NAB's shipped numenta results, which freed by
+    stale positions in one case), as NuPIC ran.
     """
     return dict(column_count=tm['column_count'], cells_per_column=tm['cells_per_column'],
                 activation_threshold=tm['activation_threshold'],
