@@ -219,8 +219,8 @@ class NabDetector:
     tm_seed : int, optional
         TM seed (default: the parameter set's, 1960).
     free_rule : str, optional
-        The backtracking TM's ``synapse_free_rule`` (default: the parameter set's, see
-        :func:`htm_core.params.nab_backtracking_tm`).
+        The backtracking TM's ``synapse_free_rule`` (default: the parameter set's,
+        ``'nupic_core_0.4.10'``, see :func:`htm_core.params.nab_backtracking_tm`).
     sp_seed : int, optional
         Spatial Pooler seed (default: the parameter set's, 1956): another draw of the SP's
         potential pools and initial permanences.
@@ -230,12 +230,13 @@ class NabDetector:
         synapse samples) is drawn from nupic.core's generator
         (:mod:`htm_core.nupic_random`) in NuPIC's order, ties of the SP's inhibition go to the
         higher column index, SP duty cycles are float32 and a synapse is connected at
-        permanence >= 0.2 exactly (nupic.core 0.4.10), the TM frees synapses by 0.4.10's rule,
-        and the raw score is rounded to float32 as NuPIC's TM region output it.  With the
-        seeds of the parameter set (RDSE 42, SP 1956, TM 1960) the raw scores equal those
-        in NAB's shipped ``results/numenta`` files on all 58 files (see the README).
-        ``False``: this package's own generators (seeded from the same seeds) and float64
-        duty cycles -- the same rules, another draw.
+        permanence >= 0.2 exactly (nupic.core 0.4.10), and the raw score is rounded to
+        float32 as NuPIC's TM region output it.  With the seeds of the parameter set (RDSE
+        42, SP 1956, TM 1960) the raw scores equal those in NAB's shipped
+        ``results/numenta`` files on all 58 files (see the README).  ``False``: this
+        package's own generators (PCG64 / SplitMix64 from the same seeds), a fixed random
+        rank per column for the SP's ties, float64 duty cycles and a 1e-6 tolerance on the
+        connected threshold -- the same rules otherwise, another draw.
     """
 
     RAW_RULES = ('predictive', 'confidence', 'backtrack')
@@ -277,7 +278,7 @@ class NabDetector:
             from htm_core.backtracking_tm import BacktrackingTM, BacktrackingTMConfig
             kw = dict(self.params.extras['backtracking_tm'])
             if nupic_exact:
-                kw.update(nupic_exact=True, synapse_free_rule='nupic_core_0.4.10')
+                kw['nupic_exact'] = True
             if free_rule is not None:
                 kw['synapse_free_rule'] = free_rule
             self.btm = BacktrackingTM(BacktrackingTMConfig(**kw), seed=self.params.tm_seed)

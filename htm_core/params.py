@@ -370,10 +370,9 @@ def nab_backtracking_tm(tm: dict) -> dict:
     maxInfBacktrack 10, maxLrnBacktrack 5, maxSeqLength 32, doPooling off, and
     segUpdateValidDuration 1: the default is 5, but NuPIC's TM constructor sets it to 1
     whenever doPooling is off (TP.py, "no point having larger expiration if we are not doing
-    pooling"), and Cells4 received that 1.  Synapse freeing: ``'fixed'`` (NuPIC's rule as
-    meant); the NAB detector's default ``nupic_exact`` mode replaces it with
-    ``'nupic_core_0.4.10'`` (the release behind NAB's shipped numenta results, which freed by
-    stale positions in one case), as NuPIC ran.
+    pooling"), and Cells4 received that 1.  Synapse freeing: ``'nupic_core_0.4.10'``, the
+    rule of the nupic.core release behind NAB's shipped numenta results (it freed by stale
+    positions in one case; ``'fixed'`` is the rule as meant, nupic.core from 2017-02).
     """
     return dict(column_count=tm['column_count'], cells_per_column=tm['cells_per_column'],
                 activation_threshold=tm['activation_threshold'],
@@ -385,7 +384,8 @@ def nab_backtracking_tm(tm: dict) -> dict:
                 permanence_increment=tm['permanence_increment'],
                 permanence_decrement=tm['permanence_decrement'],
                 segment_update_valid_duration=1, pam_length=3, max_inf_backtrack=10,
-                max_lrn_backtrack=5, max_seq_length=32, synapse_free_rule='fixed')
+                max_lrn_backtrack=5, max_seq_length=32,
+                synapse_free_rule='nupic_core_0.4.10')
 
 
 PARAMETER_SETS = {

@@ -298,16 +298,17 @@ def test_tm_seed_changes_the_plain_detector(tmp_path):
 
 
 def test_free_rule_and_sp_seed_options(tmp_path):
-    """The backtracking TM frees synapses by nupic.core 0.4.10's rule when the detector
-    reproduces NuPIC (the default), else by the parameter set's ('fixed') unless given; the
-    SP seed is the parameter set's (1956) unless given, and another one gives another SP
-    (another run)."""
+    """The backtracking TM frees synapses by nupic.core 0.4.10's rule (the parameter set's,
+    the one NuPIC ran for NAB) unless given, with NuPIC's draws (the default) or the
+    package's own; the SP seed is the parameter set's (1956) unless given, and another one
+    gives another SP (another run)."""
     det = nab_detector.NabDetector(0.0, 1.0, 100)
     assert det.nupic_exact and det.btm.config.nupic_exact
     assert det.btm.config.synapse_free_rule == 'nupic_core_0.4.10'
     assert det.params.sp_seed == 1956
     det = nab_detector.NabDetector(0.0, 1.0, 100, nupic_exact=False)
-    assert det.btm.config.synapse_free_rule == 'fixed' and not det.btm.config.nupic_exact
+    assert det.btm.config.synapse_free_rule == 'nupic_core_0.4.10'
+    assert not det.btm.config.nupic_exact and not det.model.sp.config.nupic_exact
     det = nab_detector.NabDetector(0.0, 1.0, 100, free_rule='fixed', sp_seed=3)
     assert det.btm.config.synapse_free_rule == 'fixed'
     assert det.params.sp_seed == 3
@@ -317,6 +318,8 @@ def test_free_rule_and_sp_seed_options(tmp_path):
     assert not np.array_equal(base, nab_detector.detect(s, sp_seed=3))
     own = nab_detector.detect(s, nupic_exact=False)
     assert np.all((own >= 0.0) & (own <= 1.0)) and not np.array_equal(base, own)
+    fixed = nab_detector.detect(s, free_rule='fixed')
+    assert np.all((fixed >= 0.0) & (fixed <= 1.0))
     with pytest.raises(ValueError, match='nupic_exact'):
         nab_detector.NabDetector(0.0, 1.0, 100, tm='plain', nupic_exact=True)
     assert not nab_detector.NabDetector(0.0, 1.0, 100, tm='plain').nupic_exact
