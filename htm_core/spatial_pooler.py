@@ -306,18 +306,23 @@ class SpatialPooler:
             return np.unique((center + np.arange(-r, r + 1)) % N)
         return np.arange(max(0, center - r), min(N - 1, center + r) + 1)
 
-    def _init_pools(self):
-        cfg = self._cfg
-        C = self._n_cols
-        sizes = np.array([int(self._hood(c).size * cfg.potential_pct + 0.5) for c in range(C)],
-                         np.int64)
+    def _set_pool_sizes(self, sizes):
+        """Column pool offsets from the pool sizes; a pool smaller than the stimulus
+        threshold raises."""
         if sizes.min() < self._stim:
             c = int(np.argmin(sizes))
             raise ValueError(f'SpatialPoolerConfig: expected stimulus_threshold '
                              f'({self._stim}) <= potential pool size ({sizes[c]}) of column '
                              f'{c}; raise potential_radius or potential_pct')
-        self._col_start = np.zeros(C + 1, np.int64)
+        self._col_start = np.zeros(sizes.size + 1, np.int64)
         np.cumsum(sizes, out=self._col_start[1:])
+
+    def _init_pools(self):
+        cfg = self._cfg
+        C = self._n_cols
+        sizes = np.array([int(self._hood(c).size * cfg.potential_pct + 0.5) for c in range(C)],
+                         np.int64)
+        self._set_pool_sizes(sizes)
         n_syn = int(self._col_start[-1])
         self._pot_input = np.empty(n_syn, np.int32)
         self._perm_full = np.empty(n_syn, np.float32)
@@ -373,8 +378,7 @@ class SpatialPooler:
             else:
                 hood = np.arange(max(0, center - radius), min(N - 1, center + radius) + 1)
             hood = hood.astype(np.uint32)
-            x = np.float32(hood.size) * pct                   # size_t * float: float
-            n_pot = int(np.floor(x + np.float32(0.5))) if x >= 0 else 0
+            n_pot = int(np.floor(np.float32(hood.size) * pct + np.float32(0.5)))  # float32
             chosen = np.empty(n_pot, np.uint32)
             sample_into(st, hood, chosen)
             pot = np.sort(chosen.astype(np.int32))
@@ -382,14 +386,7 @@ class SpatialPooler:
             _k.sp_nupic_initial_permanences(st, thr, span, trim, p)
             pools.append(pot)
             perms.append(p)
-        sizes = np.array([a.size for a in pools], np.int64)
-        if sizes.min() < self._stim:
-            c = int(np.argmin(sizes))
-            raise ValueError(f'SpatialPoolerConfig: expected stimulus_threshold '
-                             f'({self._stim}) <= potential pool size ({sizes[c]}) of column '
-                             f'{c}; raise potential_radius or potential_pct')
-        self._col_start = np.zeros(C + 1, np.int64)
-        np.cumsum(sizes, out=self._col_start[1:])
+        self._set_pool_sizes(np.array([a.size for a in pools], np.int64))
         self._pot_input = np.concatenate(pools).astype(np.int32)
         self._perm_full = np.concatenate(perms).astype(np.float32)
         self._tie_rank = np.arange(C, dtype=np.int32)
