@@ -62,10 +62,10 @@ DC_ALPHAS = np.array([0.0, 0.0032, 0.0010, 0.00032, 0.00010, 0.000032, 0.000010,
 @njit(**FLAGS)
 def draw_below(rng, n):
     """Uniform integer in [0, n): SplitMix64 on ``rng[0]`` for a 1-word ``rng``; nupic.core's
-    generator on ``rng[1:]`` (its uint32[33] state held in uint64 words) for a 34-word one."""
+    generator for its 33-word state (:mod:`htm_core.nupic_random`, held in uint64 words)."""
     if rng.shape[0] == 1:
         return rng_below(rng, n)
-    return uint32_below(rng[1:], n)
+    return uint32_below(rng, n)
 
 
 @njit(**FLAGS)
@@ -317,33 +317,21 @@ def compute_update(cell, s, lrn_row, grow, ip, ctr, rng, segi, syn_src, updi, up
                 for i in range(nc):
                     upd_src[u, n] = cand_buf[i]
                     n += 1
-            elif rng.shape[0] > 1:
-                # nupic.core's chooseCellsToLearnFrom: one draw for a single cell, else
-                # selection sampling in cell order; the update's cells end sorted
-                if want == 1:
-                    upd_src[u, n] = cand_buf[uint32_below(rng[1:], nc)]
-                    n += 1
-                else:
-                    taken = 0
-                    for i in range(nc):
-                        if uint32_below(rng[1:], nc - i) < want - taken:
-                            upd_src[u, n] = cand_buf[i]
-                            n += 1
-                            taken += 1
-                            if taken == want:
-                                break
-            else:
-                for i in range(want):          # partial Fisher-Yates draw
-                    j = i + draw_below(rng, nc - i)
-                    t = cand_buf[i]
-                    cand_buf[i] = cand_buf[j]
-                    cand_buf[j] = t
-                    upd_src[u, n] = cand_buf[i]
-                    n += 1
+            elif want == 1:                    # Cells4's chooseCellsToLearnFrom: one draw
+                upd_src[u, n] = cand_buf[draw_below(rng, nc)]
+                n += 1
+            else:                              # ... or selection sampling in cell order
+                taken = 0
+                for i in range(nc):
+                    if draw_below(rng, nc - i) < want - taken:
+                        upd_src[u, n] = cand_buf[i]
+                        n += 1
+                        taken += 1
+                        if taken == want:
+                            break
     if n == 0:
         return False
-    if rng.shape[0] > 1:
-        upd_src[u, :n].sort()            # nupic.core keeps an update's cells sorted
+    upd_src[u, :n].sort()                # Cells4 keeps an update's cells sorted
     updi[u, U_CELL] = cell
     updi[u, U_SEG] = s
     updi[u, U_TIME] = ctr[C_IT]

@@ -70,12 +70,13 @@ Learning runs after inference in each step, so the confident columns of step t c
 the segments as they were before step t's learning.  Global decay and ``maxAge`` (0 in
 the NAB set) are not implemented.
 
-Random draws: SplitMix64 by default; with ``nupic_exact`` nupic.core's generator
-(:mod:`htm_core.nupic_random`, seeded with the TM seed) in Cells4's way -- the new-segment
-cell is one ``uint32_below`` over the eligible cells, the new synapses' cells one draw when
-a single cell is wanted, else selection sampling in cell order, and an update's cells are
-kept sorted.  With the 0.4.10 freeing rule this is Cells4 step for step (checked row by row
-against nupic.core 0.4.10's Cells4 on NAB data; see the README).
+Random draws, made in Cells4's way: the new-segment cell is one uniform draw over the
+eligible cells, the new synapses' cells one draw when a single cell is wanted, else selection
+sampling in cell order, and an update's cells are kept sorted.  The generator is SplitMix64
+by default; with ``nupic_exact`` it is nupic.core's (:mod:`htm_core.nupic_random`, seeded
+with the TM seed), so the draws are Cells4's own.  With the 0.4.10 freeing rule this is
+Cells4 step for step (checked row by row against nupic.core 0.4.10's Cells4 on NAB data; see
+the README).
 """
 from __future__ import annotations
 
@@ -117,8 +118,8 @@ class BacktrackingTMConfig:
     # 'fixed' (NuPIC's rule as meant, nupic.core from 2017-02) or 'nupic_core_0.4.10' (the
     # nupic.core release behind NAB's shipped numenta results)
     synapse_free_rule: str = 'fixed'
-    # draw the new-segment cell and the new synapses' cells from nupic.core's generator
-    # (htm_core.nupic_random, seeded with the TM seed) in Cells4's way, instead of SplitMix64
+    # draw from nupic.core's generator (htm_core.nupic_random, seeded with the TM seed)
+    # instead of SplitMix64: Cells4's own draws
     nupic_exact: bool = False
 
     def __post_init__(self):
@@ -197,7 +198,7 @@ class BacktrackingTM:
         self._dens = np.zeros(1, np.float64)
         if c.nupic_exact:
             from htm_core.nupic_random import seeded_state
-            self._rng = np.concatenate([[0], seeded_state(seed)]).astype(np.uint64)
+            self._rng = seeded_state(seed).astype(np.uint64)
         else:
             self._rng = np.array([np.random.SeedSequence(seed).generate_state(1, np.uint64)[0]],
                                  np.uint64)
