@@ -207,12 +207,12 @@ def sp_unpack_overlaps(bits, p0, nb, overlaps):
 
 
 @njit(**NUMBA_FLAGS)
-def sp_select_global_planes(bits, p0, nb, n_cols, tie_rank, stim, k, out):
+def sp_select_global_planes(bits, p0, nb, n_cols, tie_rank, floor, k, out):
     """Global inhibition (eq. 4) without boosting, straight from the bit planes: a radix
     select from the top plane down finds t, the k-th largest overlap, the columns above t (W)
     and those at t (M), 64 columns per operation; of the ties at t the ones with the highest
     fixed ranks are kept.  Same winners as sp_inhibit_global_raw (sorted into out); returns
-    their number, or -1 when fewer than k columns reach max(stim, 1) or k < 1 (the caller
+    their number, or -1 when fewer than k columns reach ``floor`` or k < 1 (the caller
     then takes the counting path)."""
     nw = bits.shape[1]
     if k < 1 or nb == 0:
@@ -242,7 +242,7 @@ def sp_select_global_planes(bits, p0, nb, n_cols, tie_rank, stim, k, out):
                 x = mset[w] & plane[w]
                 wset[w] |= x
                 mset[w] ^= x
-    if t < max(stim, 1):
+    if t < floor:
         return -1
     need = k - above
     m = 0
@@ -351,13 +351,14 @@ def sp_inhibit_global(overlaps, boosted, tie_rank, stim, k, out):
 
 
 @njit(**NUMBA_FLAGS)
-def sp_inhibit_global_raw(overlaps, n_active_in, tie_rank, stim, k, out):
+def sp_inhibit_global_raw(overlaps, n_active_in, tie_rank, floor, k, out):
     """sp_inhibit_global when the scores are the integer overlaps themselves (no boosting):
     a histogram (overlaps <= n_active_in) gives the k-th largest overlap t; one pass lists the
     columns >= t, then the ties at t with the lowest ranks are dropped down to k.  Same result
-    as the heap, in two linear passes over the columns."""
+    as the heap, in two linear passes over the columns.  Only columns with overlap >= floor
+    can win."""
     n_cols = overlaps.shape[0]
-    lo = max(stim, 1)
+    lo = floor
     hist = np.zeros(n_active_in + 1, np.int64)
     for c in range(n_cols):
         hist[overlaps[c]] += 1
@@ -684,9 +685,10 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
     (see sp_overlap_planes); marks = (column scratch,
     input scratch) uint8;
     scratch = (recorded values, values).
-    iprm = (stim, k_global, use_global, wrap, boost_code, f32_duty) with boost_code 0 none,
+    iprm = (stim, k_global, use_global, wrap, boost_code, nupic) with boost_code 0 none,
     1 linear, 2 exponential with a global target, 3 exponential with the neighbourhood mean as
-    target, and f32_duty 1 for nupic.core's float32 duty-cycle arithmetic;
+    target, and nupic 1 for nupic.core 0.4.10's float32 duty cycles and its eligibility of
+    zero-overlap columns (stim 0, global inhibition);
     fprm = (inc, dec, below_inc, conn_thr, trim_thr) float32;
     dprm = (local density, period, max_boost, boost_strength, global target density)."""
     col_start = coli[0]
@@ -713,13 +715,16 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
         return -code
     n_in = posm.shape[0]
     nb = sp_overlap_planes(active_in, bits, wspan, n_in)
+    # the least overlap a winner needs: at least 1, except that nupic.core 0.4.10 (nupic
+    # mode) lets columns of overlap 0 win under global inhibition when stim is 0
+    floor = stim if iprm[5] == 1 else max(stim, 1)
     if iprm[2] == 1 and not (learn and iprm[4] != 0):
         # scores are the overlaps: select on the planes; the counts are unpacked only when
         # the wrapper is asked for them
-        n = sp_select_global_planes(bits, n_in, nb, n_cols, tie_rank, stim, iprm[1], out)
+        n = sp_select_global_planes(bits, n_in, nb, n_cols, tie_rank, floor, iprm[1], out)
         if n < 0:
             sp_unpack_overlaps(bits, n_in, nb, overlaps)
-            n = sp_inhibit_global_raw(overlaps, active_in.shape[0], tie_rank, stim, iprm[1],
+            n = sp_inhibit_global_raw(overlaps, active_in.shape[0], tie_rank, floor, iprm[1],
                                       out)
     elif iprm[2] == 1:
         sp_unpack_overlaps(bits, n_in, nb, overlaps)
@@ -730,16 +735,6 @@ def sp_step(active_in, learn, iprm, fprm, dprm, dims, offsets, coli, colk, colf,
         sp_boost_overlaps(overlaps, bf, learn, stim, boosted)
         n = sp_inhibit_local(overlaps, boosted, tie_rank, stim, dprm[0], dims, offsets,
                              iprm[3] == 1, out)
-    if iprm[5] == 1 and iprm[2] == 1 and stim <= 0 and n < iprm[1]:
-        # nupic.core 0.4.10 with stimulus threshold 0: zero-overlap columns win the remaining
-        # places, highest index first (its winner list puts later columns before equal ones)
-        c = n_cols - 1
-        while n < iprm[1] and c >= 0:
-            if overlaps[c] == 0:
-                out[n] = c
-                n += 1
-            c -= 1
-        out[:n].sort()
     if not learn:
         return n
     inc = fprm[0]
