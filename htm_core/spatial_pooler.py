@@ -71,6 +71,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from htm_core import _kernels as _k
+from htm_core.nupic_random import NupicRandom, real64, sample_into
 
 _PERMANENCE_EPSILON = 1e-6
 _BOOST_MODES = ('linear', 'exponential', 'none')
@@ -354,11 +355,9 @@ class SpatialPooler:
           threshold;
         * ties of global inhibition go to the higher column index (``addToWinners_``).
         """
-        from htm_core.nupic_random import NupicRandom, real64, sample_into
         cfg = self._cfg
         C, N = self._n_cols, self._n_in
-        rng = NupicRandom(int(seed))
-        st = rng.state
+        st = NupicRandom(int(seed)).state
         for _ in range(C):
             real64(st)
         if cfg.potential_radius < 0:
