@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import math
-from collections import deque
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -37,16 +36,19 @@ __all__ = ['PredictorConfig', 'Prediction', 'MultiStepPredictor']
 
 
 # ---- kernels ------------------------------------------------------------------------------
+# ``weights`` is [rows, steps, buckets]: one input's weights of every horizon lie together,
+# so the inference of all horizons reads each active input's memory once, and a pattern's
+# rows, learned for horizon k at t and for k + 1 at t + 1, stay near in cache.
 @njit(cache=True)
-def _softmax_kernel(weights, rows, n_buckets, out):
-    """out[:n_buckets] = softmax(sum of weights[r, :n_buckets] over rows r >= 0)."""
+def _softmax_kernel(weights, s, rows, n_buckets, out):
+    """out[:n_buckets] = softmax(sum of weights[r, s, :n_buckets] over rows r >= 0)."""
     for b in range(n_buckets):
         out[b] = 0.0
     for j in range(rows.size):
         r = rows[j]
         if r >= 0:
             for b in range(n_buckets):
-                out[b] += weights[r, b]
+                out[b] += weights[r, s, b]
     m = out[0]
     for b in range(1, n_buckets):
         if out[b] > m:
@@ -60,9 +62,9 @@ def _softmax_kernel(weights, rows, n_buckets, out):
 
 
 @njit(cache=True)
-def _learn_kernel(weights, rows, n_buckets, target, alpha, scratch):
-    """One SDRClassifier update of ``weights`` (one step's matrix) toward bucket ``target``."""
-    _softmax_kernel(weights, rows, n_buckets, scratch)
+def _learn_kernel(weights, s, rows, n_buckets, target, alpha, scratch):
+    """One SDRClassifier update of horizon ``s``'s weights toward bucket ``target``."""
+    _softmax_kernel(weights, s, rows, n_buckets, scratch)
     for b in range(n_buckets):
         scratch[b] = -alpha * scratch[b]
     scratch[target] += alpha
@@ -70,15 +72,14 @@ def _learn_kernel(weights, rows, n_buckets, target, alpha, scratch):
         r = rows[j]
         if r >= 0:
             for b in range(n_buckets):
-                weights[r, b] += scratch[b]
+                weights[r, s, b] += scratch[b]
 
 
 @njit(cache=True)
-def _infer_kernel(weights, rows, n_buckets, actual, probs, bucket, value, expect):
-    """Distributions of every step (``weights`` is [steps, rows, buckets]) and their decoding:
-    most likely bucket among those with an actual value, its value, and the expectation."""
-    for s in range(weights.shape[0]):
-        _softmax_kernel(weights[s], rows, n_buckets, probs[s])
+def _decode_kernel(probs, actual, n_buckets, bucket, value, expect):
+    """Per horizon: most likely bucket among those with an actual value, its value, and the
+    probability-weighted mean of the seen buckets' values."""
+    for s in range(probs.shape[0]):
         best = -1
         best_p = -1.0
         num = 0.0
@@ -101,24 +102,46 @@ def _infer_kernel(weights, rows, n_buckets, actual, probs, bucket, value, expect
             expect[s] = np.nan
 
 
-def _softmax_reference(weights, rows, n_buckets):
+@njit(cache=True)
+def _infer_kernel(weights, rows, n_buckets, actual, probs, bucket, value, expect):
+    """Distributions of every horizon for one pattern, and their decoding."""
+    for s in range(weights.shape[1]):
+        _softmax_kernel(weights, s, rows, n_buckets, probs[s])
+    _decode_kernel(probs, actual, n_buckets, bucket, value, expect)
+
+
+@njit(cache=True)
+def _learn_history_kernel(weights, row_of, hist, hist_len, slots, steps, n_buckets, target,
+                          alpha, scratch):
+    """Learn ``target`` for every (history slot, horizon) pair in order: the pattern (cells)
+    of ``hist[slots[i], :hist_len[slots[i]]]`` for horizon index ``steps[i]``."""
+    for i in range(slots.size):
+        h = slots[i]
+        n = hist_len[h]
+        rows = np.empty(n, np.int32)
+        for j in range(n):
+            rows[j] = row_of[hist[h, j]]
+        _learn_kernel(weights, steps[i], rows, n_buckets, target, alpha, scratch)
+
+
+def _softmax_reference(weights, s, rows, n_buckets):
     """Plain numpy version of :func:`_softmax_kernel` (for the tests)."""
     rows = rows[rows >= 0]
     act = np.zeros(n_buckets)
     for r in rows:
-        act += weights[r, :n_buckets].astype(np.float64)
+        act += weights[r, s, :n_buckets].astype(np.float64)
     e = np.exp(act - act.max())
     return e / e.sum()
 
 
-def _learn_reference(weights, rows, n_buckets, target, alpha):
+def _learn_reference(weights, s, rows, n_buckets, target, alpha):
     """Plain numpy version of :func:`_learn_kernel` (for the tests)."""
-    p = _softmax_reference(weights, rows, n_buckets)
+    p = _softmax_reference(weights, s, rows, n_buckets)
     target_dist = np.zeros(n_buckets)
     target_dist[target] = 1.0
     delta = alpha * (target_dist - p)
     for r in rows[rows >= 0]:
-        weights[r, :n_buckets] = (weights[r, :n_buckets].astype(np.float64) + delta)
+        weights[r, s, :n_buckets] = (weights[r, s, :n_buckets].astype(np.float64) + delta)
 
 
 # ---- API ----------------------------------------------------------------------------------
@@ -204,12 +227,19 @@ class MultiStepPredictor:
         n_steps = len(config.steps)
         self._row_of = np.full(config.num_inputs, -1, dtype=np.int32)
         self._num_rows = 0
-        self._weights = np.zeros((n_steps, 64, 8), dtype=np.float32)
+        self._weights = np.zeros((64, n_steps, 8), dtype=np.float32)   # [row, step, bucket]
         self._num_buckets = 0
         self._actual = np.full(8, np.nan)
-        self._history = deque(maxlen=max(config.steps) + 1)
-        self._iteration = 0
         self._scratch = np.zeros(8)
+        self._iteration = 0
+        # pattern history: a ring of the last max(steps) + 1 patterns (cells) and records
+        self._hist_cap = max(config.steps) + 1
+        self._hist = np.zeros((self._hist_cap, 64), dtype=np.int32)
+        self._hist_len = np.zeros(self._hist_cap, dtype=np.int64)
+        self._hist_rec = np.zeros(self._hist_cap, dtype=np.int64)
+        self._hist_count = 0          # patterns in the ring
+        self._hist_next = 0           # slot of the next pattern
+        self._step_index = {k: i for i, k in enumerate(config.steps)}
 
     # ---- properties ---------------------------------------------------------------------
     @property
@@ -231,7 +261,7 @@ class MultiStepPredictor:
         s = self.config.steps.index(step)
         out = np.zeros((self.config.num_inputs, self._num_buckets), dtype=np.float32)
         used = np.flatnonzero(self._row_of >= 0)
-        out[used] = self._weights[s, self._row_of[used], : self._num_buckets]
+        out[used] = self._weights[self._row_of[used], s, : self._num_buckets]
         return out
 
     # ---- growth -------------------------------------------------------------------------
@@ -253,15 +283,35 @@ class MultiStepPredictor:
         if new_cells.size == 0:
             return
         need = self._num_rows + new_cells.size
-        alloc = self._weights.shape[1]
+        alloc = self._weights.shape[0]
         if need > alloc:
             new = max(need, 2 * alloc)
-            w = np.zeros((self._weights.shape[0], new, self._weights.shape[2]),
-                         dtype=np.float32)
-            w[:, :alloc] = self._weights
+            w = np.zeros((new,) + self._weights.shape[1:], dtype=np.float32)
+            w[:alloc] = self._weights
             self._weights = w
         self._row_of[new_cells] = np.arange(self._num_rows, need, dtype=np.int32)
         self._num_rows = need
+
+    def _push_history(self, record: int, pattern: np.ndarray) -> None:
+        if pattern.size > self._hist.shape[1]:
+            grown = np.zeros((self._hist_cap, max(pattern.size, 2 * self._hist.shape[1])),
+                             dtype=np.int32)
+            grown[:, : self._hist.shape[1]] = self._hist
+            self._hist = grown
+        h = self._hist_next
+        self._hist[h, : pattern.size] = pattern
+        self._hist_len[h] = pattern.size
+        self._hist_rec[h] = record
+        self._hist_next = (h + 1) % self._hist_cap
+        self._hist_count = min(self._hist_count + 1, self._hist_cap)
+
+    def _history_slots(self) -> list:
+        """Ring slots from the oldest pattern to the newest."""
+        first = (self._hist_next - self._hist_count) % self._hist_cap
+        return [(first + i) % self._hist_cap for i in range(self._hist_count)]
+
+    def _history_pattern(self, h: int) -> np.ndarray:
+        return self._hist[h, : self._hist_len[h]]
 
     # ---- compute ------------------------------------------------------------------------
     def infer(self, pattern) -> Prediction:
@@ -269,27 +319,23 @@ class MultiStepPredictor:
         pat = as_sparse(pattern, self.config.num_inputs)
         return self._infer(self._row_of[pat])
 
+    def _outputs(self):
+        n_steps, nb = len(self.config.steps), self._num_buckets
+        return (np.zeros((n_steps, nb)), np.full(n_steps, -1, dtype=np.int64),
+                np.full(n_steps, np.nan), np.full(n_steps, np.nan))
+
     def _infer(self, rows: np.ndarray) -> Prediction:
         nb = self._num_buckets
         steps = self.config.steps
-        n_steps = len(steps)
         actual = self._actual[:nb].copy()
-        if self.use_numba and nb > 0:
-            # the kernel writes every entry of the four outputs
-            probs = np.empty((n_steps, nb))
-            bucket = np.empty(n_steps, dtype=np.int64)
-            value = np.empty(n_steps)
-            expect = np.empty(n_steps)
-            _infer_kernel(self._weights, rows, nb, actual, probs, bucket, value, expect)
-            return Prediction(steps, probs, bucket, value, expect, actual)
-        probs = np.zeros((n_steps, nb))
-        bucket = np.full(n_steps, -1, dtype=np.int64)
-        value = np.full(n_steps, np.nan)
-        expect = np.full(n_steps, np.nan)
+        probs, bucket, value, expect = self._outputs()
         if nb == 0:
             return Prediction(steps, probs, bucket, value, expect, actual)
-        for s in range(n_steps):
-            probs[s] = _softmax_reference(self._weights[s], rows, nb)
+        if self.use_numba:
+            _infer_kernel(self._weights, rows, nb, actual, probs, bucket, value, expect)
+            return Prediction(steps, probs, bucket, value, expect, actual)
+        for s in range(len(steps)):
+            probs[s] = _softmax_reference(self._weights, s, rows, nb)
         seen = ~np.isnan(actual)
         if seen.any():
             masked = np.where(seen, probs, -1.0)
@@ -329,7 +375,8 @@ class MultiStepPredictor:
                 raise ValueError(f'learning needs a finite actual value, got {actual_value!r}')
             self._ensure_rows(pat)
         record = self._iteration
-        self._history.append((record, pat))
+        self._push_history(record, pat)
+        # inference first, with the buckets and actual values of before this record
         result = self._infer(self._row_of[pat]) if infer else None
         if learn:
             b = int(bucket_index)
@@ -340,23 +387,30 @@ class MultiStepPredictor:
                 self._actual[b] = x
             else:
                 self._actual[b] = (1.0 - beta) * self._actual[b] + beta * x
-            nb = self._num_buckets
-            for rec, past in self._history:
-                k = record - rec
-                if k in self.config.steps:
-                    s = self.config.steps.index(k)
-                    rows = self._row_of[past]
-                    if self.use_numba:
-                        _learn_kernel(self._weights[s], rows, nb, b, self.config.alpha,
-                                      self._scratch)
-                    else:
-                        _learn_reference(self._weights[s], rows, nb, b, self.config.alpha)
+            # every stored pattern that lies a horizon back learns b, oldest first
+            pairs = [(h, self._step_index[record - int(self._hist_rec[h])])
+                     for h in self._history_slots()
+                     if record - int(self._hist_rec[h]) in self._step_index]
+            if pairs:
+                nb = self._num_buckets
+                if self.use_numba:
+                    _learn_history_kernel(
+                        self._weights, self._row_of, self._hist, self._hist_len,
+                        np.array([h for h, _ in pairs], dtype=np.int64),
+                        np.array([s for _, s in pairs], dtype=np.int64), nb, b,
+                        self.config.alpha, self._scratch)
+                else:
+                    for h, s in pairs:
+                        _learn_reference(self._weights, s,
+                                         self._row_of[self._history_pattern(h)], nb, b,
+                                         self.config.alpha)
         self._iteration += 1
         return result
 
     def reset(self) -> None:
         """Forget the pattern history (start of a new sequence); weights are kept."""
-        self._history.clear()
+        self._hist_count = 0
+        self._hist_next = 0
 
     # ---- persistence --------------------------------------------------------------------
     def get_config(self) -> dict:
@@ -365,15 +419,17 @@ class MultiStepPredictor:
         return d
 
     def get_state(self) -> dict:
-        hist = list(self._history)
-        lengths = np.array([p.size for _, p in hist], dtype=np.int64)
-        flat = (np.concatenate([p for _, p in hist]).astype(np.int32) if hist
-                else np.zeros(0, np.int32))
+        """Arrays of the state; ``weights`` is stored as [steps, rows, buckets]."""
+        slots = self._history_slots()
+        hist = [self._history_pattern(h) for h in slots]
+        lengths = np.array([p.size for p in hist], dtype=np.int64)
+        flat = (np.concatenate(hist).astype(np.int32) if hist else np.zeros(0, np.int32))
+        w = self._weights[: self._num_rows, :, : self._num_buckets]
         return {
             'row_of': self._row_of.copy(),
-            'weights': self._weights[:, : self._num_rows, : self._num_buckets].copy(),
+            'weights': np.ascontiguousarray(w.transpose(1, 0, 2)),
             'actual': self._actual[: self._num_buckets].copy(),
-            'history_records': np.array([r for r, _ in hist], dtype=np.int64),
+            'history_records': self._hist_rec[slots].astype(np.int64),
             'history_lengths': lengths,
             'history_flat': flat,
             'iteration': np.array([self._iteration], dtype=np.int64),
@@ -403,9 +459,9 @@ class MultiStepPredictor:
             raise ValueError(f'predictor actual values: expected ({nb},), got {actual.shape}')
         self._row_of = row_of.copy()
         self._num_rows = n_rows
-        self._weights = np.zeros((len(config.steps), max(n_rows, 1), max(nb, 1)),
+        self._weights = np.zeros((max(n_rows, 1), len(config.steps), max(nb, 1)),
                                  dtype=np.float32)
-        self._weights[:, :n_rows, :nb] = w
+        self._weights[:n_rows, :, :nb] = w.transpose(1, 0, 2)
         self._actual = np.full(max(nb, 1), np.nan)
         self._actual[:nb] = actual
         self._scratch = np.zeros(max(nb, 1))
@@ -414,11 +470,11 @@ class MultiStepPredictor:
         records = np.asarray(state['history_records'], dtype=np.int64)
         flat = np.asarray(state['history_flat'], dtype=np.int32)
         if lengths.shape != records.shape or int(lengths.sum()) != flat.size or \
-                lengths.size > self._history.maxlen:
+                lengths.size > self._hist_cap:
             raise ValueError('predictor history arrays are inconsistent')
         pos = 0
         for r, n in zip(records.tolist(), lengths.tolist()):
-            self._history.append((r, as_sparse(flat[pos:pos + n], config.num_inputs)))
+            self._push_history(int(r), as_sparse(flat[pos:pos + n], config.num_inputs))
             pos += n
         self._iteration = int(np.asarray(state['iteration']).reshape(-1)[0])
         return self

@@ -13,19 +13,21 @@ def random_patterns(rng, count, num_inputs=2048, active=40):
 
 def test_kernels_match_reference_on_random_data():
     rng = np.random.default_rng(0)
-    w_fast = rng.normal(0, 0.3, (50, 12)).astype(np.float32)
+    w_fast = rng.normal(0, 0.3, (50, 3, 12)).astype(np.float32)   # [row, step, bucket]
     w_ref = w_fast.copy()
     scratch = np.zeros(12)
     for _ in range(200):
         rows = rng.choice(50, 7, replace=False).astype(np.int32)
         rows[0] = -1                                   # unmapped input: ignored
         nb = int(rng.integers(1, 13))
+        s = int(rng.integers(3))
         out = np.zeros(12)
-        _softmax_kernel(w_fast, rows, nb, out)
-        np.testing.assert_allclose(out[:nb], _softmax_reference(w_ref, rows, nb), rtol=1e-12)
+        _softmax_kernel(w_fast, s, rows, nb, out)
+        np.testing.assert_allclose(out[:nb], _softmax_reference(w_ref, s, rows, nb),
+                                   rtol=1e-12)
         target = int(rng.integers(nb))
-        _learn_kernel(w_fast, rows, nb, target, 0.05, scratch)
-        _learn_reference(w_ref, rows, nb, target, 0.05)
+        _learn_kernel(w_fast, s, rows, nb, target, 0.05, scratch)
+        _learn_reference(w_ref, s, rows, nb, target, 0.05)
         np.testing.assert_allclose(w_fast, w_ref, atol=1e-6)
 
 
