@@ -60,7 +60,7 @@ from types import MappingProxyType
 from .anomaly_likelihood import AnomalyLikelihoodConfig
 from .predictor import PredictorConfig
 
-__all__ = ['ModelParams', 'nav_htm', 'nav_htm_encoder_config', 'arm_recall',
+__all__ = ['ModelParams', 'nav_htm', 'nav_htm_encoder_config', 'arm_htm', 'arm_recall',
            'benchmark_stream', 'nab_detector', 'nab_backtracking_tm', 'nab_probationary_period',
            'PARAMETER_SETS']
 
@@ -191,28 +191,56 @@ def nav_htm(local_inhibition: bool = False, predicted_field=('tran', 'rot')) -> 
 
 
 # ---- seed 002: arm recall / conditioning --------------------------------------------------
-def arm_recall(value_range=(0.0, 1.0), n: int = 396, w: int = 21, steps=tuple(range(1, 11)),
-               field_name: str = 'value') -> ModelParams:
-    """Seed 002 Table I: 2048 columns, 32 cells, 40 active columns per inhibition area, at
-    most 128 segments per cell, permanence decrement ("decay") 0.1 and increment 0.1.
+def arm_htm(fields, predicted_field: str, steps=tuple(range(1, 11)),
+            predictor_bucket_width: int = None, classifier_alpha: float = 0.1) -> ModelParams:
+    """Seed 002 Table I for an arm model over several fields: 2048 columns, 32 cells, 40
+    active columns per inhibition area, at most 128 segments per cell, permanence
+    decrement ("decay") 0.1 and increment 0.1.
+
+    ``fields`` lists the input fields in bit order, each a mapping ``{'name', 'minval',
+    'maxval', 'n', 'w'}``: a non-periodic scalar encoder of ``n`` bits with ``w`` active
+    (out-of-range values clipped).  Seed 002 uses ``n`` = 396 for the single setpoint field
+    of the recall experiment (Sec. IV.B) and 272 for each of the two fields of the
+    conditioning experiment (motor position and stimulus, Sec. V.A).  The SP input is the
+    concatenation.  ``predicted_field`` (one of the fields) is predicted ``steps`` ahead
+    (Sec. IV.A b: 10 x 20 ms = 200 ms); the predictor merges ``predictor_bucket_width``
+    encoder buckets into one (None: as many as give about 48 predictor buckets, 2 % of the
+    range each), which bounds its memory and cost at 10 steps.
 
     The rest are NuPIC OPF values of the time (hotgym anomaly model_params.py): SP global
     inhibition with the potential pool over the whole input (the SP region sets the radius
     to the input width), potentialPct 0.8, synPermConnected 0.1, synPermActiveInc 0.0001,
     synPermInactiveDec 0.0005, no boosting; TM initialPerm 0.21, newSynapseCount 20,
     maxSynapsesPerSegment 32, activationThreshold 12, minThreshold 9, connectedPerm 0.5
-    (backtracking TM default).  The encoder spreads one value over ``n`` = 396 input bits
-    (seed 002, Sec. IV.B) with ``w`` = 21 active; predictions for 1..10 steps ahead
-    (Sec. IV.A b: 10 x 20 ms = 200 ms); the predictor merges 8 encoder buckets into one
-    (47 buckets of 2.1 % of the range) to bound its memory at 10 steps.
+    (backtracking TM default); SDR classifier alpha 0.1.
     """
-    lo, hi = value_range
-    enc = {'type': 'MultiEncoder', 'width': n, 'fields': [
-        [field_name, {'type': 'ScalarEncoder', 'w': w, 'minval': float(lo),
-                      'maxval': float(hi), 'n': n, 'radius': 0.0, 'resolution': 0.0,
-                      'periodic': False, 'clip_input': True, 'name': field_name}]]}
-    sp = dict(input_size=n, column_dimensions=(2048,), potential_radius=n, potential_pct=0.8,
-              global_inhibition=True, num_active_columns_per_inh_area=40,
+    specs = []
+    for f in fields:
+        try:
+            specs.append({'name': str(f['name']), 'minval': float(f['minval']),
+                          'maxval': float(f['maxval']), 'n': int(f['n']), 'w': int(f['w'])})
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f'each field needs name, minval, maxval, n and w: {f!r} '
+                             f'({exc})') from None
+    names = [s['name'] for s in specs]
+    if not specs or len(set(names)) != len(names):
+        raise ValueError(f'fields must be a non-empty list of distinct names, got {names}')
+    if predicted_field not in names:
+        raise ValueError(f'predicted field {predicted_field!r} is not one of {names}')
+    width = sum(s['n'] for s in specs)
+    enc = {'type': 'MultiEncoder', 'width': width, 'fields': [
+        [s['name'], {'type': 'ScalarEncoder', 'w': s['w'], 'minval': s['minval'],
+                     'maxval': s['maxval'], 'n': s['n'], 'radius': 0.0, 'resolution': 0.0,
+                     'periodic': False, 'clip_input': True, 'name': s['name']}]
+        for s in specs]}
+    target = specs[names.index(predicted_field)]
+    buckets = target['n'] - target['w'] + 1
+    bucket_width = (max(1, int(round(buckets / 48.0))) if predictor_bucket_width is None
+                    else int(predictor_bucket_width))
+    if bucket_width < 1:
+        raise ValueError(f'predictor_bucket_width must be >= 1, got {predictor_bucket_width}')
+    sp = dict(input_size=width, column_dimensions=(2048,), potential_radius=width,
+              potential_pct=0.8, global_inhibition=True, num_active_columns_per_inh_area=40,
               local_area_density=0.0, stimulus_threshold=0, syn_perm_connected=0.1,
               syn_perm_active_inc=0.0001, syn_perm_inactive_dec=0.0005,
               syn_perm_below_stimulus_inc=0.01,
@@ -224,11 +252,23 @@ def arm_recall(value_range=(0.0, 1.0), n: int = 396, w: int = 21, steps=tuple(ra
               permanence_decrement=0.1, predicted_segment_decrement=0.0,
               max_new_synapse_count=20, max_segments_per_cell=128, max_synapses_per_segment=32)
     return ModelParams(
-        name='arm_recall', sp=sp, tm=tm, encoder=enc,
-        predictor=PredictorConfig(steps=tuple(steps), alpha=0.1, num_inputs=2048 * 32),
-        predicted_field=field_name, likelihood=None, predictor_bucket_width=8,
-        source='seed 002 Table I and Sec. IV; open values: NuPIC OPF hotgym anomaly '
+        name='arm_htm', sp=sp, tm=tm, encoder=enc,
+        predictor=PredictorConfig(steps=tuple(steps), alpha=float(classifier_alpha),
+                                  num_inputs=2048 * 32),
+        predicted_field=predicted_field, likelihood=None, predictor_bucket_width=bucket_width,
+        source='seed 002 Table I and Sec. IV-V; open values: NuPIC OPF hotgym anomaly '
                'model_params.py and backtracking_tm.py defaults')
+
+
+def arm_recall(value_range=(0.0, 1.0), n: int = 396, w: int = 21, steps=tuple(range(1, 11)),
+               field_name: str = 'value') -> ModelParams:
+    """:func:`arm_htm` with the single field of seed 002's recall experiment (Sec. IV.B):
+    the biceps setpoint spread over ``n`` = 396 input bits, ``w`` = 21 active, predicted
+    1..10 steps ahead (47 predictor buckets of 8 encoder buckets each)."""
+    lo, hi = value_range
+    return replace(arm_htm([{'name': field_name, 'minval': lo, 'maxval': hi, 'n': n, 'w': w}],
+                           field_name, steps=steps, predictor_bucket_width=8),
+                   name='arm_recall')
 
 
 # ---- issue 3 item 8: benchmark stream -----------------------------------------------------
@@ -390,6 +430,7 @@ def nab_backtracking_tm(tm: dict) -> dict:
 
 PARAMETER_SETS = {
     'nav_htm': nav_htm,
+    'arm_htm': arm_htm,
     'arm_recall': arm_recall,
     'benchmark_stream': benchmark_stream,
     'nab_detector': nab_detector,
