@@ -14,26 +14,31 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/build/numba-cache
 export PYTHONUNBUFFERED := 1
 # Runs an installed executable the way `ros2 run` would, after sourcing the colcon install.
 RUN := source install/setup.bash && ./install/$(PKG)/lib/$(PKG)
+# colcon does not look inside the root package for more packages: name the interface package.
+PACKAGES := --base-paths . sensorimotor_interfaces
 
 .PHONY: all venv build test lint demo bench nab clean
 
 all: build
 
-$(VENV)/.installed: requirements.txt
+# The ROS wheels' CMake export files name the Python they were built with; the fix points them
+# at this venv's (needed to build the interface package; safe to repeat).
+$(VENV)/.installed: requirements.txt .ci/fix_wheel_cmake_paths.py
 	@test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/pip install --disable-pip-version-check -q -r requirements.txt
+	$(VENV)/bin/python .ci/fix_wheel_cmake_paths.py $(VENV)
 	@touch $@
 
 venv: $(VENV)/.installed
 
 build: venv
-	$(VENV)/bin/colcon build --event-handlers console_cohesion- summary-
+	$(VENV)/bin/colcon build $(PACKAGES) --event-handlers console_cohesion- summary-
 
 # Build, run every test tier through `colcon test`, fail on any failing test, and end with
 # pytest's closing line.
 test: build
 	@mkdir -p log; set -o pipefail; rc=0; \
-	$(VENV)/bin/colcon test --event-handlers console_direct+ --return-code-on-test-failure \
+	$(VENV)/bin/colcon test $(PACKAGES) --event-handlers console_direct+ --return-code-on-test-failure \
 	    --pytest-args -ra --timeout=600 2>&1 | tee log/test-output.txt || rc=$$?; \
 	$(VENV)/bin/colcon test-result --verbose > log/test-result.txt 2>&1 || { rc=1; cat log/test-result.txt; }; \
 	grep -E '^=+ .*(passed|failed|error|skipped|no tests ran).* in [0-9.]+s' log/test-output.txt | tail -n 1; \

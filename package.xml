@@ -12,6 +12,9 @@
   <maintainer email="maintainers@sensorimotor-prediction.invalid">sensorimotor_prediction maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- the package's own messages (sensorimotor_interfaces/, built first by colcon) -->
+  <build_depend>sensorimotor_interfaces</build_depend>
+  <exec_depend>sensorimotor_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

@@ -257,13 +257,75 @@ def type_hash(msg_type: str) -> str:
 
 
 def message_definition(msg_type: str) -> str:
-    """The ``ros2msg`` schema text (the type and its dependencies, '====' separated)."""
+    """The ``ros2msg`` schema text (the type and its dependencies, '====' separated).
+
+    Types of rosbags' Jazzy type store come from there; any other type (the package's own
+    ``sensorimotor_interfaces``) from its installed ``share/<pkg>/msg/<T>.msg``, verbatim with
+    comments, followed by each dependency as rosbag2's recorder writes it.
+    """
     _split_type(msg_type)
     try:
         text, _ = _typestore().generate_msgdef(msg_type, ros_version=2)
-    except Exception as exc:  # noqa: BLE001
-        raise ValueError(f'no message definition known for {msg_type!r}: {exc}') from None
-    return text
+        return text
+    except Exception as exc:  # noqa: BLE001 - not in rosbags' store: try the installed files
+        try:
+            return _installed_definition(msg_type)
+        except ValueError:
+            raise ValueError(f'no message definition known for {msg_type!r}: {exc}') from None
+
+
+_MSG_BUILTINS = frozenset((
+    'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16', 'int32',
+    'uint32', 'int64', 'uint64', 'string', 'wstring'))
+
+
+def _installed_msg_text(msg_type: str) -> str:
+    pkg, kind, name = _split_type(msg_type)
+    for share in _share_dirs():
+        path = os.path.join(share, pkg, kind, name + '.msg')
+        if os.path.isfile(path):
+            with open(path, encoding='utf-8') as fh:
+                return fh.read()
+    raise ValueError(f'no installed definition of {msg_type!r} (share/{pkg}/{kind}/{name}.msg)')
+
+
+def _msg_dependencies(text: str, pkg: str) -> list:
+    """``'pkg/msg/Type'`` of every non-builtin field type in a ``.msg`` text, in order."""
+    deps = []
+    for line in text.splitlines():
+        line = line.split('#', 1)[0].strip()
+        if not line or '=' in line.split()[0]:
+            continue
+        base = line.split()[0].split('[', 1)[0].split('<=', 1)[0]
+        if base in _MSG_BUILTINS:
+            continue
+        if base == 'Header':
+            full = 'std_msgs/msg/Header'
+        elif '/' in base:
+            dep_pkg, dep_name = base.split('/')[0], base.split('/')[-1]
+            full = f'{dep_pkg}/msg/{dep_name}'
+        else:
+            full = f'{pkg}/msg/{base}'
+        if full not in deps:
+            deps.append(full)
+    return deps
+
+
+def _installed_definition(msg_type: str) -> str:
+    """rosbag2's ``ros2msg`` definition of ``msg_type`` from the installed ``.msg`` files."""
+    main = _installed_msg_text(msg_type)
+    parts, seen = [main.rstrip('\n')], {msg_type}
+    queue = _msg_dependencies(main, _split_type(msg_type)[0])
+    while queue:
+        dep = queue.pop(0)
+        if dep in seen:
+            continue
+        seen.add(dep)
+        text = _installed_msg_text(dep)
+        pkg, _, name = _split_type(dep)
+        parts.append('=' * 80 + f'\nMSG: {pkg}/{name}\n' + text.rstrip('\n'))
+        queue.extend(d for d in _msg_dependencies(text, pkg) if d not in seen)
+    return '\n'.join(parts) + '\n'
 
 
 # --- metadata.yaml -----------------------------------------------------------------------------
