@@ -59,6 +59,8 @@ CONSOLE_SCRIPTS = [
     'nav_htm_train = nav_htm.train:main',
     'nav_htm_evaluate = nav_htm.evaluate:main',
     'nav_htm_experiments = nav_htm.experiments:main',
+    # arm conditioning (seed 002): the arm HTM node
+    'arm_htm = arm_conditioning.arm_htm:main',
 ]
 
 setup(

@@ -109,6 +109,38 @@ class ArmModelConfig:
                 'classifier_alpha': self.classifier_alpha, 'sp_seed': self.sp_seed,
                 'tm_seed': self.tm_seed}
 
+    def write(self, path, about: Mapping = None) -> None:
+        """Write this config as YAML (atomically): ``model:`` this config, ``about:`` any
+        JSON-able notes (e.g. how the field search scored it), which :meth:`read` ignores."""
+        import yaml
+        from sensorimotor_common.atomic import atomic_open
+        body = {'model': self.to_dict()}
+        if about:
+            body['about'] = dict(about)
+        with atomic_open(path, 'w') as fh:
+            fh.write('# arm HTM model config: input fields (bit order), predicted field, '
+                     'horizons\n')
+            yaml.safe_dump(body, fh, sort_keys=False)
+
+    @classmethod
+    def read(cls, path) -> 'ArmModelConfig':
+        """The config in a YAML file written by :meth:`write`; ValueError naming the file."""
+        import yaml
+        try:
+            with open(path, encoding='utf-8') as fh:
+                body = yaml.safe_load(fh)
+        except FileNotFoundError:
+            raise ValueError(f'model config file {path} does not exist') from None
+        except (OSError, yaml.YAMLError) as exc:
+            raise ValueError(f'cannot read the model config {path}: '
+                             f'{str(exc).splitlines()[0]}') from None
+        if not isinstance(body, Mapping) or 'model' not in body:
+            raise ValueError(f'{path}: expected a YAML mapping with a model: section')
+        try:
+            return cls.from_dict(body['model'])
+        except ValueError as exc:
+            raise ValueError(f'{path}: {exc}') from None
+
     @classmethod
     def from_dict(cls, d: Mapping) -> 'ArmModelConfig':
         """From :meth:`to_dict` (e.g. the field search's winner file); ValueError if bad."""

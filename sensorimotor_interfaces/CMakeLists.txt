@@ -12,6 +12,8 @@ set(INTERFACE_FILES
   "msg/MuscleCommand.msg"
   "msg/ArmGuidance.msg"
   "msg/ArmPrediction.msg"
+  "srv/SaveModel.srv"
+  "srv/LoadModel.srv"
 )
 
 set(INTERFACE_DEPENDENCIES
