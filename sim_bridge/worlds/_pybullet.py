@@ -29,6 +29,22 @@ def quiet_stdout():
         os.close(devnull)
 
 
+def import_pybullet():
+    """Import pybullet without its "pybullet build time" line (C code, on fd 1 or 2)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        with quiet_stdout():
+            import pybullet
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+    return pybullet
+
+
 def wrap_angle(a: float) -> float:
     """Angle in rad wrapped to [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi

@@ -82,29 +82,9 @@ from pathlib import Path
 import numpy as np
 
 from sim_bridge.latency import CommandDelayLine, FrameDelay, FrameHistory, LatencyModel
-from sim_bridge.worlds._pybullet import quiet_stdout, wrap_angle
+from sim_bridge.worlds._pybullet import import_pybullet, quiet_stdout, wrap_angle
 
-
-
-def _import_pybullet():
-    """Import pybullet without its "pybullet build time" line (C code, on fd 1 or 2)."""
-    import os
-    import sys
-    sys.stderr.flush()
-    saved = os.dup(2)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 2)
-        with quiet_stdout():
-            import pybullet
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(devnull)
-    return pybullet
-
-
-pb = _import_pybullet()
+pb = import_pybullet()
 
 
 MODEL_DIR = Path(__file__).resolve().parents[1] / 'models'
