@@ -15,6 +15,7 @@ WORLDS: dict[str, str] = {
     # name: 'module:Class', imported lazily so an unknown name fails before pybullet loads
     'corridor': 'sim_bridge.worlds.corridor:CorridorWorld',
     'docking': 'sim_bridge.worlds.docking:DockingWorld',
+    'arm': 'sim_bridge.worlds.arm:ArmWorld',
 }
 
 
