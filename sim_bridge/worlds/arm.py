@@ -1,7 +1,7 @@
 """The tendon-driven Myorobotics arm of seed 002 in pybullet (no ROS).
 
-Richter, Jentzsch, ... "Hebbian Learning for Online Prediction, Neural Recall and Classical
-Conditioning of Anthropomorphic Robot Arm Motions": an arm of Myorobotics parts, a 3-DOF
+"Hebbian Learning for Online Prediction, Neural Recall and Classical Conditioning of
+Anthropomorphic Robot Arm Motions" (seed 002): an arm of Myorobotics parts, a 3-DOF
 ball-and-socket shoulder and a 1-DOF elbow, moved by 11 muscle units arranged around the
 shoulder like a rotator cuff and antagonistically on the upper arm (biceps brevis and longus,
 triceps), controlled at 50 Hz; a person guides it by the wrist and turns a knob (the
