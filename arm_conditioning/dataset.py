@@ -36,6 +36,11 @@ class ArmRecording:
                                            not recorded)
     dropped : int                          stamps lacking one of the three sensor messages
     source : str                           where it was read from
+    predictions : dict or None             the arm HTM's outputs where recorded (topic
+                                           /arm/prediction), aligned with the steps: ``raw``,
+                                           ``mean3``, ``median5`` (T, H) made at each step,
+                                           ``anomaly``, ``learning``, ``recall`` (T,),
+                                           ``steps`` (H horizons), ``field``
     """
 
     stamps_ns: np.ndarray
@@ -45,6 +50,7 @@ class ArmRecording:
     dropped: int = 0
     source: str = ''
     meta: dict = field(default_factory=dict)
+    predictions: dict = None
 
     def __len__(self) -> int:
         return int(self.stamps_ns.size)
@@ -74,24 +80,31 @@ class ArmRecording:
 
     def slice(self, start: int, stop: int) -> 'ArmRecording':
         """Steps ``start .. stop - 1`` as a recording of their own."""
+        preds = None if self.predictions is None else {
+            k: (v[start:stop] if isinstance(v, np.ndarray) else v)
+            for k, v in self.predictions.items()}
         return ArmRecording(self.stamps_ns[start:stop],
                             {k: v[start:stop] for k, v in self.fields.items()},
                             self.hand_active[start:stop], self.knob_command[start:stop],
-                            0, self.source, dict(self.meta))
+                            0, self.source, dict(self.meta), preds)
 
     @classmethod
     def from_bag(cls, path, recover: bool = False) -> 'ArmRecording':
         """Read an arm bag (see module doc).  ValueError when it holds no arm steps."""
         from sensorimotor_common.bags import read_decoded
         wanted = [topics.ARM_JOINT_STATES.name, topics.ARM_MUSCLE_STATES.name,
-                  topics.ARM_STIMULUS.name, topics.ARM_GUIDANCE.name]
-        joints, muscles, stimuli, guidance = {}, {}, {}, {}
+                  topics.ARM_STIMULUS.name, topics.ARM_GUIDANCE.name,
+                  topics.ARM_PREDICTION.name]
+        joints, muscles, stimuli, guidance, predictions = {}, {}, {}, {}, {}
         table = {topics.ARM_JOINT_STATES.name: (joints, joint_fields),
                  topics.ARM_MUSCLE_STATES.name: (muscles, muscle_fields),
                  topics.ARM_STIMULUS.name: (stimuli, joint_fields)}
         for topic, msg, _ in read_decoded(str(path), wanted, recover=recover):
             if topic == topics.ARM_GUIDANCE.name:
                 guidance[_stamp_ns(msg)] = (bool(msg.hand_active), float(msg.knob_command))
+                continue
+            if topic == topics.ARM_PREDICTION.name:
+                predictions[_stamp_ns(msg)] = msg
                 continue
             store, convert = table[topic]
             store[_stamp_ns(msg)] = convert(msg, topic)
@@ -110,4 +123,26 @@ class ArmRecording:
         hand = np.array([guidance.get(s, (False, np.nan))[0] for s in stamps], dtype=bool)
         knob = np.array([guidance.get(s, (False, np.nan))[1] for s in stamps], dtype=float)
         return cls(np.array(stamps, dtype=np.int64), data, hand, knob,
-                   dropped=len(everything) - len(stamps), source=str(Path(path)))
+                   dropped=len(everything) - len(stamps), source=str(Path(path)),
+                   predictions=_prediction_table(stamps, predictions))
+
+
+def _prediction_table(stamps: list, msgs: dict):
+    """The ArmPrediction messages lined up with the steps (NaN / False where missing)."""
+    if not msgs:
+        return None
+    first = next(iter(msgs.values()))
+    H = len(first.steps)
+    T = len(stamps)
+    table = {'steps': tuple(int(k) for k in first.steps), 'field': str(first.field),
+             'raw': np.full((T, H), np.nan), 'mean3': np.full((T, H), np.nan),
+             'median5': np.full((T, H), np.nan), 'anomaly': np.full(T, np.nan),
+             'learning': np.zeros(T, bool), 'recall': np.zeros(T, bool)}
+    for i, s in enumerate(stamps):
+        m = msgs.get(s)
+        if m is None or len(m.value) != H:
+            continue
+        table['raw'][i], table['mean3'][i], table['median5'][i] = m.value, m.mean3, m.median5
+        table['anomaly'][i] = m.anomaly
+        table['learning'][i], table['recall'][i] = bool(m.learning), bool(m.recall)
+    return table
