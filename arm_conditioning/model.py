@@ -64,7 +64,8 @@ class FieldEncoding:
 class ArmModelConfig:
     """What defines an :class:`ArmHTM`: input fields (in bit order), the predicted field (one
     of them), horizons in steps, encoder buckets per predictor bucket (None: about 48
-    predictor buckets), the classifier rate, seeds."""
+    predictor buckets), the classifier rate, seeds, and the Temporal Memory: ``tm`` =
+    'backtracking' (NuPIC's, which the paper's OPF model ran) or 'plain' (htm.core's rules)."""
 
     fields: tuple
     predicted_field: str
@@ -73,8 +74,12 @@ class ArmModelConfig:
     classifier_alpha: float = 0.1
     sp_seed: int = 1956
     tm_seed: int = 1960
+    tm: str = 'backtracking'
 
     def __post_init__(self):
+        if self.tm not in ('backtracking', 'plain'):
+            raise ValueError(f"tm must be 'backtracking' (NuPIC's OPF TM) or 'plain', got "
+                             f'{self.tm!r}')
         fields = tuple(f if isinstance(f, FieldEncoding) else FieldEncoding(**f)
                        for f in self.fields)
         object.__setattr__(self, 'fields', fields)
@@ -99,7 +104,7 @@ class ArmModelConfig:
     def model_params(self):
         """The :class:`htm_core.params.ModelParams` of this model (Table I)."""
         p = arm_htm([f.as_dict() for f in self.fields], self.predicted_field, self.steps,
-                    self.predictor_bucket_width, self.classifier_alpha)
+                    self.predictor_bucket_width, self.classifier_alpha, tm=self.tm)
         return p.with_changes(sp_seed=self.sp_seed, tm_seed=self.tm_seed)
 
     def to_dict(self) -> dict:
@@ -107,7 +112,7 @@ class ArmModelConfig:
                 'predicted_field': self.predicted_field, 'steps': list(self.steps),
                 'predictor_bucket_width': self.predictor_bucket_width,
                 'classifier_alpha': self.classifier_alpha, 'sp_seed': self.sp_seed,
-                'tm_seed': self.tm_seed}
+                'tm_seed': self.tm_seed, 'tm': self.tm}
 
     def write(self, path, about: Mapping = None) -> None:
         """Write this config as YAML (atomically): ``model:`` this config, ``about:`` any
@@ -147,7 +152,7 @@ class ArmModelConfig:
         if not isinstance(d, Mapping):
             raise ValueError(f'an arm model config must be a mapping, got {type(d).__name__}')
         known = {'fields', 'predicted_field', 'steps', 'predictor_bucket_width',
-                 'classifier_alpha', 'sp_seed', 'tm_seed'}
+                 'classifier_alpha', 'sp_seed', 'tm_seed', 'tm'}
         extra = set(d) - known
         if extra:
             raise ValueError(f'unknown arm model config keys {sorted(extra)}; known: '
@@ -252,6 +257,7 @@ class ArmHTM:
     @classmethod
     def load(cls, path) -> 'ArmHTM':
         """Rebuild a saved model; ValueError if the file is not an arm model of this kind."""
+        from htm_core.pipeline import tm_kind
         model = HTMModel.load(path)
         cfg = model.config
         enc = cfg.encoder or {}
@@ -263,7 +269,8 @@ class ArmHTM:
             config = ArmModelConfig(fields, target, steps,
                                     predictor_bucket_width=cfg.predictor_bucket_width,
                                     classifier_alpha=cfg.predictor.alpha,
-                                    sp_seed=cfg.sp_seed, tm_seed=cfg.tm_seed)
+                                    sp_seed=cfg.sp_seed, tm_seed=cfg.tm_seed,
+                                    tm=tm_kind(cfg.tm))
         except (KeyError, TypeError, AttributeError, ValueError) as exc:
             raise ValueError(f'{path}: not an arm HTM model ({exc})') from None
         if config.model_params().model_config().to_json() != cfg.to_json():

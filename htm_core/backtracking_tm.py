@@ -239,6 +239,7 @@ class BacktrackingTM:
         self._lrn_hist_n = np.zeros(c.max_lrn_backtrack + 2, np.int32)
         self._segi = np.zeros((0, _k.SG_SIZE), np.int32)
         self._alloc(self._SEG_INIT)
+        self._anomaly = 0.0
 
     def _alloc(self, cap):
         """(Re)allocate the segment pool with capacity cap, keeping its contents."""
@@ -290,6 +291,10 @@ class BacktrackingTM:
             raise ValueError(f'active columns must be in [0, {self._cfg.column_count})')
         if cols.size > 1 and np.any(cols[1:] == cols[:-1]):
             raise ValueError('active columns must be unique')
+        # raw anomaly against the previous step's confident columns (NuPIC's TM region)
+        confident = self.confident_columns
+        self._anomaly = (float(np.sum(~np.isin(cols, confident, assume_unique=True)))
+                         / cols.size) if cols.size else 0.0
         cap = self._segi.shape[0]
         # at most one new segment per column per learning pass (the step and its replays)
         need = (self._cfg.max_lrn_backtrack + 2) * cols.size + 1
@@ -314,10 +319,74 @@ class BacktrackingTM:
         if self._bctr[_kk.C_ERROR]:
             raise RuntimeError('BacktrackingTM: presynaptic index out of blocks (a bug)')
 
+    # how a step's activity is reset: array attribute -> its value after reset (the learned
+    # segments, synapses, duty cycles and the generator are kept)
+    _ACTIVITY = {'_lrn': -1, '_col_on': False, '_inf_act': 0, '_inf_pred': False,
+                 '_pred_list': 0, '_inf_pred1': False, '_pred1_list': 0, '_conf': False,
+                 '_conf_list': 0, '_bak_act': 0, '_bak_pred1': False, '_bak_pred1_list': 0,
+                 '_inf_hist': 0, '_inf_hist_n': 0, '_lrn_hist': 0, '_lrn_hist_n': 0}
+    _ACTIVITY_COUNTERS = ('C_NPRED', 'C_NPRED1', 'C_NINFH', 'C_NLRNH', 'C_NUPD', 'C_NIACT',
+                          'C_SEQLEN')
+
+    def reset(self) -> None:
+        """Start of a new sequence (NuPIC's ``reset``): no active, predicted or learning cell,
+        no queued update, no history; the grace counter back at ``pam_length``.  What was
+        learned is kept."""
+        for name, value in self._ACTIVITY.items():
+            getattr(self, name)[...] = value
+        for name in self._ACTIVITY_COUNTERS:
+            self._ctr[getattr(_k, name)] = 0
+        self._ctr[_k.C_PAM] = self._cfg.pam_length
+        self._anomaly = 0.0
+
+    # ----------------------------------------------------------------------- persistence
+    def get_state(self) -> dict:
+        """Every array of the state (learned and activity), for :mod:`htm_core.persistence`."""
+        out = {name[1:]: value.copy() for name, value in vars(self).items()
+               if isinstance(value, np.ndarray)}
+        out['anomaly'] = np.array([self._anomaly])
+        return out
+
+    @classmethod
+    def from_state(cls, config: 'BacktrackingTMConfig', state) -> 'BacktrackingTM':
+        """Rebuild from :meth:`get_state`; ValueError when the arrays do not fit ``config``."""
+        self = cls(config)
+        fresh = {name[1:]: value for name, value in vars(self).items()
+                 if isinstance(value, np.ndarray)}
+        keys = set(state) - {'anomaly'}
+        if keys != set(fresh):
+            raise ValueError(f'backtracking TM state: expected arrays {sorted(fresh)}, got '
+                             f'{sorted(keys)}')
+        for name, value in fresh.items():
+            arr = np.asarray(state[name])
+            if arr.dtype != value.dtype or arr.ndim != value.ndim:
+                raise ValueError(f'backtracking TM state {name!r}: expected {value.dtype} '
+                                 f'with {value.ndim} dims, got {arr.dtype} {arr.shape}')
+            if name not in cls._GROWING and arr.shape != value.shape:
+                raise ValueError(f'backtracking TM state {name!r}: expected shape '
+                                 f'{value.shape}, got {arr.shape}')
+            setattr(self, '_' + name, arr.copy())
+        self._anomaly = float(np.asarray(state.get('anomaly', [0.0])).reshape(-1)[0])
+        try:
+            self.check_invariants()
+        except (AssertionError, IndexError) as exc:
+            raise ValueError(f'backtracking TM state is inconsistent: {exc}') from None
+        return self
+
+    # arrays whose size grows with what was learned (the segment pool and the index blocks)
+    _GROWING = frozenset({'segi', 'segdc', 'syn_src', 'syn_perm', 'syn_loc', 'seg_free',
+                          'act_all', 'act_conn', 'touched', 'blki', 'blk_data'})
+
     # ----------------------------------------------------------------------- read-outs
     @property
     def config(self) -> BacktrackingTMConfig:
         return self._cfg
+
+    @property
+    def anomaly(self) -> float:
+        """Raw anomaly of the last step: the share of its active columns that were not
+        confident (predicted by a segment) after the step before."""
+        return self._anomaly
 
     @property
     def active_cells(self) -> np.ndarray:

@@ -94,6 +94,7 @@ class ModelParams:
     source: str = ''
     extras: dict = field(default_factory=dict)
     predictor_bucket_width: int = 1
+    tm_kind: str = 'plain'          # 'plain' (TemporalMemoryConfig) or 'backtracking'
 
     def __post_init__(self):
         object.__setattr__(self, 'sp', MappingProxyType(dict(self.sp)))
@@ -105,9 +106,10 @@ class ModelParams:
         return SpatialPoolerConfig(**self.sp)
 
     def tm_config(self):
-        """``TemporalMemoryConfig(**tm)`` (imports htm_core.temporal_memory lazily)."""
-        from .temporal_memory import TemporalMemoryConfig
-        return TemporalMemoryConfig(**self.tm)
+        """``TemporalMemoryConfig(**tm)``, or ``BacktrackingTMConfig(**tm)`` when
+        ``tm_kind`` is 'backtracking' (imported lazily)."""
+        from .pipeline import tm_config_class
+        return tm_config_class(self.tm_kind)(**self.tm)
 
     def build_encoder(self):
         from .encoders import encoder_from_config
@@ -192,7 +194,8 @@ def nav_htm(local_inhibition: bool = False, predicted_field=('tran', 'rot')) -> 
 
 # ---- seed 002: arm recall / conditioning --------------------------------------------------
 def arm_htm(fields, predicted_field: str, steps=tuple(range(1, 11)),
-            predictor_bucket_width: int = None, classifier_alpha: float = 0.1) -> ModelParams:
+            predictor_bucket_width: int = None, classifier_alpha: float = 0.1,
+            tm: str = 'backtracking') -> ModelParams:
     """Seed 002 Table I for an arm model over several fields: 2048 columns, 32 cells, 40
     active columns per inhibition area, at most 128 segments per cell, permanence
     decrement ("decay") 0.1 and increment 0.1.
@@ -213,6 +216,11 @@ def arm_htm(fields, predicted_field: str, steps=tuple(range(1, 11)),
     synPermInactiveDec 0.0005, no boosting; TM initialPerm 0.21, newSynapseCount 20,
     maxSynapsesPerSegment 32, activationThreshold 12, minThreshold 9, connectedPerm 0.5
     (backtracking TM default); SDR classifier alpha 0.1.
+
+    ``tm='backtracking'`` (default) is the TM NuPIC's OPF models ran (``temporalImp: cpp``,
+    :class:`~htm_core.backtracking_tm.BacktrackingTM`) with the TP defaults NuPIC's OPF left
+    in place: pamLength 1, maxInfBacktrack 10, maxLrnBacktrack 5, maxSeqLength 32;
+    ``tm='plain'`` is this package's Temporal Memory (htm.core's rules) with the same values.
     """
     specs = []
     for f in fields:
@@ -247,12 +255,23 @@ def arm_htm(fields, predicted_field: str, steps=tuple(range(1, 11)),
               min_pct_overlap_duty_cycles=0.001, duty_cycle_period=1000,
               boost_mode='exponential', max_boost=1.0, boost_strength=0.0, update_period=50,
               wrap_around=True)
-    tm = dict(column_count=2048, cells_per_column=32, activation_threshold=12, min_threshold=9,
-              initial_permanence=0.21, connected_permanence=0.5, permanence_increment=0.1,
-              permanence_decrement=0.1, predicted_segment_decrement=0.0,
-              max_new_synapse_count=20, max_segments_per_cell=128, max_synapses_per_segment=32)
+    if tm == 'backtracking':
+        tm_values = dict(column_count=2048, cells_per_column=32, activation_threshold=12,
+                         min_threshold=9, new_synapse_count=20, max_segments_per_cell=128,
+                         max_synapses_per_segment=32, initial_permanence=0.21,
+                         connected_permanence=0.5, permanence_increment=0.1,
+                         permanence_decrement=0.1, pam_length=1, max_inf_backtrack=10,
+                         max_lrn_backtrack=5, max_seq_length=32)
+    elif tm == 'plain':
+        tm_values = dict(column_count=2048, cells_per_column=32, activation_threshold=12,
+                         min_threshold=9, initial_permanence=0.21, connected_permanence=0.5,
+                         permanence_increment=0.1, permanence_decrement=0.1,
+                         predicted_segment_decrement=0.0, max_new_synapse_count=20,
+                         max_segments_per_cell=128, max_synapses_per_segment=32)
+    else:
+        raise ValueError(f"tm must be 'backtracking' or 'plain', got {tm!r}")
     return ModelParams(
-        name='arm_htm', sp=sp, tm=tm, encoder=enc,
+        name='arm_htm', sp=sp, tm=tm_values, encoder=enc, tm_kind=tm,
         predictor=PredictorConfig(steps=tuple(steps), alpha=float(classifier_alpha),
                                   num_inputs=2048 * 32),
         predicted_field=predicted_field, likelihood=None, predictor_bucket_width=bucket_width,
@@ -267,7 +286,7 @@ def arm_recall(value_range=(0.0, 1.0), n: int = 396, w: int = 21, steps=tuple(ra
     1..10 steps ahead (47 predictor buckets of 8 encoder buckets each)."""
     lo, hi = value_range
     return replace(arm_htm([{'name': field_name, 'minval': lo, 'maxval': hi, 'n': n, 'w': w}],
-                           field_name, steps=steps, predictor_bucket_width=8),
+                           field_name, steps=steps, predictor_bucket_width=8, tm='plain'),
                    name='arm_recall')
 
 

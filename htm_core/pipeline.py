@@ -22,10 +22,35 @@ from .persistence import load_state, save_state
 from .predictor import MultiStepPredictor, PredictorConfig
 from .sdr import SDR, as_sparse
 
-__all__ = ['HTMModelConfig', 'HTMResult', 'HTMModel', 'MODEL_KIND', 'MODEL_VERSION']
+__all__ = ['HTMModelConfig', 'HTMResult', 'HTMModel', 'MODEL_KIND', 'MODEL_VERSION',
+           'TM_KINDS', 'tm_kind']
 
 MODEL_KIND = 'HTMModel'
 MODEL_VERSION = 1
+TM_KINDS = ('plain', 'backtracking')
+
+
+def tm_config_class(kind: str):
+    """The config class of a TM kind: TemporalMemoryConfig or BacktrackingTMConfig."""
+    if kind == 'backtracking':
+        from .backtracking_tm import BacktrackingTMConfig
+        return BacktrackingTMConfig
+    from .temporal_memory import TemporalMemoryConfig
+    return TemporalMemoryConfig
+
+
+def tm_kind(tm_config) -> str:
+    """'backtracking' for a BacktrackingTMConfig, else 'plain'."""
+    from .backtracking_tm import BacktrackingTMConfig
+    return 'backtracking' if isinstance(tm_config, BacktrackingTMConfig) else 'plain'
+
+
+def _tm_class(kind: str):
+    if kind == 'backtracking':
+        from .backtracking_tm import BacktrackingTM
+        return BacktrackingTM
+    from .temporal_memory import TemporalMemory
+    return TemporalMemory
 
 
 def _numeric(value) -> float:
@@ -47,7 +72,10 @@ class HTMModelConfig:
         Encoder config (``Encoder.get_config()``); None = inputs are SDRs of
         ``sp.input_size`` bits.
     sp : SpatialPoolerConfig
-    tm : TemporalMemoryConfig
+    tm : TemporalMemoryConfig or BacktrackingTMConfig
+        The Temporal Memory (htm.core's rules) or NuPIC's backtracking TM (what NuPIC's OPF
+        models ran, ``temporalImp: cpp``); the raw anomaly of the latter is measured against
+        the columns it was confident of.
     predictor : PredictorConfig or None
         One predictor of this config per predicted field.
     predicted_field : str, tuple of str, or None
@@ -111,6 +139,7 @@ class HTMModelConfig:
             return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
         f = self.predicted_field
         return {'encoder': self.encoder, 'sp': dc(self.sp), 'tm': dc(self.tm),
+                'tm_kind': tm_kind(self.tm),
                 'predictor': dc(self.predictor),
                 'predicted_field': list(f) if isinstance(f, tuple) else f,
                 'likelihood': dc(self.likelihood), 'sp_seed': self.sp_seed,
@@ -120,14 +149,16 @@ class HTMModelConfig:
     @classmethod
     def from_json(cls, d: Mapping) -> 'HTMModelConfig':
         from .spatial_pooler import SpatialPoolerConfig
-        from .temporal_memory import TemporalMemoryConfig
 
         def tup(x):
             return {k: tuple(v) if isinstance(v, list) else v for k, v in x.items()}
         try:
+            kind = d.get('tm_kind', 'plain')     # files written before the choice: plain
+            if kind not in TM_KINDS:
+                raise ValueError(f'unknown tm_kind {kind!r}; known: {sorted(TM_KINDS)}')
             return cls(
                 encoder=d['encoder'], sp=SpatialPoolerConfig(**tup(d['sp'])),
-                tm=TemporalMemoryConfig(**tup(d['tm'])),
+                tm=tm_config_class(kind)(**tup(d['tm'])),
                 predictor=None if d['predictor'] is None else
                 PredictorConfig(**tup(d['predictor'])),
                 predicted_field=d['predicted_field'],
@@ -183,7 +214,6 @@ class HTMModel:
 
     def __init__(self, config: HTMModelConfig, _parts=None):
         from .spatial_pooler import SpatialPooler
-        from .temporal_memory import TemporalMemory
         if not isinstance(config, HTMModelConfig):
             raise ValueError(f'expected an HTMModelConfig, got {type(config).__name__}')
         self.config = config
@@ -195,7 +225,7 @@ class HTMModel:
             self.encoder = None if config.encoder is None else encoder_from_config(
                 config.encoder)
             self.sp = SpatialPooler(config.sp, seed=config.sp_seed)
-            self.tm = TemporalMemory(config.tm, seed=config.tm_seed)
+            self.tm = _tm_class(tm_kind(config.tm))(config.tm, seed=config.tm_seed)
             self.predictors = {f: MultiStepPredictor(config.predictor) for f in fields}
             self.likelihood = None if config.likelihood is None else AnomalyLikelihood(
                 config.likelihood)
@@ -282,6 +312,8 @@ class HTMModel:
         active_columns = self.sp.compute(bits, learn=learn)
         if external_active is None:
             self.tm.compute(active_columns, learn=learn)
+        elif tm_kind(self.config.tm) == 'backtracking':
+            raise ValueError('the backtracking TM takes no external distal input')
         else:
             self.tm.compute(active_columns, learn=learn, external_active=external_active)
         raw = float(self.tm.anomaly)
@@ -343,7 +375,6 @@ class HTMModel:
         do not fit its config, or if ``expect_config`` is given and differs.
         """
         from .spatial_pooler import SpatialPooler
-        from .temporal_memory import TemporalMemory
         cfg_json, arrays = load_state(path, MODEL_KIND, MODEL_VERSION)
         config = HTMModelConfig.from_json(cfg_json)
         if expect_config is not None and expect_config.to_json() != config.to_json():
@@ -360,7 +391,7 @@ class HTMModel:
             encoder = None if config.encoder is None else encoder_from_config(
                 config.encoder, groups['encoder'])
             sp = SpatialPooler.from_state(config.sp, groups['sp'])
-            tm = TemporalMemory.from_state(config.tm, groups['tm'])
+            tm = _tm_class(tm_kind(config.tm)).from_state(config.tm, groups['tm'])
             predictors = {name: MultiStepPredictor.from_state(
                 config.predictor, groups[f'predictor.{name}']) for name in fields}
             likelihood = None if config.likelihood is None else AnomalyLikelihood.from_state(

@@ -50,16 +50,29 @@ def test_learning_off_changes_nothing_and_save_load_is_bit_identical(tmp_path):
         np.testing.assert_array_equal(a.value, b.value)
         if i >= 4:          # the filters' five outputs are not saved: equal once refilled
             np.testing.assert_array_equal(a.median5, b.median5)
-    before = model.model.get_state()
-    model.step(motion(0), learn=False)
-    after = model.model.get_state()
-    # what a step leaves behind (last activity, pattern history) may change; nothing learned
-    activity = ('sp/overlaps', 'sp/boosted_overlaps', 'sp/active_columns', 'tm/activity_')
-    history = ('history_records', 'history_lengths', 'history_flat', 'iteration')
-    changed = [key for key in before if not key.startswith(activity)
-               and key.split('/')[-1] not in history
-               and not np.array_equal(before[key], after[key], equal_nan=True)]
-    assert changed == []
+    # learning off changes nothing learned: after steps without learning, both models
+    # predict a probe sequence alike from a reset
+    for t in range(40):
+        model.step(motion(3 * t), learn=False)
+    model.reset()
+    again.reset()
+    for t in range(2 * PERIOD):
+        a = model.step(motion(t), learn=False)
+        b = again.step(motion(t), learn=False)
+        np.testing.assert_array_equal(a.value, b.value)
+
+
+@pytest.mark.parametrize('tm', ['backtracking', 'plain'])
+def test_both_temporal_memories_learn_and_round_trip(tm, tmp_path):
+    model = ArmHTM(config(tm=tm))
+    for t in range(6 * PERIOD):
+        model.step(motion(t))
+    path = tmp_path / f'{tm}.npz'
+    model.save(path)
+    again = ArmHTM.load(path)
+    assert again.config.tm == tm
+    for t in range(6 * PERIOD, 7 * PERIOD):
+        np.testing.assert_array_equal(model.step(motion(t)).value, again.step(motion(t)).value)
 
 
 def test_save_keeps_other_files_and_load_refuses_them(tmp_path):
