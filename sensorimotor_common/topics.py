@@ -125,6 +125,28 @@ RETRIEVAL_EVENT = Topic('/nav_htm/retrieval', 'std_msgs/msg/String', RELIABLE,
 DOCKING_ESTIMATE = Topic('/docking/estimate', 'std_msgs/msg/String', RELIABLE,
                          'JSON per answered frame: stamp_ns (capture), percept and predicted '
                          'identities (I1 px, I2, I3 px; null when none), command, stop_reason')
+# --- Myorobotics arm (seed 002; sim_bridge/arm_io.py, sim_bridge/arm_guide_node.py).  Joint
+# order: shoulder_abduction, shoulder_flexion, shoulder_rotation, elbow; muscle units:
+# sim_bridge.worlds.arm_model.MUSCLE_NAMES.  Commands carry the stamp of the observation they
+# answer (the bridge's lockstep rule for stamped commands).
+ARM_JOINT_STATES = Topic('/arm/joint_states', 'sensor_msgs/msg/JointState', SENSOR,
+                         'absolute joint encoders: position rad, velocity rad/s, effort = the '
+                         "tendons' torque N m")
+ARM_MUSCLE_STATES = Topic('/arm/muscle_states', 'sensorimotor_interfaces/msg/MuscleStates',
+                          SENSOR, 'per muscle unit: motor position m (+ = wound in), motor '
+                          'velocity m/s, spring elongation m, tendon force N, setpoint, mode')
+ARM_STIMULUS = Topic('/arm/stimulus', 'sensor_msgs/msg/JointState', SENSOR,
+                     "the exteroceptive knob: name ['stimulus_knob'], position rad")
+ARM_MUSCLE_COMMAND = Topic('/arm/muscle_command', 'sensorimotor_interfaces/msg/MuscleCommand',
+                           RELIABLE, 'setpoints for named muscle units (m in POSITION, N in '
+                           'FORCE mode); stamp = the observation answered; empty = hold')
+ARM_GUIDANCE = Topic('/sim/arm/guidance', 'sensorimotor_interfaces/msg/ArmGuidance', RELIABLE,
+                     "the person: hand on the wrist (active, target m in the world frame) and "
+                     'the knob command rad; stamp = the observation answered')
+ARM_HAND = Topic('/sim/arm/hand', 'geometry_msgs/msg/WrenchStamped', RELIABLE,
+                 "ground truth: the hand's force on the wrist, N, world frame; never for "
+                 'control')
+
 SIM_RESET_SERVICE = '/sim/reset'   # std_srvs/Trigger on the sim bridge: the next trial
 
 ALL_TOPICS = tuple(v for v in list(globals().values()) if isinstance(v, Topic))
