@@ -12,6 +12,14 @@ and applies the commands it receives.  Two modes:
     ``lockstep_timeout`` wall seconds pass (then the last command is kept, with a warning).
     Same seed, same commands -> same run, as fast as the machine allows.
 
+Worlds whose commands carry a header stamp (the arm, ``sim_bridge/arm_io.py``: muscle
+commands and the person's guidance on two topics) follow the stamped lockstep rule: the
+observation of step k is answered once by every matched publisher of each command topic
+(messages stamped with the observation's stamp); sim time advances when all have answered, or
+after ``lockstep_timeout``.  Their commands accumulate between steps (a muscle unit keeps its
+setpoint until told otherwise), the realtime tick is the world's control period, and in
+realtime a hand left on the arm without guidance for ``command_timeout`` is let go.
+
 Bad input never stops the node: a non-finite command stops the robot, an over-limit command is
 clamped by the world; both with a throttled warning.  A world with a grasp signal (docking,
 ``sim_bridge/docking_io.py``) also subscribes its Bool: the last one received is latched into the
@@ -49,7 +57,8 @@ from sim_bridge.worlds import world_class, WORLDS
 
 NODE_NAME = 'sim_bridge'
 # name of a world -> module turning its observations into messages and messages into commands
-WORLD_IO = {'corridor': 'sim_bridge.corridor_io', 'docking': 'sim_bridge.docking_io'}
+WORLD_IO = {'corridor': 'sim_bridge.corridor_io', 'docking': 'sim_bridge.docking_io',
+            'arm': 'sim_bridge.arm_io'}
 WARN_PERIOD = 5.0  # s between repeats of a throttled warning
 # lockstep: wall seconds of quiet after discovery before the first observation goes out
 SETTLE_TIME = 0.3
@@ -107,9 +116,21 @@ class BridgeNode(Node):
         self._grasp = False
         self._grasp_sub = None if grasp is None else self.create_subscription(
             grasp.message_class(), grasp.name, self._on_grasp, grasp.qos_profile())
-        cmd = self._io.COMMAND_TOPIC
-        self._cmd_sub = self.create_subscription(cmd.message_class(), cmd.name,
-                                                 self._on_command, cmd.qos_profile())
+        self._stamped = bool(getattr(self._io, 'STAMPED_COMMANDS', False))
+        if self._stamped:
+            # one subscription per command topic; answers to the current observation counted
+            self._cmd_subs = {t.name: self.create_subscription(
+                t.message_class(), t.name,
+                lambda msg, name=t.name: self._on_stamped_command(name, msg), t.qos_profile())
+                for t in self._io.COMMAND_TOPICS}
+            self._answers = {name: 0 for name in self._cmd_subs}
+            self._obs_stamp_ns = 0
+            self._guidance_time = None
+            self._cmd_sub = self._cmd_subs[self._io.COMMAND_TOPIC.name]
+        else:
+            cmd = self._io.COMMAND_TOPIC
+            self._cmd_sub = self.create_subscription(cmd.message_class(), cmd.name,
+                                                     self._on_command, cmd.qos_profile())
         self._command = self._io.zero_command()
         self._command_time = None     # wall time of the last finite command (realtime timeout)
         self.steps = 0
@@ -131,7 +152,9 @@ class BridgeNode(Node):
             self._matched_since = None
             self._timer = self.create_timer(0.01, self._lockstep_tick, clock=self._steady)
         else:
-            self._substeps = max(1, round(self.world.physics_rate / p['odom_rate']))
+            rate = getattr(self._io, 'realtime_rate', lambda params, world: params['odom_rate'])(
+                p, self.world)
+            self._substeps = max(1, round(self.world.physics_rate / rate))
             self._tick_dt = self._substeps / float(self.world.physics_rate)
             self._next_frame = self._obs.time
             self._publish_observation(self._obs)
@@ -164,6 +187,34 @@ class BridgeNode(Node):
         """Latch the grasp signal; the next command carries it (it never releases a step)."""
         self._grasp = bool(msg.data)
 
+    def _on_stamped_command(self, topic_name: str, msg):
+        """Fold a stamped command into the pending one; count it if it answers the current
+        observation, and step once every matched publisher has answered (lockstep)."""
+        try:
+            self._command, problems = self._io.merge(self._command, topic_name, msg)
+        except (TypeError, ValueError, AttributeError) as exc:
+            problems = [f'{topic_name} message not understood ({exc}): ignored']
+        for text in problems:
+            self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+        now = time.monotonic()
+        self._command_time = now
+        if topic_name == self._io.COMMAND_TOPICS[-1].name:
+            self._guidance_time = now
+        if self.params['mode'] != 'lockstep' or not self._awaiting or self.finished:
+            return
+        if self._io.stamp_ns_of(msg) == self._obs_stamp_ns:
+            self._answers[topic_name] += 1
+        if self._all_answered():
+            self.round_trips.append(now - self._wait_start)
+            self._lockstep_step()
+
+    def _all_answered(self) -> bool:
+        """Every matched publisher of every command topic answered this observation (and
+        there is at least one publisher)."""
+        counts = {name: sub.get_publisher_count() for name, sub in self._cmd_subs.items()}
+        return sum(counts.values()) > 0 and all(self._answers[name] >= n
+                                                for name, n in counts.items())
+
     # --- lockstep -----------------------------------------------------------------------------
     def _lockstep_tick(self):
         """Start once the graph is discovered; keep the last command when a step times out."""
@@ -178,6 +229,10 @@ class BridgeNode(Node):
                 self._started = True
                 self._publish_step()
             return
+        if self._awaiting and self._stamped and self._all_answered():
+            self.round_trips.append(time.monotonic() - self._wait_start)
+            self._lockstep_step()
+            return
         if self._awaiting and (time.monotonic() - self._wait_start
                                > self.get_parameter('lockstep_timeout').value):
             self.get_logger().warning(
@@ -189,7 +244,8 @@ class BridgeNode(Node):
     def _discovered(self) -> bool:
         p = self.params
         pose = self._pubs[self._io.POSE_TOPIC.name]
-        ok = (self._cmd_sub.get_publisher_count() >= p['wait_for_command_publishers']
+        subs = self._cmd_subs.values() if self._stamped else (self._cmd_sub,)
+        ok = (sum(sub.get_publisher_count() for sub in subs) >= p['wait_for_command_publishers']
               and pose.get_subscription_count() >= p['wait_for_subscribers'])
         if not ok:
             self._matched_since = None
@@ -211,6 +267,9 @@ class BridgeNode(Node):
             self._publish_step()
 
     def _publish_step(self):
+        if self._stamped:
+            self._obs_stamp_ns = self._trial_start_ns + int(round(self._obs.time * 1e9))
+            self._answers = {name: 0 for name in self._answers}
         self._publish_observation(self._obs)
         self._awaiting = True
         self._wait_start = time.monotonic()
@@ -220,9 +279,20 @@ class BridgeNode(Node):
         """One physics tick under the current command; stop it once it is too old."""
         if self.finished:
             return
-        if (self._command_time is not None and not self._io.is_zero(self._command)
-                and time.monotonic() - self._command_time
-                > self.get_parameter('command_timeout').value):
+        timeout = self.get_parameter('command_timeout').value
+        if self._stamped:
+            hand = getattr(self._obs, 'hand_active', False)
+            if (hand and self._guidance_time is not None
+                    and time.monotonic() - self._guidance_time > timeout):
+                self.get_logger().warning(
+                    f'No {self._io.COMMAND_TOPICS[-1].name} within command_timeout: the hand '
+                    'lets go of the arm.', throttle_duration_sec=WARN_PERIOD)
+                # muscle setpoints received meanwhile still apply
+                self._command = dataclasses.replace(
+                    self._command, guidance=self._io.zero_command().guidance)
+                self._guidance_time = None
+        elif (self._command_time is not None and not self._io.is_zero(self._command)
+                and time.monotonic() - self._command_time > timeout):
             self.get_logger().warning('No /cmd_vel within command_timeout: stopping the robot.',
                                       throttle_duration_sec=WARN_PERIOD)
             self._command = self._io.zero_command()
@@ -274,6 +344,8 @@ class BridgeNode(Node):
         self._command = self._io.zero_command()
         self._command_time = None
         self._grasp = False
+        if self._stamped:
+            self._guidance_time = None
         self.description = self.world.describe()
         self._publish_world_info()
         self.get_logger().info(f'Trial {self.resets}: reset with seed {seed}'
@@ -284,7 +356,15 @@ class BridgeNode(Node):
         requested = self._command
         self._obs = self.world.step(requested, dt=dt, render=render)
         self.steps += 1
-        if self._io.was_clamped(requested, self._obs.applied):
+        if self._stamped:
+            # the world keeps what was applied; what comes next accumulates from nothing
+            self._command = self._io.consumed(requested)
+            notes = self._io.adjustments(requested, self._obs)
+            if notes:
+                self.get_logger().warning(
+                    f'Command {self._io.describe_command(requested)} adjusted: '
+                    + '; '.join(notes) + '.', throttle_duration_sec=WARN_PERIOD)
+        elif self._io.was_clamped(requested, self._obs.applied):
             self.get_logger().warning(
                 f'Command {self._io.describe_command(requested)} is over the limits: clamped '
                 f'to {self._io.describe_command(self._obs.applied)}.',

@@ -47,6 +47,9 @@ BRIDGE_PARAMETERS = (
               'camera frames', 0.0, 1.0),
     ParamSpec('command_share', -1.0, 'docking: fraction of each cycle latency that delays the '
               'walk commands; negative = 1 - camera_share', -1.0, 1.0),
+    # arm world only (sim_bridge/arm_io.py world_arguments)
+    ParamSpec('arm_noise', 1.0, "arm: scale of the sensor noise and quantisation (1 = the real "
+              "arm's, 0 = exact readings)", 0.0, 10.0),
     # /sim/reset (the next trial in the same graph), read at each reset
     ParamSpec('trial_seed', -1, 'seed of the world at the next /sim/reset; negative = seed + '
               'the number of resets so far', -1, 2**31 - 1, read_only=False),
@@ -68,3 +71,30 @@ DEMONSTRATOR_PARAMETERS = (
               'that matched late loses no command; 0 = do not wait', 0, 64),
 )
 register('corridor_demonstrator', DEMONSTRATOR_PARAMETERS, 'corridor_demonstrator.yaml')
+
+
+# --- arm_guide (sim_bridge/arm_guide_node.py) ----------------------------------------------
+ARM_SCENARIOS = ('handshake', 'lifts', 'stimulus_lifts', 'sine_setpoint')  # = arm_guidance's
+
+ARM_GUIDE_PARAMETERS = (
+    ParamSpec('scenario', 'handshake', 'what the person and the experimenter do: handshake '
+              '(ellipse, POSITION mode), lifts (random pauses 0-5 s, FORCE mode), '
+              'stimulus_lifts (a knob turn before each lift, then the test phase), '
+              'sine_setpoint (biceps_longus sine, no hand)', choices=ARM_SCENARIOS),
+    ParamSpec('seed', 0, 'seed of every variation of the person (sizes, periods, pauses, '
+              'amplitudes, stimuli)', 0, 2**31 - 1),
+    ParamSpec('teach_until', -1.0, 'stimulus_lifts: start of the test phase; sine_setpoint: '
+              'the biceps is commanded until then; s of sim time, negative = 120 s', -1.0, 1e6),
+    ParamSpec('stimulus_strength', 1.0, 'strength of the teaching stimuli (1 = a full 1.2 rad '
+              'knob turn, < 1 weaker)', 0.0, 2.0),
+    ParamSpec('test_strengths', [1.0, 0.5, 1.0], 'stimulus_lifts: strengths of the test '
+              "phase's knob turns, in order (the hand off the arm)"),
+    ParamSpec('duration', 0.0, 'end of the plan, s of sim time; 0 = the scenario\'s (150 s, or '
+              'the end of the test phase for stimulus_lifts)', 0.0, 1e6),
+    ParamSpec('exit_when_finished', False, 'exit after answering the first observation at or '
+              'after the end; false = keep answering (hand off, setpoints held)'),
+    ParamSpec('wait_for_command_subscribers', 0, 'send the first answer only once '
+              '/sim/arm/guidance has this many matched subscriptions (e.g. bridge + recorder '
+              '= 2), so a late recorder loses nothing; 0 = do not wait', 0, 64),
+)
+register('arm_guide', ARM_GUIDE_PARAMETERS, 'arm_guide.yaml')

@@ -287,7 +287,7 @@ class ArmWorld:
                 'pretension': [float(v) for v in self.pretension],
                 'moment_arms_at_rest': [[float(v) for v in row] for row in arms],
                 'moment_arm_columns': list(JOINT_NAMES),
-                'modes': {str(k): v for k, v in MODE_NAMES.items()},
+                'modes': {v: k for k, v in MODE_NAMES.items()},
                 'units': 'motor position m (+ = wound in), force N, setpoint m or N by mode'},
             'spring': sp.describe(),
             'tendon_damping': self.model.tendon_damping,
