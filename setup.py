@@ -28,6 +28,8 @@ CONSOLE_SCRIPTS = [
     'sim_bridge = sim_bridge.bridge_node:main',
     'corridor_demonstrator = sim_bridge.corridor_demonstrator_node:main',
     'corridor_demo = sim_bridge.corridor_demo:main',
+    # the Myorobotics arm (seed 002): the person and experimenter stand-in
+    'arm_guide = sim_bridge.arm_guide_node:main',
     # the README's main job: every paper's experiment in one run
     'main_job = sensorimotor_common.main_job:main',
     # MCAP rosbag2 record / replay / inspection

@@ -1,0 +1,195 @@
+"""arm_guide: the person and the experimenter at the Myorobotics arm (seed 002), on topics.
+
+Thin wiring around :class:`sim_bridge.arm_guidance.ArmGuide`.  It reads the world description
+(``/sim/world_info``, latched) and answers each new sim-clock stamp (``/clock``, which the
+bridge publishes first for every observation, reliable) exactly once, with
+
+* ``/sim/arm/guidance`` (ArmGuidance): the hand (active, target on the wrist) and the knob;
+* ``/arm/muscle_command`` (MuscleCommand): the experimenter's setpoints that changed since the
+  last answer (empty when nothing changed: the answer still counts in lockstep);
+
+both stamped with the stamp they answer.  In lockstep that is one answer per observation; in
+realtime the bridge ticks its clock at the control period (50 Hz), so the guide answers at
+that rate.  The plan's time is the stamp minus the trial start the world info names.  After the
+plan's end it lets go (hand off) and, with ``exit_when_finished``, exits after that answer.
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from sensorimotor_common import topics
+from sensorimotor_common.conversions import stamp_to_ns
+from sensorimotor_common.node_runner import run_node
+from sensorimotor_common.parameters import declare
+from sim_bridge.node_parameters import ARM_GUIDE_PARAMETERS
+
+NODE_NAME = 'arm_guide'
+WARN_PERIOD = 5.0
+
+PARAMETERS = ARM_GUIDE_PARAMETERS
+
+
+def world_description(msg) -> dict:
+    """The world's ``describe()`` (plus ``bridge``) from a /sim/world_info message: the JSON of
+    a std_msgs/String, or the typed message through ``sensorimotor_common.world_info``."""
+    if hasattr(msg, 'data'):
+        return json.loads(msg.data)
+    from sensorimotor_common.world_info import to_description
+    return to_description(msg)
+
+
+class ArmGuideNode(Node):
+    """World info and clock in; guidance and muscle commands out, once per stamp."""
+
+    def __init__(self, **kwargs):
+        super().__init__(NODE_NAME, **kwargs)
+        self.params = declare(self, PARAMETERS)
+        self.done = False
+        self.answers = 0
+        self.guide = None
+        self._sender = None
+        self._trial_start_ns = 0
+        self._last_ns = None
+        self._pending = None          # clock stamp that arrived before the world description
+        self._held = None             # first stamp, held until the guidance has its readers
+        self._activity = None
+        self._ended = False
+        from sim_bridge import arm_io
+        self._io = arm_io
+        self._guidance_pub = self.create_publisher(
+            topics.ARM_GUIDANCE.message_class(), topics.ARM_GUIDANCE.name,
+            topics.ARM_GUIDANCE.qos_profile())
+        self._muscle_pub = self.create_publisher(
+            topics.ARM_MUSCLE_COMMAND.message_class(), topics.ARM_MUSCLE_COMMAND.name,
+            topics.ARM_MUSCLE_COMMAND.qos_profile())
+        self.create_subscription(topics.WORLD_INFO.message_class(), topics.WORLD_INFO.name,
+                                 self._on_world_info, topics.WORLD_INFO.qos_profile())
+        self.create_subscription(topics.CLOCK.message_class(), topics.CLOCK.name,
+                                 self._on_clock, topics.CLOCK.qos_profile())
+        # wall-clock retry of a held first stamp (in lockstep sim time waits for the answer)
+        self.create_timer(0.05, self._release_held, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        p = self.params
+        self.get_logger().info(
+            f'arm_guide ready: scenario {p["scenario"]}, seed {p["seed"]}, waiting for '
+            f'{topics.WORLD_INFO.name}')
+
+    def _on_world_info(self, msg):
+        """Build the plan for the arm described (once); follow the trial start at resets."""
+        try:
+            description = world_description(msg)
+        except (ValueError, KeyError, TypeError, ImportError) as exc:
+            self.get_logger().warning(f'World info not understood ({exc}); still waiting.',
+                                      throttle_duration_sec=WARN_PERIOD)
+            return
+        start = int((description.get('bridge') or {}).get('trial_start_ns', 0) or 0)
+        if self.guide is not None:
+            if start != self._trial_start_ns:
+                self._trial_start_ns = start
+                self._sender = self._new_sender()
+                self.get_logger().info(f'New trial from {start / 1e9:.3f} s: the plan restarts.')
+            return
+        from sim_bridge.arm_guidance import ArmGuide
+        p = self.params
+        try:
+            self.guide = ArmGuide(
+                p['scenario'], description, seed=p['seed'],
+                teach_until=None if p['teach_until'] < 0 else p['teach_until'],
+                stimulus_strength=p['stimulus_strength'],
+                test_strengths=tuple(p['test_strengths']),
+                duration=p['duration'] or None)
+        except ValueError as exc:
+            self.get_logger().error(f'Cannot guide this world: {exc}',
+                                    throttle_duration_sec=WARN_PERIOD)
+            return
+        self._trial_start_ns = start
+        self._sender = self._new_sender()
+        g = self.guide
+        extra = ''
+        if g.lifts:
+            extra = f', {len(g.lifts)} lifts'
+        if g.repetitions:
+            extra = f', {len(g.repetitions)} repetitions'
+        if g.test_start is not None:
+            extra += (f', test phase from {g.test_start:g} s with strengths '
+                      f'{list(g.test_strengths)}')
+        self.get_logger().info(f'Guiding {g.scenario} for {g.duration:.2f} s (seed {g.seed}'
+                               f'{extra}).')
+        if self._pending is not None:
+            pending, self._pending = self._pending, None
+            self._on_clock(pending)
+
+    @staticmethod
+    def _new_sender():
+        from sim_bridge.arm_guidance import CommandSender
+        return CommandSender()
+
+    def _subscribers_missing(self) -> int:
+        return max(0, self.params['wait_for_command_subscribers']
+                   - self._guidance_pub.get_subscription_count())
+
+    def _release_held(self):
+        if self._held is None:
+            return
+        if not self._subscribers_missing():
+            held, self._held = self._held, None
+            self._on_clock(held)
+        else:
+            self.get_logger().info(
+                f'Waiting for {self._subscribers_missing()} more {topics.ARM_GUIDANCE.name} '
+                'subscriber(s) before the first answer.', throttle_duration_sec=WARN_PERIOD)
+
+    def _on_clock(self, msg):
+        """Answer a new stamp (each once)."""
+        if self.done:
+            return
+        if self.guide is None:
+            self._pending = msg
+            return
+        if self.answers == 0 and self._subscribers_missing():
+            self._held = msg      # a reliable answer sent now would miss the late subscriber
+            return
+        ns = stamp_to_ns(msg.clock)
+        if self._last_ns is not None and ns <= self._last_ns:
+            return                # a repeat (or the bridge's closing republication)
+        self._last_ns = ns
+        t = (ns - self._trial_start_ns) * 1e-9
+        sample = self.guide.at(t)
+        changes = self._sender.changes(sample.muscles)
+        self._muscle_pub.publish(self._io.muscle_command_message(changes, ns))
+        self._guidance_pub.publish(self._io.guidance_message(sample.guidance(), ns))
+        self.answers += 1
+        self._log_activity(sample, changes)
+        if sample.phase == 'end':
+            if not self._ended:
+                self._ended = True
+                self.get_logger().info(f'Finished the plan at t = {t:.2f} s after '
+                                       f'{self.answers} answers.')
+            if self.params['exit_when_finished']:
+                self.done = True
+
+    def _log_activity(self, sample, changes):
+        label = f'{sample.phase}:{sample.activity}'
+        if len(changes) > 3:
+            self.get_logger().info(f't = {sample.time:.2f} s: {len(changes)} muscle units set '
+                                   f'({", ".join(sorted(set(map(str, changes.modes))))} mode).')
+        if label != self._activity and sample.activity not in ('pause', 'stimulus'):
+            self.get_logger().info(f't = {sample.time:.2f} s: {sample.phase} phase, '
+                                   f'{sample.activity}.')
+        self._activity = label
+
+
+def main(args=None):
+    """Entry point: ``arm_guide --ros-args -p use_sim_time:=true -p scenario:=lifts``."""
+    def farewell(node):
+        if node.done:
+            print(f'arm_guide done after {node.answers} answers.', file=sys.stderr, flush=True)
+    return run_node(ArmGuideNode, NODE_NAME, args=args, until=lambda node: node.done,
+                    on_exit=farewell)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
