@@ -174,8 +174,10 @@ class ArmGuideNode(Node):
     def _log_activity(self, sample, changes):
         label = f'{sample.phase}:{sample.activity}'
         if len(changes) > 3:
-            self.get_logger().info(f't = {sample.time:.2f} s: {len(changes)} muscle units set '
-                                   f'({", ".join(sorted(set(map(str, changes.modes))))} mode).')
+            from sim_bridge.worlds.arm_model import MODE_NAMES
+            modes = ', '.join(f'{sum(m == k for m in changes.modes)} {name}'
+                              for k, name in MODE_NAMES.items() if k in changes.modes)
+            self.get_logger().info(f't = {sample.time:.2f} s: muscle units set ({modes}).')
         if label != self._activity and sample.activity not in ('pause', 'stimulus'):
             self.get_logger().info(f't = {sample.time:.2f} s: {sample.phase} phase, '
                                    f'{sample.activity}.')

@@ -162,8 +162,9 @@ class BridgeNode(Node):
                                             clock=self._steady)
         self.get_logger().info(
             f'sim_bridge ready: world {p["world"]}, mode {p["mode"]}, seed {p["seed"]}, '
-            f'{p["image_width"]}x{p["image_height"]} camera, control period '
-            f'{self.control_period:g} s, {"GUI" if p["gui"] else "DIRECT"}')
+            + (f'{p["image_width"]}x{p["image_height"]} camera, '
+               if hasattr(self.world, 'camera') else '')
+            + f'control period {self.control_period:g} s, {"GUI" if p["gui"] else "DIRECT"}')
 
     # --- commands -----------------------------------------------------------------------------
     def _on_command(self, msg):

@@ -187,7 +187,8 @@ def test_messages_follow_the_conventions(context):
 
 
 def test_unknown_world_fails_clearly(context):
-    with pytest.raises(ValueError, match="unknown world 'atlantis'; known worlds: corridor"):
+    with pytest.raises(ValueError,
+                       match="unknown world 'atlantis'; known worlds: arm, corridor, docking"):
         BridgeNode(context=context, parameter_overrides=[Parameter('world', value='atlantis')])
 
 

@@ -1,0 +1,260 @@
+"""sim_bridge world:=arm in-process (one Context per test): the stamped lockstep rule, the
+messages, bad input, realtime, and the arm_guide node answering each observation once."""
+import math
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+pytest.importorskip('pybullet')
+pytest.importorskip('sensorimotor_interfaces.msg')
+
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from spinning import Spinning  # noqa: E402  (test/node helper)
+from sensorimotor_common import topics  # noqa: E402
+from sensorimotor_common.conversions import stamp_to_ns  # noqa: E402
+from sim_bridge import arm_io  # noqa: E402
+from sim_bridge.bridge_node import BridgeNode  # noqa: E402
+from sim_bridge.worlds.arm_model import (FORCE, JOINT_NAMES, MUSCLE_NAMES, POSITION,  # noqa
+                                         HandGuidance, MuscleCommand)
+
+PERIOD_NS = 20_000_000
+BL = MUSCLE_NAMES.index('biceps_longus')
+
+
+class Harness(Spinning):
+    """The arm bridge plus a test node that records the arm topics and commands the arm."""
+
+    def __init__(self, context, **params):
+        params.setdefault('world', 'arm')
+        overrides = [Parameter(k, value=v) for k, v in params.items()]
+        self.bridge = BridgeNode(context=context, parameter_overrides=overrides)
+        self.node = rclpy.create_node('arm_bridge_test', context=context)
+        self.got = {t.name: [] for t in arm_io.PUBLISHED_TOPICS}
+        for t in arm_io.PUBLISHED_TOPICS:
+            self.node.create_subscription(t.message_class(), t.name,
+                                          lambda m, n=t.name: self.got[n].append(m),
+                                          t.qos_profile())
+        self.muscle = self.node.create_publisher(
+            topics.ARM_MUSCLE_COMMAND.message_class(), topics.ARM_MUSCLE_COMMAND.name,
+            topics.ARM_MUSCLE_COMMAND.qos_profile())
+        self.guidance = self.node.create_publisher(
+            topics.ARM_GUIDANCE.message_class(), topics.ARM_GUIDANCE.name,
+            topics.ARM_GUIDANCE.qos_profile())
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.bridge)
+        self.executor.add_node(self.node)
+
+    @property
+    def joints(self):
+        return self.got[topics.ARM_JOINT_STATES.name]
+
+    @property
+    def muscles(self):
+        return self.got[topics.ARM_MUSCLE_STATES.name]
+
+    def stamp(self):
+        return stamp_to_ns(self.joints[-1].header.stamp)
+
+    def answer(self, muscles=MuscleCommand(), guidance=HandGuidance(), stamp=None,
+               topics_=('muscle', 'guidance')):
+        stamp = self.stamp() if stamp is None else stamp
+        if 'muscle' in topics_:
+            self.muscle.publish(arm_io.muscle_command_message(muscles, stamp))
+        if 'guidance' in topics_:
+            self.guidance.publish(arm_io.guidance_message(guidance, stamp))
+
+    def step(self, **kw):
+        """Answer the current observation on both topics; wait for the next one."""
+        n = len(self.joints)
+        self.answer(**kw)
+        sensors = (topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS, topics.ARM_HAND)
+        self.spin_until(lambda: len(self.joints) > n and all(
+            len(self.got[t.name]) >= len(self.joints) for t in sensors))
+        return self.joints[-1], self.muscles[-1]
+
+    def close(self):
+        self.executor.shutdown()
+        self.bridge.destroy_node()
+        self.node.destroy_node()
+
+
+def _lockstep(context, **extra):
+    params = dict(mode='lockstep', wait_for_command_publishers=2, wait_for_subscribers=1,
+                  lockstep_timeout=60.0)
+    params.update(extra)
+    h = Harness(context, **params)
+    h.spin_until(lambda: len(h.joints) == 1 and len(h.muscles) == 1)
+    return h
+
+
+def test_lockstep_waits_for_every_publisher_of_every_command_topic(context):
+    h = _lockstep(context)
+    try:
+        assert h.stamp() == 0
+        h.answer(topics_=('muscle',))               # one of the two topics answered
+        h.spin_for(0.5)
+        assert len(h.joints) == 1
+        h.answer(stamp=PERIOD_NS * 7, topics_=('guidance',))   # not this observation's stamp
+        h.spin_for(0.5)
+        assert len(h.joints) == 1
+        h.answer(topics_=('guidance',))
+        h.spin_until(lambda: len(h.joints) == 2)
+        h.spin_for(0.3)
+        assert len(h.joints) == 2 and h.stamp() == PERIOD_NS
+        for k in range(2, 5):
+            joints, _ = h.step()
+            assert stamp_to_ns(joints.header.stamp) == k * PERIOD_NS
+        assert h.bridge.timeouts == 0
+        clocks = [stamp_to_ns(c.clock) for c in h.got[topics.CLOCK.name]]
+        assert clocks == [k * PERIOD_NS for k in range(5)]
+    finally:
+        h.close()
+
+
+def test_a_second_commander_is_waited_for(context):
+    h = _lockstep(context)
+    other = rclpy.create_node('second_commander', context=h.bridge.context)
+    pub = other.create_publisher(topics.ARM_MUSCLE_COMMAND.message_class(),
+                                 topics.ARM_MUSCLE_COMMAND.name,
+                                 topics.ARM_MUSCLE_COMMAND.qos_profile())
+    h.executor.add_node(other)
+    try:
+        h.spin_until(lambda: h.bridge._cmd_subs[topics.ARM_MUSCLE_COMMAND.name]
+                     .get_publisher_count() == 2)
+        h.answer()
+        h.spin_for(0.5)
+        assert len(h.joints) == 1                    # the second muscle commander is missing
+        pub.publish(arm_io.muscle_command_message(MuscleCommand(), h.stamp()))
+        h.spin_until(lambda: len(h.joints) == 2)
+    finally:
+        h.close()
+        other.destroy_node()
+
+
+def test_messages_follow_the_conventions(context):
+    h = _lockstep(context)
+    try:
+        joints, muscles = h.step()
+        assert list(joints.name) == list(JOINT_NAMES)
+        assert len(joints.position) == len(joints.velocity) == len(joints.effort) == 4
+        assert 0.5 < joints.position[3] < 0.7                         # the elbow at rest, rad
+        assert list(muscles.name) == list(MUSCLE_NAMES)
+        assert all(f >= 0 for f in muscles.force) and 30 < muscles.force[BL] < 60
+        assert list(muscles.control_mode) == [POSITION] * 11
+        assert muscles.setpoint[BL] == pytest.approx(muscles.motor_position[BL], abs=1e-3)
+        assert muscles.header.stamp == joints.header.stamp
+        knob = h.got[topics.ARM_STIMULUS.name][-1]
+        assert list(knob.name) == ['stimulus_knob'] and abs(knob.position[0]) < 0.02
+        assert knob.header.stamp == joints.header.stamp
+        hand = h.got[topics.ARM_HAND.name][-1]
+        assert hand.header.frame_id == 'world' and hand.wrench.force.z == 0.0
+        assert h.got[topics.WORLD_INFO.name]
+        state = arm_io.observation_from_messages(joints, muscles, knob)
+        assert state['joint_position'][3] == joints.position[3]
+    finally:
+        h.close()
+
+
+def test_commands_move_the_arm_and_bad_ones_are_survived(context):
+    h = _lockstep(context)
+    try:
+        _, m0 = h.step()
+        wind = m0.motor_position[BL] + 0.02
+        for _ in range(40):
+            joints, muscles = h.step(muscles=MuscleCommand(('biceps_longus',), (POSITION,),
+                                                           (wind,)))
+        assert muscles.setpoint[BL] == pytest.approx(wind)
+        assert joints.position[3] > 0.8                             # the elbow flexed
+        bad = MuscleCommand(('biceps_longus', 'no_such_unit', 'triceps', 'cuff_lateral'),
+                            (POSITION, POSITION, FORCE, POSITION),
+                            (math.nan, 0.01, 1e6, 9.0))
+        _, muscles = h.step(muscles=bad)
+        assert muscles.setpoint[BL] == pytest.approx(wind)          # NaN: the unit holds
+        tri, lat = MUSCLE_NAMES.index('triceps'), MUSCLE_NAMES.index('cuff_lateral')
+        assert muscles.control_mode[tri] == FORCE and muscles.setpoint[tri] == 250.0
+        assert muscles.setpoint[lat] == 0.15
+        msg = arm_io.muscle_command_message(MuscleCommand(('triceps',), (POSITION,), (0.0,)),
+                                            h.stamp())
+        msg.setpoint = [0.0, 1.0]                                   # arrays of unequal length
+        n = len(h.joints)
+        h.muscle.publish(msg)
+        h.answer(topics_=('guidance',))
+        h.spin_until(lambda: len(h.joints) > n)
+        _, muscles = h.step(guidance=HandGuidance(True, (math.nan, 0.0, 1.0), 0.0))
+        assert muscles.control_mode[tri] == FORCE      # the dropped message changed nothing
+        assert h.got[topics.ARM_HAND.name][-1].wrench.force.z == 0.0   # NaN target: hand off
+        _, muscles = h.step()
+        assert not h.bridge.finished and h.bridge.timeouts == 0
+    finally:
+        h.close()
+
+
+def test_the_hand_lifts_the_arm_through_the_bridge(context):
+    from sim_bridge.worlds.arm_model import REST_POSE, forward_kinematics
+    q = list(REST_POSE)
+    q[3] += 0.8
+    target = tuple(forward_kinematics(q)[1])
+    h = _lockstep(context)
+    try:
+        for _ in range(60):
+            joints, _ = h.step(guidance=HandGuidance(True, target, 0.7))
+        assert joints.position[3] > REST_POSE[3] + 0.4
+        hand = h.got[topics.ARM_HAND.name][-1].wrench.force
+        assert math.hypot(hand.x, hand.y, hand.z) > 3.0
+        assert h.got[topics.ARM_STIMULUS.name][-1].position[0] == pytest.approx(0.7, abs=0.02)
+    finally:
+        h.close()
+
+
+def test_realtime_runs_at_the_control_period_and_lets_go_without_guidance(context):
+    h = Harness(context, mode='realtime', command_timeout=0.3)
+    try:
+        h.spin_until(lambda: len(h.joints) >= 3)
+        stamps = [stamp_to_ns(j.header.stamp) for j in h.joints[-3:]]
+        assert all(b - a == PERIOD_NS for a, b in zip(stamps, stamps[1:]))
+        from sim_bridge.worlds.arm_model import REST_POSE, forward_kinematics
+        target = tuple(forward_kinematics(list(REST_POSE[:3]) + [1.2])[1])
+        h.answer(guidance=HandGuidance(True, target, 0.0))
+        h.spin_until(lambda: h.bridge._obs.hand_active, timeout=5.0)
+        h.spin_until(lambda: not h.bridge._obs.hand_active, timeout=5.0)   # timed out
+        assert h.joints[-1].position[3] > 0.6
+    finally:
+        h.close()
+
+
+def test_guide_answers_each_observation_exactly_once(context):
+    from sim_bridge.arm_guide_node import ArmGuideNode
+    guide = ArmGuideNode(context=context, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('scenario', value='sine_setpoint'),
+        Parameter('teach_until', value=0.1), Parameter('duration', value=0.2),
+        Parameter('exit_when_finished', value=True),
+        Parameter('wait_for_command_subscribers', value=2)])
+    h = Harness(context, mode='lockstep', max_steps=10, wait_for_command_publishers=2,
+                wait_for_subscribers=1, lockstep_timeout=60.0)
+    h.executor.add_node(guide)
+    answers = {topics.ARM_GUIDANCE.name: [], topics.ARM_MUSCLE_COMMAND.name: []}
+    for t in (topics.ARM_GUIDANCE, topics.ARM_MUSCLE_COMMAND):
+        h.node.create_subscription(t.message_class(), t.name, answers[t.name].append,
+                                   t.qos_profile())
+    h.node.destroy_publisher(h.muscle)          # only the guide commands here
+    h.node.destroy_publisher(h.guidance)
+    try:
+        h.spin_until(lambda: guide.done, timeout=30.0)
+        h.spin_for(0.5)
+        n = len(h.joints)
+        assert n == 11 and h.bridge.timeouts == 0              # t = 0 .. 0.2 s
+        for name, got in answers.items():
+            stamps = [stamp_to_ns(m.header.stamp) for m in got]
+            assert stamps == [k * PERIOD_NS for k in range(n)], name
+        cmds = answers[topics.ARM_MUSCLE_COMMAND.name]
+        assert len(cmds[0].name) == 11                         # every unit set at first
+        assert all(list(c.name) == ['biceps_longus'] for c in cmds[1:5])   # then the sine
+        assert all(len(c.name) == 0 for c in cmds[6:])         # after teach_until: nothing
+        assert not any(g.hand_active for g in answers[topics.ARM_GUIDANCE.name])
+        sp = [m.setpoint[BL] for m in h.muscles]
+        assert sp[3] > sp[2] > sp[1] == pytest.approx(sp[0])     # the sine reached the arm
+    finally:
+        h.close()
+        guide.destroy_node()
