@@ -1,0 +1,329 @@
+"""arm_demonstrations: record the four Myorobotics arm demonstrations (seed 002) as MCAP bags.
+
+    arm_demonstrations [--out bags] [--scenarios handshake lifts ...] [--seed N]
+
+For each scenario it runs the real graph, each node its own process (``bag_record``,
+``arm_guide`` and ``sim_bridge`` world:=arm in lockstep, headless), until the guide's plan ends:
+
+* ``arm_handshake``: the hand moves the wrist round a drifting handshake ellipse, the arm in
+  POSITION mode (Figs 4-6); 150 s;
+* ``arm_lifts``: single guided lifts with random pauses of 0-5 s, FORCE mode (Fig. 8 left);
+  150 s, about 30 lifts;
+* ``arm_stimulus_lifts``: each lift preceded by a knob turn; from 120 s the test phase, knob
+  turns alone (strengths 1.0, 0.5, 1.0) with the hand off the arm (Figs 8 right, 9-11);
+* ``arm_sine_setpoint``: the biceps_longus POSITION setpoint a sine (15 mm, 1.6 s), no hand;
+  not commanded after 120 s (Fig. 7); 150 s.
+
+Recorded topics: ``/clock``, ``/arm/joint_states``, ``/arm/muscle_states``, ``/arm/stimulus``,
+``/arm/muscle_command``, ``/sim/arm/guidance``, ``/sim/arm/hand``, ``/sim/world_info``; log
+time = the message's header stamp (sim time).  Each bag is recorded into a work folder, checked
+(one message per step on every stamped topic, nothing lost), and only then moved into place; a
+failed run leaves the old bag untouched.  ``OUT/README.md`` gets the manifest section (between
+its markers).  Logs of every process: ``WORK/<bag>/logs/``.  The last line printed is the
+output folder.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+import shutil
+import signal
+import sys
+import time
+
+import numpy as np
+
+from sensorimotor_common import topics
+from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
+from sim_bridge import arm_io
+
+SCENARIOS = ('handshake', 'lifts', 'stimulus_lifts', 'sine_setpoint')
+BAG_PREFIX = 'arm_'
+STAMPED = (topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS,
+           topics.ARM_HAND, topics.ARM_MUSCLE_COMMAND, topics.ARM_GUIDANCE)
+RECORDED_TOPICS = tuple(t.name for t in arm_io.PUBLISHED_TOPICS) + tuple(
+    t.name for t in arm_io.COMMAND_TOPICS)
+# chunks of about 30 s of sim time compress the repeated names and arrays well (about 4x
+# smaller bags than 1000-message chunks); the recorder still flushes every 10 s of wall time
+RECORDER_ARGS = ['--use-sim-time', '--header-stamp', '--flush-messages', '12000',
+                 '--flush-bytes', str(8 << 20), '--flush-period', '10']
+
+
+def plan(scenario: str, seed: int, duration: float | None = None, **guide_args) -> dict:
+    """The guide's plan for the arm (in-process, no ROS): duration and what it holds."""
+    import pybullet as pb
+    from sim_bridge.arm_guidance import ArmGuide
+    from sim_bridge.worlds.arm import ArmWorld
+    cid = pb.connect(pb.DIRECT)
+    try:
+        world = ArmWorld(cid, seed=seed)
+        guide = ArmGuide(scenario, world.describe(), seed=seed, duration=duration,
+                         **guide_args)
+        return guide.describe()
+    finally:
+        pb.disconnect(cid)
+
+
+def steps_of(duration: float) -> int:
+    """Observations of a plan of ``duration`` s: t = 0, 0.02, ... up to the first >= duration."""
+    return math.ceil(duration / 0.02 - 1e-6) + 1
+
+
+def processes(scenario: str, seed: int, bag: Path, duration: float,
+              guide_params: dict | None = None) -> list[NodeProcess]:
+    """The graph of one demonstration, in start order (recorder first, bridge last)."""
+    from sim_bridge.corridor_graph import config_path
+    guide = {'use_sim_time': True, 'scenario': scenario, 'seed': seed,
+             'exit_when_finished': True,
+             'wait_for_command_subscribers': 2}              # the bridge and the recorder
+    guide.update(guide_params or {})
+    return [
+        NodeProcess('bag_recorder', 'bag_record',
+                    arguments=['-o', str(bag), *RECORDER_ARGS, *RECORDED_TOPICS],
+                    ready=r'recording into'),
+        NodeProcess('arm_guide', 'arm_guide', params_files=[config_path('arm_guide.yaml')],
+                    params=guide, ready=r'arm_guide ready'),
+        NodeProcess('sim_bridge', 'sim_bridge', params_files=[config_path('sim_bridge.yaml')],
+                    params={'world': 'arm', 'mode': 'lockstep', 'seed': seed, 'gui': False,
+                            'duration': (steps_of(duration) - 1) * 0.02,
+                            'wait_for_command_publishers': 2,
+                            'wait_for_subscribers': 1, 'lockstep_timeout': 5.0},
+                    ready=r'sim_bridge ready'),
+    ]
+
+
+def record(scenario: str, seed: int, bag: Path, logs: Path, timeout: float,
+           duration: float | None = None, log=print, **guide_args) -> dict:
+    """Run the graph until the plan ends; the plan, the bridge's closing summary and the
+    return codes.  ``duration`` (s) and ``guide_args`` (``teach_until``) change the plan."""
+    info = plan(scenario, seed, duration, **guide_args)
+    params = {} if duration is None else {'duration': float(duration)}
+    if guide_args.get('teach_until') is not None:
+        params['teach_until'] = float(guide_args['teach_until'])
+    graph = ProcessGraph(logs)
+    try:
+        for spec in processes(scenario, seed, bag, info['duration'], params):
+            graph.start(spec, ready_timeout=60.0)
+        log(f'  {scenario}: recording {info["duration"]:.1f} s of sim time (seed {seed}) ...')
+        code = graph.wait_exit('sim_bridge', timeout=timeout, watch=('bag_recorder',))
+        if code != 0:
+            raise ProcessGraphError(f'sim_bridge failed (code {code}):\n'
+                                    f'{graph.nodes["sim_bridge"].log_tail()}')
+        code = graph.wait_exit('arm_guide', timeout=30.0)
+        if code != 0:
+            raise ProcessGraphError(f'arm_guide failed (code {code}):\n'
+                                    f'{graph.nodes["arm_guide"].log_tail()}')
+        time.sleep(0.5)                       # the last best-effort messages reach the recorder
+    finally:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            graph.stop()
+        finally:
+            signal.signal(signal.SIGINT, previous)
+    summary = ''
+    for line in graph.nodes['sim_bridge'].log_text().splitlines():
+        if line.startswith(('sim_bridge done:', 'sim_bridge stopped:')):
+            summary = line.split(': ', 1)[1]
+    return {'plan': info, 'bridge': summary, 'return_codes': graph.return_codes()}
+
+
+def _stamp_ns(msg) -> int:
+    s = msg.header.stamp
+    return int(s.sec) * 1_000_000_000 + int(s.nanosec)
+
+
+def check_and_summarise(bag: Path, info: dict) -> dict:
+    """Read the bag back (this package's reader), check one message per step on every stamped
+    topic, and summarise the signals' ranges."""
+    from sensorimotor_common.bags import bag_summary, read_decoded
+    from sim_bridge.worlds.arm_model import JOINT_NAMES
+    summary = bag_summary(str(bag), recover=False)
+    stamps = {t.name: [] for t in STAMPED}
+    joints, muscles, knobs, hand = [], {}, {}, []
+    commands = 0
+    for name, msg, _ in read_decoded(str(bag)):
+        if name in stamps:
+            stamps[name].append(_stamp_ns(msg))
+        if name == topics.ARM_JOINT_STATES.name:
+            joints.append((_stamp_ns(msg), list(msg.position)))
+        elif name == topics.ARM_MUSCLE_STATES.name:
+            muscles[_stamp_ns(msg)] = msg
+        elif name == topics.ARM_STIMULUS.name:
+            knobs[_stamp_ns(msg)] = msg.position[0]
+        elif name == topics.ARM_HAND.name:
+            f = msg.wrench.force
+            hand.append(math.sqrt(f.x * f.x + f.y * f.y + f.z * f.z))
+        elif name == topics.ARM_MUSCLE_COMMAND.name and len(msg.name):
+            commands += 1
+    steps = steps_of(info['duration'])
+    expected = [k * 20_000_000 for k in range(steps)]
+    problems = [f'{name}: {len(got)} messages, expected {steps} (one per step)'
+                for name, got in stamps.items() if sorted(set(got)) != expected
+                or len(got) != steps]
+    q = np.array([p for _, p in sorted(joints)])
+    names = list(next(iter(muscles.values())).name) if muscles else []
+    ordered = [muscles[k] for k in sorted(muscles)]
+
+    def unit(field, who):
+        i = names.index(who)
+        return np.array([getattr(m, field)[i] for m in ordered])
+
+    ranges = {}
+    if len(q):
+        elbow = np.degrees(q[:, JOINT_NAMES.index('elbow')])
+        flex = np.degrees(q[:, JOINT_NAMES.index('shoulder_flexion')])
+        ranges['elbow_deg'] = [float(elbow.min()), float(elbow.max())]
+        ranges['shoulder_flexion_deg'] = [float(flex.min()), float(flex.max())]
+    for who in ('biceps_brevis', 'biceps_longus', 'triceps'):
+        if who in names:
+            ranges[f'{who}_force_N'] = [float(unit('force', who).min()),
+                                        float(unit('force', who).max())]
+            ranges[f'{who}_motor_mm'] = [float(1e3 * unit('motor_position', who).min()),
+                                         float(1e3 * unit('motor_position', who).max())]
+    k = np.array([knobs[s] for s in sorted(knobs)])
+    ranges['knob_rad'] = [float(k.min()), float(k.max())] if len(k) else [0.0, 0.0]
+    ranges['hand_force_max_N'] = float(max(hand)) if hand else 0.0
+    return {'counts': {n: t['count'] for n, t in summary['topics'].items()},
+            'bytes': int(summary['size_bytes']), 'steps': steps, 'problems': problems,
+            'ranges': ranges, 'muscle_commands': commands,
+            'duration': float(info['duration'])}
+
+
+BEGIN = '<!-- arm_demonstrations: begin (generated) -->'
+END = '<!-- arm_demonstrations: end -->'
+
+
+def write_manifest(out: Path, rows: list) -> None:
+    """Write the arm section of ``out/README.md`` between its markers (the rest is kept)."""
+    lines = [BEGIN, '## Myorobotics arm demonstrations (seed 002)', '',
+             'Regenerate with `arm_demonstrations --out bags` (the real lockstep graph: '
+             '`bag_record`, `arm_guide` and `sim_bridge` world:=arm as processes; see '
+             '`sim_bridge/arm_demonstrations.py`, the plans in `sim_bridge/arm_guidance.py`). '
+             'One message per 20 ms step on `/arm/joint_states`, `/arm/muscle_states`, '
+             '`/arm/stimulus`, `/sim/arm/hand`, `/sim/arm/guidance` and `/arm/muscle_command` '
+             '(empty unless a setpoint changed), stamped with the step\'s sim time (log time = '
+             'stamp); `/clock` per step; `/sim/world_info` once (the arm\'s description: rest '
+             'pose, pretension, moment arms, spring, motor, ganglion gains, noise).', '',
+             '| bag | scenario | seed | sim time | steps | plan | elbow (deg) | '
+             'biceps_brevis force (N) | biceps_longus motor (mm) | knob max (rad) | size |',
+             '|---|---|---|---|---|---|---|---|---|---|---|']
+    for r in rows:
+        rg, p = r['ranges'], r['plan']
+        what = []
+        if p['lifts']:
+            what.append(f'{len(p["lifts"])} lifts')
+        if p['repetitions']:
+            what.append(f'{len(p["repetitions"])} repetitions')
+        if p['stimuli']:
+            what.append(f'{len(p["stimuli"])} knob turns')
+        if p['scenario'] == 'sine_setpoint':
+            what.append(f'sine until {p["teach_until"]:g} s')
+        if p['test_start'] is not None:
+            what.append(f'test from {p["test_start"]:g} s, strengths '
+                        f'{", ".join(f"{s:g}" for s in p["test_strengths"])}')
+        lines.append(
+            f'| {r["bag"]} | {p["scenario"]} | {p["seed"]} | {r["duration"]:.1f} s | '
+            f'{r["steps"]} | {"; ".join(what)} | {rg["elbow_deg"][0]:.0f} .. '
+            f'{rg["elbow_deg"][1]:.0f} | {rg["biceps_brevis_force_N"][0]:.0f} .. '
+            f'{rg["biceps_brevis_force_N"][1]:.0f} | {rg["biceps_longus_motor_mm"][0]:.1f} .. '
+            f'{rg["biceps_longus_motor_mm"][1]:.1f} | {rg["knob_rad"][1]:.2f} | '
+            f'{r["bytes"] / 1e6:.2f} MB |')
+    lines += ['', 'Message counts:', '']
+    for r in rows:
+        lines.append(f'* {r["bag"]}: ' + ', '.join(f'`{t}` {n}' for t, n in
+                                                   sorted(r['counts'].items())))
+    lines += ['', f'Total: {sum(r["bytes"] for r in rows) / 1e6:.2f} MB.', END]
+    section = '\n'.join(lines)
+    path = out / 'README.md'
+    text = path.read_text() if path.exists() else '# Demonstration bags\n'
+    if BEGIN in text and END in text:
+        head, rest = text.split(BEGIN, 1)
+        text = head + section + rest.split(END, 1)[1]
+    else:
+        text = text.rstrip('\n') + '\n\n' + section + '\n'
+    tmp = out / 'README.md.tmp'
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _dir_size(path: Path) -> int:
+    return sum(f.stat().st_size for f in path.rglob('*') if f.is_file())
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog='arm_demonstrations', description=__doc__.split('\n')[0])
+    p.add_argument('--out', default='bags', help='folder of the bags (default: bags)')
+    p.add_argument('--scenarios', nargs='+', choices=SCENARIOS, default=list(SCENARIOS))
+    p.add_argument('--seed', type=int, default=1, help='seed of world and guide (default 1)')
+    p.add_argument('--work', default=None, help='folder for the runs and their logs (default: '
+                   'OUT/.work_arm, removed after success)')
+    p.add_argument('--duration', type=float, default=None,
+                   help='sim seconds per demonstration instead of the plan\'s (a short check)')
+    p.add_argument('--timeout', type=float, default=1800.0,
+                   help='wall seconds allowed per demonstration (default 1800)')
+    opts = p.parse_args(argv)
+    if opts.seed < 0:
+        p.error('--seed must be >= 0')
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    out = Path(opts.out).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    work = Path(opts.work).resolve() if opts.work else out / '.work_arm'
+    work.mkdir(parents=True, exist_ok=True)
+
+    def _terminate(signum, frame):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, _terminate)
+    print(f'arm_demonstrations: {", ".join(opts.scenarios)} into {out} (ROS_DOMAIN_ID '
+          f'{os.environ.get("ROS_DOMAIN_ID", "0")}, logs in {work})', flush=True)
+    rows = []
+    try:
+        for scenario in opts.scenarios:
+            name = BAG_PREFIX + scenario
+            t0 = time.monotonic()
+            run = work / name
+            if run.exists():
+                shutil.rmtree(run)
+            bag = run / 'bag'
+            result = record(scenario, opts.seed, bag, run / 'logs', opts.timeout,
+                            duration=opts.duration)
+            row = check_and_summarise(bag, result['plan'])
+            row.update(bag=name, plan=result['plan'], bridge=result['bridge'])
+            if row['problems']:
+                print(f'  {name}: not kept: ' + '; '.join(row['problems']), file=sys.stderr)
+                return 1
+            dst = out / name
+            old = out / f'.{name}.old'
+            if dst.exists():
+                os.replace(dst, old)
+            os.replace(bag, dst)
+            shutil.rmtree(old, ignore_errors=True)
+            row['bytes'] = _dir_size(dst)
+            (run / 'summary.json').write_text(json.dumps(
+                {k: v for k, v in row.items() if k != 'plan'}, indent=2, sort_keys=True))
+            rows.append(row)
+            rg = row['ranges']
+            print(f'  {name}: {row["steps"]} steps in {time.monotonic() - t0:.0f} s wall, '
+                  f'elbow {rg["elbow_deg"][0]:.0f}..{rg["elbow_deg"][1]:.0f} deg, '
+                  f'{row["bytes"] / 1e6:.2f} MB; bridge: {row["bridge"]}', flush=True)
+    except KeyboardInterrupt:
+        print('arm_demonstrations: interrupted; every process stopped', file=sys.stderr)
+        return 130
+    except (ProcessGraphError, FileNotFoundError, OSError) as exc:
+        print(f'arm_demonstrations: error: {exc}', file=sys.stderr)
+        return 1
+    if set(opts.scenarios) == set(SCENARIOS) and opts.duration is None:
+        write_manifest(out, rows)
+    else:
+        print('(manifest not rewritten: not the four full demonstrations)')
+    if not opts.work:
+        shutil.rmtree(work, ignore_errors=True)
+    print(f'{len(rows)} bags, {sum(r["bytes"] for r in rows) / 1e6:.2f} MB')
+    print(out)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
