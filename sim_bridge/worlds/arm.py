@@ -22,12 +22,15 @@ Person: while the guidance is active the hand pulls the wrist towards its target
 ``F = K (target - wrist) - D wrist_velocity`` (defaults 1500 N/m, 40 N s/m), limited to 80 N.
 The knob follows the person's knob command with a 30 ms lag.
 
-Sensors (seeded noise, ``noise`` scales all of it; 0 = exact): absolute joint encoders (14
-bit, 0.5 mrad noise), motor encoders (0.58 um of tendon per count, no noise), magnetic
-spring-elongation sensors (12 bit over 32 mm, 20 um noise), the knob (12 bit, 2 mrad noise);
-velocities are differences of successive readings over the step; the force is the spring
-characteristic at the measured elongation; the joint torque is the tendons' torque from the
-measured forces and angles.
+Sensors (seeded noise, ``noise`` scales all of it; 0 = exact): absolute joint encoders (0.24
+mrad a count, about 14.6 bits a turn, 0.5 mrad noise), motor encoders (0.48 um of tendon a
+count, no noise), magnetic spring-elongation sensors (7.6 um a count, 12 bits over 31 mm, 20
+um noise), the knob (1 mrad a count, 2 mrad noise); velocities are differences of successive
+readings over the step; the force is the spring characteristic at the measured elongation
+(reported in steps of 1/128 N), the joint torque the tendons' torque from the measured forces
+and angles (steps of 1/4096 N m).  The resolutions are powers of two in SI units, so readings
+are exact binary fractions and recordings of them compress well (a 50 Hz recording of every
+topic takes about 17 kB per second of sim time).
 
 Commands (:class:`ArmCommand`): muscle setpoints (units not named keep theirs) and the hand
 guidance.  Setpoints outside the motor's range are clamped; unknown names, unknown modes and
@@ -76,12 +79,16 @@ class SensorNoise:
     """Standard deviations and resolutions of the arm's sensors (SI units)."""
 
     joint_std: float = 5e-4                       # rad, absolute joint encoders
-    joint_resolution: float = 2 * math.pi / 2**14  # rad (14 bit)
-    motor_resolution: float = 0.58e-6             # m of tendon per motor encoder count
+    joint_resolution: float = 2.0 ** -12          # rad (0.24 mrad, 14.6 bit a turn)
+    motor_resolution: float = 2.0 ** -21          # m of tendon per motor encoder count
     elongation_std: float = 2e-5                  # m, magnetic spring sensor
-    elongation_resolution: float = 0.032 / 2**12  # m (12 bit over 32 mm)
+    elongation_resolution: float = 2.0 ** -17     # m (7.6 um: 12 bit over 31 mm)
     knob_std: float = 2e-3                        # rad
-    knob_resolution: float = 2 * math.pi / 2**12  # rad (12 bit)
+    knob_resolution: float = 2.0 ** -10           # rad (1 mrad, 12.6 bit a turn)
+    # derived values are reported rounded to these steps (below their noise)
+    force_step: float = 2.0 ** -7                 # N (the spring curve at the reading)
+    torque_step: float = 2.0 ** -12               # N m (the tendons' joint torque)
+    hand_step: float = 2.0 ** -8                  # N (ground truth hand force)
 
 
 KNOB_TIME_CONSTANT = 0.03      # s, the knob follows the person's turn
@@ -302,7 +309,8 @@ class ArmWorld:
             'knob': {'time_constant': KNOB_TIME_CONSTANT, 'range': list(KNOB_RANGE)},
             'noise': {'scale': self.noise_scale, **{k: getattr(self.noise, k) for k in (
                 'joint_std', 'joint_resolution', 'motor_resolution', 'elongation_std',
-                'elongation_resolution', 'knob_std', 'knob_resolution')}},
+                'elongation_resolution', 'knob_std', 'knob_resolution', 'force_step',
+                'torque_step', 'hand_step')}},
         }
 
     def close(self):
@@ -425,8 +433,10 @@ class ArmWorld:
         r = _Readings(joint, motor, elong, knob)
         prev = self._readings
         if prev is not None and dt > 0:
-            r.joint_velocity = (joint - prev.joint) / dt
-            r.motor_velocity = (motor - prev.motor) / dt
+            rate = 1.0 / dt
+            rate = float(round(rate)) if abs(rate - round(rate)) < 1e-9 else rate
+            r.joint_velocity = (joint - prev.joint) * rate
+            r.motor_velocity = (motor - prev.motor) * rate
         return r
 
     def _elongation_now(self, q):
@@ -434,9 +444,15 @@ class ArmWorld:
         return arms, self.state.motor_position + path - self.model.tendon_constant
 
     def _observe(self) -> ArmObservation:
-        r, st = self._readings, self.state
+        r, st, nz = self._readings, self.state, self.noise
         force = self.model.spring.force(r.elongation)
         _, arms = self.model.geometry.evaluate(r.joint)
+        torque = arms.T @ force
+        hand = self._hand_force.copy()
+        if self.noise_scale > 0:
+            force = _quantise(force, nz.force_step)
+            torque = _quantise(torque, nz.torque_step)
+            hand = _quantise(hand, nz.hand_step)
         q_true, _ = self.joint_state()
         _, e_true = self._elongation_now(q_true)
         wrist, _ = self.wrist()
@@ -445,11 +461,11 @@ class ArmWorld:
                              self._guidance)
         return ArmObservation(
             time=self.time, joint_names=JOINT_NAMES, joint_position=r.joint.copy(),
-            joint_velocity=r.joint_velocity.copy(), joint_torque=arms.T @ force,
+            joint_velocity=r.joint_velocity.copy(), joint_torque=torque,
             muscle_names=MUSCLE_NAMES, motor_position=r.motor.copy(),
             motor_velocity=r.motor_velocity.copy(), spring_elongation=r.elongation.copy(),
             force=force, setpoint=st.setpoint.copy(), control_mode=st.mode.copy(),
-            knob_angle=r.knob, wrist_position=wrist, hand_force=self._hand_force.copy(),
+            knob_angle=r.knob, wrist_position=wrist, hand_force=hand,
             hand_active=bool(self._guidance.active), true_joint_position=q_true,
             true_force=self.model.spring.force(e_true), applied=applied,
             adjusted=self._adjusted)
