@@ -5,7 +5,7 @@ arm_guide:
     use_sim_time: true           # the bridge owns /clock
     scenario: handshake          # handshake | lifts | stimulus_lifts | sine_setpoint
     seed: 0                      # variations of the person
-    teach_until: -1.0            # s; stimulus_lifts: test phase from here; sine: biceps until here; < 0 = 120
+    teach_until: -1.0            # s; stimulus_lifts: test from here (120); sine: biceps until here (100); < 0 = those
     stimulus_strength: 1.0       # teaching knob turns (1 = 1.2 rad)
     test_strengths: [1.0, 0.5, 1.0]   # stimulus_lifts: the test phase's knob turns
     duration: 0.0                # s; 0 = the scenario's

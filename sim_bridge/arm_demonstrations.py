@@ -6,19 +6,22 @@ For each scenario it runs the real graph, each node its own process (``bag_recor
 ``arm_guide`` and ``sim_bridge`` world:=arm in lockstep, headless), until the guide's plan ends:
 
 * ``arm_handshake``: the hand moves the wrist round a drifting handshake ellipse, the arm in
-  POSITION mode (Figs 4-6); 150 s;
+  POSITION mode (Figs 4-6); 120 s, about 60 repetitions;
 * ``arm_lifts``: single guided lifts with random pauses of 0-5 s, FORCE mode (Fig. 8 left);
   150 s, about 30 lifts;
 * ``arm_stimulus_lifts``: each lift preceded by a knob turn; from 120 s the test phase, knob
   turns alone (strengths 1.0, 0.5, 1.0) with the hand off the arm (Figs 8 right, 9-11);
 * ``arm_sine_setpoint``: the biceps_longus POSITION setpoint a sine (15 mm, 1.6 s), no hand;
-  not commanded after 120 s (Fig. 7); 150 s.
+  not commanded after 100 s (Fig. 7); 120 s.
 
-Recorded topics: ``/clock``, ``/arm/joint_states``, ``/arm/muscle_states``, ``/arm/stimulus``,
-``/arm/muscle_command``, ``/sim/arm/guidance``, ``/sim/arm/hand``, ``/sim/world_info``; log
-time = the message's header stamp (sim time).  Each bag is recorded into a work folder, checked
-(one message per step on every stamped topic, nothing lost), and only then moved into place; a
-failed run leaves the old bag untouched.  ``OUT/README.md`` gets the manifest section (between
+Recorded: every topic of the graph (``/clock``, ``/arm/joint_states``, ``/arm/muscle_states``,
+``/arm/stimulus``, ``/arm/muscle_command``, ``/sim/arm/guidance``, ``/sim/arm/hand``,
+``/sim/world_info``), log time = the message's header stamp (sim time).  Each bag is recorded
+into a work folder and checked (one message per step on every stamped topic, nothing lost);
+the committed copy holds the same CDR bytes and log times of every topic but ``/clock``
+(``bag_play --clock`` publishes it again from the bag's time), with publish time = log time
+(the recorder's publish times are wall-clock receive stamps), and only then replaces the old
+bag: a failed run leaves it untouched.  ``OUT/README.md`` gets the manifest section (between
 its markers).  Logs of every process: ``WORK/<bag>/logs/``.  The last line printed is the
 output folder.
 """
@@ -192,6 +195,23 @@ def check_and_summarise(bag: Path, info: dict) -> dict:
             'duration': float(info['duration'])}
 
 
+def compact_bag(src: Path, dst: Path, leave_out=(topics.CLOCK.name,)) -> dict:
+    """Copy bag ``src`` to ``dst`` but the ``leave_out`` topics, publish time = log time, in
+    large chunks; topic -> count of what was copied."""
+    from sensorimotor_common.bags import BagWriter, bag_topics, read_messages
+    infos = {n: i for n, i in bag_topics(str(src)).items() if n not in leave_out}
+    counts: dict = {}
+    with BagWriter(str(dst), overwrite=True, flush_bytes=4 << 20, flush_messages=10 ** 6,
+                   flush_period=3600.0) as w:
+        for name, info in sorted(infos.items()):
+            w.add_topic(name, info.msg_type,
+                        offered_qos_profiles=info.offered_qos_profiles or None)
+        for m in read_messages(str(src), topics=list(infos)):
+            w.write(m.topic, m.log_time, m.data)
+            counts[m.topic] = counts.get(m.topic, 0) + 1
+    return counts
+
+
 BEGIN = '<!-- arm_demonstrations: begin (generated) -->'
 END = '<!-- arm_demonstrations: end -->'
 
@@ -205,8 +225,10 @@ def write_manifest(out: Path, rows: list) -> None:
              'One message per 20 ms step on `/arm/joint_states`, `/arm/muscle_states`, '
              '`/arm/stimulus`, `/sim/arm/hand`, `/sim/arm/guidance` and `/arm/muscle_command` '
              '(empty unless a setpoint changed), stamped with the step\'s sim time (log time = '
-             'stamp); `/clock` per step; `/sim/world_info` once (the arm\'s description: rest '
-             'pose, pretension, moment arms, spring, motor, ganglion gains, noise).', '',
+             'stamp, publish time = log time); `/sim/world_info` once (the arm\'s description: '
+             'rest pose, pretension, moment arms, spring, motor, ganglion gains, sensor '
+             'resolutions and noise). `/clock` was recorded but is left out of the committed '
+             'copy: `bag_play --clock` publishes it from the bag\'s time.', '',
              '| bag | scenario | seed | sim time | steps | plan | elbow (deg) | '
              'biceps_brevis force (N) | biceps_longus motor (mm) | knob max (rad) | size |',
              '|---|---|---|---|---|---|---|---|---|---|---|']
@@ -294,13 +316,19 @@ def main(argv=None) -> int:
             if row['problems']:
                 print(f'  {name}: not kept: ' + '; '.join(row['problems']), file=sys.stderr)
                 return 1
+            compact = run / name
+            kept = {t: n for t, n in row['counts'].items() if t != topics.CLOCK.name}
+            if compact_bag(bag, compact) != kept:
+                print(f'  {name}: the compact copy lost messages; not kept', file=sys.stderr)
+                return 1
             dst = out / name
             old = out / f'.{name}.old'
             if dst.exists():
                 os.replace(dst, old)
-            os.replace(bag, dst)
+            os.replace(compact, dst)
             shutil.rmtree(old, ignore_errors=True)
             row['bytes'] = _dir_size(dst)
+            row['counts'] = kept
             (run / 'summary.json').write_text(json.dumps(
                 {k: v for k, v in row.items() if k != 'plan'}, indent=2, sort_keys=True))
             rows.append(row)

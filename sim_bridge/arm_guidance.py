@@ -18,7 +18,7 @@ Scenarios (the paper's experiments; times are defaults, see the constants below)
     around the nominal whose steps shrink over the first repetitions (a person settling into
     the motion: Fig. 5 "stabilizes after some iterations").  Nominal: 2.0 s period, semi-axes
     0.05 m (up-down) and 0.035 m (forward-back); the new values blend in over the first half
-    of each repetition, so the path stays smooth.
+    of each repetition, so the path stays smooth.  120 s.
 ``lifts`` (Fig. 8 left)
     All units in FORCE mode at their pretension (the motors follow the guided arm).  Single
     lifts: the hand raises the forearm by an elbow flexion of 60-90 deg (rise 0.8-1.2 s, hold
@@ -39,8 +39,8 @@ Scenarios (the paper's experiments; times are defaults, see the constants below)
 ``sine_setpoint`` (Fig. 7)
     No hand.  All units in POSITION mode at rest, the experimenter drives the
     ``biceps_longus`` setpoint with ``rest + 15 mm * sin(2 pi t / 1.6 s)`` (80 steps a
-    period); after ``teach_until`` s the biceps is no longer commanded (a recall node can take
-    over; the others keep their setpoints).
+    period); after ``teach_until`` s (default 100) the biceps is no longer commanded (a
+    recall node can take over; the others keep their setpoints).
 """
 from __future__ import annotations
 
@@ -53,9 +53,9 @@ from sim_bridge.worlds.arm_model import (ArmCommand, FORCE, HandGuidance, Muscle
                                          POSITION, forward_kinematics)
 
 SCENARIOS = ('handshake', 'lifts', 'stimulus_lifts', 'sine_setpoint')
-DEFAULT_DURATION = {'handshake': 150.0, 'lifts': 150.0, 'stimulus_lifts': None,
-                    'sine_setpoint': 150.0}      # s; None: the end of the test phase
-DEFAULT_TEACH_UNTIL = {'stimulus_lifts': 120.0, 'sine_setpoint': 120.0}   # s
+DEFAULT_DURATION = {'handshake': 120.0, 'lifts': 150.0, 'stimulus_lifts': None,
+                    'sine_setpoint': 120.0}      # s; None: the end of the test phase
+DEFAULT_TEACH_UNTIL = {'stimulus_lifts': 120.0, 'sine_setpoint': 100.0}   # s
 
 # handshake
 HANDSHAKE_ELBOW = 0.75            # rad, elbow of the ellipse centre (rest pose otherwise)
@@ -195,14 +195,14 @@ class ArmGuide:
         Seed of every variation.
     teach_until : float or None
         s; ``stimulus_lifts``: start of the test phase (default 120); ``sine_setpoint``: the
-        biceps is commanded until then (default 120).  Ignored by the other scenarios.
+        biceps is commanded until then (default 100).  Ignored by the other scenarios.
     stimulus_strength : float
         Strength of the teaching stimuli (1 = a full 1.2 rad turn; weaker < 1).
     test_strengths : sequence of float
         ``stimulus_lifts``: the strengths of the test phase's stimuli, in order.
     duration : float or None
-        s; the plan ends here (samples after it have phase 'end' and let go).  Default: 150 s,
-        or the end of the test phase for ``stimulus_lifts``.
+        s; the plan ends here (samples after it have phase 'end').  Default: 120 s (handshake,
+        sine_setpoint), 150 s (lifts), the end of the test phase (stimulus_lifts).
     """
 
     def __init__(self, scenario: str, description: dict, seed: int = 0,

@@ -84,13 +84,14 @@ ARM_GUIDE_PARAMETERS = (
     ParamSpec('seed', 0, 'seed of every variation of the person (sizes, periods, pauses, '
               'amplitudes, stimuli)', 0, 2**31 - 1),
     ParamSpec('teach_until', -1.0, 'stimulus_lifts: start of the test phase; sine_setpoint: '
-              'the biceps is commanded until then; s of sim time, negative = 120 s', -1.0, 1e6),
+              'the biceps is commanded until then; s of sim time, negative = the scenario\'s '
+              '(120 s, 100 s)', -1.0, 1e6),
     ParamSpec('stimulus_strength', 1.0, 'strength of the teaching stimuli (1 = a full 1.2 rad '
               'knob turn, < 1 weaker)', 0.0, 2.0),
     ParamSpec('test_strengths', [1.0, 0.5, 1.0], 'stimulus_lifts: strengths of the test '
               "phase's knob turns, in order (the hand off the arm)"),
-    ParamSpec('duration', 0.0, 'end of the plan, s of sim time; 0 = the scenario\'s (150 s, or '
-              'the end of the test phase for stimulus_lifts)', 0.0, 1e6),
+    ParamSpec('duration', 0.0, 'end of the plan, s of sim time; 0 = the scenario\'s (120 s, '
+              '150 s for lifts, the end of the test phase for stimulus_lifts)', 0.0, 1e6),
     ParamSpec('exit_when_finished', False, 'exit after answering the first observation at or '
               'after the end; false = keep answering (hand off, setpoints held)'),
     ParamSpec('wait_for_command_subscribers', 0, 'send the first answer only once '

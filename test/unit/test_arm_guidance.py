@@ -96,7 +96,7 @@ def test_the_handshake_drifts_and_settles(description):
     early, late = [], []
     for seed in range(8):
         reps = ArmGuide('handshake', description, seed=seed).repetitions
-        assert len(reps) >= 60
+        assert len(reps) >= 50                                # 120 s
         periods = np.array([r.period for r in reps])
         sizes = np.array([r.axes[0] for r in reps])
         centres = np.array([r.centre for r in reps])
