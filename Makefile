@@ -54,6 +54,7 @@ bench: build
 	$(RUN)/htm_benchmark --config both
 	$(RUN)/docking_benchmark
 	$(RUN)/docking_benchmark_dds
+	$(RUN)/arm_world_benchmark
 	$(RUN)/nav_htm_train bags/corridor_demo_1 --out build/bench/nav_htm --overwrite
 	$(RUN)/nav_htm_benchmark --model build/bench/nav_htm
 	$(VENV)/bin/python -m sensorimotor_common.bags

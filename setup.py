@@ -31,6 +31,7 @@ CONSOLE_SCRIPTS = [
     # the Myorobotics arm (seed 002): the person and experimenter stand-in
     'arm_guide = sim_bridge.arm_guide_node:main',
     'arm_demonstrations = sim_bridge.arm_demonstrations:main',
+    'arm_world_benchmark = sim_bridge.arm_benchmark:main',
     # the README's main job: every paper's experiment in one run
     'main_job = sensorimotor_common.main_job:main',
     # MCAP rosbag2 record / replay / inspection
