@@ -1,0 +1,105 @@
+"""The arm graph as real processes over DDS: a short stimulus_lifts demonstration recorded in
+lockstep by arm_demonstrations (bag_record, arm_guide, sim_bridge), read back with the mcap
+reader (outside this package) and with rosbags, equal step for step to the same run in-process.
+
+Needs the installed executables (``colcon build`` then ``source install/setup.bash``, or
+``colcon test``); skips when the package cannot be found the way ``ros2 run`` finds it.
+"""
+import math
+from pathlib import Path
+import subprocess
+
+import numpy as np
+import pytest
+
+pytest.importorskip('rclpy')
+pytest.importorskip('sensorimotor_interfaces.msg')
+
+from sensorimotor_common import topics  # noqa: E402
+from sensorimotor_common.process_graph import executable_path, ProcessGraphError  # noqa: E402
+
+pytestmark = pytest.mark.system
+SECONDS = 6.0
+SEED = 3
+STEPS = int(round(SECONDS / 0.02)) + 1
+
+
+@pytest.fixture(scope='module')
+def recorded(tmp_path_factory):
+    try:
+        exe = executable_path('arm_demonstrations')
+    except ProcessGraphError as exc:
+        pytest.skip(f'installed executables not found: {exc}')
+    out = tmp_path_factory.mktemp('arm_bags')
+    proc = subprocess.run([exe, '--out', str(out), '--scenarios', 'stimulus_lifts',
+                           '--duration', str(SECONDS), '--seed', str(SEED), '--work',
+                           str(out / 'work')], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == str(out)
+    return out / 'arm_stimulus_lifts', out / 'work'
+
+
+def _mcap_messages(bag: Path) -> dict:
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    got = {}
+    (path,) = bag.glob('*.mcap')
+    with open(path, 'rb') as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            got.setdefault(channel.topic, []).append((message.log_time, decoded))
+    return got
+
+
+def test_every_step_is_in_the_bag_once_on_every_topic(recorded):
+    bag, work = recorded
+    got = _mcap_messages(bag)
+    for t in (topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS,
+              topics.ARM_HAND, topics.ARM_GUIDANCE, topics.ARM_MUSCLE_COMMAND):
+        times = [lt for lt, _ in got[t.name]]
+        assert times == [k * 20_000_000 for k in range(STEPS)], t.name
+        stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in got[t.name]]
+        assert stamps == times, t.name
+    assert len(got[topics.WORLD_INFO.name]) == 1
+    assert topics.CLOCK.name not in got                       # left out of the committed copy
+    # the recorder's own bag had the clock, one per step
+    raw = _mcap_messages(work / 'arm_stimulus_lifts' / 'bag')
+    assert len(raw[topics.CLOCK.name]) >= STEPS
+
+
+def test_the_bag_holds_a_stimulus_then_a_lift(recorded):
+    got = _mcap_messages(recorded[0])
+    knob = np.array([m.position[0] for _, m in got[topics.ARM_STIMULUS.name]])
+    elbow = np.array([m.position[3] for _, m in got[topics.ARM_JOINT_STATES.name]])
+    assert list(got[topics.ARM_JOINT_STATES.name][0][1].name)[3] == 'elbow'
+    onset = int(np.argmax(knob > 0.3))
+    assert onset > 0 and knob.max() > 0.8
+    lift = int(np.argmax(elbow > elbow[0] + math.radians(20.0)))
+    assert onset < lift < onset + 60                          # the lift follows within 1.2 s
+    modes = [list(m.control_mode) for _, m in got[topics.ARM_MUSCLE_STATES.name]]
+    assert set(modes[-1]) == {1}                              # FORCE mode while taught
+    assert all(g.hand_active for _, g in got[topics.ARM_GUIDANCE.name][:STEPS - 1])
+    first = got[topics.ARM_MUSCLE_COMMAND.name][0][1]
+    assert len(first.name) == 11 and all(len(m.name) == 0 for _, m in
+                                         got[topics.ARM_MUSCLE_COMMAND.name][1:])
+
+
+def test_rosbags_reads_it_too(recorded):
+    from rosbags.rosbag2 import Reader
+    with Reader(str(recorded[0])) as reader:
+        counts = {}
+        for connection, _, _ in reader.messages():
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+    assert counts[topics.ARM_MUSCLE_STATES.name] == STEPS
+
+
+def test_the_graph_run_equals_the_in_process_run(recorded):
+    """Lockstep over DDS changes nothing: the same seed gives the same readings."""
+    from sim_bridge.arm_guidance import run_scenario
+    got = _mcap_messages(recorded[0])
+    joints = [m for _, m in got[topics.ARM_JOINT_STATES.name]]
+    muscles = [m for _, m in got[topics.ARM_MUSCLE_STATES.name]]
+    for k, (obs, _) in enumerate(run_scenario('stimulus_lifts', SECONDS, seed=SEED)):
+        assert list(joints[k].position) == obs.joint_position.tolist(), k
+        assert list(muscles[k].force) == obs.force.tolist(), k
+    assert k == STEPS - 1
