@@ -18,10 +18,11 @@ Recorded: every topic of the graph (``/clock``, ``/arm/joint_states``, ``/arm/mu
 ``/arm/stimulus``, ``/arm/muscle_command``, ``/sim/arm/guidance``, ``/sim/arm/hand``,
 ``/sim/world_info``), log time = the message's header stamp (sim time).  Each bag is recorded
 into a work folder and checked (one message per step on every stamped topic, nothing lost);
-the committed copy holds the same CDR bytes and log times of every topic but ``/clock``
-(``bag_play --clock`` publishes it again from the bag's time), with publish time = log time
-(the recorder's publish times are wall-clock receive stamps), and only then replaces the old
-bag: a failed run leaves it untouched.  ``OUT/README.md`` gets the manifest section (between
+the committed copy holds the same CDR bytes of every topic but ``/clock`` (``bag_play --clock``
+publishes it again from the bag's time), log time = the header stamp of every stamped message
+(the recorder's rule takes a stamp of 0 for "unset" and logs such a message at its receive
+time), publish time = log time, and only then replaces the old bag: a failed run leaves it
+untouched.  ``OUT/README.md`` gets the manifest section (between
 its markers).  Logs of every process: ``WORK/<bag>/logs/``.  The last line printed is the
 output folder.
 """
@@ -196,19 +197,27 @@ def check_and_summarise(bag: Path, info: dict) -> dict:
 
 
 def compact_bag(src: Path, dst: Path, leave_out=(topics.CLOCK.name,)) -> dict:
-    """Copy bag ``src`` to ``dst`` but the ``leave_out`` topics, publish time = log time, in
-    large chunks; topic -> count of what was copied."""
+    """Copy bag ``src`` to ``dst`` but the ``leave_out`` topics, in large chunks: the same CDR
+    bytes, log time = header stamp for every stamped message (the recorder keeps its receive
+    time for a stamp of 0), publish time = log time, in log-time order; topic -> count."""
     from sensorimotor_common.bags import BagWriter, bag_topics, read_messages
+    from sensorimotor_common.record import header_stamp_ns
     infos = {n: i for n, i in bag_topics(str(src)).items() if n not in leave_out}
+    stamped = {t.name for t in STAMPED}
+    messages = []
+    for m in read_messages(str(src), topics=list(infos)):
+        t = header_stamp_ns(m.data) if m.topic in stamped else m.log_time
+        messages.append((t, len(messages), m.topic, m.data))
+    messages.sort()
     counts: dict = {}
     with BagWriter(str(dst), overwrite=True, flush_bytes=4 << 20, flush_messages=10 ** 6,
                    flush_period=3600.0) as w:
         for name, info in sorted(infos.items()):
             w.add_topic(name, info.msg_type,
                         offered_qos_profiles=info.offered_qos_profiles or None)
-        for m in read_messages(str(src), topics=list(infos)):
-            w.write(m.topic, m.log_time, m.data)
-            counts[m.topic] = counts.get(m.topic, 0) + 1
+        for t, _, topic, data in messages:
+            w.write(topic, t, data)
+            counts[topic] = counts.get(topic, 0) + 1
     return counts
 
 
