@@ -42,20 +42,12 @@ import numpy as np
 
 from sensorimotor_common import topics
 from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
-from sim_bridge import arm_io
+from sim_bridge import arm_graph
 
 SCENARIOS = ('handshake', 'lifts', 'stimulus_lifts', 'sine_setpoint')
 BAG_PREFIX = 'arm_'
 STAMPED = (topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS,
            topics.ARM_HAND, topics.ARM_MUSCLE_COMMAND, topics.ARM_GUIDANCE)
-RECORDED_TOPICS = tuple(t.name for t in arm_io.PUBLISHED_TOPICS) + tuple(
-    t.name for t in arm_io.COMMAND_TOPICS)
-# chunks of about 30 s of sim time compress the repeated names and arrays well (about 4x
-# smaller bags than 1000-message chunks); the recorder still flushes every 10 s of wall time
-RECORDER_ARGS = ['--use-sim-time', '--header-stamp', '--flush-messages', '12000',
-                 '--flush-bytes', str(8 << 20), '--flush-period', '10']
-
-
 def plan(scenario: str, seed: int, duration: float | None = None, **guide_args) -> dict:
     """The guide's plan for the arm (in-process, no ROS): duration and what it holds."""
     import pybullet as pb
@@ -78,25 +70,21 @@ def steps_of(duration: float) -> int:
 
 def processes(scenario: str, seed: int, bag: Path, duration: float,
               guide_params: dict | None = None) -> list[NodeProcess]:
-    """The graph of one demonstration, in start order (recorder first, bridge last)."""
-    from sim_bridge.corridor_graph import config_path
-    guide = {'use_sim_time': True, 'scenario': scenario, 'seed': seed,
-             'exit_when_finished': True,
-             'wait_for_command_subscribers': 2}              # the bridge and the recorder
-    guide.update(guide_params or {})
-    return [
-        NodeProcess('bag_recorder', 'bag_record',
-                    arguments=['-o', str(bag), *RECORDER_ARGS, *RECORDED_TOPICS],
-                    ready=r'recording into'),
-        NodeProcess('arm_guide', 'arm_guide', params_files=[config_path('arm_guide.yaml')],
-                    params=guide, ready=r'arm_guide ready'),
-        NodeProcess('sim_bridge', 'sim_bridge', params_files=[config_path('sim_bridge.yaml')],
-                    params={'world': 'arm', 'mode': 'lockstep', 'seed': seed, 'gui': False,
-                            'duration': (steps_of(duration) - 1) * 0.02,
-                            'wait_for_command_publishers': 2,
-                            'wait_for_subscribers': 1, 'lockstep_timeout': 5.0},
-                    ready=r'sim_bridge ready'),
-    ]
+    """The graph of ``sim_bridge/arm_graph.py`` for one demonstration, in start order."""
+    out = []
+    for entry in arm_graph.NODES:
+        params = dict(entry['parameters'])
+        args = list(entry['arguments'])
+        if entry['executable'] == 'bag_record':
+            args = ['-o', str(bag)] + args
+        elif entry['executable'] == 'arm_guide':
+            params.update(scenario=scenario, seed=seed, **(guide_params or {}))
+        elif entry['executable'] == 'sim_bridge':
+            params.update(seed=seed, duration=(steps_of(duration) - 1) * 0.02)
+        files = [arm_graph.config_path(entry['config'])] if entry['config'] else []
+        out.append(NodeProcess(entry['name'], entry['executable'], arguments=args,
+                               params=params, params_files=files, ready=entry['ready']))
+    return out
 
 
 def record(scenario: str, seed: int, bag: Path, logs: Path, timeout: float,

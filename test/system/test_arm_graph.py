@@ -1,6 +1,7 @@
 """The arm graph as real processes over DDS: a short stimulus_lifts demonstration recorded in
 lockstep by arm_demonstrations (bag_record, arm_guide, sim_bridge), read back with the mcap
-reader (outside this package) and with rosbags, equal step for step to the same run in-process.
+reader (outside this package) and with rosbags, equal step for step to the same run in-process;
+the launch file starts the same graph.
 
 Needs the installed executables (``colcon build`` then ``source install/setup.bash``, or
 ``colcon test``); skips when the package cannot be found the way ``ros2 run`` finds it.
@@ -103,3 +104,16 @@ def test_the_graph_run_equals_the_in_process_run(recorded):
         assert list(joints[k].position) == obs.joint_position.tolist(), k
         assert list(muscles[k].force) == obs.force.tolist(), k
     assert k == STEPS - 1
+
+
+def test_launch_file_matches_the_graph_description():
+    import ast
+    from sim_bridge.arm_graph import NODES
+    path = Path(__file__).resolve().parents[2] / 'launch' / 'arm_demo.launch.py'
+    tree = ast.parse(path.read_text(), filename=str(path))
+    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)
+             and getattr(n.func, 'id', None) == 'Node']
+    calls.sort(key=lambda n: (n.lineno, n.col_offset))
+    found = [(ast.literal_eval({k.arg: k.value for k in c.keywords}['executable']),
+              ast.literal_eval({k.arg: k.value for k in c.keywords}['name'])) for c in calls]
+    assert found == [(e['executable'], e['name']) for e in NODES]

@@ -1,0 +1,49 @@
+"""The arm demonstration graph, described once: which nodes, in which order, with what.
+
+Read by ``arm_demonstrations`` (each node its own process, through
+:mod:`sensorimotor_common.process_graph`) and by ``launch/arm_demo.launch.py`` (for ROS
+installs with ``ros2 launch``); ``test/system/test_arm_graph.py`` checks that both agree.
+Pure data: importing this module loads no ROS.
+
+Start order is the list order (the recorder first, so it misses nothing; the guide, which holds
+its first answer until the bridge and the recorder read its guidance; the bridge last, it waits
+for the guide's two command publishers and the recorder before the first lockstep observation).
+"""
+from __future__ import annotations
+
+from sim_bridge import arm_io
+from sim_bridge.corridor_graph import config_path  # noqa: F401 (re-export)
+
+PACKAGE = 'sensorimotor_prediction'
+
+# Everything the arm graph carries: the bridge's topics and the guide's commands.
+RECORDED_TOPICS = tuple(t.name for t in arm_io.PUBLISHED_TOPICS) + tuple(
+    t.name for t in arm_io.COMMAND_TOPICS)
+# log time = header stamp; chunks of about 30 s of sim time (the names and arrays repeat)
+RECORDER_ARGUMENTS = ['--use-sim-time', '--header-stamp', '--flush-messages', '12000',
+                      '--flush-bytes', str(8 << 20), '--flush-period', '10']
+
+NODES = (
+    {'name': 'bag_recorder', 'executable': 'bag_record', 'config': None, 'parameters': {},
+     'arguments': [*RECORDER_ARGUMENTS, *RECORDED_TOPICS], 'ready': r'recording into'},
+    {'name': 'arm_guide', 'executable': 'arm_guide', 'config': 'arm_guide.yaml',
+     'parameters': {'use_sim_time': True, 'exit_when_finished': True,
+                    'wait_for_command_subscribers': 2},       # the bridge and the recorder
+     'arguments': [], 'ready': r'arm_guide ready'},
+    {'name': 'sim_bridge', 'executable': 'sim_bridge', 'config': 'sim_bridge.yaml',
+     'parameters': {'world': 'arm', 'mode': 'lockstep', 'gui': False,
+                    'wait_for_command_publishers': 2,          # the guide's two topics
+                    'wait_for_subscribers': 1,                 # the recorder's joint states
+                    'lockstep_timeout': 5.0},
+     'arguments': [], 'ready': r'sim_bridge ready'},
+)
+
+
+def node(name: str) -> dict:
+    """The entry of NODES called ``name``."""
+    for entry in NODES:
+        if entry['name'] == name:
+            return entry
+    raise ValueError(f'no node {name!r} in the arm graph; nodes: '
+                     f'{", ".join(e["name"] for e in NODES)}')
+
