@@ -164,7 +164,8 @@ class ArmWorld:
         Scale of every sensor's noise and quantisation (1 = the real arm's, 0 = exact).
     kernel : bool
         Run the muscle units with the compiled kernel (default) or the plain numpy reference
-        (:meth:`MuscleModel.substep`; the same physics, about 20 times slower).
+        (:meth:`MuscleModel.substep`; the same physics, a control step about 4 times
+        slower: `arm_world_benchmark --reference`).
     """
 
     name = 'arm'
