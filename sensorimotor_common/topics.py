@@ -146,28 +146,13 @@ ARM_GUIDANCE = Topic('/sim/arm/guidance', 'sensorimotor_interfaces/msg/ArmGuidan
 ARM_HAND = Topic('/sim/arm/hand', 'geometry_msgs/msg/WrenchStamped', RELIABLE,
                  "ground truth: the hand's force on the wrist, N, world frame; never for "
                  'control')
+   # std_srvs/Trigger on the sim bridge: the next trial
+
+ARM_PREDICTION = Topic('/arm/prediction', 'sensorimotor_interfaces/msg/ArmPrediction', RELIABLE,
+                       'arm HTM (arm_conditioning/arm_htm.py): raw and filtered predictions of '
+                       'one field, 1..10 steps ahead, stamp = the observation')
 
 SIM_RESET_SERVICE = '/sim/reset'   # std_srvs/Trigger on the sim bridge: the next trial
-
-# --- Myorobotics arm (seed 002; sim_bridge/arm_io.py, arm_conditioning/arm_htm.py) ---------------
-ARM_JOINT_STATES = Topic('/arm/joint_states', 'sensor_msgs/msg/JointState', SENSOR,
-                         'shoulder_abduction/flexion/rotation and elbow: position rad, '
-                         'velocity rad/s, effort N m')
-ARM_MUSCLE_STATES = Topic('/arm/muscle_states', 'sensorimotor_interfaces/msg/MuscleStates',
-                          SENSOR, 'per muscle unit: motor position m, motor velocity m/s, '
-                          'spring elongation m, force N, setpoint, control mode')
-ARM_STIMULUS = Topic('/arm/stimulus', 'sensor_msgs/msg/JointState', SENSOR,
-                     "the exteroceptive knob, joint 'stimulus_knob': position rad")
-ARM_MUSCLE_COMMAND = Topic('/arm/muscle_command', 'sensorimotor_interfaces/msg/MuscleCommand',
-                           RELIABLE, 'setpoints of some muscle units (stamp = the observation '
-                           'answered); empty = hold')
-ARM_GUIDANCE = Topic('/sim/arm/guidance', 'sensorimotor_interfaces/msg/ArmGuidance', RELIABLE,
-                     "the person's hand target on the wrist and knob turn (stamp = the "
-                     'observation answered)')
-ARM_HAND = Topic('/sim/arm/hand', 'geometry_msgs/msg/WrenchStamped', RELIABLE,
-                 "the hand's force on the wrist, N, world frame (ground truth)")
-ARM_PREDICTION = Topic('/arm/prediction', 'sensorimotor_interfaces/msg/ArmPrediction', RELIABLE,
-                       'arm HTM: raw and filtered predictions of one field, 1..10 steps ahead')
 
 ALL_TOPICS = tuple(v for v in list(globals().values()) if isinstance(v, Topic))
 
