@@ -146,8 +146,6 @@ ARM_GUIDANCE = Topic('/sim/arm/guidance', 'sensorimotor_interfaces/msg/ArmGuidan
 ARM_HAND = Topic('/sim/arm/hand', 'geometry_msgs/msg/WrenchStamped', RELIABLE,
                  "ground truth: the hand's force on the wrist, N, world frame; never for "
                  'control')
-   # std_srvs/Trigger on the sim bridge: the next trial
-
 ARM_PREDICTION = Topic('/arm/prediction', 'sensorimotor_interfaces/msg/ArmPrediction', RELIABLE,
                        'arm HTM (arm_conditioning/arm_htm.py): raw and filtered predictions of '
                        'one field, 1..10 steps ahead, stamp = the observation')
