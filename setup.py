@@ -63,8 +63,11 @@ CONSOLE_SCRIPTS = [
     'nav_htm_train = nav_htm.train:main',
     'nav_htm_evaluate = nav_htm.evaluate:main',
     'nav_htm_experiments = nav_htm.experiments:main',
-    # arm conditioning (seed 002): the arm HTM node
+    # arm conditioning (seed 002): the arm HTM node, input field search, the experiments
     'arm_htm = arm_conditioning.arm_htm:main',
+    'arm_field_search = arm_conditioning.field_search:main',
+    'arm_experiments = arm_conditioning.experiments:main',
+    'arm_htm_benchmark = arm_conditioning.benchmark:main',
 ]
 
 setup(

@@ -114,9 +114,21 @@ class LiveRun:
         self.scenario, self.seed, self.duration = scenario, seed, duration
         self.htm, self.guide = dict(htm), dict(guide or {})
 
+    def warm_up(self):
+        """Compile (or load from numba's cache) the kernels of the node's model in this
+        process first, so that the node starts in seconds (it runs the same code)."""
+        if self.htm.get('model_file'):
+            model = ArmHTM.load(self.htm['model_file'])
+        else:
+            model = ArmHTM(ArmModelConfig.read(self.htm['fields_file']))
+        record = {f.name: 0.5 * (f.minval + f.maxval) for f in model.config.fields}
+        model.step(record)
+        model.step(record, learn=False)
+
     def run(self, timeout: float = 900.0) -> Path:
         """Run the graph until the sim's duration is reached; the bag's path."""
         import shutil
+        self.warm_up()
         from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, \
             ProcessGraphError
         from sim_bridge.corridor_graph import config_path
@@ -136,7 +148,7 @@ class LiveRun:
                 ready=r'recording into'), ready_timeout=60.0)
             graph.start(NodeProcess('arm_htm', 'arm_htm', params_files=[
                 config_path('arm_htm.yaml')], params=htm, ready=r'arm_htm ready'),
-                ready_timeout=120.0)
+                ready_timeout=300.0)
             graph.start(NodeProcess('arm_guide', 'arm_guide', params_files=[
                 config_path('arm_guide.yaml')], params=guide, ready=r'arm_guide ready'),
                 ready_timeout=60.0)
