@@ -34,7 +34,6 @@ import sys
 import time
 
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -75,8 +74,9 @@ PARAMETERS = register(NODE_NAME, (
               -1.0, 1.0),
     ParamSpec('setpoint_max', 0.10, 'highest motor position setpoint recall sends, m',
               -1.0, 1.0),
-    ParamSpec('stall_timeout', 0.2, 'wall s without a complete step before the node warns '
-              'and holds the last setpoint', 0.02, 60.0, read_only=False),
+    ParamSpec('stall_timeout', 0.2, 's on the node\'s clock (sim time with use_sim_time) '
+              'without a complete step before the node warns and holds the last setpoint',
+              0.02, 60.0, read_only=False),
     ParamSpec('warm_up', True, 'compile the kernels on a throw-away model before the first '
               'step (keeps the first steps inside the 20 ms cycle)'),
 ), 'arm_htm.yaml')
@@ -123,8 +123,9 @@ class ArmHTMNode(Node):
         self.last_prediction = None
         self._pending = {}             # stamp ns -> [joint states, muscle states, stimulus]
         self._last_ns = None
-        self._last_step_wall = None
+        self._last_step_clock = None   # the node's clock (sim time in the sim) at the last step
         self._stalled = False
+        self.stalls = 0                # times the stream stalled (no complete step in time)
         for i, topic in enumerate((topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES,
                                    topics.ARM_STIMULUS)):
             self.create_subscription(topic.message_class(), topic.name,
@@ -144,8 +145,8 @@ class ArmHTMNode(Node):
         self.create_service(LoadModel, '~/load_model', self._on_load)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_on_set_parameters_callback(self._on_parameters)
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._stall_timer = self.create_timer(0.05, self._check_stall, clock=steady)
+        # on the node's clock: with use_sim_time a lockstep sim that waits is not a stall
+        self._stall_timer = self.create_timer(0.05, self._check_stall)
         self.get_logger().info(
             f'arm_htm ready: {self._describe_model()}; learning '
             f'{"on" if self.learn else "off"}, recall {"on" if self.recall else "off"} '
@@ -297,7 +298,7 @@ class ArmHTMNode(Node):
     def take_step(self, ns: int, joint_states, muscle_states, stimulus):
         """One control step on its three messages (stamp ``ns``)."""
         self._last_ns = ns
-        self._last_step_wall = time.monotonic()
+        self._last_step_clock = self.get_clock().now().nanoseconds
         self._stalled = False
         self._switches(ns)
         try:
@@ -373,15 +374,16 @@ class ArmHTMNode(Node):
         self._pred_pub.publish(msg)
 
     def _check_stall(self):
-        """Say when the sensor stream stalls; in recall, repeat the last setpoint."""
-        if self._last_step_wall is None:
+        """Say when the sensor stream stalls while the clock runs on; in recall, repeat the
+        last setpoint (the motor holds it)."""
+        if self._last_step_clock is None:
             return
-        quiet = time.monotonic() - self._last_step_wall
+        quiet = (self.get_clock().now().nanoseconds - self._last_step_clock) * 1e-9
         if quiet <= self.get_parameter('stall_timeout').value:
             return
         if not self._stalled:
             self._stalled = True
-            self.rejected['stalled'] = self.rejected.get('stalled', 0) + 1
+            self.stalls += 1
         held = 'holding the last setpoint' if self.recall and self.last_setpoint is not None \
             else 'nothing commanded'
         self._warn('stalled', f'No complete arm step for {quiet:.2f} s (sensor stream '
@@ -392,6 +394,8 @@ class ArmHTMNode(Node):
     def summary(self) -> str:
         """Steps, rejections and step time, as a log sentence."""
         text = f'{self.steps} steps, {self.answered} answered'
+        if self.stalls:
+            text += f', {self.stalls} stalls of the sensor stream'
         if self.rejected:
             text += ', not run: ' + ', '.join(f'{k} {v}' for k, v in sorted(self.rejected.items()))
         if self.step_times:

@@ -27,8 +27,12 @@ Scenarios (the paper's experiments; times are defaults, see the constants below)
     150 s.
 ``stimulus_lifts`` (Figs 8 right, 9-11)
     As ``lifts``, each lift preceded by a knob turn (the neutral stimulus): a raised-cosine
-    pulse of 0.30-0.45 s to ``1.2 rad * stimulus_strength`` (a person's turns vary by 10 %)
-    whose onset leads the lift by 0.35-0.60 s (so they touch or overlap slightly).  After
+    pulse of 0.40-0.55 s to ``1.2 rad * stimulus_strength`` (a person's turns vary by 10 %)
+    whose onset leads the lift by 0.10-0.25 s, so that the turn overlaps the start of the
+    lift slightly, as the paper recommends for the fastest conditioning (Sec. III.A): the
+    guided lift becomes visible about 0.25 s after its onset, and a turn that ended before
+    the onset left the HTM 10-30 steps of rest-like input to bridge, which it did not (no
+    reaction in the conditioning test).  After
     ``teach_until`` s (the last lift ends at least 1 s before it) the test phase: the hand
     lets go, and the experimenter holds every unit in POSITION mode at its rest position but
     the triceps, which keeps its FORCE pretension (with the hand off, constant tendon forces
@@ -80,8 +84,8 @@ TEST_FORCE_UNITS = ('triceps',)   # units kept in FORCE mode in the test phase
 # stimulus (knob turn)
 KNOB_TURN = 1.2                   # rad at full strength
 KNOB_VARIATION = 0.10             # relative std of a person's turns
-STIMULUS_DURATION = (0.30, 0.45)  # s
-STIMULUS_LEAD = (0.35, 0.60)      # s, stimulus onset before lift onset
+STIMULUS_DURATION = (0.40, 0.55)  # s
+STIMULUS_LEAD = (0.10, 0.25)      # s, stimulus onset before lift onset (the turn overlaps it)
 TEST_GAP = 4.0                    # s quiet before each test stimulus
 TEST_WINDOW = 3.0                 # s after a test stimulus
 TEST_STRENGTHS = (1.0, 0.5, 1.0)

@@ -25,7 +25,7 @@ STEP_NS = 20_000_000        # 20 ms
 def fields_file(tmp_path):
     path = tmp_path / 'fields.yaml'
     ArmModelConfig(fields=(FieldEncoding('biceps_longus.setpoint', -0.02, 0.05),),
-                   predicted_field='biceps_longus.setpoint').write(path)
+                   predicted_field='biceps_longus.setpoint', tm='plain').write(path)
     return path
 
 
@@ -157,7 +157,7 @@ def test_bad_fields_are_not_run_and_the_step_is_still_answered(context, fields_f
 def test_a_stalled_stream_is_reported(context, fields_file):
     h = ArmHarness(context, fields_file=str(fields_file), stall_timeout=0.05)
     h.send_step(0, 0.01)
-    h.spin_until(lambda: h.arm.rejected.get('stalled', 0) == 1)
+    h.spin_until(lambda: h.arm.stalls == 1)
     h.send_step(1, 0.01)                           # the stream is back
     assert not h.arm._stalled
 

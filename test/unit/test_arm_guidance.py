@@ -61,16 +61,18 @@ def test_a_stimulus_precedes_each_lift(description):
     for stim, lift in zip(teach, guide.lifts):
         lead = lift.onset - stim.onset
         assert G.STIMULUS_LEAD[0] <= lead <= G.STIMULUS_LEAD[1]
-        assert stim.end < lift.onset + 0.2                    # they touch or overlap slightly
+        # the turn starts first and overlaps the start of the lift slightly
+        assert lift.onset < stim.end < lift.onset + 0.5
         assert stim.strength == 0.7 and 0.5 * 0.84 <= stim.peak <= 1.5 * 0.84
     samples = _samples(guide)
     for lift in guide.lifts:
-        before = [s for s in samples if lift.onset - 0.7 < s.time < lift.onset]
-        assert max(s.knob_command for s in before) > 0.3
-    # no knob turn in the middle of a lift, and none in a pause far from a lift
+        around = [s for s in samples if lift.onset - 0.3 < s.time < lift.onset + 0.3]
+        assert max(s.knob_command for s in around) > 0.3
+    # no knob turn in the middle of a lift (the overlap ends within its first half second)
+    starts = [lift.onset for lift in guide.lifts]
     for s in samples:
-        if s.activity == 'lift':
-            assert s.knob_command < 0.5
+        if s.activity == 'lift' and not any(0 <= s.time - t < 0.5 for t in starts):
+            assert s.knob_command < 1e-6
 
 
 def test_the_test_phase_turns_the_knob_alone_with_the_listed_strengths(description):
