@@ -110,10 +110,15 @@ def repetition_errors(pred_at_target: np.ndarray, x: np.ndarray, starts: np.ndar
     return rows
 
 
-def repetitions_until_within(rows: list, share: float = 0.9) -> int | None:
+def repetitions_until_within(rows: list, share: float = None, mean_pct: float = None):
     """How many repetitions it took: the number of the first repetition from which every
-    later one has at least ``share`` of its steps within 10 % (None if never)."""
-    ok = [r['within_10pct_share'] >= share for r in rows]
+    later one is within 10 %: its mean error at most ``mean_pct`` % of its range (the paper's
+    "accuracy better than +-10 %"), or at least ``share`` of its steps within 10 % of the
+    range.  None if never."""
+    if (share is None) == (mean_pct is None):
+        raise ValueError('give one of share and mean_pct')
+    ok = [r['within_10pct_share'] >= share if share is not None
+          else r['mean_error_pct'] <= mean_pct for r in rows]
     for i in range(len(ok)):
         if all(ok[i:]):
             return i + 1

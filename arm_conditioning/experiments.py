@@ -12,11 +12,13 @@
    filtered prediction stays within 10 % of the motion's range; the spikes of the filtered
    predictions relative to the raw one; the error per horizon beside two baselines run on
    the same recorded stream (persistence; a linear AR model fitted online).
-2. ``recall`` (Fig. 7): the experimenter's sine setpoint of ``biceps_longus`` run live; the
-   node learns it online from its efference copy (the setpoint the muscle reports), then at
-   the guide's ``teach_until`` learning goes off and the node's 1-step prediction becomes the
-   setpoint (closed loop).  Steps of fluent continuation before the first step that leaves
-   the sine's dynamics, and the runs that follow the pattern again later (re-entries).
+2. ``recall`` (Fig. 7): the experimenter's sine setpoint of ``biceps_longus``, learned online
+   from its efference copy (the setpoint the muscle reports) over the taught part of
+   ``bags/arm_sine_setpoint``; then live, learning off, the sine for ``--recall-lead-seconds``
+   and from there the node's 1-step prediction as the setpoint (closed loop through the sim).
+   Steps of fluent continuation before the first step that leaves the sine's dynamics, and
+   the runs that follow the pattern again later (re-entries); and, the loop closed
+   in-process, the same for takeovers at eight phases of the sine, for both TMs.
 3. ``lifts`` (Fig. 8): single lifts with random pauses, without (``bags/arm_lifts``) and with
    the preceding knob turn (``bags/arm_stimulus_lifts``), learned online for the same time
    (``--learn-seconds``); the 10-step error of the biceps motor position at motion onset and
@@ -25,9 +27,9 @@
    phase (knob turns alone, strengths 1.0, 0.5, 1.0; the arm not moved): the lift each
    stimulus makes the model predict, and what it predicts without a stimulus.
 5. ``reaction`` (Fig. 11): a model of the motor position, stimulus and elbow learned on the
-   stimulus recording's teach phase drives the biceps from its prediction (recall) while the
-   guide turns the knob alone, live over DDS: the executed elbow lift per stimulus (full and
-   weak) and without one.
+   stimulus recording's teach phase drives the biceps from its 10-step prediction (recall;
+   ``--reaction-step``) while the guide turns the knob alone, live over DDS in a world of
+   another seed: the executed elbow lift per stimulus (full and weak) and without one.
 
 Everything goes to ``OUT/report.md`` (each figure beside the paper's), PNG figures and
 ``OUT/results.json`` (stable keys); the last line printed is that JSON's path.
@@ -202,7 +204,9 @@ def part_pose(opts, out: Path, log) -> tuple:
     period = _dominant_period(x)
     starts = an.repetitions(x, max(10, int(0.6 * period)))
     rows = {name: an.repetition_errors(s, x, starts) for name, s in series.items()}
-    until = {name: an.repetitions_until_within(r) for name, r in rows.items()}
+    until = {name: an.repetitions_until_within(r, mean_pct=10.0) for name, r in rows.items()}
+    until_share = {name: an.repetitions_until_within(r, share=0.9)
+                   for name, r in rows.items()}
     settled = slice(len(x) // 2, None)
     span = float(np.ptp(x[settled]))
 
@@ -225,6 +229,7 @@ def part_pose(opts, out: Path, log) -> tuple:
         'fields': [f.as_dict() for f in config.fields], 'steps': len(x),
         'period_steps': period, 'repetitions': int(len(starts) - 1),
         'repetitions_until_within_10pct': until,
+        'repetitions_until_90pct_of_steps_within_10pct': until_share,
         'second_half_error_pct': {n: err(s)[0] for n, s in series.items()},
         'second_half_within_10pct_share': {n: err(s)[1] for n, s in series.items()},
         'spikes_second_half': spikes,
@@ -278,6 +283,7 @@ def _fmt(v, spec='.1f'):
 
 def _pose_report(r: dict) -> list:
     u = r['repetitions_until_within_10pct']
+    us = r['repetitions_until_90pct_of_steps_within_10pct']
     e, s = r['second_half_error_pct'], r['spike_ratio']
     lines = ['## Pose prediction (Figs 4-6)', '',
              f'Handshake ellipse guided live (world and guide seed {r["seed"]}, not the '
@@ -285,12 +291,14 @@ def _pose_report(r: dict) -> list:
              f'{r["repetitions"]} repetitions of about {r["period_steps"] * 0.02:.1f} s; input '
              'fields ' + ', '.join(f'`{f["name"]}` ({f["n"]} bits)' for f in r['fields']) +
              f' from `{r["fields_file"]}`; the node learned online. '
-             'A repetition is "within 10 %" when at least 90 % of its steps have an absolute '
-             'error of at most 10 % of its range.', '',
+             'A repetition is "within 10 %" when its mean absolute 10-step error is at most '
+             '10 % of its range (the paper\'s "accuracy better than +-10 %"); stricter, in '
+             'brackets: when 90 % of its steps are.', '',
              '| figure | paper | here |', '|---|---|---|',
              f'| repetitions until the filtered 10-step prediction stays within 10 % | about 4 '
-             f'| eq. (1) mean: {_fmt(u["mean3"], "")}, eq. (2) median: '
-             f'{_fmt(u["median5"], "")} (raw: {_fmt(u["raw"], "")}) |',
+             f'| eq. (1) mean: {_fmt(u["mean3"], "")} ({_fmt(us["mean3"], "")}), eq. (2) '
+             f'median: {_fmt(u["median5"], "")} ({_fmt(us["median5"], "")}); raw: '
+             f'{_fmt(u["raw"], "")} ({_fmt(us["raw"], "")}) |',
              f'| spikes of the median-filtered prediction relative to the raw one | under 20 % '
              f'| {_fmt(100 * s["median5"])} % (eq. (1): {_fmt(100 * s["mean3"])} %) |',
              f'| 10-step error, second half (% of range) | not given | raw {_fmt(e["raw"])}, '
@@ -313,53 +321,120 @@ def _pose_report(r: dict) -> list:
 
 
 # ---- 2. recall --------------------------------------------------------------------------------
+RECALL_PHASES = 8          # takeovers at evenly spread phases of the sine (in-process table)
+
+
+def _recall_runs(model_file: Path, y: np.ndarray, teach: int, period: float, tm: str,
+                 steps: int = 300) -> list:
+    """Fluent continuation and re-entries after a takeover at each of RECALL_PHASES phases:
+    the learned model (a copy per takeover, learning off) fed its own 1-step prediction as
+    the next setpoint, as in the closed loop (the muscle reports the setpoint it was sent)."""
+    base = ArmHTM.load(model_file)
+    sine = an.SineDynamics.fit(y[max(0, teach - int(4 * period)):teach], period)
+    field = base.config.fields[0]
+    rows = []
+    for j in range(RECALL_PHASES):
+        model = ArmHTM.load(model_file)
+        if tm != base.config.tm:
+            raise ValueError('a takeover model is of the saved TM kind')
+        off = int(round(j * period / RECALL_PHASES))
+        for i in range(teach, teach + off):            # the teacher's sine up to the takeover
+            model.step({SETPOINT: float(y[i])}, learn=False)
+        x, out = float(y[teach + off]), []
+        for _ in range(steps):
+            v = model.step({SETPOINT: x}, learn=False).value[0]
+            if math.isfinite(v):
+                x = min(max(float(v), field.minval), field.maxval)
+            out.append(x)
+        runs = an.pattern_runs(np.array(out), sine)
+        fluent = runs[0][1] if runs and runs[0][0] <= 2 else 0
+        rows.append({'phase_steps': off, 'fluent_steps': int(fluent),
+                     'reentries': len([r for r in runs if r[0] > 2]),
+                     'following_share': float(sum(n for _, n in runs) / steps)})
+    return rows
+
+
 def part_recall(opts, out: Path, log) -> tuple:
+    from dataclasses import replace
     from .dataset import ArmRecording
-    teach = float(opts.recall_teach_seconds)
-    duration = teach + float(opts.recall_seconds)
-    rest_bag = ArmRecording.from_bag(Path(opts.bags) / 'arm_sine_setpoint')
-    field = _field(SETPOINT, rest_bag.column(SETPOINT), n=PAPER['recall_input_bits'])
+    bag = ArmRecording.from_bag(Path(opts.bags) / 'arm_sine_setpoint')
+    y = bag.column(SETPOINT)
+    taught = np.flatnonzero(np.abs(np.diff(y)) > 0)
+    teach = int(taught[-1]) + 1 if taught.size else len(y)     # the sine's last command
+    period = _dominant_period(y[:teach])
+    field = _field(SETPOINT, y[:teach], n=PAPER['recall_input_bits'])
     config = ArmModelConfig(fields=(field,), predicted_field=SETPOINT)
-    fields_file = out / 'recall_fields.yaml'
-    config.write(fields_file, about={'range_from': str(rest_bag.source)})
-    run = LiveRun('recall', out, 'sine_setpoint', opts.seed, duration,
-                  {'fields_file': str(fields_file), 'learn': True, 'learn_until': teach,
-                   'recall_from': teach, 'recall_unit': 'biceps_longus', 'recall_step': 1,
+    table = {}
+    model_file = out / 'recall_model.npz'
+    for tm in ('backtracking', 'plain'):
+        model = ArmHTM(replace(config, tm=tm))
+        log(f'  recall: {teach} steps of the sine in {bag.source} learned online ({tm} TM)')
+        an.run_online(model, {SETPOINT: y}, learn=True, stop=teach)
+        path = out / f'recall_model_{tm}.npz'
+        model.save(path, overwrite=True)
+        table[tm] = _recall_runs(path, y, teach, period, tm)
+        if tm == config.tm:
+            model.save(model_file, overwrite=True)
+    lead = float(opts.recall_lead_seconds)
+    run = LiveRun('recall', out, 'sine_setpoint', opts.seed, lead + opts.recall_seconds,
+                  {'model_file': str(model_file), 'learn': False, 'recall_from': lead,
+                   'recall_unit': 'biceps_longus', 'recall_step': 1,
                    'setpoint_min': field.minval, 'setpoint_max': field.maxval},
-                  guide={'teach_until': teach}, log=log)
+                  guide={'teach_until': lead}, log=log)
     rec = ArmRecording.from_bag(run.run())
-    y = rec.column(SETPOINT)
-    t = rec.times
-    i0 = int(np.searchsorted(t, teach - 1e-6))
-    period = _dominant_period(y[:i0])
-    sine = an.SineDynamics.fit(y[max(0, i0 - int(4 * period)):i0], period)
-    after = y[i0:]
-    runs = an.pattern_runs(after, sine)
+    yl = rec.column(SETPOINT)
+    i0 = int(np.searchsorted(rec.times, lead - 1e-6))
+    sine = an.SineDynamics.fit(yl[:i0], period) if i0 > period else \
+        an.SineDynamics.fit(y[teach - int(4 * period):teach], period)
+    runs = an.pattern_runs(yl[i0:], sine)
     fluent = runs[0][1] if runs and runs[0][0] <= 2 else 0
     reentries = [r for r in runs if r[0] > 2]
-    res = {'seed': opts.seed, 'teach_seconds': teach, 'recall_seconds': opts.recall_seconds,
-           'input_bits': field.n, 'sine_period_steps': period,
-           'sine_amplitude_m': sine.amplitude, 'fluent_steps': int(fluent),
-           'reentries': len(reentries), 'reentry_lengths': [int(n) for _, n in reentries],
-           'recall_steps': int(after.size), 'node': run.node_summary,
-           'wall_seconds': round(run.wall, 1)}
-    _plot_recall(out, t, y, i0, rec)
+    summary = {tm: {'fluent_steps_median': float(np.median([r['fluent_steps'] for r in rows])),
+                    'fluent_steps': [r['fluent_steps'] for r in rows],
+                    'following_share_mean': float(np.mean([r['following_share']
+                                                           for r in rows]))}
+               for tm, rows in table.items()}
+    res = {'seed': opts.seed, 'learned_steps': teach, 'learned_from': str(bag.source),
+           'input_bits': field.n, 'tm': config.tm, 'sine_period_steps': period,
+           'sine_amplitude_m': sine.amplitude, 'live': {
+               'lead_in_seconds': lead, 'recall_seconds': opts.recall_seconds,
+               'fluent_steps': int(fluent), 'reentries': len(reentries),
+               'reentry_lengths': [int(n) for _, n in reentries],
+               'following_share': float(sum(n for _, n in runs) / max(1, yl.size - i0)),
+               'node': run.node_summary, 'wall_seconds': round(run.wall, 1)},
+           'takeover_phases': table, 'takeover_summary': summary}
+    _plot_recall(out, rec.times, yl, i0, rec)
+    live = res['live']
     lines = ['## Synaptic motion recall (Fig. 7)', '',
              f'The experimenter\'s sine on the `biceps_longus` POSITION setpoint '
              f'({1e3 * sine.amplitude:.0f} mm, {period * CONTROL_PERIOD:.2f} s = {period:.0f} '
-             'steps), learned '
-             f'online for {teach:.0f} s from the setpoint the muscle reports ({field.n} input '
-             f'bits); then learning off and the 1-step prediction is the setpoint, closed loop, '
-             f'for {opts.recall_seconds:.0f} s. A step follows the pattern when the next '
+             f'steps), learned online from its efference copy (the setpoint the muscle '
+             f'reports) over the {teach * CONTROL_PERIOD:.0f} s it was taught in '
+             f'`{bag.source}` ({field.n} input bits, {config.tm} TM). Then, live over DDS '
+             f'(world seed {opts.seed}), the sine ran {lead:g} s with learning off, and from '
+             f'there the node\'s 1-step prediction was the setpoint (closed loop through the '
+             f'sim) for {opts.recall_seconds:g} s. A step follows the pattern when the next '
              'setpoint lies within half the sine\'s largest one-step change of where the sine '
              'would go from the current value in the current direction.', '',
-             '| figure | paper | here |', '|---|---|---|',
+             '| figure | paper | here (live) |', '|---|---|---|',
              f'| fluent continuation before the first step off the pattern | about 40 steps '
-             f'(half a period) | {fluent} steps ({fluent / period:.2f} periods) |',
+             f'(half a period) | {live["fluent_steps"]} steps '
+             f'({live["fluent_steps"] / period:.2f} periods) |',
              f'| later runs that follow the pattern again (re-entries) | "about 20, 10 and '
-             f'less" steps | {len(reentries)}: '
-             f'{", ".join(str(n) for n in res["reentry_lengths"][:8]) or "none"} |', '',
-             '![recall](fig7_recall.png)', '']
+             f'less" steps | {live["reentries"]}: '
+             f'{", ".join(str(n) for n in live["reentry_lengths"][:8]) or "none"} |',
+             f'| share of the recall that follows the pattern | not given | '
+             f'{100 * live["following_share"]:.0f} % |', '',
+             f'One takeover depends on the phase it falls on. The same learned models, the loop '
+             f'closed in-process, taken over at {RECALL_PHASES} phases of the sine '
+             f'({300} recall steps each): fluent steps per takeover.', '',
+             '| TM | fluent steps per takeover phase | median | share following |',
+             '|---|---|---|---|']
+    for tm, rows in table.items():
+        lines.append(f'| {tm} | {", ".join(str(r["fluent_steps"]) for r in rows)} | '
+                     f'{summary[tm]["fluent_steps_median"]:.0f} | '
+                     f'{100 * summary[tm]["following_share_mean"]:.0f} % |')
+    lines += ['', '![recall](fig7_recall.png)', '']
     return res, lines
 
 
@@ -652,12 +727,15 @@ def main(argv=None) -> int:
                         ', '.join(PARTS))
     parser.add_argument('--learn-seconds', type=float, default=120.0,
                         help='learning time of the lift models (default 120)')
-    parser.add_argument('--pose-seconds', type=float, default=120.0)
-    parser.add_argument('--recall-teach-seconds', type=float, default=60.0)
-    parser.add_argument('--recall-seconds', type=float, default=20.0)
+    parser.add_argument('--pose-seconds', type=float, default=60.0,
+                        help='sim seconds of the live handshake (default 60: 30 repetitions)')
+    parser.add_argument('--recall-lead-seconds', type=float, default=4.0,
+                        help='live recall: seconds of the sine before the takeover')
+    parser.add_argument('--recall-seconds', type=float, default=16.0)
     parser.add_argument('--reaction-seconds', type=float, default=30.0)
-    parser.add_argument('--reaction-step', type=int, default=1, help='horizon of the '
-                        'prediction the reaction commands')
+    parser.add_argument('--reaction-step', type=int, default=10, help='horizon of the '
+                        'prediction the reaction commands (default 10, the paper\'s horizon: '
+                        'the motor lags its setpoint)')
     opts = parser.parse_args(argv)
     parts = [p.strip() for p in opts.parts.split(',') if p.strip()]
     unknown = sorted(set(parts) - set(PARTS))

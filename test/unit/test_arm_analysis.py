@@ -1,4 +1,4 @@
-"""The arm experiments' figures from arrays: alignment, repetitions, spikes, onsets, recall runs."""
+"""The arm experiments' figures from arrays: alignment, repetitions, spikes, onsets, recall."""
 import math
 
 import numpy as np
@@ -25,8 +25,9 @@ def test_repetitions_and_how_many_it_took():
     pred = x.copy()
     pred[:starts[3]] += 0.5
     rows = an.repetition_errors(pred, x, starts)
-    assert an.repetitions_until_within(rows) == 4
-    assert an.repetitions_until_within([{'within_10pct_share': 0.5}]) is None
+    assert an.repetitions_until_within(rows, share=0.9) == 4
+    assert an.repetitions_until_within(rows, mean_pct=10.0) == 4
+    assert an.repetitions_until_within([{'within_10pct_share': 0.5}], share=0.9) is None
 
 
 def test_spikes_are_jumps_the_motion_cannot_make():
