@@ -719,8 +719,9 @@ def main(argv=None) -> int:
                                      description=__doc__.split('\n\n')[0])
     parser.add_argument('--bags', default='bags', help='folder of the arm recordings')
     parser.add_argument('--out', default='reports/arm', help='report folder')
-    parser.add_argument('--fields', default='config/arm_handshake_fields.yaml',
-                        help='model config of the pose experiment (arm_field_search winner)')
+    parser.add_argument('--fields', default='', help='model config of the pose experiment '
+                        '(default: config/arm_handshake_fields.yaml, the winner '
+                        'arm_field_search wrote on bags/arm_handshake)')
     parser.add_argument('--seed', type=int, default=2, help='world and guide seed of the live '
                         'runs (the recordings are seed 1)')
     parser.add_argument('--parts', default=','.join(PARTS), help='comma-separated: ' +
@@ -737,6 +738,9 @@ def main(argv=None) -> int:
                         'prediction the reaction commands (default 10, the paper\'s horizon: '
                         'the motor lags its setpoint)')
     opts = parser.parse_args(argv)
+    if not opts.fields:
+        from sim_bridge.corridor_graph import config_path
+        opts.fields = config_path('arm_handshake_fields.yaml')
     parts = [p.strip() for p in opts.parts.split(',') if p.strip()]
     unknown = sorted(set(parts) - set(PARTS))
     if unknown:

@@ -1,13 +1,15 @@
 """main_job: the README's main job (``make demo``), every paper's experiment in one run.
 
-    main_job [--out reports] [--only corridor,nav_htm,docking]
+    main_job [--out reports] [--only corridor,nav_htm,docking,arm]
 
 Runs, each as its own process (each of them starts its own graph of node processes):
 
 1. ``corridor_demo``: the foundation check: the corridor demonstration driven, recorded as an
    MCAP bag, replayed byte-identically and read back with the ``mcap`` reader;
 2. ``nav_htm_experiments``: seed 000's four experiments (offline, online, odd/even, anomaly);
-3. ``docking_experiments``: seed 001's docking trials (Tables 3 and 4, Fig. 5).
+3. ``docking_experiments``: seed 001's docking trials (Tables 3 and 4, Fig. 5);
+4. ``arm_experiments``: seed 002's arm experiments (pose prediction, recall, lifts,
+   conditioned expectation and reaction).
 
 Each part prints its own table beside the paper's and names its JSON on its last line; this
 command gathers those paths into ``<out>/results.json`` and names that file on its last line.
@@ -30,6 +32,7 @@ PARTS = {
     'corridor': ('corridor_demo', lambda out: ['--out', str(out / 'corridor_demo')]),
     'nav_htm': ('nav_htm_experiments', lambda out: ['--out', str(out / 'nav_htm')]),
     'docking': ('docking_experiments', lambda out: ['--out', str(out / 'docking')]),
+    'arm': ('arm_experiments', lambda out: ['--out', str(out / 'arm')]),
 }
 
 
