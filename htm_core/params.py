@@ -218,8 +218,8 @@ def arm_htm(fields, predicted_field: str, steps=tuple(range(1, 11)),
     (backtracking TM default); SDR classifier alpha 0.1.
 
     ``tm='backtracking'`` (default) is the TM NuPIC's OPF models ran (``temporalImp: cpp``,
-    :class:`~htm_core.backtracking_tm.BacktrackingTM`) with the TP defaults NuPIC's OPF left
-    in place: pamLength 1, maxInfBacktrack 10, maxLrnBacktrack 5, maxSeqLength 32;
+    :class:`~htm_core.backtracking_tm.BacktrackingTM`) with the template's pamLength 3 and
+    the TP defaults it left in place: maxInfBacktrack 10, maxLrnBacktrack 5, maxSeqLength 32;
     ``tm='plain'`` is this package's Temporal Memory (htm.core's rules) with the same values.
     """
     specs = []
@@ -260,7 +260,7 @@ def arm_htm(fields, predicted_field: str, steps=tuple(range(1, 11)),
                          min_threshold=9, new_synapse_count=20, max_segments_per_cell=128,
                          max_synapses_per_segment=32, initial_permanence=0.21,
                          connected_permanence=0.5, permanence_increment=0.1,
-                         permanence_decrement=0.1, pam_length=1, max_inf_backtrack=10,
+                         permanence_decrement=0.1, pam_length=3, max_inf_backtrack=10,
                          max_lrn_backtrack=5, max_seq_length=32)
     elif tm == 'plain':
         tm_values = dict(column_count=2048, cells_per_column=32, activation_threshold=12,
