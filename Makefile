@@ -14,8 +14,9 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/build/numba-cache
 export PYTHONUNBUFFERED := 1
 # Runs an installed executable the way `ros2 run` would, after sourcing the colcon install.
 RUN := source install/setup.bash && ./install/$(PKG)/lib/$(PKG)
-# colcon does not look inside the root package for more packages: name the interface package.
-PACKAGES := --base-paths . sensorimotor_interfaces
+# colcon does not look inside the root package for more packages: name the interface package
+# and the tf2_msgs stand-in (TFMessage; tf2_msgs has no PyPI wheel).
+PACKAGES := --base-paths . sensorimotor_interfaces sensorimotor_interfaces/tf2_msgs
 
 .PHONY: all venv build test lint demo bench nab clean
 

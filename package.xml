@@ -15,6 +15,8 @@
   <!-- the package's own messages (sensorimotor_interfaces/, built first by colcon) -->
   <build_depend>sensorimotor_interfaces</build_depend>
   <exec_depend>sensorimotor_interfaces</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

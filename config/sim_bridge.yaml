@@ -21,5 +21,3 @@ sim_bridge:
     latency: none                # docking only: none | lan | wifi (paper Table 1)
     camera_share: 0.5            # docking only: share of each cycle latency on the camera
     command_share: -1.0          # docking only: share on the commands; negative = 1 - camera_share
-    trial_seed: -1               # seed at the next /sim/reset; negative = seed + resets so far
-    start_pose: ''               # 'x, y, yaw' at the next /sim/reset (docking); '' = random

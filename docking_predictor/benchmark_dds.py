@@ -17,7 +17,6 @@ cube) is written to a temporary folder: the weights do not change the cost of a 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import tempfile
@@ -60,6 +59,7 @@ def measure(frames, n_frames: int, warm_up: int, timeout: float = 10.0) -> dict:
     """Publish frames one at a time to a running docking node; the latency figures."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
+    from docking_predictor.docking_node import estimate_from_message
     from sensorimotor_common.conversions import array_to_image, ns_to_stamp
 
     ctx = rclpy.Context()
@@ -73,7 +73,7 @@ def measure(frames, n_frames: int, warm_up: int, timeout: float = 10.0) -> dict:
                              topics.CMD_VEL.qos_profile())
     node.create_subscription(topics.DOCKING_ESTIMATE.message_class(),
                              topics.DOCKING_ESTIMATE.name,
-                             lambda m: got['est'].append(json.loads(m.data)),
+                             lambda m: got['est'].append(estimate_from_message(m)),
                              topics.DOCKING_ESTIMATE.qos_profile())
     pub = node.create_publisher(topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name,
                                 topics.HEAD_IMAGE.qos_profile())

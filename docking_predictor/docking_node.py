@@ -16,9 +16,10 @@ then a halting step; with ``hold_grasp`` every later frame of the trial gets the
 since the grasp ends the approach) and the walk command on ``/cmd_vel`` as a Twist in the
 docking mapping (``linear.x, linear.y = speed * 0.1 m/s * (cos, sin)(direction)``,
 ``angular.z = turn / 0.3 s``).
-Then the estimate for plotting on ``/docking/estimate`` (JSON: capture ``stamp_ns``, ``percept``
-and ``predicted`` identities (I1 px, I2, I3 px; null when none), the command, ``stop_reason``,
-``step_ms`` = wall time of the step inside the node).
+Then the estimate for plotting on ``/docking/estimate`` (sensorimotor_interfaces/DockingEstimate:
+stamped with the frame's capture time, ``percept`` and ``predicted`` identities (I1 px, I2, I3 px;
+NaN when none), the command, ``stop_reason`` (its STOP_* constant), ``step_time`` = wall s of
+the step inside the node; :func:`estimate_from_message` gives it back as a dict).
 
 Bad input never crashes the node and never lets the robot walk blind: a frame of the wrong
 size or encoding, a frame without the landmark, NaN anywhere in the decision, or an error in
@@ -39,13 +40,12 @@ e.g. a restarted bridge) also starts a new trial.  The bridge's ``/sim/reset`` k
 running, and frames of the old trial may still arrive after ``~/reset``: with
 ``await_trial_start`` those are answered with STOP, without the agent, until the first frame
 stamped at or after the trial start the bridge announces next (``/sim/world_info``,
-``bridge.trial_start_ns``), which starts the trial.  A model that does not load is a
+its stamp), which starts the trial.  A model that does not load is a
 one-line refusal to start (exit 1); the model folder is written only by ``~/save_model``.
 """
 from __future__ import annotations
 
 from collections import deque
-import json
 import math
 from pathlib import Path
 import time
@@ -55,9 +55,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from sensorimotor_common import topics
-from sensorimotor_common.conversions import image_to_array, stamp_to_ns
+from sensorimotor_common.conversions import image_to_array, ns_to_stamp, stamp_to_ns
 from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import run_node
+from sim_bridge.docking_io import state_from_message
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
 NODE_NAME = 'docking'
@@ -141,6 +142,32 @@ def _clean(values) -> list | None:
     return None if all(v is None for v in out) else out
 
 
+STOP_REASONS = ('', 'not_seen', 'nan', 'grasp', 'no_prediction', 'bad_frame', 'error',
+                'awaiting_trial')
+"""Stop reasons by DockingEstimate STOP_* number ('' = STOP_NONE, walking)."""
+
+
+def estimate_from_message(msg) -> dict:
+    """sensorimotor_interfaces/DockingEstimate -> dict: ``stamp_ns`` (capture), ``trial``,
+    ``mode``, ``learning``, ``seen``, ``percept`` and ``predicted`` ([I1, I2, I3], None
+    entries for NaN; None when all are NaN), ``command`` {direction, speed, turn, grasp},
+    ``stop_reason`` (a name of :data:`STOP_REASONS`), ``grasp_held``, ``step_ms``, and
+    ``grasp_prob`` when evaluated."""
+    c = msg.command
+    out = {'stamp_ns': stamp_to_ns(msg.header.stamp), 'trial': int(msg.trial),
+           'mode': msg.mode, 'learning': bool(msg.learning), 'seen': bool(msg.seen),
+           'percept': _clean((msg.percept.i1, msg.percept.i2, msg.percept.i3)),
+           'predicted': _clean((msg.predicted.i1, msg.predicted.i2, msg.predicted.i3)),
+           'command': {'direction': c.direction, 'speed': c.speed, 'turn': c.turn,
+                       'grasp': bool(c.grasp)},
+           'stop_reason': STOP_REASONS[msg.stop_reason] if msg.stop_reason < len(
+               STOP_REASONS) else 'unknown',
+           'grasp_held': bool(msg.grasp_held), 'step_ms': msg.step_time * 1e3}
+    if math.isfinite(msg.grasp_probability):
+        out['grasp_prob'] = msg.grasp_probability
+    return out
+
+
 class DockingNode(Node):
     """Head-camera frames in; walk command, grasp and estimate out (see the module docstring)."""
 
@@ -162,6 +189,7 @@ class DockingNode(Node):
         self.step_times = []          # wall s inside the node per answered frame
         self.trials = 1
         self._last_stamp = None
+        self._frame_id = ''           # frame id of the last answered image (the estimates')
         self._episode_over = False    # learning: terminal reward given, until the next trial
         self._grasp_held = False      # hold_grasp: the grasp fired in this trial
         self._held = None             # learning: (msg, wall time) waiting for its state
@@ -180,7 +208,7 @@ class DockingNode(Node):
                                               topics.DOCKING_ESTIMATE.qos_profile())
         self._twist = topics.CMD_VEL.message_class()
         self._bool = topics.GRASP.message_class()
-        self._string = topics.DOCKING_ESTIMATE.message_class()   # message classes
+        self._estimate = topics.DOCKING_ESTIMATE.message_class()   # message classes
         self.create_subscription(topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name,
                                  self._on_image, topics.HEAD_IMAGE.qos_profile())
         self._set_state_subscription(self.learning)
@@ -195,6 +223,10 @@ class DockingNode(Node):
             self, lambda path: self.agent.save(path), self.params['model_dir']))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_on_set_parameters_callback(self._on_parameters)
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(self)
+        self.diagnostics.set_model(source=p['model_dir'], learning=self.learning,
+                                   mode=p['mode'])
         self.get_logger().info(
             f'docking ready: model {p["model_dir"]}, mode {p["mode"]}, learning '
             f'{"on" if self.learning else "off"}, {p["image_width"]}x{p["image_height"]} rgb8')
@@ -211,6 +243,7 @@ class DockingNode(Node):
         """Count and log a warning, throttled per kind (one child logger per kind: rclpy
         throttles per logger and call site)."""
         self.warnings[key] = self.warnings.get(key, 0) + 1
+        self.diagnostics.rejected(key)
         logger = self._loggers.get(key)
         if logger is None:
             logger = self._loggers[key] = self.get_logger().get_child(key)
@@ -234,16 +267,13 @@ class DockingNode(Node):
                     return SetParametersResult(successful=False,
                                                reason='learning must be a bool')
                 self.learning = bool(param.value)
+                self.diagnostics.set_model(learning=self.learning)
                 self._set_state_subscription(self.learning)
                 self.get_logger().info(f'Learning {"on" if self.learning else "off"}.')
         return SetParametersResult(successful=True)
 
     def _on_world_info(self, msg):
-        try:
-            bridge = json.loads(msg.data).get('bridge', {})
-            resets, start = int(bridge['resets']), int(bridge['trial_start_ns'])
-        except (ValueError, AttributeError, KeyError, TypeError):
-            return                     # another world's info, or one without trial starts
+        resets, start = int(msg.resets), stamp_to_ns(msg.header.stamp)
         self._bridge_resets = resets
         if self._awaiting is not None and resets > self._awaiting:
             self._trial_start_ns = start
@@ -271,12 +301,8 @@ class DockingNode(Node):
 
     # --- learning: the reward of a frame's step -----------------------------------------------
     def _on_state(self, msg):
-        try:
-            state = json.loads(msg.data)
-            key = state.get('image_stamp_ns')
-        except (ValueError, AttributeError):
-            self._warn('state', f'Bad JSON on {topics.DOCKING_STATE.name}: ignored.')
-            return
+        state = state_from_message(msg)
+        key = state['image_stamp_ns']
         if key is None:
             return                     # a step without a frame (realtime): no decision to pair
         self._states.append((int(key), state))
@@ -318,6 +344,7 @@ class DockingNode(Node):
         the bridge to announce the new trial's start: it is either a late frame of the old
         trial (answered STOP) or the new trial's first, whose announcement may come after it.
         """
+        self.diagnostics.received('image')
         if self._await_held is not None:     # a newer frame: the held one was an old one
             held, _ = self._await_held
             self._await_held = None
@@ -344,6 +371,7 @@ class DockingNode(Node):
     def _answer(self, msg, state):
         t0 = time.perf_counter()
         stamp_ns = stamp_to_ns(msg.header.stamp)
+        self._frame_id = msg.header.frame_id
         if self._awaiting is not None:
             if self._trial_start_ns is None or stamp_ns < self._trial_start_ns:
                 # a frame of the old trial (or the new one's before its announcement): stand
@@ -404,6 +432,9 @@ class DockingNode(Node):
         elapsed = time.perf_counter() - t0
         self.frames += 1
         self.step_times.append(elapsed)
+        self.diagnostics.add_step(elapsed)
+        self.diagnostics.set_value('frames answered', self.frames)
+        self.diagnostics.set_value('trial', self.trials)
         self._publish_estimate(stamp_ns, decision, grasp, direction, speed, turn, reason,
                                elapsed, held)
 
@@ -431,17 +462,24 @@ class DockingNode(Node):
 
     def _publish_estimate(self, stamp_ns, decision, grasp, direction, speed, turn, reason,
                           elapsed, held=False):
-        body = {'stamp_ns': stamp_ns, 'trial': self.trials,
-                'mode': self.params['mode'], 'learning': self.learning,
-                'seen': bool(decision.seen) if decision is not None else False,
-                'percept': _clean(decision.percept) if decision is not None else None,
-                'predicted': _clean(decision.predicted) if decision is not None else None,
-                'command': {'direction': direction, 'speed': speed, 'turn': turn,
-                            'grasp': grasp},
-                'stop_reason': reason, 'grasp_held': held, 'step_ms': elapsed * 1e3}
-        if decision is not None and math.isfinite(decision.grasp_prob):
-            body['grasp_prob'] = float(decision.grasp_prob)
-        self._est_pub.publish(self._string(data=json.dumps(body, allow_nan=False)))
+        msg = self._estimate()
+        msg.header.stamp = ns_to_stamp(stamp_ns)
+        msg.header.frame_id = self._frame_id
+        msg.trial, msg.mode, msg.learning = self.trials, self.params['mode'], self.learning
+        msg.seen = bool(decision.seen) if decision is not None else False
+        for field, values in (('percept', None if decision is None else decision.percept),
+                              ('predicted', None if decision is None else decision.predicted)):
+            ids = getattr(msg, field)
+            ids.i1, ids.i2, ids.i3 = (math.nan,) * 3 if values is None else (
+                float(v) for v in values)
+        c = msg.command
+        c.direction, c.speed, c.turn, c.grasp = direction, speed, turn, bool(grasp)
+        msg.stop_reason = STOP_REASONS.index(reason if reason in STOP_REASONS else 'error')
+        msg.grasp_held = bool(held)
+        msg.grasp_probability = float(decision.grasp_prob) if (
+            decision is not None and math.isfinite(decision.grasp_prob)) else math.nan
+        msg.step_time = float(elapsed)
+        self._est_pub.publish(msg)
 
     def summary(self) -> str:
         """Frames answered, stops by reason and step times, as a log sentence."""

@@ -106,6 +106,22 @@ def demonstration_bags(folder: str, prefix: str = 'docking_demo_') -> list[str]:
             if d.startswith(prefix) and os.path.isdir(os.path.join(folder, d))]
 
 
+def _demonstration_state(m) -> dict:
+    """One recorded step: ``command`` {direction, speed, turn, grasp}, ``pose`` [x, y, yaw],
+    ``outcome`` (None before the last step).  Reads the DockingState of the bags (its
+    ``applied`` = the command given on the frame) and the std_msgs/String JSON of bags
+    recorded before it."""
+    from rclpy.serialization import deserialize_message
+    if m.msg_type == 'std_msgs/msg/String':
+        from std_msgs.msg import String
+        return json.loads(deserialize_message(m.data, String).data)
+    from sensorimotor_interfaces.msg import DockingState
+    from sim_bridge.docking_io import state_from_message
+    state = state_from_message(deserialize_message(m.data, DockingState))
+    return {'command': state['applied'], 'pose': state['pose'],
+            'outcome': state['outcome'] or None}
+
+
 def load_demonstration(bag_dir: str) -> Demonstration:
     """Read one demonstration bag (see ``sim_bridge.docking_demonstrations``)."""
     from rosbags.typesys import Stores, get_typestore
@@ -113,15 +129,15 @@ def load_demonstration(bag_dir: str) -> Demonstration:
     ts = get_typestore(Stores.ROS2_JAZZY)
     steps: dict[int, dict] = {}
     for m in read_messages(bag_dir, [IMAGE_TOPIC, STATE_TOPIC]):
-        msg = ts.deserialize_cdr(m.data, m.msg_type)
         entry = steps.setdefault(m.log_time, {})
         if m.topic == IMAGE_TOPIC:
+            msg = ts.deserialize_cdr(m.data, m.msg_type)
             bgr = cv2.imdecode(np.frombuffer(bytes(msg.data), np.uint8), cv2.IMREAD_COLOR)
             if bgr is None:
                 raise ValueError(f'{bag_dir}: undecodable image at {m.log_time} ns')
             entry['image'] = np.ascontiguousarray(bgr[:, :, ::-1])
         else:
-            entry['state'] = json.loads(msg.data)
+            entry['state'] = _demonstration_state(m)
     rows = [steps[t] for t in sorted(steps) if 'image' in steps[t] and 'state' in steps[t]]
     if not rows:
         raise ValueError(f'{bag_dir}: no demonstration steps')

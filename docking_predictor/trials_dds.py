@@ -41,7 +41,6 @@ import json
 import math
 import os
 from pathlib import Path
-import re
 import sys
 import time
 
@@ -91,7 +90,7 @@ class FrameEstimates:
 def outcome_from_state(state: dict, time_limit_s: float) -> str | None:
     """The trial's outcome at this docking state, or None while it goes on.
 
-    The rules of :class:`sim_bridge.docking_trials.DockingTrial` (grasp required), on the JSON
+    The rules of :class:`sim_bridge.docking_trials.DockingTrial` (grasp required), on the dict
     of ``/sim/docking/state``.
     """
     if state['collision']:
@@ -137,20 +136,14 @@ def quantiles_ms(values_s) -> dict | None:
     return {'median': float(np.median(v)), 'p90': float(np.quantile(v, 0.9)), 'n': int(v.size)}
 
 
-ROUND_TRIP = re.compile(r'round trip median ([0-9.]+) ms, p90 ([0-9.]+) ms, p99 ([0-9.]+) ms, '
-                        r'max ([0-9.]+) ms over ([0-9]+) steps, ([0-9]+) timeouts')
-
-
-def bridge_round_trip(log_text: str) -> dict | None:
-    """The bridge's closing observation -> command round trip figures (ms) from its log."""
-    m = None
-    for m in ROUND_TRIP.finditer(log_text):
-        pass
-    if m is None:
+def bridge_round_trip(values: dict) -> dict | None:
+    """The bridge's observation -> command round trip figures (ms), steps and lockstep
+    timeouts from the values of its ``/diagnostics`` status
+    (:func:`sensorimotor_common.diagnostics.status_values`); None before any round trip."""
+    if 'round trip median (ms)' not in values:
         return None
-    keys = ('median', 'p90', 'p99', 'max')
-    out = {k: float(m.group(i + 1)) for i, k in enumerate(keys)}
-    out.update(steps=int(m.group(5)), timeouts=int(m.group(6)))
+    out = {k: float(values[f'round trip {k} (ms)']) for k in ('median', 'p90', 'p99', 'max')}
+    out.update(steps=int(values['round trips']), timeouts=int(values['lockstep timeouts']))
     return out
 
 
@@ -168,7 +161,6 @@ class TrialManager:
     def __init__(self, time_limit_s: float, step_timeout: float = 30.0,
                  lost_steps: int | None = LOST_STEPS):
         import rclpy
-        from rcl_interfaces.srv import SetParameters
         from rclpy.executors import SingleThreadedExecutor
         from std_srvs.srv import Trigger
         self._rclpy = rclpy
@@ -181,20 +173,31 @@ class TrialManager:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.states, self.poses, self.estimates, self.infos = [], [], [], []
-        for box, t, conv in ((self.states, topics.DOCKING_STATE, json.loads),
-                             (self.estimates, topics.DOCKING_ESTIMATE, json.loads),
-                             (self.infos, topics.WORLD_INFO, json.loads)):
+        self.bridge_status = None       # (monotonic s, values) of the bridge's last diagnostics
+        from diagnostic_msgs.msg import DiagnosticArray
+        from sensorimotor_common.diagnostics import DIAGNOSTICS_TOPIC, status_values
+
+        def on_diagnostics(msg):
+            for status in msg.status:
+                if status.name.rsplit('/', 1)[-1] == 'sim_bridge':
+                    self.bridge_status = (time.monotonic(), status_values(status))
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, 10)
+        from docking_predictor.docking_node import estimate_from_message
+        from sensorimotor_common.world_info import to_description
+        from sim_bridge.docking_io import state_from_message
+        for box, t, conv in ((self.states, topics.DOCKING_STATE, state_from_message),
+                             (self.estimates, topics.DOCKING_ESTIMATE, estimate_from_message),
+                             (self.infos, topics.WORLD_INFO, to_description)):
             self.node.create_subscription(
                 t.message_class(), t.name,
-                lambda m, box=box, conv=conv: box.append(conv(m.data)), t.qos_profile())
+                lambda m, box=box, conv=conv: box.append(conv(m)), t.qos_profile())
         self._pose_sub = None
         self.resets = 0             # resets of the bridge that took effect
-        self._Trigger, self._SetParameters = Trigger, SetParameters
-        self.sim_reset = self.node.create_client(Trigger, topics.SIM_RESET_SERVICE)
+        from sensorimotor_interfaces.srv import ResetTrial
+        self._Trigger, self._ResetTrial = Trigger, ResetTrial
+        self.sim_reset = self.node.create_client(ResetTrial, topics.SIM_RESET_SERVICE)
         self.node_reset = self.node.create_client(Trigger, '/docking/reset')
         self.node_save = self.node.create_client(Trigger, '/docking/save_model')
-        self.bridge_params = self.node.create_client(SetParameters,
-                                                     '/sim_bridge/set_parameters')
 
     def subscribe_poses(self):
         """Subscribe the ground-truth pose (the bridge starts once this subscriber matches)."""
@@ -224,20 +227,19 @@ class TrialManager:
         self.spin_until(future.done, 30.0, f'{what} reply', alive)
         return future.result()
 
+    def bridge_figures(self, alive=None, timeout: float = 5.0) -> dict:
+        """The bridge's diagnostics values, from a status published after this call."""
+        since = time.monotonic()
+        self.spin_until(lambda: self.bridge_status is not None and self.bridge_status[0] > since,
+                        timeout, 'sim_bridge diagnostics', alive)
+        return self.bridge_status[1]
+
     def world_info(self, alive=None) -> dict:
         self.spin_until(lambda: self.infos, 30.0, 'world info', alive)
         return self.infos[-1]
 
     def run_trial(self, seed: int, alive=None) -> dict:
         """Reset the graph with ``seed`` and run one trial to its outcome; the record."""
-        from rclpy.parameter import Parameter
-        req = self._SetParameters.Request()
-        req.parameters = [Parameter('trial_seed', value=int(seed)).to_parameter_msg(),
-                          Parameter('start_pose', value='').to_parameter_msg()]
-        results = self.call(self.bridge_params, req, 'sim_bridge set_parameters', alive).results
-        if not all(r.successful for r in results):
-            raise TrialError(f'sim_bridge refused the trial parameters: '
-                             f'{[r.reason for r in results]}')
         # the node first: with await_trial_start it answers the old trial's frames that still
         # arrive with STOP until the frame of the trial start this reset announces
         if not self.call(self.node_reset, self._Trigger.Request(), 'docking reset',
@@ -245,8 +247,9 @@ class TrialManager:
             raise TrialError('the docking node refused ~/reset')
         n_states, n_poses, n_est = len(self.states), len(self.poses), len(self.estimates)
         n_info = len(self.infos)
-        reply = self.call(self.sim_reset, self._Trigger.Request(), '/sim/reset', alive)
-        if not reply.success:
+        reply = self.call(self.sim_reset, self._ResetTrial.Request(seed=int(seed)), '/sim/reset',
+                          alive)
+        if not reply.success or reply.seed != int(seed):
             raise TrialError(f'/sim/reset refused: {reply.message}')
         self.subscribe_poses()
         # the world info of this reset names the start pose the world drew from the seed
@@ -444,8 +447,8 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
                                      'docking save_model', alive)
                 if not reply.success:
                     raise TrialError(f'the docking node could not save: {reply.message}')
+            bridge_values = manager.bridge_figures(alive)
             graph.stop()
-            bridge_log = graph.nodes['sim_bridge'].log_text()
     finally:
         manager.close()
     node_ms = [v * 1e-3 for t in trials for v in t.pop('node_step_ms')]
@@ -460,7 +463,7 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
         'trials': trials,
         **summarize(trials),
         'step_latency': {'node_step_ms': quantiles_ms(node_ms),
-                         'bridge_round_trip_ms': bridge_round_trip(bridge_log)},
+                         'bridge_round_trip_ms': bridge_round_trip(bridge_values)},
         'wall_s': time.monotonic() - wall0,
     }
     write_json(out, result)

@@ -124,7 +124,7 @@ def run_graph(kind: str, robot, frames, args, log_dir: Path) -> dict:
     the latencies (s), the stage breakdown and the nodes' exit lines."""
     from nav_msgs.msg import Odometry
     from sensorimotor_common import topics
-    from sensorimotor_common.conversions import array_to_image, ns_to_stamp
+    from sensorimotor_common.conversions import array_to_image, ns_to_stamp, stamp_to_ns
     from sensorimotor_common.process_graph import ProcessGraph, ProcessGraphError
     node, pubs, executor, got, records = robot
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -179,7 +179,7 @@ def run_graph(kind: str, robot, frames, args, log_dir: Path) -> dict:
     # the encoder's record of each timed step, by its stamp (in the composed process it is
     # published after the command, so it can arrive after the next observation went out)
     for t_rec, msg in records:
-        ns = json.loads(msg.data).get('stamp_ns')
+        ns = stamp_to_ns(msg.header.stamp)
         if ns in steps:
             to_record.append(t_rec - steps[ns]['t0'])
     records.clear()

@@ -17,8 +17,9 @@ outputs the predicted inputs at t_i+1; the motion commands can be split from the
 predictions").  :meth:`Demonstration.records` gives these inputs.
 
 Images may be ``sensor_msgs/Image`` (rgb8 / bgr8; depth 32FC1 m or 16UC1 mm) or
-``sensor_msgs/CompressedImage`` (colour: jpeg/png on ``.../image_raw/compressed``; depth: a
-16-bit PNG of millimetres, 0 = no reading, on ``/camera/depth/image_raw/compressedDepth``,
+``sensor_msgs/CompressedImage`` (colour: jpeg/png on ``.../image_raw/compressed``; depth:
+image_transport's compressedDepth of 16-bit millimetres, or in older bags a plain 16-bit PNG of
+millimetres, 0 = no reading, on ``/camera/depth/image_raw/compressedDepth``,
 format string ``16UC1; png mm``, see :mod:`nav_htm.demonstrations`).
 """
 from __future__ import annotations
@@ -126,9 +127,11 @@ def decode_color(msg) -> np.ndarray:
 
 def decode_depth(msg) -> np.ndarray:
     """(H, W) float32 m (NaN = no reading) of an Image (32FC1 m, 16UC1 mm) or a
-    CompressedImage holding a 16-bit PNG of millimetres."""
+    CompressedImage: image_transport's compressedDepth (format ``16UC1; compressedDepth
+    png``, :func:`sensorimotor_common.conversions.decode_compressed_depth`) or, in bags
+    recorded before it, a plain 16-bit PNG of millimetres (format ``16UC1; png mm``)."""
     import cv2
-    from sensorimotor_common.conversions import image_to_array
+    from sensorimotor_common.conversions import decode_compressed_depth, image_to_array
     if hasattr(msg, 'encoding'):
         arr = image_to_array(msg)
         if msg.encoding == '32FC1':
@@ -140,11 +143,16 @@ def decode_depth(msg) -> np.ndarray:
             out[arr == 0] = np.nan
             return out
         raise ValueError(f'depth encoding {msg.encoding!r}: expected 32FC1 or 16UC1')
-    buf = np.frombuffer(bytes(msg.data), dtype=np.uint8)
-    img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
-    if img is None or img.dtype != np.uint16 or img.ndim != 2:
-        raise ValueError(f'compressed depth must be a 16-bit single-channel PNG (format '
-                         f'{msg.format!r})')
+    if 'compressedDepth' in msg.format:
+        img = decode_compressed_depth(msg)
+        if img.dtype != np.uint16:
+            raise ValueError(f'compressed depth {msg.format!r}: expected 16UC1 millimetres')
+    else:
+        buf = np.frombuffer(bytes(msg.data), dtype=np.uint8)
+        img = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
+        if img is None or img.dtype != np.uint16 or img.ndim != 2:
+            raise ValueError(f'compressed depth must be a 16-bit single-channel PNG (format '
+                             f'{msg.format!r})')
     out = img.astype(np.float32) * 1e-3
     out[img == 0] = np.nan
     return out
@@ -186,9 +194,11 @@ def load_demonstration(bag, with_images: bool = True, with_depth: bool = False,
             odoms.append((_stamp(msg, t), float(msg.twist.twist.linear.x),
                           float(msg.twist.twist.angular.z)))
         elif topic == CATEGORY_TOPIC:
-            cats.append((int(t), msg.data))
+            # ImageCategory (its label), or the std_msgs/String of bags recorded before it
+            label = msg.label if hasattr(msg, 'label') else msg.data
+            cats.append((int(t), label))
             if last_frame is not None and last_frame not in label_of:
-                label_of[last_frame] = msg.data
+                label_of[last_frame] = label
         elif topic == POSE_TOPIC:
             from sensorimotor_common.conversions import quaternion_to_yaw
             q = msg.pose.orientation

@@ -10,9 +10,10 @@ into ``OUT/corridor_demo_N`` with the images compressed:
   ``sensor_msgs/msg/CompressedImage``, format ``rgb8; png compressed bgr8`` (lossless PNG,
   so the classifier sees the recorded pixels);
 * ``/camera/depth/image_raw`` (32FC1 m) -> ``/camera/depth/image_raw/compressedDepth``,
-  ``sensor_msgs/msg/CompressedImage``, format ``16UC1; png mm``: a plain 16-bit PNG of
-  depth in millimetres (rounded; 0 = no reading or beyond 65.535 m).  Unlike
-  image_transport's compressedDepth it has no 12-byte config header: the data is the PNG;
+  ``sensor_msgs/msg/CompressedImage`` exactly as image_transport's compressedDepth plugin
+  writes a 16UC1 image (format ``16UC1; compressedDepth png``: its 12-byte config header,
+  then a 16-bit PNG of depth in millimetres, rounded; 0 = no reading or beyond 65.535 m), so
+  ``compressed_depth_image_transport`` and Foxglove decode it;
 * every other topic is copied unchanged (same CDR bytes and log times).
 
 ``OUT/README.md`` gets a manifest (topics, counts, seeds, sizes).  ``--reuse`` skips seeds
@@ -31,10 +32,11 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.conversions import COMPRESSED_DEPTH_FORMAT
+
 COLOR_IN, COLOR_OUT = '/camera/color/image_raw', '/camera/color/image_raw/compressed'
 DEPTH_IN, DEPTH_OUT = '/camera/depth/image_raw', '/camera/depth/image_raw/compressedDepth'
 COMPRESSED = 'sensor_msgs/msg/CompressedImage'
-DEPTH_FORMAT = '16UC1; png mm'
 COLOR_FORMAT = 'rgb8; png compressed bgr8'
 
 
@@ -44,7 +46,7 @@ def compress_bag(src, dst, overwrite: bool = True) -> dict:
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import CompressedImage, Image
     from sensorimotor_common.bags import BagWriter, bag_topics, read_messages
-    from sensorimotor_common.conversions import image_to_array
+    from sensorimotor_common.conversions import encode_compressed_depth, image_to_array
     infos = bag_topics(str(src))
     counts: dict = {}
     with BagWriter(str(dst), overwrite=overwrite) as w:
@@ -64,16 +66,15 @@ def compress_bag(src, dst, overwrite: bool = True) -> dict:
                     ok, buf = cv2.imencode('.png', np.ascontiguousarray(bgr))
                     c.format = COLOR_FORMAT
                     topic = COLOR_OUT
+                    if not ok:
+                        raise RuntimeError(f'PNG encoding failed on {m.topic}')
+                    c.data = buf.tobytes()
                 else:
                     d = np.asarray(arr, dtype=np.float64)
                     mm = np.where(np.isfinite(d) & (d > 0), np.round(d * 1000.0), 0)
                     mm = np.clip(mm, 0, 65535).astype(np.uint16)
-                    ok, buf = cv2.imencode('.png', mm, [cv2.IMWRITE_PNG_COMPRESSION, 9])
-                    c.format = DEPTH_FORMAT
+                    c = encode_compressed_depth(mm, img.header.stamp, img.header.frame_id)
                     topic = DEPTH_OUT
-                if not ok:
-                    raise RuntimeError(f'PNG encoding failed on {m.topic}')
-                c.data = buf.tobytes()
                 data = serialize_message(c)
             w.write(topic, m.log_time, data)
             counts[topic] = counts.get(topic, 0) + 1
@@ -134,9 +135,10 @@ def write_manifest(out: Path, rows: list) -> None:
              'Images: colour `/camera/color/image_raw/compressed` (sensor_msgs/CompressedImage,'
              f' format `{COLOR_FORMAT}`, lossless PNG); depth '
              f'`/camera/depth/image_raw/compressedDepth` (CompressedImage, format '
-             f'`{DEPTH_FORMAT}`: the data is a plain 16-bit PNG of millimetres, 0 = no '
-             'reading, without image_transport\'s 12-byte compressedDepth header). Other '
-             'topics as recorded.', '',
+             f'`{COMPRESSED_DEPTH_FORMAT}`, exactly as image_transport\'s compressedDepth '
+             'plugin writes a 16UC1 image: its 12-byte config header, then a 16-bit PNG of '
+             'millimetres, 0 = no reading). Other topics as recorded (typed messages of '
+             '`sensorimotor_interfaces`; their MCAP schemas carry the definitions).', '',
              '| bag | seed | samples (colour frames) | size |', '|---|---|---|---|']
     for r in rows:
         lines.append(f'| {r["bag"]} | {r["seed"]} | {r["samples"]} | '

@@ -12,12 +12,14 @@ last one).  The image category comes from the
 :class:`~nav_htm.image_category.ImageCategoryClassifier` in ``model_dir``; the SDR from
 :class:`~nav_htm.encoding.NavEncoder`.
 
-Each sample is published twice: the SDR on ``/nav_htm/sdr`` (UInt32MultiArray, header-less:
-:func:`sensorimotor_common.conversions.sdr_to_msg`) and its decoded record on
-``/nav_htm/record`` (JSON: ``stamp_ns``, ``seq``, ``bits``, ``category``, ``label``,
-``confidence``, ``min_depth_m`` (null = missing), ``near``, ``v_mps``, ``w_radps``, and the
-flags ``depth_missing``, ``v_clipped``, ``w_clipped``), which the Nav-HTM node reads: it
-carries the stamp the SDR lacks and the exact ROI minimum.
+Each sample is published twice: the SDR on ``/nav_htm/sdr`` (sensorimotor_interfaces/Sdr,
+stamped with the observation: :func:`sensorimotor_common.conversions.sdr_to_msg`) and its
+decoded record on ``/nav_htm/record`` (sensorimotor_interfaces/NavRecord: the SDR, ``seq``,
+``category``, ``label``, ``confidence``, ``min_depth`` m (NaN = missing), ``near``, ``linear``
+m/s, ``angular`` rad/s and the flags ``depth_missing``, ``linear_clipped``,
+``angular_clipped``), which the Nav-HTM node reads: it carries the exact ROI minimum and the
+motion as fields.  :func:`record_message` and :func:`decode_record` convert between the message
+and the record dict of :func:`sample_record`.
 
 Bad input never stops the node (throttled warnings): an image of the wrong size or encoding is
 dropped; a depth frame that has not arrived ``depth_wait`` wall seconds after its colour frame
@@ -39,8 +41,8 @@ from rclpy.node import Node
 from nav_htm.encoding import NavEncoder, NavEncodingConfig
 from nav_htm.image_category import ImageCategoryClassifier
 from sensorimotor_common import topics
-from sensorimotor_common.conversions import (finite_twist, image_to_array, sdr_to_msg,
-                                             stamp_to_ns)
+from sensorimotor_common.conversions import (finite_twist, image_to_array, ns_to_stamp,
+                                             sdr_to_msg, stamp_to_ns)
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
@@ -76,9 +78,9 @@ after both messages were published."""
 def sample_record(stamp_ns: int, seq: int, enc, label: str, confidence: float,
                   speed_range=(-50.0, 50.0), bits: bool = True) -> dict:
     """The record of one :class:`~nav_htm.encoding.NavEncoding` as the dict that
-    :func:`record_json` serializes (speeds as encoded: clipped to ``speed_range`` cm/s and
-    deg/s, in m/s and rad/s; ``min_depth_m`` None when missing); ``bits=False`` leaves the
-    active bits out (the in-process hand-off, which does not read them)."""
+    :func:`record_message` puts in a NavRecord (speeds as encoded: clipped to ``speed_range``
+    cm/s and deg/s, in m/s and rad/s; ``min_depth_m`` None when missing); ``bits=False`` leaves
+    the active bits out (the in-process hand-off, which does not read them)."""
     lo, hi = speed_range
     tran = min(max(float(enc.record['tran']), lo), hi)
     rot = min(max(float(enc.record['rot']), lo), hi)
@@ -93,11 +95,26 @@ def sample_record(stamp_ns: int, seq: int, enc, label: str, confidence: float,
         'v_clipped': bool(enc.v_clipped), 'w_clipped': bool(enc.w_clipped)}
 
 
-def record_json(stamp_ns: int, seq: int, enc, label: str, confidence: float,
-                speed_range=(-50.0, 50.0)) -> str:
-    """The JSON record of one :class:`~nav_htm.encoding.NavEncoding` (see
-    :func:`sample_record`)."""
-    return json.dumps(sample_record(stamp_ns, seq, enc, label, confidence, speed_range))
+def record_message(rec: dict, width: int, frame_id: str = ''):
+    """A :func:`sample_record` dict -> sensorimotor_interfaces/NavRecord (no ``bits``: an
+    empty SDR)."""
+    from sensorimotor_interfaces.msg import NavRecord
+    msg = NavRecord(seq=int(rec['seq']), category=int(rec['category']),
+                    label=str(rec.get('label', '')), confidence=float(rec.get('confidence',
+                                                                             math.nan)),
+                    min_depth=math.nan if rec['min_depth_m'] is None else float(
+                        rec['min_depth_m']),
+                    near=bool(rec.get('near', False)),
+                    depth_missing=bool(rec.get('depth_missing', False)),
+                    linear=float(rec['v_mps']), angular=float(rec['w_radps']),
+                    linear_clipped=bool(rec.get('v_clipped', False)),
+                    angular_clipped=bool(rec.get('w_clipped', False)))
+    msg.header.stamp = ns_to_stamp(int(rec['stamp_ns']))
+    msg.header.frame_id = frame_id
+    msg.sdr.header = msg.header
+    msg.sdr.width = int(width)
+    msg.sdr.active = [int(b) for b in rec.get('bits', ())]
+    return msg
 
 
 def load_classifier(model_dir: str, filename: str = CLASSIFIER_FILE) -> ImageCategoryClassifier:
@@ -135,14 +152,14 @@ class NavEncoderNode(Node):
         self._pending_since = {}      # colour stamp -> wall time it had colour and odometry
         self._last_sample_ns = None
         self._cmd = (0.0, 0.0)
+        self._frame_id = ''           # frame of the colour images (stamped on the outputs)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         # composed process: sink(record dict, perf_counter) gets every sample in-process
         # before the topics are published (see nav_htm.composed); None = topics only
         self.sink = None
         self._sdr_pub = self.create_publisher(topics.NAV_SDR.message_class(), topics.NAV_SDR.name,
                                               topics.NAV_SDR.qos_profile())
-        self._record_type = topics.NAV_RECORD.message_class()
-        self._rec_pub = self.create_publisher(self._record_type,
+        self._rec_pub = self.create_publisher(topics.NAV_RECORD.message_class(),
                                               topics.NAV_RECORD.name,
                                               topics.NAV_RECORD.qos_profile())
         # only the motion source's topic: every subscription costs the executor a wake-up
@@ -159,6 +176,10 @@ class NavEncoderNode(Node):
         self.create_timer(0.05, self._check_pending, clock=self._steady)
         # compile the feature kernel now, not on the first sample
         self.classifier.predict_index(np.zeros((h, w, 3), np.uint8))
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(self)
+        self.diagnostics.set_model(classifier=str(Path(p['model_dir']) / p['classifier_file']),
+                                   sdr_width=self.encoder.width)
         self.get_logger().info(
             f'nav_htm_encoder ready: classifier {len(self.classifier.categories)} categories at '
             f'{w}x{h}, SDR {self.encoder.width} bits, sample period {p["sample_period"]:g} s, '
@@ -167,6 +188,7 @@ class NavEncoderNode(Node):
     # --- helpers ------------------------------------------------------------------------------
     def _warn(self, key: str, text: str):
         self.warnings[key] = self.warnings.get(key, 0) + 1
+        self.diagnostics.rejected(key)
         self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
 
     def _fresh(self, stream: str, ns: int) -> bool:
@@ -199,6 +221,7 @@ class NavEncoderNode(Node):
     # --- subscriptions ------------------------------------------------------------------------
     def _on_color(self, msg):
         self._t_callback = time.perf_counter()
+        self.diagnostics.received('color')
         ns = stamp_to_ns(msg.header.stamp)
         if msg.encoding not in ('rgb8', 'bgr8'):
             self._warn('encoding', f'Colour image encoding {msg.encoding!r} is not rgb8/bgr8: '
@@ -215,11 +238,13 @@ class NavEncoderNode(Node):
             return
         if not self._fresh('color', ns):
             return
+        self._frame_id = msg.header.frame_id
         self._keep(self._color, ns, (frame, msg.encoding, self._t_callback))
         self._try_sample(ns)
 
     def _on_depth(self, msg):
         self._t_callback = time.perf_counter()
+        self.diagnostics.received('depth')
         ns = stamp_to_ns(msg.header.stamp)
         if msg.encoding not in ('32FC1', '16UC1'):
             self._warn('encoding', f'Depth image encoding {msg.encoding!r} is not 32FC1/16UC1: '
@@ -242,6 +267,7 @@ class NavEncoderNode(Node):
             self._try_sample(match)
 
     def _on_odom(self, msg):
+        self.diagnostics.received('odom')
         self._t_callback = time.perf_counter()
         ns = stamp_to_ns(msg.header.stamp)
         twist = finite_twist(msg.twist.twist)
@@ -256,6 +282,7 @@ class NavEncoderNode(Node):
             self._try_sample(match)
 
     def _on_cmd(self, msg):
+        self.diagnostics.received('cmd_vel')
         twist = finite_twist(msg)
         if twist is None:
             self._warn('motion', 'Non-finite /cmd_vel: ignored.')
@@ -327,11 +354,14 @@ class NavEncoderNode(Node):
             self.sink(checked_record({k: v for k, v in rec.items() if k != 'bits'}),
                       time.perf_counter())
         if publish_record:
-            self._rec_pub.publish(self._record_type(data=json.dumps(rec)))
+            self._rec_pub.publish(record_message(rec, self.encoder.width, self._frame_id))
         if self._sdr_pub.get_subscription_count():
-            self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width))
+            self._sdr_pub.publish(sdr_to_msg(enc.indices, self.encoder.width, ns_to_stamp(ns),
+                                             self._frame_id))
         self.stage_times.append((ns, t_color, self._t_callback, t_classified, t_encoded,
                                  time.perf_counter()))
+        self.diagnostics.add_step(t_encoded - self._t_callback)
+        self.diagnostics.set_value('samples', self.samples)
 
     def summary(self) -> str:
         """Samples, warnings and stage times, as a log sentence."""
@@ -368,19 +398,25 @@ def encoding_of(model_dir: str):
     return load_config(model_dir).encoding
 
 
-def decode_record(text: str, width: int = 1024) -> dict:
-    """Parse and check a /nav_htm/record JSON; ValueError naming what is wrong."""
-    try:
-        rec = json.loads(text)
-    except ValueError as exc:
-        raise ValueError(f'record is not JSON ({exc})') from None
-    if not isinstance(rec, dict):
-        raise ValueError('record must be a JSON object')
+def decode_record(msg, width: int = 1024) -> dict:
+    """Check a sensorimotor_interfaces/NavRecord and return the record dict of
+    :func:`sample_record` (``min_depth_m`` NaN when missing); ValueError naming what is
+    wrong."""
+    rec = {'stamp_ns': stamp_to_ns(msg.header.stamp), 'seq': int(msg.seq),
+           'category': int(msg.category), 'label': msg.label, 'confidence': msg.confidence,
+           'min_depth_m': msg.min_depth, 'near': bool(msg.near),
+           'depth_missing': bool(msg.depth_missing), 'v_mps': msg.linear,
+           'w_radps': msg.angular, 'v_clipped': bool(msg.linear_clipped),
+           'w_clipped': bool(msg.angular_clipped)}
+    if msg.sdr.active:
+        if msg.sdr.width and msg.sdr.width != width:
+            raise ValueError(f'record SDR width {msg.sdr.width}, expected {width}')
+        rec['bits'] = list(msg.sdr.active)
     return checked_record(rec, width)
 
 
 def checked_record(rec: dict, width: int = 1024) -> dict:
-    """Check a record dict (parsed /nav_htm/record JSON, or :func:`sample_record` handed
+    """Check a record dict (of a /nav_htm/record message, or :func:`sample_record` handed
     over in-process) and normalize it in place: ``min_depth_m`` None -> NaN, floats;
     ValueError naming what is wrong."""
     for key in ('stamp_ns', 'category', 'v_mps', 'w_radps'):
@@ -399,7 +435,7 @@ def checked_record(rec: dict, width: int = 1024) -> dict:
 
 
 __all__ = ['NavEncoderNode', 'PARAMETERS', 'checked_record', 'decode_record', 'load_classifier',
-           'record_json', 'sample_record']
+           'record_message', 'sample_record']
 
 
 def main(args=None):

@@ -2,8 +2,8 @@
 
 Design: the encoder node (``nav_htm_encoder``) publishes each sample twice, the eq. (13) SDR on
 ``/nav_htm/sdr`` and its decoded record on ``/nav_htm/record``; this node reads the record
-(JSON: stamp, category, ROI minimum depth, motion, flags).  The record carries what the
-header-less SDR message cannot (the stamp, the exact minimum depth), and in closed loop the
+(sensorimotor_interfaces/NavRecord: stamp, category, ROI minimum depth, motion, flags).  The
+record carries what the SDR cannot (the exact minimum depth, the motion), and in closed loop the
 motion part of the input is replaced by this node's own previous command, which needs the
 fields, not the bits: :meth:`nav_htm.model.NavHTM.step` encodes them again with the same
 :class:`~nav_htm.encoding.NavEncoder`, so the model sees the SDR the encoder published (open
@@ -14,8 +14,9 @@ loop) or that SDR with the fed-back motion bits (closed loop).  In ``nav_htm_com
 Per record: ``model.step(category, min_depth, v, w, learn)`` (SP + TM + predictor + anomaly
 likelihood with the action retrieval above P_th = 0.90, seed 000 "Anomaly detection"), then
 the predicted command on ``/nav_htm/predicted_cmd`` (TwistStamped, m/s and rad/s, stamped with
-the observation), the likelihood on ``/nav_htm/anomaly_likelihood`` (JSON) and, when the
-prediction was replaced by the remembered action, an event on ``/nav_htm/retrieval`` (JSON).
+the observation), the likelihood on ``/nav_htm/anomaly_likelihood`` (NavAnomaly) and, when the
+prediction was replaced by the remembered action, an event on ``/nav_htm/retrieval``
+(NavRetrieval); :func:`anomaly_from_message` gives the former back as a dict.
 
 Closed loop (``closed_loop:=true``, the paper's online experiment): the motion of the first
 sample comes from the sensors; from then on the node's own predicted command is fed back as
@@ -33,7 +34,6 @@ folder is never written except through ``~/save_model``.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 import sys
@@ -46,7 +46,7 @@ from rclpy.parameter import Parameter
 
 from nav_htm.encoder_node import decode_record, write_stage_log
 from sensorimotor_common import topics
-from sensorimotor_common.conversions import ns_to_stamp
+from sensorimotor_common.conversions import ns_to_stamp, stamp_to_ns
 from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
@@ -154,6 +154,10 @@ class NavHTMNode(Node):
             self, lambda path: self.model.save(path), self.params['model_dir']))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_on_set_parameters_callback(self._on_parameters)
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(self)
+        self.diagnostics.set_model(source=p['model_dir'], learning=self.learn,
+                                   closed_loop=bool(p['closed_loop']))
         self.get_logger().info(
             f'nav_htm ready: model {p["model_dir"]}, '
             f'{"closed" if p["closed_loop"] else "open"} loop, learning '
@@ -176,6 +180,7 @@ class NavHTMNode(Node):
 
     def _warn(self, key: str, text: str):
         self.warnings[key] = self.warnings.get(key, 0) + 1
+        self.diagnostics.rejected(key)
         self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
 
     # --- parameters and services --------------------------------------------------------------
@@ -185,6 +190,7 @@ class NavHTMNode(Node):
                 if param.type_ != Parameter.Type.BOOL:
                     return SetParametersResult(successful=False, reason='learn must be a bool')
                 self.learn = bool(param.value)
+                self.diagnostics.set_model(learning=self.learn)
                 self.get_logger().info(f'Learning {"on" if self.learn else "off"}.')
         return SetParametersResult(successful=True)
 
@@ -199,8 +205,9 @@ class NavHTMNode(Node):
     # --- the step -----------------------------------------------------------------------------
     def _on_record(self, msg):
         t_record = time.perf_counter()
+        self.diagnostics.received('record')
         try:
-            rec = decode_record(msg.data)
+            rec = decode_record(msg)
         except ValueError as exc:
             self._warn('record', f'Bad record on {topics.NAV_RECORD.name}: {exc}; ignored.')
             return
@@ -229,6 +236,7 @@ class NavHTMNode(Node):
             return
         t_stepped = time.perf_counter()
         self.step_times.append(t_stepped - t0)
+        self.diagnostics.add_step(t_stepped - t0)
         self.steps += 1
         self.last_prediction = pred
         v, w = float(pred.v_mps), float(pred.w_radps)
@@ -263,20 +271,23 @@ class NavHTMNode(Node):
         if pred.retrieved:
             self.retrievals += 1
         if self._lik_pub.get_subscription_count():
-            self._lik_pub.publish(self._msg_types['likelihood'](data=json.dumps({
-                'stamp_ns': ns, 'step': self.steps, 'raw': _num(pred.raw_anomaly),
-                'likelihood': _num(likelihood), 'log_likelihood': _num(pred.log_likelihood),
-                'retrieved': bool(pred.retrieved), 'impulse': impulse,
-                'category': int(rec['category']), 'min_depth_m': _num(rec['min_depth_m']),
-                'sent_v_mps': v_in, 'sent_w_radps': w_in,
-                'input_v_mps': float(getattr(pred, 'input_v_mps', v_in)),
-                'input_w_radps': float(getattr(pred, 'input_w_radps', w_in)),
-                'v_mps': v, 'w_radps': w})))
+            m = self._msg_types['likelihood'](
+                step=self.steps, raw_anomaly=float(pred.raw_anomaly), likelihood=likelihood,
+                log_likelihood=float(pred.log_likelihood), retrieved=bool(pred.retrieved),
+                impulse=bool(impulse), category=int(rec['category']),
+                min_depth=float(rec['min_depth_m']), sent_linear=v_in, sent_angular=w_in,
+                input_linear=float(getattr(pred, 'input_v_mps', v_in)),
+                input_angular=float(getattr(pred, 'input_w_radps', w_in)), linear=v,
+                angular=w)
+            m.header.stamp, m.header.frame_id = ns_to_stamp(ns), 'base_footprint'
+            self._lik_pub.publish(m)
         if pred.retrieved and self._ret_pub.get_subscription_count():
-            self._ret_pub.publish(self._msg_types['retrieval'](data=json.dumps({
-                'stamp_ns': ns, 'step': self.steps, 'likelihood': _num(likelihood),
-                'p_threshold': self.params['p_threshold'], 'v_mps': v, 'w_radps': w,
-                'retrieved_from': _jsonable(pred.retrieved_from)})))
+            m = self._msg_types['retrieval'](
+                step=self.steps, likelihood=likelihood,
+                p_threshold=float(self.params['p_threshold']), linear=v, angular=w,
+                retrieved_from=-1 if pred.retrieved_from is None else int(pred.retrieved_from))
+            m.header.stamp, m.header.frame_id = ns_to_stamp(ns), 'base_footprint'
+            self._ret_pub.publish(m)
         if self._cmd_pub is not None and out is not None:
             self._pred_pub.publish(out)
         self.stage_times.append((ns, t_record, t_stepped, t_commanded, time.perf_counter()))
@@ -293,24 +304,32 @@ class NavHTMNode(Node):
 
 
 def _num(x):
-    """A float for JSON (None for NaN/inf: strict JSON)."""
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return None
+    """A float, None for NaN/inf (the dicts below keep the JSON-era meaning of None)."""
+    x = float(x)
     return x if math.isfinite(x) else None
 
 
-def _jsonable(x):
-    if x is None or isinstance(x, (bool, int, str)):
-        return x
-    if isinstance(x, float):
-        return _num(x)
-    if hasattr(x, 'tolist'):
-        return x.tolist()
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    return str(x)
+def anomaly_from_message(msg) -> dict:
+    """sensorimotor_interfaces/NavAnomaly -> dict: ``stamp_ns``, ``step``, ``raw``,
+    ``likelihood``, ``log_likelihood`` (None for NaN), ``retrieved``, ``impulse``,
+    ``category``, ``min_depth_m``, ``sent_v_mps``, ``sent_w_radps``, ``input_v_mps``,
+    ``input_w_radps``, ``v_mps``, ``w_radps``."""
+    return {'stamp_ns': stamp_to_ns(msg.header.stamp), 'step': int(msg.step),
+            'raw': _num(msg.raw_anomaly), 'likelihood': _num(msg.likelihood),
+            'log_likelihood': _num(msg.log_likelihood), 'retrieved': bool(msg.retrieved),
+            'impulse': bool(msg.impulse), 'category': int(msg.category),
+            'min_depth_m': _num(msg.min_depth), 'sent_v_mps': msg.sent_linear,
+            'sent_w_radps': msg.sent_angular, 'input_v_mps': msg.input_linear,
+            'input_w_radps': msg.input_angular, 'v_mps': msg.linear, 'w_radps': msg.angular}
+
+
+def retrieval_from_message(msg) -> dict:
+    """sensorimotor_interfaces/NavRetrieval -> dict: ``stamp_ns``, ``step``, ``likelihood``,
+    ``p_threshold``, ``v_mps``, ``w_radps``, ``retrieved_from`` (None when unknown)."""
+    return {'stamp_ns': stamp_to_ns(msg.header.stamp), 'step': int(msg.step),
+            'likelihood': _num(msg.likelihood), 'p_threshold': msg.p_threshold,
+            'v_mps': msg.linear, 'w_radps': msg.angular,
+            'retrieved_from': None if msg.retrieved_from < 0 else int(msg.retrieved_from)}
 
 
 def main(args=None):

@@ -150,11 +150,12 @@ def route_from_bag(bag: str) -> tuple[list, dict | None]:
     from sensorimotor_common import topics
     from sensorimotor_common.bags import read_decoded
     from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
+    from sensorimotor_common.world_info import from_bag_message
     route, world = [], None
     for topic, msg, _ in read_decoded(bag, [topics.GROUND_TRUTH_POSE.name,
                                             topics.WORLD_INFO.name], recover=True):
         if topic == topics.WORLD_INFO.name:
-            world = json.loads(msg.data) if world is None else world
+            world = from_bag_message(msg) if world is None else world
             continue
         q = msg.pose.orientation
         route.append([stamp_to_ns(msg.header.stamp) * 1e-9, msg.pose.position.x,
@@ -204,7 +205,13 @@ class _Listener:
     def __init__(self, context):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
+        from nav_htm.nav_htm_node import anomaly_from_message, retrieval_from_message
         from sensorimotor_common import topics
+        from sensorimotor_common.world_info import to_description
+        # the converters are imported here, not in the callbacks: an import in the middle of
+        # the run would stall this reader while the graph goes on
+        self._convert = {'anomaly': anomaly_from_message, 'retrieval': retrieval_from_message,
+                         'world': to_description}
         self.topics = topics
         self.node = rclpy.create_node('nav_htm_online', context=context)
         self.poses = {}        # stamp ns -> (x, y, yaw)
@@ -232,7 +239,7 @@ class _Listener:
                                       t.qos_profile())
 
     def _on_world(self, msg):
-        self.world = json.loads(msg.data)
+        self.world = self._convert['world'](msg)
 
     def _on_pose(self, msg):
         from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
@@ -258,10 +265,10 @@ class _Listener:
                                  msg.twist.angular.z))
 
     def _on_like(self, msg):
-        self.likelihoods.append(json.loads(msg.data))
+        self.likelihoods.append(self._convert['anomaly'](msg))
 
     def _on_ret(self, msg):
-        self.retrievals.append(json.loads(msg.data))
+        self.retrievals.append(self._convert['retrieval'](msg))
 
     def spin(self, seconds: float):
         deadline = time.monotonic() + seconds

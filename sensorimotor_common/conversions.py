@@ -6,6 +6,7 @@ Every function validates its input and raises ``ValueError`` with what was expec
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 
@@ -80,27 +81,94 @@ def array_to_image(array: np.ndarray, encoding: str, stamp=None, frame_id: str =
     return msg
 
 
-def sdr_to_msg(active: np.ndarray, width: int):
-    """Sorted active-bit indices -> std_msgs/UInt32MultiArray (width in ``layout.dim[0].size``)."""
-    from std_msgs.msg import MultiArrayDimension, UInt32MultiArray
+# image_transport's compressed_depth_image_transport: a 12-byte ConfigHeader (int32 format,
+# INV_DEPTH = 0, and float32 depthParam[2], the inverse-depth quantisation of 32FC1 input) in
+# native (little-endian) order, then the PNG; format '<encoding>; compressedDepth png'.
+COMPRESSED_DEPTH_HEADER = struct.Struct('<iff')
+COMPRESSED_DEPTH_FORMAT = '16UC1; compressedDepth png'
+
+
+def encode_compressed_depth(depth_mm: np.ndarray, stamp=None, frame_id: str = '',
+                            depth_max: float = 65.535, png_level: int = 9):
+    """(H, W) uint16 depth in mm -> sensor_msgs/CompressedImage laid out as
+    image_transport's compressedDepth plugin writes a 16UC1 image: ConfigHeader (format
+    INV_DEPTH, depthParam unused for 16-bit input: zeros here) + the 16-bit PNG; readings
+    above ``depth_max`` m become 0 (no reading), as the plugin's ``depth_max`` does."""
+    import cv2
+    from sensor_msgs.msg import CompressedImage
+    mm = np.asarray(depth_mm)
+    if mm.dtype != np.uint16 or mm.ndim != 2:
+        raise ValueError(f'compressed depth needs (H, W) uint16 millimetres, got {mm.dtype} '
+                         f'{mm.shape}')
+    mm = np.where(mm > int(depth_max * 1000.0), 0, mm).astype(np.uint16)
+    ok, buf = cv2.imencode('.png', mm, [cv2.IMWRITE_PNG_COMPRESSION, int(png_level)])
+    if not ok:
+        raise RuntimeError('PNG encoding of the depth image failed')
+    msg = CompressedImage()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.format = COMPRESSED_DEPTH_FORMAT
+    msg.data = COMPRESSED_DEPTH_HEADER.pack(0, 0.0, 0.0) + buf.tobytes()
+    return msg
+
+
+def decode_compressed_depth(msg) -> np.ndarray:
+    """A compressedDepth CompressedImage -> its depth image, as image_transport's subscriber
+    decodes it: the encoding before ';', the 12-byte ConfigHeader skipped, the PNG decoded
+    unchanged (16UC1: uint16 mm; 32FC1 input: inverse depth, depth = A / (v - B), 0 -> NaN).
+    ValueError for another layout (e.g. rvl)."""
+    import cv2
+    encoding, _, rest = msg.format.partition(';')
+    if 'compressedDepth' not in rest:
+        raise ValueError(f'not a compressedDepth image (format {msg.format!r})')
+    if 'rvl' in rest:
+        raise ValueError(f'compressedDepth rvl is not supported (format {msg.format!r})')
+    data = bytes(msg.data)
+    if len(data) <= COMPRESSED_DEPTH_HEADER.size:
+        raise ValueError(f'compressedDepth data of {len(data)} bytes has no image after its '
+                         'header')
+    _, quant_a, quant_b = COMPRESSED_DEPTH_HEADER.unpack_from(data)
+    img = cv2.imdecode(np.frombuffer(data[COMPRESSED_DEPTH_HEADER.size:], np.uint8),
+                       cv2.IMREAD_UNCHANGED)
+    if img is None or img.ndim != 2:
+        raise ValueError(f'undecodable compressedDepth image (format {msg.format!r})')
+    if encoding.strip() == '32FC1':
+        v = img.astype(np.float32)
+        with np.errstate(divide='ignore'):
+            out = np.float32(quant_a) / (v - np.float32(quant_b))
+        out[img == 0] = np.nan
+        return out
+    return img
+
+
+def sdr_to_msg(active: np.ndarray, width: int, stamp=None, frame_id: str = ''):
+    """Active-bit indices -> sensorimotor_interfaces/Sdr (sorted, unique; header stamp)."""
+    from sensorimotor_interfaces.msg import Sdr
     idx = np.asarray(active, dtype=np.int64).ravel()
     if width <= 0:
         raise ValueError(f'SDR width must be positive, got {width}')
     if idx.size and (idx.min() < 0 or idx.max() >= width):
         raise ValueError(f'SDR indices must lie in [0, {width}), got [{idx.min()}, {idx.max()}]')
-    idx = np.unique(idx).astype(np.uint32)
-    msg = UInt32MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label='bits', size=int(width), stride=int(width))]
-    msg.data = idx.tolist()
+    msg = Sdr(width=int(width), active=np.unique(idx).astype(np.uint32).tolist())
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
     return msg
 
 
 def msg_to_sdr(msg) -> tuple[np.ndarray, int]:
-    """std_msgs/UInt32MultiArray -> (sorted unique int32 active indices, width)."""
-    if not msg.layout.dim:
-        raise ValueError('SDR message has no layout.dim[0] giving its width')
-    width = int(msg.layout.dim[0].size)
-    idx = np.asarray(msg.data, dtype=np.int64)
+    """sensorimotor_interfaces/Sdr -> (sorted unique int32 active indices, width).
+
+    Also reads the header-less ``std_msgs/UInt32MultiArray`` of bags recorded before the Sdr
+    type (width in ``layout.dim[0].size``).
+    """
+    if hasattr(msg, 'active'):
+        width, idx = int(msg.width), np.asarray(msg.active, dtype=np.int64)
+    else:
+        if not msg.layout.dim:
+            raise ValueError('SDR message has no layout.dim[0] giving its width')
+        width, idx = int(msg.layout.dim[0].size), np.asarray(msg.data, dtype=np.int64)
     if width <= 0:
         raise ValueError(f'SDR width must be positive, got {width}')
     if idx.size and (idx.min() < 0 or idx.max() >= width):

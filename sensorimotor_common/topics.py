@@ -67,6 +67,14 @@ def qos_profile(kind: str):
 # --- time -------------------------------------------------------------------------------------
 CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', RELIABLE, 'sim time, owned by the sim bridge')
 
+# --- TF and the robot description (sim_bridge/robot_description.py; REP 105 frames) ----------
+TF = Topic('/tf', 'tf2_msgs/msg/TFMessage', RELIABLE,
+           'moving frames: odom -> base_footprint (corridor odometry), world -> torso (docking)')
+TF_STATIC = Topic('/tf_static', 'tf2_msgs/msg/TFMessage', LATCHED,
+                  'fixed frames: the URDF\'s fixed joints, base_footprint, optical frames, IMU')
+ROBOT_DESCRIPTION = Topic('/robot_description', 'std_msgs/msg/String', LATCHED,
+                          'URDF of the simulated robot, as robot_state_publisher offers it')
+
 # --- mobile base (TurtleBot 2 stand-in, REP 103 units: m/s, rad/s) ----------------------------
 CMD_VEL = Topic('/cmd_vel', 'geometry_msgs/msg/Twist', RELIABLE,
                 'velocity command to the base: linear.x m/s, angular.z rad/s')
@@ -84,11 +92,13 @@ DEPTH_INFO = Topic('/camera/depth/camera_info', 'sensor_msgs/msg/CameraInfo', SE
 # --- simulator ground truth (recorded in demonstrations, never used for control) ---------------
 GROUND_TRUTH_POSE = Topic('/sim/ground_truth/pose', 'geometry_msgs/msg/PoseStamped', RELIABLE,
                           'true base pose in the world frame')
-GROUND_TRUTH_CATEGORY = Topic('/sim/ground_truth/image_category', 'std_msgs/msg/String',
-                              RELIABLE,
-                              'label of the object the camera sees (image category ground truth)')
-WORLD_INFO = Topic('/sim/world_info', 'std_msgs/msg/String', LATCHED,
-                   'JSON description of the loaded world (name, seed, objects)')
+GROUND_TRUTH_CATEGORY = Topic('/sim/ground_truth/image_category',
+                              'sensorimotor_interfaces/msg/ImageCategory', RELIABLE,
+                              'category of the object the camera sees (image category ground '
+                              'truth), stamped with the colour frame')
+WORLD_INFO = Topic('/sim/world_info', 'sensorimotor_interfaces/msg/WorldInfo', LATCHED,
+                   'the loaded world (name, seeds, objects, route, figures) and the bridge '
+                   'settings; again at each trial reset')
 
 # --- NAO docking (seed 001; sim_bridge/docking_io.py).  The walk command reuses CMD_VEL as a
 # torso-frame velocity: linear.x m/s forward, linear.y m/s to the left, angular.z rad/s.  One
@@ -102,30 +112,33 @@ HEAD_CAMERA_INFO = Topic('/nao/camera/camera_info', 'sensor_msgs/msg/CameraInfo'
                          'head camera intrinsics, same stamp as the image')
 GRASP = Topic('/nao/grasp', 'std_msgs/msg/Bool', RELIABLE,
               'grasp signal: true makes the next /cmd_vel a halting grasp step')
-DOCKING_STATE = Topic('/sim/docking/state', 'std_msgs/msg/String', RELIABLE,
-                      'JSON ground truth of a docking step (in_stopping_area, grasp_reached, '
-                      'grasp_executed, halted, collision, pose, commands); never for control')
+DOCKING_STATE = Topic('/sim/docking/state', 'sensorimotor_interfaces/msg/DockingState',
+                      RELIABLE, 'ground truth of a docking step (stopping area, grasp reached '
+                      'and executed, halted, collision, pose, feet, commands); never for '
+                      'control')
 
 # --- Nav-HTM (seed 000; nav_htm/encoder_node.py, nav_htm/nav_htm_node.py) -----------------------
-NAV_SDR = Topic('/nav_htm/sdr', 'std_msgs/msg/UInt32MultiArray', RELIABLE,
-                'eq. (13) SDR of one sample: sorted active bits, width in layout.dim[0].size')
-NAV_RECORD = Topic('/nav_htm/record', 'std_msgs/msg/String', RELIABLE,
-                   'JSON of the same sample: stamp_ns, seq, bits, category, min_depth_m, near, '
-                   'v_mps, w_radps and input flags (the Nav-HTM node input)')
+NAV_SDR = Topic('/nav_htm/sdr', 'sensorimotor_interfaces/msg/Sdr', RELIABLE,
+                'eq. (13) SDR of one sample: width and sorted active bits, observation stamp')
+NAV_RECORD = Topic('/nav_htm/record', 'sensorimotor_interfaces/msg/NavRecord', RELIABLE,
+                   'the same sample decoded: SDR, category, ROI minimum depth (m), motion '
+                   '(m/s, rad/s) and input flags (the Nav-HTM node input)')
 PREDICTED_CMD = Topic('/nav_htm/predicted_cmd', 'geometry_msgs/msg/TwistStamped', RELIABLE,
                       'next motion command predicted by Nav-HTM (m/s, rad/s), observation stamp')
-ANOMALY_LIKELIHOOD = Topic('/nav_htm/anomaly_likelihood', 'std_msgs/msg/String', RELIABLE,
-                           'JSON per step: stamp_ns, step, raw, likelihood, log_likelihood, '
-                           'retrieved, inputs (category, min_depth_m, sent/input motion), '
-                           'v_mps, w_radps')
-RETRIEVAL_EVENT = Topic('/nav_htm/retrieval', 'std_msgs/msg/String', RELIABLE,
-                        'JSON when a prediction above P_th is replaced by the remembered action')
+ANOMALY_LIKELIHOOD = Topic('/nav_htm/anomaly_likelihood',
+                           'sensorimotor_interfaces/msg/NavAnomaly', RELIABLE,
+                           'per step: raw anomaly, likelihood, log likelihood, retrieved, '
+                           'inputs (category, min depth, sent/input motion), predicted command')
+RETRIEVAL_EVENT = Topic('/nav_htm/retrieval', 'sensorimotor_interfaces/msg/NavRetrieval',
+                        RELIABLE,
+                        'when a prediction above P_th is replaced by the remembered action')
 
 # --- docking node (seed 001; docking_predictor/docking_node.py) and docking trials ------------
-DOCKING_ESTIMATE = Topic('/docking/estimate', 'std_msgs/msg/String', RELIABLE,
-                         'JSON per answered frame: stamp_ns (capture), percept and predicted '
-                         'identities (I1 px, I2, I3 px; null when none), command, stop_reason')
-SIM_RESET_SERVICE = '/sim/reset'   # std_srvs/Trigger on the sim bridge: the next trial
+DOCKING_ESTIMATE = Topic('/docking/estimate', 'sensorimotor_interfaces/msg/DockingEstimate',
+                         RELIABLE, 'per answered frame (capture stamp): percept and predicted '
+                         'identities (I1 px, I2, I3 px; NaN when none), command, stop reason')
+# sensorimotor_interfaces/srv/ResetTrial on the sim bridge: the next trial (seed, start pose)
+SIM_RESET_SERVICE = '/sim/reset'
 
 ALL_TOPICS = tuple(v for v in list(globals().values()) if isinstance(v, Topic))
 

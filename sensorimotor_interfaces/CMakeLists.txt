@@ -12,12 +12,25 @@ set(INTERFACE_FILES
   "msg/MuscleCommand.msg"
   "msg/ArmGuidance.msg"
   "msg/ArmPrediction.msg"
+  "msg/WalkCommand.msg"
+  "msg/LandmarkIdentities.msg"
+  "msg/DockingState.msg"
+  "msg/DockingEstimate.msg"
+  "msg/NavRecord.msg"
+  "msg/NavAnomaly.msg"
+  "msg/NavRetrieval.msg"
+  "msg/ImageCategory.msg"
+  "msg/WorldObject.msg"
+  "msg/RouteLandmark.msg"
+  "msg/WorldInfo.msg"
+  "srv/ResetTrial.srv"
 )
 
 set(INTERFACE_DEPENDENCIES
   builtin_interfaces
   std_msgs
   geometry_msgs
+  diagnostic_msgs
 )
 
 foreach(dependency IN LISTS INTERFACE_DEPENDENCIES)

@@ -17,14 +17,15 @@ clamped by the world; both with a throttled warning.  A world with a grasp signa
 ``sim_bridge/docking_io.py``) also subscribes its Bool: the last one received is latched into the
 next command and never releases a lockstep step by itself.
 
-``/sim/reset`` (std_srvs/Trigger) starts the next trial in the same graph: the world is reset
-with the seed ``trial_seed`` (negative: ``seed`` + the number of resets so far) and, for worlds
-whose ``reset`` takes one (docking), the start pose ``start_pose`` ('x, y, yaw'; empty = the
-world's random start); both are read at the reset.  World info is republished, and the next
+``/sim/reset`` (sensorimotor_interfaces/ResetTrial) starts the next trial in the same graph, in
+one call: the request names the seed (``SEED_NEXT``: ``seed`` + the number of resets so far + 1)
+and, for worlds whose ``reset`` takes one (docking), the start pose (``set_start_pose`` false:
+the world's random start); the response says what was set (seed, start pose, resets, whether
+it waits for the next lockstep step).  World info is republished, and the next
 observation is the new trial's first.  Sim time on ``/clock`` and in every stamp runs on across
 resets (a bag over several trials stays monotonic): the new trial starts one step after the
-old one's last observation, and the world info's ``bridge.trial_start_ns`` names that start
-(trial time = stamp - trial start).  In lockstep the reset takes the place of the next step:
+old one's last observation, and the world info's stamp (``bridge.trial_start_ns``) names that
+start (trial time = stamp - trial start).  In lockstep the reset takes the place of the next step:
 the command answering the old trial's last observation is dropped.
 """
 from __future__ import annotations
@@ -39,7 +40,7 @@ import time
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from std_srvs.srv import Trigger
+from sensorimotor_interfaces.srv import ResetTrial
 
 from sensorimotor_common import topics
 from sensorimotor_common.node_runner import run_node
@@ -119,9 +120,12 @@ class BridgeNode(Node):
         self.trial_seed = p['seed']
         self._reset_pending = None    # lockstep: (seed, start pose) to apply instead of a step
         self._trial_start_ns = 0      # sim time of this trial's start: stamps = it + world time
-        self._reset_srv = self.create_service(Trigger, topics.SIM_RESET_SERVICE, self._on_reset)
+        self._reset_srv = self.create_service(ResetTrial, topics.SIM_RESET_SERVICE,
+                                              self._on_reset)
         self._obs = self.world.reset(seed=p['seed'])
         self._publish_world_info()
+        for topic, msg in self._io.static_messages(self.description):
+            self._pubs[topic.name].publish(msg)        # latched: /tf_static, /robot_description
 
         self._wall_start = time.monotonic()
         if p['mode'] == 'lockstep':
@@ -137,6 +141,11 @@ class BridgeNode(Node):
             self._publish_observation(self._obs)
             self._timer = self.create_timer(self._tick_dt, self._realtime_tick,
                                             clock=self._steady)
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(self, hardware_id=f'pybullet {p["world"]} world',
+                                           update=self._update_diagnostics)
+        self.diagnostics.set_value('world', p['world'])
+        self.diagnostics.set_value('mode', p['mode'])
         self.get_logger().info(
             f'sim_bridge ready: world {p["world"]}, mode {p["mode"]}, seed {p["seed"]}, '
             f'{p["image_width"]}x{p["image_height"]} camera, control period '
@@ -150,7 +159,9 @@ class BridgeNode(Node):
             self._grasp = False
         else:
             command = self._io.command_from_message(msg)
+        self.diagnostics.received('cmd_vel')
         if command is None:
+            self.diagnostics.rejected('non-finite command')
             self.get_logger().warning('Non-finite command on /cmd_vel: stopping the robot.',
                                       throttle_duration_sec=WARN_PERIOD)
             command = self._io.zero_command()
@@ -184,6 +195,7 @@ class BridgeNode(Node):
                 f'No command within lockstep_timeout for step {self.steps}: keeping the last '
                 'command.', throttle_duration_sec=WARN_PERIOD)
             self.timeouts += 1
+            self.diagnostics.rejected('no command within lockstep_timeout')
             self._lockstep_step()
 
     def _discovered(self) -> bool:
@@ -240,26 +252,49 @@ class BridgeNode(Node):
         try:
             if self.finished:
                 raise ValueError('the run has ended (max_steps or duration reached)')
-            seed = self.get_parameter('trial_seed').value
-            seed = self.params['seed'] + self.resets + 1 if seed < 0 else int(seed)
-            start = parse_start_pose(self.get_parameter('start_pose').value)
-            if start is not None and 'start_pose' not in inspect.signature(
-                    self.world.reset).parameters:
-                raise ValueError(f'world {self.params["world"]} takes no start_pose')
+            seed = int(request.seed)
+            if seed == ResetTrial.Request.SEED_NEXT:
+                seed = self.params['seed'] + self.resets + 1
+            elif seed < 0:
+                raise ValueError(f'seed must be >= 0 or SEED_NEXT ({ResetTrial.Request.SEED_NEXT})'
+                                 f', got {seed}')
+            start = None
+            if request.set_start_pose:
+                start = tuple(float(v) for v in (request.start_pose.x, request.start_pose.y,
+                                                 request.start_pose.theta))
+                if not all(math.isfinite(v) for v in start):
+                    raise ValueError(f'start_pose must be finite, got {list(start)}')
+                if 'start_pose' not in inspect.signature(self.world.reset).parameters:
+                    raise ValueError(f'world {self.params["world"]} takes no start_pose')
         except ValueError as exc:
             self.get_logger().warning(f'/sim/reset refused: {exc}')
             response.success, response.message = False, str(exc)
+            response.resets = self.resets
+            response.start_pose.x = response.start_pose.y = response.start_pose.theta = math.nan
             return response
         if self.params['mode'] == 'lockstep' and self._started and self._awaiting:
             self._reset_pending = (seed, start)
+            response.deferred = True
             response.message = f'trial seed {seed}: reset in place of the next step'
+            response.resets = self.resets + 1
         else:
             self._reset_world(seed, start)
             if self.params['mode'] != 'lockstep':
                 self._next_frame = self._obs.time
                 self._publish_observation(self._obs)
             response.message = f'trial seed {seed}: reset'
+            response.resets = self.resets
         response.success = True
+        response.seed = seed
+        response.start_pose_set = start is not None
+        if start is None:
+            start = (self.description.get('robot') or {}).get('start_pose') \
+                if not response.deferred else None
+        if start is not None and len(start) == 3:
+            response.start_pose.x, response.start_pose.y, response.start_pose.theta = (
+                float(v) for v in start)
+        else:
+            response.start_pose.x = response.start_pose.y = response.start_pose.theta = math.nan
         return response
 
     def _reset_world(self, seed: int, start):
@@ -282,9 +317,11 @@ class BridgeNode(Node):
     # --- common -------------------------------------------------------------------------------
     def _advance(self, dt: float, render: bool):
         requested = self._command
-        self._obs = self.world.step(requested, dt=dt, render=render)
+        with self.diagnostics.step():
+            self._obs = self.world.step(requested, dt=dt, render=render)
         self.steps += 1
         if self._io.was_clamped(requested, self._obs.applied):
+            self.diagnostics.rejected('command over the limits (clamped)')
             self.get_logger().warning(
                 f'Command {self._io.describe_command(requested)} is over the limits: clamped '
                 f'to {self._io.describe_command(self._obs.applied)}.',
@@ -298,6 +335,8 @@ class BridgeNode(Node):
                 self._publish_observation(self._obs)
             self.finished = True
             self._awaiting = False
+            self.diagnostics.set_warning('finished: step/duration limit reached')
+            self.diagnostics.publish()
             self.get_logger().info(f'Reached the step/duration limit after {self.steps} steps.')
             return True
         return False
@@ -328,6 +367,27 @@ class BridgeNode(Node):
         topic = self._io.WORLD_INFO_TOPIC
         self._pubs[topic.name].publish(self._io.world_info(self.description, bridge))
 
+    def round_trip_ms(self) -> dict:
+        """Lockstep observation -> command round trip: median, p90, p99, max in ms (empty
+        before the first answered step)."""
+        if not self.round_trips:
+            return {}
+        rt = sorted(self.round_trips)
+        pick = {q: rt[min(len(rt) - 1, int(q * len(rt)))] * 1e3 for q in (0.5, 0.9, 0.99)}
+        return {'median': pick[0.5], 'p90': pick[0.9], 'p99': pick[0.99], 'max': rt[-1] * 1e3}
+
+    def _update_diagnostics(self):
+        d = self.diagnostics
+        wall = time.monotonic() - getattr(self, '_wall_start', time.monotonic())
+        d.set_value('sim time (s)', float(self._obs.time) + self._trial_start_ns * 1e-9)
+        d.set_value('real time factor', self._obs.time / wall if wall > 0 else math.nan)
+        d.set_value('trial seed', self.trial_seed)
+        d.set_value('resets', self.resets)
+        d.set_value('lockstep timeouts', self.timeouts)
+        for key, value in self.round_trip_ms().items():
+            d.set_value(f'round trip {key} (ms)', value)
+        d.set_value('round trips', len(self.round_trips))
+
     def rate_summary(self) -> str:
         """Steps, sim time and wall time so far, as a log sentence."""
         wall = time.monotonic() - self._wall_start
@@ -335,12 +395,11 @@ class BridgeNode(Node):
         text = (f'{self.steps} steps, {self._obs.time:.3f} s sim time in {wall:.2f} s wall '
                 f'({rate:.2f} steps/s, {self._obs.time / wall if wall else math.nan:.2f}x '
                 'real time)')
-        if self.round_trips:
-            rt = sorted(self.round_trips)
-            pick = [rt[min(len(rt) - 1, int(q * len(rt)))] * 1e3 for q in (0.5, 0.9, 0.99)]
-            text += (f'; observation -> command round trip median {pick[0]:.1f} ms, p90 '
-                     f'{pick[1]:.1f} ms, p99 {pick[2]:.1f} ms, max {rt[-1] * 1e3:.1f} ms over '
-                     f'{len(rt)} steps, {self.timeouts} timeouts')
+        rt = self.round_trip_ms()
+        if rt:
+            text += (f'; observation -> command round trip median {rt["median"]:.1f} ms, p90 '
+                     f'{rt["p90"]:.1f} ms, p99 {rt["p99"]:.1f} ms, max {rt["max"]:.1f} ms over '
+                     f'{len(self.round_trips)} steps, {self.timeouts} timeouts')
         return text
 
     def destroy_node(self):
@@ -355,23 +414,6 @@ class BridgeNode(Node):
                 pass
             self._client = None
         return super().destroy_node()
-
-
-def parse_start_pose(text: str):
-    """'x, y, yaw' (m, m, rad; brackets and spaces allowed) -> (x, y, yaw); '' -> None.
-
-    ValueError unless it is three finite numbers.
-    """
-    body = str(text).strip().strip('[]()').replace(',', ' ').split()
-    if not body:
-        return None
-    try:
-        values = tuple(float(v) for v in body)
-    except ValueError:
-        raise ValueError(f"start_pose must be 'x, y, yaw', got {text!r}") from None
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise ValueError(f"start_pose must be three finite numbers 'x, y, yaw', got {text!r}")
-    return values
 
 
 def _world_io(name: str):

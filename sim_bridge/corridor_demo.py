@@ -223,11 +223,12 @@ def summarise(original: dict, replayed: dict | None) -> dict:
     length = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(poses, poses[1:]))
     commands = [(m.linear.x, m.angular.z) for _, _, m in msgs.get(topics.CMD_VEL.name, [])]
     behaviours = _runs([behaviour_of(v, w) for v, w in commands])
-    categories = _runs([m.data for _, _, m in
+    categories = _runs([getattr(m, 'label', None) or getattr(m, 'data', '') for _, _, m in
                         msgs.get(topics.GROUND_TRUTH_CATEGORY.name, [])])
     info = {}
     if msgs.get(topics.WORLD_INFO.name):
-        info = json.loads(msgs[topics.WORLD_INFO.name][-1][2].data)
+        from sensorimotor_common.world_info import from_bag_message
+        info = from_bag_message(msgs[topics.WORLD_INFO.name][-1][2])
     route = {'length': length, 'duration': (stamps[-1] - stamps[0]) if stamps else 0.0,
              'final_pose': poses[-1][1:] if poses else None, 'commands': len(commands),
              'max_linear': max((abs(v) for v, _ in commands), default=0.0),

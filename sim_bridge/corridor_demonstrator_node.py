@@ -10,7 +10,6 @@ answering with zeros.
 """
 from __future__ import annotations
 
-import json
 import sys
 
 from rclpy.clock import Clock, ClockType
@@ -76,13 +75,9 @@ class CorridorDemonstratorNode(Node):
         """Build the demonstrator for the loaded world (once)."""
         if self._demo is not None:
             return
-        try:
-            description = json.loads(msg.data)
-        except ValueError:
-            self.get_logger().warning('World info is not JSON; still waiting.',
-                                      throttle_duration_sec=WARN_PERIOD)
-            return
+        from sensorimotor_common.world_info import to_description
         from sim_bridge.corridor_demonstrator import CorridorDemonstrator
+        description = to_description(msg)
         try:
             self._demo = CorridorDemonstrator(description, seed=self.params['seed'])
         except (ValueError, KeyError, TypeError) as exc:

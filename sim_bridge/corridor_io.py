@@ -8,17 +8,17 @@ REP 105 / REP 103: ``odom -> base_footprint``, optical frames z forward, x right
 from __future__ import annotations
 
 from dataclasses import dataclass
-import json
 
-from sensorimotor_common import topics
+from sensorimotor_common import topics, world_info as world_info_msg
 from sensorimotor_common.conversions import (array_to_image, finite_twist, ns_to_stamp,
                                              yaw_to_quaternion)
 
 # The corridor graph's sensor topics, in publish order (the clock goes first).
-FAST_TOPICS = (topics.CLOCK, topics.ODOM, topics.IMU, topics.GROUND_TRUTH_POSE)
+FAST_TOPICS = (topics.CLOCK, topics.ODOM, topics.TF, topics.IMU, topics.GROUND_TRUTH_POSE)
 CAMERA_TOPICS = (topics.COLOR_IMAGE, topics.COLOR_INFO, topics.DEPTH_IMAGE, topics.DEPTH_INFO,
                  topics.GROUND_TRUTH_CATEGORY)
-PUBLISHED_TOPICS = FAST_TOPICS + CAMERA_TOPICS + (topics.WORLD_INFO,)
+STATIC_TOPICS = (topics.TF_STATIC, topics.ROBOT_DESCRIPTION)
+PUBLISHED_TOPICS = FAST_TOPICS + CAMERA_TOPICS + (topics.WORLD_INFO,) + STATIC_TOPICS
 COMMAND_TOPIC = topics.CMD_VEL
 POSE_TOPIC = topics.GROUND_TRUTH_POSE
 WORLD_INFO_TOPIC = topics.WORLD_INFO
@@ -31,6 +31,8 @@ class Frames:
     world: str = 'world'
     odom: str = 'odom'
     base: str = 'base_footprint'
+    base_link: str = 'base_link'       # the URDF's root link, on the floor below the base centre
+    camera_link: str = 'camera_link'   # the URDF's camera link (x forward, z up)
     imu: str = 'imu_link'
     # depth is registered to the colour image, so both share the colour optical frame
     color: str = 'camera_color_optical_frame'
@@ -184,10 +186,11 @@ def observation_messages(obs, frames: Frames = Frames(), cov: Covariances = Cova
     observation was rendered (``obs.color`` is not None).
     """
     from rosgraph_msgs.msg import Clock
-    from std_msgs.msg import String
     stamp = ns_to_stamp(time_to_ns(obs.time))
+    odom = odometry(obs, stamp, frames, cov)
     out = [(topics.CLOCK, Clock(clock=stamp)),
-           (topics.ODOM, odometry(obs, stamp, frames, cov)),
+           (topics.ODOM, odom),
+           (topics.TF, odom_transform(odom)),
            (topics.IMU, imu(obs, stamp, frames, cov)),
            (topics.GROUND_TRUTH_POSE, ground_truth_pose(obs, stamp, frames))]
     if obs.color is not None:
@@ -197,20 +200,43 @@ def observation_messages(obs, frames: Frames = Frames(), cov: Covariances = Cova
             out.append((topics.DEPTH_IMAGE,
                         array_to_image(obs.depth, '32FC1', stamp, frames.depth)))
             out.append((topics.DEPTH_INFO, camera_info(obs.camera, stamp, frames.depth)))
-        out.append((topics.GROUND_TRUTH_CATEGORY, String(data=str(obs.category))))
+        out.append((topics.GROUND_TRUTH_CATEGORY, image_category(obs.category, stamp,
+                                                                 frames.color)))
     return out
 
 
+def image_category(label: str, stamp, frame_id: str):
+    """Category label -> sensorimotor_interfaces/ImageCategory (number from its constants,
+    255 for a label that is not one of them)."""
+    from sensorimotor_interfaces.msg import ImageCategory
+    msg = ImageCategory(label=str(label))
+    msg.category = int(getattr(ImageCategory, 'CATEGORY_' + str(label).upper(),
+                               ImageCategory.CATEGORY_UNKNOWN))
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    return msg
+
+
+def odom_transform(odom):
+    """/tf of an Odometry: its parent -> child frame at its pose (what a driver broadcasts)."""
+    from sim_bridge.robot_description import tf_message, transform
+    p, q = odom.pose.pose.position, odom.pose.pose.orientation
+    return tf_message([transform(odom.header.frame_id, odom.child_frame_id, (p.x, p.y, p.z),
+                                 (q.x, q.y, q.z, q.w), odom.header.stamp)])
+
+
+def static_messages(description: dict, frames: Frames = Frames()) -> list:
+    """/tf_static and /robot_description of the corridor robot (the URDF's fixed joints,
+    base_footprint = base_link on the floor, the colour optical frame under camera_link, the
+    IMU at base_link)."""
+    from sim_bridge.robot_description import OPTICAL_QUATERNION, static_messages as build
+    extra = [(frames.base, frames.base_link, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)),
+             (frames.camera_link, frames.color, (0.0, 0.0, 0.0), OPTICAL_QUATERNION),
+             (frames.base_link, frames.imu, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))]
+    return build(description['robot']['urdf'], extra)
+
+
 def world_info(description: dict, bridge: dict):
-    """World description plus the bridge's settings -> std_msgs/String holding JSON."""
-    from std_msgs.msg import String
-    payload = dict(description)
-    payload['bridge'] = dict(bridge)
-    return String(data=json.dumps(payload, sort_keys=True, default=_jsonable))
-
-
-def _jsonable(value):
-    """Fallback for numpy scalars/arrays and tuples inside a description."""
-    if hasattr(value, 'tolist'):
-        return value.tolist()
-    return str(value)
+    """World description plus the bridge's settings -> sensorimotor_interfaces/WorldInfo
+    (:mod:`sensorimotor_common.world_info`)."""
+    return world_info_msg.to_message(description, bridge)

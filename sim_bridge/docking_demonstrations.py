@@ -25,8 +25,11 @@ holds one message per step on each of
   stamped with the capture time): the frame the operator's command was given on;
 * ``/cmd_vel`` (geometry_msgs/Twist, the walk-command mapping of ``sim_bridge.docking_io``) and
   ``/nao/grasp`` (std_msgs/Bool): the command given on that frame;
-* ``/sim/docking/state`` (std_msgs/String, JSON): step index, true torso pose and feet, the
-  command as (direction, speed, turn, grasp), and the trial's outcome on the last step.
+* ``/sim/docking/state`` (sensorimotor_interfaces/DockingState): the ground truth of the frame
+  (true torso pose and feet, flags, stamped with the step's time), ``applied`` = the command
+  given on that frame as (direction, speed, turn, grasp), and the trial's outcome (its
+  OUTCOME_* constant) on the last step.  Bags recorded before the typed message hold
+  std_msgs/String JSON there (step, pose, feet, command, outcome); the reader takes both.
 
 Log times are sim time in ns from the start of the demonstration (0.3 s per step).  This module
 drives the world (pure pybullet) and serialises messages with rclpy; it does not import the
@@ -38,7 +41,6 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import dataclass
-import json
 import math
 import os
 import sys
@@ -49,6 +51,7 @@ import numpy as np
 
 from sensorimotor_common import topics
 from sensorimotor_common.bags import BagWriter
+from sim_bridge.docking_io import state_dict, state_message
 from sim_bridge.docking_trials import demonstration_starts
 from sim_bridge.worlds.docking import (GOBLET_POSITION, OPTIMAL_POSITION, STEP_LENGTH,
                                        TURN_LIMIT, DockingWorld, WalkCommand, quiet_stdout,
@@ -103,7 +106,7 @@ def record_demonstration(world: DockingWorld, start_pose, seed: int,
     rng = np.random.default_rng(seed)
     obs = world.reset(seed, start_pose=start_pose)
     rec = {'images': [], 'image_times': [], 'times': [], 'poses': [], 'feet': [],
-           'commands': []}
+           'commands': [], 'states': []}
     outcome = 'time_limit'
     for _ in range(MAX_STEPS):
         cmd = operator.command(obs.pose, rng)
@@ -113,6 +116,7 @@ def record_demonstration(world: DockingWorld, start_pose, seed: int,
         rec['poses'].append(obs.pose)
         rec['feet'].append(obs.feet)
         rec['commands'].append(cmd)
+        rec['states'].append(state_dict(obs))
         obs = world.step(cmd, render=not cmd.grasp)
         if obs.collision:
             outcome = 'collision'
@@ -131,7 +135,7 @@ def write_bag(path: str, rec: dict, image_format: str = 'png', overwrite: bool =
     """Write a recorded demonstration as a rosbag2 MCAP bag; returns the number of messages."""
     from geometry_msgs.msg import Twist
     from sensor_msgs.msg import CompressedImage
-    from std_msgs.msg import Bool, String
+    from std_msgs.msg import Bool
     from sensorimotor_common.conversions import ns_to_stamp
     if image_format not in ('png', 'jpeg'):
         raise ValueError(f"image_format must be 'png' or 'jpeg', got {image_format!r}")
@@ -162,13 +166,11 @@ def write_bag(path: str, rec: dict, image_format: str = 'png', overwrite: bool =
             tw.linear.x, tw.linear.y, tw.angular.z = vx, vy, wz
             bag.write(topics.CMD_VEL.name, t_ns, tw)
             bag.write(topics.GRASP.name, t_ns, Bool(data=bool(cmd.grasp)))
-            state = {'step': k, 'time': float(rec['times'][k]),
-                     'pose': [float(v) for v in rec['poses'][k]],
-                     'feet': np.asarray(rec['feet'][k]).tolist(),
-                     'command': {'direction': cmd.direction, 'speed': cmd.speed,
-                                 'turn': cmd.turn, 'grasp': cmd.grasp},
-                     'outcome': rec['outcome'] if k == last else None}
-            bag.write(STATE_TOPIC, t_ns, String(data=json.dumps(state)))
+            state = dict(rec['states'][k])
+            state['applied'] = {'direction': cmd.direction, 'speed': cmd.speed,
+                                'turn': cmd.turn, 'grasp': cmd.grasp}
+            bag.write(STATE_TOPIC, t_ns, state_message(
+                state, outcome=rec['outcome'] if k == last else ''))
             count += 4
     return count
 

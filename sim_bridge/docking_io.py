@@ -24,16 +24,17 @@ The head image and its camera info are stamped with the frame's *capture* time
 from __future__ import annotations
 
 from dataclasses import dataclass
-import json
 import math
 
 from sensorimotor_common import topics
-from sensorimotor_common.conversions import array_to_image, ns_to_stamp, yaw_to_quaternion
+from sensorimotor_common.conversions import (array_to_image, ns_to_stamp, stamp_to_ns,
+                                             yaw_to_quaternion)
 from sim_bridge.corridor_io import camera_info, time_to_ns, world_info  # noqa: F401 (re-export)
 
 # The docking graph's topics, in publish order (the clock goes first).
 PUBLISHED_TOPICS = (topics.CLOCK, topics.HEAD_IMAGE, topics.HEAD_CAMERA_INFO,
-                    topics.GROUND_TRUTH_POSE, topics.DOCKING_STATE, topics.WORLD_INFO)
+                    topics.GROUND_TRUTH_POSE, topics.TF, topics.DOCKING_STATE, topics.WORLD_INFO,
+                    topics.TF_STATIC, topics.ROBOT_DESCRIPTION)
 COMMAND_TOPIC = topics.CMD_VEL
 GRASP_TOPIC = topics.GRASP
 POSE_TOPIC = topics.GROUND_TRUTH_POSE
@@ -47,6 +48,8 @@ class Frames:
     """Frame ids stamped on the docking messages."""
 
     world: str = 'world'
+    torso: str = 'torso'                     # the URDF's root link
+    camera_link: str = 'head_camera_link'    # the URDF's camera link (x forward, z up)
     camera: str = 'head_camera_optical_frame'
 
 
@@ -137,6 +140,24 @@ def ground_truth_pose(obs, stamp, frames: Frames):
     return msg
 
 
+def torso_transform(pose, frames: Frames = Frames()):
+    """/tf world -> torso from the ground-truth pose (the docking robot has no odometry); the
+    planar pose at the torso's height above the floor (``TORSO_HEIGHT``)."""
+    from sim_bridge.robot_description import tf_message, transform
+    from sim_bridge.worlds.docking import TORSO_HEIGHT
+    p, q = pose.pose.position, pose.pose.orientation
+    return tf_message([transform(frames.world, frames.torso, (p.x, p.y, TORSO_HEIGHT),
+                                 (q.x, q.y, q.z, q.w), pose.header.stamp)])
+
+
+def static_messages(description: dict, frames: Frames = Frames()) -> list:
+    """/tf_static and /robot_description of the NAO stand-in (the URDF's fixed joints, the
+    head camera's optical frame under its link)."""
+    from sim_bridge.robot_description import OPTICAL_QUATERNION, static_messages as build
+    return build(description['robot']['urdf'],
+                 [(frames.camera_link, frames.camera, (0.0, 0.0, 0.0), OPTICAL_QUATERNION)])
+
+
 def _finite_or_none(values):
     return [[float(v) if math.isfinite(v) else None for v in row] for row in values]
 
@@ -178,6 +199,89 @@ def state_dict(obs) -> dict:
     }
 
 
+NAN = float('nan')
+OUTCOMES = ('', 'docked', 'grasp_missed', 'collision', 'time_limit')
+"""Outcome names by DockingState OUTCOME_* number ('' = OUTCOME_NONE)."""
+
+
+def _walk_message(msg, command: dict):
+    msg.direction, msg.speed = float(command['direction']), float(command['speed'])
+    msg.turn, msg.grasp = float(command['turn']), bool(command['grasp'])
+    return msg
+
+
+def _pose2d(msg, values):
+    values = [NAN if v is None else float(v) for v in values]
+    msg.x, msg.y, msg.theta = values
+    return msg
+
+
+def state_message(state: dict, frame_id: str = 'world', outcome: str = ''):
+    """A :func:`state_dict` -> sensorimotor_interfaces/DockingState (None -> NaN / flags).
+
+    ``outcome`` (one of :data:`OUTCOMES`) is set by whoever ends a trial (demonstrations).
+    """
+    from sensorimotor_interfaces.msg import DockingState
+    msg = DockingState()
+    msg.header.stamp = ns_to_stamp(int(state['stamp_ns']))
+    msg.header.frame_id = frame_id
+    msg.trial_start = ns_to_stamp(int(state['trial_start_ns']))
+    msg.time = float(state['time'])
+    msg.has_image = state['image_stamp_ns'] is not None
+    if msg.has_image:
+        msg.image_stamp = ns_to_stamp(int(state['image_stamp_ns']))
+        msg.image_time = float(state['image_time'])
+    else:
+        msg.image_time = NAN
+    for key in ('in_stopping_area', 'grasp_reached', 'grasp_executed', 'halted', 'collision'):
+        setattr(msg, key, bool(state[key]))
+    _pose2d(msg.pose, state['pose'])
+    _pose2d(msg.left_foot, state['feet'][0])
+    _pose2d(msg.right_foot, state['feet'][1])
+    msg.landmark_in_frame = state['landmark_px'] is not None
+    if msg.landmark_in_frame:
+        msg.landmark_px = [NAN if v is None else float(v)
+                           for row in state['landmark_px'] for v in row]
+    _walk_message(msg.applied, state['applied'])
+    _walk_message(msg.acting, state['acting'])
+    msg.adjusted = [str(a) for a in state['adjusted']]
+    msg.command_delay = float(state['command_delay'])
+    msg.outcome = OUTCOMES.index(outcome)
+    return msg
+
+
+def _none(v: float):
+    return None if math.isnan(v) else float(v)
+
+
+def _walk_dict(msg) -> dict:
+    return {'direction': msg.direction, 'speed': msg.speed, 'turn': msg.turn,
+            'grasp': bool(msg.grasp)}
+
+
+def state_from_message(msg) -> dict:
+    """sensorimotor_interfaces/DockingState -> the :func:`state_dict` dict (plus
+    ``outcome``: '' or a name of :data:`OUTCOMES`)."""
+    image_ns = stamp_to_ns(msg.image_stamp) if msg.has_image else None
+    px = list(msg.landmark_px)
+    return {
+        'time': msg.time, 'stamp_ns': stamp_to_ns(msg.header.stamp),
+        'image_time': msg.image_time if msg.has_image else None, 'image_stamp_ns': image_ns,
+        'trial_start_ns': stamp_to_ns(msg.trial_start),
+        'in_stopping_area': bool(msg.in_stopping_area), 'grasp_reached': bool(msg.grasp_reached),
+        'grasp_executed': bool(msg.grasp_executed), 'halted': bool(msg.halted),
+        'collision': bool(msg.collision),
+        'pose': [msg.pose.x, msg.pose.y, msg.pose.theta],
+        'feet': [[_none(f.x), _none(f.y), _none(f.theta)] for f in (msg.left_foot,
+                                                                   msg.right_foot)],
+        'landmark_px': ([[_none(px[i]), _none(px[i + 1])] for i in range(0, len(px), 2)]
+                        if msg.landmark_in_frame else None),
+        'applied': _walk_dict(msg.applied), 'acting': _walk_dict(msg.acting),
+        'adjusted': list(msg.adjusted), 'command_delay': msg.command_delay,
+        'outcome': OUTCOMES[msg.outcome] if msg.outcome < len(OUTCOMES) else '',
+    }
+
+
 def observation_messages(obs, frames: Frames = Frames(), camera: Camera | None = None):
     """One observation -> list of (Topic, message): clock, head image + info, pose, state.
 
@@ -186,7 +290,6 @@ def observation_messages(obs, frames: Frames = Frames(), camera: Camera | None =
     ``obs.time``.
     """
     from rosgraph_msgs.msg import Clock
-    from std_msgs.msg import String
     stamp = ns_to_stamp(time_to_ns(obs.time))
     out = [(topics.CLOCK, Clock(clock=stamp))]
     if obs.image is not None:
@@ -197,7 +300,8 @@ def observation_messages(obs, frames: Frames = Frames(), camera: Camera | None =
         out.append((topics.HEAD_IMAGE, array_to_image(obs.image, 'rgb8', captured,
                                                       frames.camera)))
         out.append((topics.HEAD_CAMERA_INFO, camera_info(camera, captured, frames.camera)))
-    out.append((topics.GROUND_TRUTH_POSE, ground_truth_pose(obs, stamp, frames)))
-    out.append((topics.DOCKING_STATE, String(data=json.dumps(state_dict(obs),
-                                                             allow_nan=False))))
+    pose = ground_truth_pose(obs, stamp, frames)
+    out.append((topics.GROUND_TRUTH_POSE, pose))
+    out.append((topics.TF, torso_transform(pose, frames)))
+    out.append((topics.DOCKING_STATE, state_message(state_dict(obs), frames.world)))
     return out

@@ -47,11 +47,6 @@ BRIDGE_PARAMETERS = (
               'camera frames', 0.0, 1.0),
     ParamSpec('command_share', -1.0, 'docking: fraction of each cycle latency that delays the '
               'walk commands; negative = 1 - camera_share', -1.0, 1.0),
-    # /sim/reset (the next trial in the same graph), read at each reset
-    ParamSpec('trial_seed', -1, 'seed of the world at the next /sim/reset; negative = seed + '
-              'the number of resets so far', -1, 2**31 - 1, read_only=False),
-    ParamSpec('start_pose', '', "start pose 'x, y, yaw' (m, m, rad) at the next /sim/reset, "
-              'for worlds that take one (docking); empty = the random start', read_only=False),
 )
 register('sim_bridge', BRIDGE_PARAMETERS, 'sim_bridge.yaml')
 

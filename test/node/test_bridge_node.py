@@ -1,5 +1,4 @@
 """sim_bridge in-process with rclpy (one Context per test): lockstep, bad input, conventions."""
-import json
 import math
 from pathlib import Path
 
@@ -15,6 +14,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from spinning import Spinning  # noqa: E402  (test/node helper)
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import image_to_array, stamp_to_ns  # noqa: E402
+from sensorimotor_common.world_info import to_description  # noqa: E402
 from sim_bridge.bridge_node import BridgeNode  # noqa: E402
 from sim_bridge.corridor_io import PUBLISHED_TOPICS  # noqa: E402
 from sim_bridge.node_parameters import BRIDGE_PARAMETERS, DEMONSTRATOR_PARAMETERS  # noqa: E402
@@ -178,9 +178,10 @@ def test_messages_follow_the_conventions(context):
         assert odom.pose.covariance[0] > 0 and odom.pose.covariance[35] > 0
         imu = g[topics.IMU.name][-1]
         assert imu.orientation_covariance[0] == -1.0
-        assert g[topics.GROUND_TRUTH_CATEGORY.name][-1].data in (
-            'background', 'open_door', 'closed_door', 'chair', 'cabinet')
-        world = json.loads(g[topics.WORLD_INFO.name][-1].data)
+        category = g[topics.GROUND_TRUTH_CATEGORY.name][-1]
+        assert category.label in ('background', 'open_door', 'closed_door', 'chair', 'cabinet')
+        assert category.header.stamp in [c.header.stamp for c in g[topics.COLOR_IMAGE.name]]
+        world = to_description(g[topics.WORLD_INFO.name][-1])
         assert world['bridge']['mode'] == 'lockstep' and world['bridge']['image_width'] == 80
     finally:
         h.close()

@@ -1,5 +1,4 @@
 """sim_bridge /sim/reset in-process (one Context per test): trials back to back in one graph."""
-import json
 import math
 
 import pytest
@@ -10,12 +9,14 @@ pytest.importorskip('pybullet')
 from geometry_msgs.msg import Twist  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from std_srvs.srv import Trigger  # noqa: E402
+from sensorimotor_interfaces.srv import ResetTrial  # noqa: E402
 
 from spinning import Spinning  # noqa: E402  (test/node helper)
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns  # noqa: E402
-from sim_bridge.bridge_node import BridgeNode, parse_start_pose  # noqa: E402
+from sensorimotor_common.world_info import to_description  # noqa: E402
+from sim_bridge.bridge_node import BridgeNode  # noqa: E402
+from sim_bridge.docking_io import state_from_message  # noqa: E402
 
 
 class Graph(Spinning):
@@ -34,14 +35,14 @@ class Graph(Spinning):
                                           t.qos_profile())
         self.cmd = self.node.create_publisher(Twist, topics.CMD_VEL.name,
                                               topics.CMD_VEL.qos_profile())
-        self.reset_client = self.node.create_client(Trigger, topics.SIM_RESET_SERVICE)
+        self.reset_client = self.node.create_client(ResetTrial, topics.SIM_RESET_SERVICE)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.bridge)
         self.executor.add_node(self.node)
 
     @property
     def states(self):
-        return [json.loads(m.data) for m in self.got[topics.DOCKING_STATE.name]]
+        return [state_from_message(m) for m in self.got[topics.DOCKING_STATE.name]]
 
     def count(self, topic):
         return len(self.got[topic.name])
@@ -57,10 +58,12 @@ class Graph(Spinning):
         self.spin_until(lambda: self.count(topics.DOCKING_STATE) > n)
         return self.states[-1]
 
-    def reset(self, **params):
-        self.bridge.set_parameters([Parameter(k, value=v) for k, v in params.items()])
+    def reset(self, seed=ResetTrial.Request.SEED_NEXT, start_pose=None):
+        request = ResetTrial.Request(seed=seed, set_start_pose=start_pose is not None)
+        if start_pose is not None:
+            request.start_pose.x, request.start_pose.y, request.start_pose.theta = start_pose
         assert self.reset_client.wait_for_service(timeout_sec=5.0)
-        future = self.reset_client.call_async(Trigger.Request())
+        future = self.reset_client.call_async(request)
         self.spin_until(future.done, timeout=10.0)
         return future.result()
 
@@ -79,15 +82,6 @@ def _docking(context, **extra):
     return g
 
 
-def test_parse_start_pose():
-    assert parse_start_pose('') is None and parse_start_pose('  ') is None
-    assert parse_start_pose('0.8, -0.1, 3.0') == (0.8, -0.1, 3.0)
-    assert parse_start_pose('[0.8 -0.1 3]') == (0.8, -0.1, 3.0)
-    for bad in ('0.8, 0.1', 'a, b, c', '1, 2, nan', '1, 2, 3, 4'):
-        with pytest.raises(ValueError, match='start_pose'):
-            parse_start_pose(bad)
-
-
 def test_lockstep_reset_replaces_the_next_step_with_the_seeded_start(context):
     g = _docking(context)
     try:
@@ -95,8 +89,10 @@ def test_lockstep_reset_replaces_the_next_step_with_the_seeded_start(context):
             g.step(0.1)
         assert g.states[-1]['stamp_ns'] == 900_000_000
         n_states, n_info = g.count(topics.DOCKING_STATE), g.count(topics.WORLD_INFO)
-        reply = g.reset(trial_seed=11, start_pose='0.8, 0.1, 3.0')
+        reply = g.reset(seed=11, start_pose=(0.8, 0.1, 3.0))
         assert reply.success, reply.message
+        assert reply.deferred and reply.seed == 11 and reply.start_pose_set and reply.resets == 1
+        assert (reply.start_pose.x, reply.start_pose.y, reply.start_pose.theta) == (0.8, 0.1, 3.0)
         g.spin_for(0.3)
         assert g.count(topics.DOCKING_STATE) == n_states, 'reset published before the step'
         # the command answering the old trial's last observation is dropped: the reset takes
@@ -120,7 +116,7 @@ def test_lockstep_reset_replaces_the_next_step_with_the_seeded_start(context):
         assert clock[-1] == 1_200_000_000
         assert all(b > a for a, b in zip(clock, clock[1:])), 'the clock went back'
         g.spin_until(lambda: g.count(topics.WORLD_INFO) > n_info, timeout=5.0)
-        info = json.loads(g.got[topics.WORLD_INFO.name][-1].data)
+        info = to_description(g.got[topics.WORLD_INFO.name][-1])
         assert info['seed'] == 11 and info['bridge']['trial_seed'] == 11
         assert info['bridge']['resets'] == 1
         assert info['bridge']['trial_start_ns'] == 1_200_000_000
@@ -137,8 +133,9 @@ def test_reset_seeds_the_random_start_and_refuses_bad_input(context):
     try:
         starts = []
         for seed in (21, 22, 21):
-            reply = g.reset(trial_seed=seed, start_pose='')
+            reply = g.reset(seed=seed)
             assert reply.success, reply.message
+            assert reply.seed == seed and not reply.start_pose_set
             n = g.count(topics.DOCKING_STATE)
             g.command(0.0)
             g.spin_until(lambda: g.count(topics.DOCKING_STATE) > n)
@@ -149,11 +146,13 @@ def test_reset_seeds_the_random_start_and_refuses_bad_input(context):
         assert starts[0] == starts[2] and starts[0] != starts[1]
         x, y, _ = starts[1]
         assert 0.65 <= x <= 0.95 and -0.30 <= y <= 0.30      # the approach area
-        # a negative trial_seed counts: seed 3 + 3 resets so far + 1
-        reply = g.reset(trial_seed=-1)
-        assert reply.success and 'seed 7' in reply.message
-        reply = g.reset(start_pose='0.8, oops')
+        # SEED_NEXT counts: seed 3 + 3 resets so far + 1
+        reply = g.reset()
+        assert reply.success and 'seed 7' in reply.message and reply.seed == 7
+        reply = g.reset(start_pose=(0.8, math.nan, 3.0))
         assert not reply.success and 'start_pose' in reply.message
+        reply = g.reset(seed=-5)
+        assert not reply.success and 'seed' in reply.message
         n = g.count(topics.DOCKING_STATE)
         s = g.step(0.1)                              # still alive, the refused reset did nothing
         assert g.count(topics.DOCKING_STATE) == n + 1 and s['time'] == 0.0
@@ -168,9 +167,9 @@ def test_corridor_reset_takes_a_seed_but_no_start_pose(context):
     try:
         g.spin_until(lambda: g.count(topics.GROUND_TRUTH_POSE) == 1)
         before = stamp_to_ns(g.got[topics.GROUND_TRUTH_POSE.name][-1].header.stamp)
-        reply = g.reset(start_pose='1, 2, 3')
+        reply = g.reset(seed=4, start_pose=(1.0, 2.0, 3.0))
         assert not reply.success and 'takes no start_pose' in reply.message
-        reply = g.reset(trial_seed=5, start_pose='')
+        reply = g.reset(seed=5)
         assert reply.success, reply.message
         n = g.count(topics.GROUND_TRUTH_POSE)
         g.command(0.2)
@@ -187,8 +186,9 @@ def test_realtime_reset_restarts_the_world_at_once(context):
     try:
         g.spin_until(lambda: g.count(topics.DOCKING_STATE) > 10)
         n = g.count(topics.DOCKING_STATE)
-        reply = g.reset(trial_seed=9, start_pose='0.9, -0.2, 3.1')
-        assert reply.success and reply.message.endswith(': reset')
+        reply = g.reset(seed=9, start_pose=(0.9, -0.2, 3.1))
+        assert reply.success and reply.message.endswith(': reset') and not reply.deferred
+        assert reply.start_pose.theta == 3.1 and reply.resets == 1
         g.spin_until(lambda: g.count(topics.DOCKING_STATE) > n + 3)
         after = g.states[n:]
         first = next(s for s in after if s['time'] == 0.0)

@@ -1,5 +1,4 @@
 """sim_bridge world:=docking in-process (one Context per test): lockstep, image, grasp, NaN."""
-import json
 import math
 import time
 
@@ -17,8 +16,9 @@ from std_msgs.msg import Bool  # noqa: E402
 from spinning import Spinning  # noqa: E402  (test/node helper)
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import image_to_array, stamp_to_ns  # noqa: E402
+from sensorimotor_common.world_info import to_description  # noqa: E402
 from sim_bridge.bridge_node import BridgeNode  # noqa: E402
-from sim_bridge.docking_io import PUBLISHED_TOPICS  # noqa: E402
+from sim_bridge.docking_io import PUBLISHED_TOPICS, state_from_message  # noqa: E402
 from sim_bridge.latency import LATENCY_NAMES  # noqa: E402
 from sim_bridge.node_parameters import BRIDGE_PARAMETERS  # noqa: E402
 from sim_bridge.worlds.docking import OPTIMAL_POSITION, STEP_LENGTH  # noqa: E402
@@ -48,7 +48,7 @@ class Harness(Spinning):
 
     @property
     def states(self):
-        return [json.loads(m.data) for m in self.got[topics.DOCKING_STATE.name]]
+        return [state_from_message(m) for m in self.got[topics.DOCKING_STATE.name]]
 
     def step(self, vx=0.0, vy=0.0, wz=0.0, grasp=None):
         """(Grasp Bool,) one Twist; wait for the next docking state; that state as a dict."""
@@ -62,7 +62,7 @@ class Harness(Spinning):
         msg.linear.x, msg.linear.y, msg.angular.z = vx, vy, wz
         self.cmd.publish(msg)
         self.spin_until(lambda: len(box) > n)
-        return json.loads(box[-1].data)
+        return state_from_message(box[-1])
 
     def close(self):
         self.executor.shutdown()
@@ -125,7 +125,7 @@ def test_head_image_is_qvga_rgb8_stamped_with_its_delayed_capture_time(context):
     h = _lockstep(context, seed=5, latency='lan')
     try:
         h.spin_until(lambda: h.got[topics.WORLD_INFO.name], timeout=5.0)
-        info = json.loads(h.got[topics.WORLD_INFO.name][-1].data)
+        info = to_description(h.got[topics.WORLD_INFO.name][-1])
         for _ in range(4):
             h.step(0.1)
         images = h.got[topics.HEAD_IMAGE.name]
@@ -270,7 +270,7 @@ def test_realtime_walks_and_frames_come_at_the_camera_rate(context):
         h.close()
 
 
-def test_state_json_stays_strict_when_the_landmark_is_behind_the_camera():
+def test_state_marks_the_landmark_behind_the_camera():
     import pybullet
     from sim_bridge.docking_io import observation_messages, message_arguments, state_dict
     from sim_bridge.worlds.docking import DockingWorld
@@ -283,7 +283,9 @@ def test_state_json_stays_strict_when_the_landmark_is_behind_the_camera():
         assert state['landmark_px'] == [[None, None]] * 4
         out = dict((t.name, m) for t, m in observation_messages(
             obs, *message_arguments(world.describe())))
-        assert json.loads(out[topics.DOCKING_STATE.name].data) == state
+        msg = out[topics.DOCKING_STATE.name]
+        assert not msg.landmark_in_frame or np.isnan(msg.landmark_px).all()
+        assert {k: v for k, v in state_from_message(msg).items() if k != 'outcome'} == state
         assert out[topics.HEAD_IMAGE.name].header.stamp == out[topics.CLOCK.name].clock
         world.close()
     finally:

@@ -5,7 +5,6 @@ stays up; an unloadable model is refused and left as it was; the two modes feed 
 module the inputs of section 4.2.2; learning is switched by parameter and service.
 """
 import hashlib
-import json
 import math
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from std_srvs.srv import SetBool, Trigger  # noqa: E402
 
 from docking_predictor.agent import AgentMeta, DockingAgent  # noqa: E402
 from docking_predictor.docking_node import (DockingNode, decision_velocity,  # noqa: E402
+                                            estimate_from_message,
                                             main, reward_from_state)
 from docking_predictor.landmark_render import CameraPose, render  # noqa: E402
 from docking_predictor.params import ElmanParams  # noqa: E402
@@ -95,13 +95,14 @@ class Rig(Spinning):
         msg = array_to_image(np.ascontiguousarray(image), encoding, ns_to_stamp(self.stamp),
                              'head_camera_optical_frame')
         if state is not None:
-            body = dict(state, image_stamp_ns=self.stamp, stamp_ns=self.stamp)
-            self.state_pub.publish(topics.DOCKING_STATE.message_class()(data=json.dumps(body)))
+            msg_state = topics.DOCKING_STATE.message_class()(has_image=True, **state)
+            msg_state.header.stamp = msg_state.image_stamp = ns_to_stamp(self.stamp)
+            self.state_pub.publish(msg_state)
         self.image_pub.publish(msg)
         self.stamp += PERIOD_NS
         self.spin_until(lambda: len(self.got['estimate']) > n
                         and len(self.got['cmd']) >= len(self.got['estimate']))
-        return self.got['cmd'][-1], json.loads(self.got['estimate'][-1].data)
+        return self.got['cmd'][-1], estimate_from_message(self.got['estimate'][-1])
 
     def call(self, srv_type, name, request):
         client = self.peer.create_client(srv_type, name)
@@ -179,7 +180,7 @@ def test_nan_in_the_motor_module_stops_the_robot(context, model_dir, frames):
         twist, est = rig.send(frames[1])
         assert is_stop(twist) and est['stop_reason'] == 'nan'
         assert rig.node.warnings['nan'] == 1
-        assert json.dumps(est)                               # the estimate stays valid JSON
+        assert est['percept'] is not None                    # the percept is still reported
     finally:
         rig.close()
 
@@ -296,8 +297,9 @@ def test_after_reset_old_frames_stop_until_the_announced_trial_start(context, mo
                                          topics.WORLD_INFO.name, topics.WORLD_INFO.qos_profile())
 
     def announce(resets, start_ns):
-        body = {'bridge': {'resets': resets, 'trial_start_ns': start_ns}}
-        info_pub.publish(topics.WORLD_INFO.message_class()(data=json.dumps(body)))
+        info = topics.WORLD_INFO.message_class()(world='docking', resets=resets)
+        info.header.stamp = ns_to_stamp(start_ns)
+        info_pub.publish(info)
         rig.spin_until(lambda: rig.node._bridge_resets == resets)
     try:
         announce(0, 0)

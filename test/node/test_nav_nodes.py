@@ -3,7 +3,6 @@
 The encoder gets a real (small) image category classifier trained here on plain-colour frames;
 the Nav-HTM node a real small NavHTM trained here on a short synthetic route.
 """
-import json
 import math
 import os
 from pathlib import Path
@@ -72,7 +71,7 @@ class EncoderHarness(Spinning):
                                       self.sdrs.append, topics.NAV_SDR.qos_profile())
         self.node.create_subscription(topics.NAV_RECORD.message_class(),
                                       topics.NAV_RECORD.name,
-                                      lambda m: self.records.append(json.loads(m.data)),
+                                      lambda m: self.records.append(_record_dict(m)),
                                       topics.NAV_RECORD.qos_profile())
         self.pubs = {t.name: self.node.create_publisher(t.message_class(), t.name,
                                                         t.qos_profile())
@@ -228,8 +227,24 @@ def _learned(model) -> dict:
 
 
 def _record(t, category, depth, v, w):
-    return json.dumps({'stamp_ns': int(round(t * 1e9)), 'seq': int(t), 'category': category,
-                       'min_depth_m': depth, 'v_mps': v, 'w_radps': w})
+    from nav_htm.encoder_node import record_message
+    return record_message({'stamp_ns': int(round(t * 1e9)), 'seq': int(t),
+                           'category': category, 'min_depth_m': depth, 'v_mps': v,
+                           'w_radps': w}, 1024)
+
+
+def _record_dict(msg):
+    """A NavRecord as the dict the JSON record was (None for a missing depth)."""
+    from nav_htm.encoder_node import decode_record
+    rec = decode_record(msg)
+    if math.isnan(rec['min_depth_m']):
+        rec['min_depth_m'] = None
+    return rec
+
+
+def _likelihood(msg):
+    from nav_htm.nav_htm_node import anomaly_from_message
+    return anomaly_from_message(msg)
 
 
 class NavHarness(Spinning):
@@ -266,7 +281,7 @@ class NavHarness(Spinning):
 
     def send(self, t, sample):
         n = len(self.predictions)
-        self.pub.publish(topics.NAV_RECORD.message_class()(data=_record(t, *sample)))
+        self.pub.publish(_record(t, *sample))
         self.spin_until(lambda: len(self.predictions) > n)
         return self.predictions[-1]
 
@@ -295,7 +310,7 @@ def test_nav_htm_predicts_what_the_model_predicts(context, nav_model_dir):
             assert (msg.twist.linear.x, msg.twist.angular.z) == pytest.approx(
                 (want.v_mps, want.w_radps))
         h.spin_until(lambda: len(h.got[topics.ANOMALY_LIKELIHOOD.name]) == 8)
-        likes = [json.loads(m.data) for m in h.got[topics.ANOMALY_LIKELIHOOD.name]]
+        likes = [_likelihood(m) for m in h.got[topics.ANOMALY_LIKELIHOOD.name]]
         assert [d['step'] for d in likes] == list(range(1, 9))
         assert h.got[topics.CMD_VEL.name] == []          # open loop: never drives
     finally:
@@ -308,7 +323,7 @@ def test_closed_loop_feeds_its_own_prediction_back_and_drives(context, nav_model
         first = h.send(0.0, route()[0])
         h.send(1.0, (0, 3.0, 0.45, -0.5))   # the sensors' motion is ignored from now on
         h.spin_until(lambda: len(h.got[topics.ANOMALY_LIKELIHOOD.name]) == 2)
-        likes = [json.loads(m.data) for m in h.got[topics.ANOMALY_LIKELIHOOD.name]]
+        likes = [_likelihood(m) for m in h.got[topics.ANOMALY_LIKELIHOOD.name]]
         assert likes[0]['sent_v_mps'] == pytest.approx(route()[0][2])
         # the fed-back action is the first prediction (the model may replace it by the
         # remembered one, then input_* differ from sent_*)
@@ -361,7 +376,8 @@ def test_nav_htm_refuses_a_bad_model_and_never_overwrites_it(context, tmp_path):
     with pytest.raises(ValueError, match='cannot load the Nav-HTM model'):
         NavHTMNode(context=context, parameter_overrides=[Parameter('model_dir',
                                                                    value=str(bad))])
-    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        p for p in (str(Path(__file__).resolve().parents[2]), os.environ.get('PYTHONPATH')) if p))
     proc = subprocess.run([sys.executable, '-c', 'import sys; from nav_htm.nav_htm_node '
                            'import main; sys.exit(main())', '--ros-args', '-p',
                            f'model_dir:={bad}'], capture_output=True, text=True, timeout=60,
@@ -448,9 +464,9 @@ class PairHarness(Spinning):
         return {
             'predictions': [(m.header.stamp.sec, m.twist.linear.x, m.twist.angular.z)
                             for m in g[topics.PREDICTED_CMD.name]],
-            'records': [json.loads(m.data) for m in g[topics.NAV_RECORD.name]],
+            'records': [_record_dict(m) for m in g[topics.NAV_RECORD.name]],
             'sdrs': [msg_to_sdr(m)[0].tolist() for m in g[topics.NAV_SDR.name]],
-            'likelihoods': [json.loads(m.data) for m in g[topics.ANOMALY_LIKELIHOOD.name]],
+            'likelihoods': [_likelihood(m) for m in g[topics.ANOMALY_LIKELIHOOD.name]],
             'cmd_vel': [(m.linear.x, m.angular.z) for m in g[topics.CMD_VEL.name]]}
 
     def close(self):
@@ -546,7 +562,7 @@ def test_topics_without_subscribers_are_skipped_and_a_late_subscriber_gets_them(
         h.step(1.0, *route()[1], wait_sdr=False)
         h.spin_until(lambda: sdrs and len(likes) == 1)
         assert msg_to_sdr(sdrs[0])[0].tolist() == h.outputs()['records'][1]['bits']
-        assert json.loads(likes[0].data)['step'] == 2
+        assert _likelihood(likes[0])['step'] == 2
         late.destroy_node()
         h.spin_until(lambda: h.enc._sdr_pub.get_subscription_count() == 0)
         n = len(h.got[topics.NAV_SDR.name])
@@ -562,7 +578,8 @@ def test_composed_process_refuses_a_bad_model_in_one_line(tmp_path, model_dir):
     encoder starts, the Nav-HTM node refuses, one FATAL line, exit 1, no traceback."""
     import shutil
     shutil.copy(Path(model_dir) / 'image_category.npz', tmp_path / 'image_category.npz')
-    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        p for p in (str(Path(__file__).resolve().parents[2]), os.environ.get('PYTHONPATH')) if p))
     proc = subprocess.run([sys.executable, '-c', 'import sys; from nav_htm.composed '
                            'import main; sys.exit(main())', '--ros-args', '-p',
                            f'model_dir:={tmp_path}'], capture_output=True, text=True,

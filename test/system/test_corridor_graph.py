@@ -22,6 +22,7 @@ from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns  # noqa: E402
 from sensorimotor_common.process_graph import (executable_path, NodeProcess,  # noqa: E402
                                                ProcessGraph, ProcessGraphError)
+from sensorimotor_common.world_info import from_bag_message  # noqa: E402
 
 pytestmark = pytest.mark.system
 STEPS = 20
@@ -173,7 +174,7 @@ def test_corridor_demo_records_and_replays(installed, tmp_path):
     # demonstrator exited (the bridge times out until corridor_demo stops it) do not count.
     answered = [p for p in poses if p[0] <= commands[-1][0]]
     assert len(poses) > 100 and len(commands) >= len(answered) - 2
-    info = json.loads(recorded[topics.WORLD_INFO.name][-1][2].data)
+    info = from_bag_message(recorded[topics.WORLD_INFO.name][-1][2])
     stop = next(m['stop'] for m in info['route']['landmarks'] if m['name'] == 'cabinet')
     last = poses[-1][2].pose.position
     assert math.hypot(last.x - stop[0], last.y - stop[1]) < 0.3, 'did not end at the cabinet'

@@ -70,6 +70,15 @@ def test_sdr_round_trip_and_errors():
     assert idx.tolist() == [3, 7, 900] and width == 1024
     with pytest.raises(ValueError, match='indices'):
         sdr_to_msg(np.array([1024]), 1024)
-    msg.data = [5, 3]
+    assert msg.width == 1024 and list(msg.active) == [3, 7, 900]
+    msg.active = [5, 3]
     with pytest.raises(ValueError, match='sorted'):
         msg_to_sdr(msg)
+
+
+def test_sdr_reads_the_older_uint32_multiarray():
+    from std_msgs.msg import MultiArrayDimension, UInt32MultiArray
+    old = UInt32MultiArray(data=[2, 9])
+    old.layout.dim = [MultiArrayDimension(label='bits', size=64, stride=64)]
+    idx, width = msg_to_sdr(old)
+    assert idx.tolist() == [2, 9] and width == 64

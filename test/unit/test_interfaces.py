@@ -75,6 +75,15 @@ def test_every_msg_file_is_built_and_listed():
         assert f'"msg/{name}.msg"' in cmake, f'{name}.msg is not listed in CMakeLists.txt'
         assert hasattr(generated, name), f'{name} was not generated'
     assert set(examples()) <= {f'sensorimotor_interfaces/msg/{n}' for n in names}
+    import sensorimotor_interfaces.srv as services
+    for path in sorted((MSG_DIR.parent / 'srv').glob('*.srv')):
+        assert f'"srv/{path.name}"' in cmake, f'{path.name} is not listed in CMakeLists.txt'
+        assert hasattr(services, path.stem), f'{path.stem} was not generated'
+
+
+def test_string_constants_keep_no_comment():
+    from sensorimotor_interfaces.msg import WorldInfo
+    assert (WorldInfo.MODE_LOCKSTEP, WorldInfo.MODE_REALTIME) == ('lockstep', 'realtime')
 
 
 def test_generated_fields_and_constants():
@@ -96,10 +105,11 @@ def test_cdr_round_trip(msg_type):
 
 
 def test_every_field_has_a_comment():
-    """Field comments state units (or what the field is): no bare field line in msg/."""
-    for path in MSG_DIR.glob('*.msg'):
+    """Field comments state units (or what the field is): no bare field line in msg/, srv/."""
+    paths = list(MSG_DIR.glob('*.msg')) + list(MSG_DIR.parent.glob('srv/*.srv'))
+    for path in paths:
         for number, line in enumerate(path.read_text().splitlines(), 1):
-            if line.strip() and not line.lstrip().startswith('#'):
+            if line.strip() and not line.lstrip().startswith('#') and line.strip() != '---':
                 assert re.search(r'\s#\s*\S', line), f'{path.name}:{number} has no comment'
 
 

@@ -50,13 +50,13 @@ def test_summary_and_wilson_interval():
         'mean_time_s'] is None
 
 
-def test_bridge_round_trip_from_its_closing_line():
-    text = ('sim_bridge stopped: 42 steps, 6.000 s sim time in 9.02 s wall (4.66 steps/s, 0.67x '
-            'real time); observation -> command round trip median 16.3 ms, p90 28.0 ms, p99 '
-            '47.7 ms, max 47.7 ms over 44 steps, 0 timeouts.')
-    assert bridge_round_trip(text) == {'median': 16.3, 'p90': 28.0, 'p99': 47.7, 'max': 47.7,
-                                       'steps': 44, 'timeouts': 0}
-    assert bridge_round_trip('no figures') is None
+def test_bridge_round_trip_from_its_diagnostics():
+    values = {'round trip median (ms)': '16.3', 'round trip p90 (ms)': '28', 'round trip p99 (ms)':
+              '47.7', 'round trip max (ms)': '47.7', 'round trips': '120',
+              'lockstep timeouts': '0', 'steps': '121'}
+    assert bridge_round_trip(values) == {'median': 16.3, 'p90': 28.0, 'p99': 47.7, 'max': 47.7,
+                                         'steps': 120, 'timeouts': 0}
+    assert bridge_round_trip({'steps': '0'}) is None
 
 
 def test_write_json_is_atomic_and_refuses_nan(tmp_path):

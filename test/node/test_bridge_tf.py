@@ -1,0 +1,108 @@
+"""TF and the robot description from the sim bridge (in-process): /tf from the odometry it
+publishes (corridor) or the ground truth (docking), /tf_static and /robot_description latched,
+frames as REP 105 and the messages' frame ids name them."""
+import xml.etree.ElementTree as ElementTree
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+pytest.importorskip('pybullet')
+
+from geometry_msgs.msg import Twist  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from spinning import Spinning  # noqa: E402  (test/node helper)
+from sensorimotor_common import topics  # noqa: E402
+from sim_bridge.bridge_node import BridgeNode  # noqa: E402
+
+WATCHED = (topics.TF, topics.TF_STATIC, topics.ROBOT_DESCRIPTION, topics.ODOM,
+           topics.GROUND_TRUTH_POSE, topics.COLOR_IMAGE, topics.HEAD_IMAGE)
+
+
+class Rig(Spinning):
+    def __init__(self, context, **params):
+        values = dict(mode='lockstep', image_width=32, image_height=24, seed=2,
+                      wait_for_command_publishers=1, wait_for_subscribers=1,
+                      lockstep_timeout=60.0)
+        values.update(params)
+        self.bridge = BridgeNode(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in values.items()])
+        self.node = rclpy.create_node('tf_test', context=context)
+        self.got = {t.name: [] for t in WATCHED}
+        for t in WATCHED:
+            self.node.create_subscription(t.message_class(), t.name, self.got[t.name].append,
+                                          t.qos_profile())
+        self.cmd = self.node.create_publisher(Twist, topics.CMD_VEL.name,
+                                              topics.CMD_VEL.qos_profile())
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.bridge)
+        self.executor.add_node(self.node)
+
+    def drive(self, steps, vx=0.2):
+        box = self.got[topics.GROUND_TRUTH_POSE.name]
+        self.spin_until(lambda: box)
+        for _ in range(steps):
+            n = len(box)
+            msg = Twist()
+            msg.linear.x = vx
+            self.cmd.publish(msg)
+            self.spin_until(lambda: len(box) > n)
+
+    def close(self):
+        self.executor.shutdown()
+        self.bridge.destroy_node()
+        self.node.destroy_node()
+
+
+def _chain(static, child):
+    """Parent frames from ``child`` up the static tree."""
+    parent_of = {t.child_frame_id: t.header.frame_id for t in static}
+    out = [child]
+    while out[-1] in parent_of:
+        out.append(parent_of[out[-1]])
+    return out
+
+
+def test_corridor_tf_follows_the_odometry(context):
+    rig = Rig(context, world='corridor')
+    try:
+        rig.drive(3)
+        rig.spin_until(lambda: rig.got[topics.TF_STATIC.name]
+                       and rig.got[topics.ROBOT_DESCRIPTION.name]
+                       and len(rig.got[topics.TF.name]) >= 4)
+        odom = rig.got[topics.ODOM.name][-1]
+        tf = next(m.transforms[0] for m in reversed(rig.got[topics.TF.name])
+                  if m.transforms[0].header.stamp == odom.header.stamp)
+        assert (tf.header.frame_id, tf.child_frame_id) == ('odom', 'base_footprint')
+        assert tf.transform.translation.x == odom.pose.pose.position.x > 0.0
+        assert tf.transform.rotation == odom.pose.pose.orientation
+        static = rig.got[topics.TF_STATIC.name][-1].transforms
+        image = rig.got[topics.COLOR_IMAGE.name][-1]
+        assert _chain(static, image.header.frame_id) == [
+            'camera_color_optical_frame', 'camera_link', 'base_link', 'base_footprint']
+        assert _chain(static, 'imu_link')[-1] == 'base_footprint'
+        urdf = ElementTree.fromstring(rig.got[topics.ROBOT_DESCRIPTION.name][-1].data)
+        links = {link.get('name') for link in urdf.iter('link')}
+        assert {'base_link', 'camera_link'} <= links
+    finally:
+        rig.close()
+
+
+def test_docking_tf_places_the_torso_and_its_camera(context):
+    rig = Rig(context, world='docking', image_width=80, image_height=60)
+    try:
+        rig.drive(2, vx=0.1)
+        rig.spin_until(lambda: rig.got[topics.TF_STATIC.name] and rig.got[topics.HEAD_IMAGE.name])
+        pose = rig.got[topics.GROUND_TRUTH_POSE.name][-1]
+        tf = next(m.transforms[0] for m in reversed(rig.got[topics.TF.name])
+                  if m.transforms[0].header.stamp == pose.header.stamp)
+        assert (tf.header.frame_id, tf.child_frame_id) == ('world', 'torso')
+        assert tf.transform.translation.x == pose.pose.position.x
+        assert tf.transform.translation.z > 0.2                  # the torso's height
+        static = rig.got[topics.TF_STATIC.name][-1].transforms
+        frame = rig.got[topics.HEAD_IMAGE.name][-1].header.frame_id
+        assert _chain(static, frame) == ['head_camera_optical_frame', 'head_camera_link',
+                                         'head', 'torso']
+    finally:
+        rig.close()
