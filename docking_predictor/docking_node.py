@@ -210,7 +210,8 @@ class DockingNode(Node):
         self._bool = topics.GRASP.message_class()
         self._estimate = topics.DOCKING_ESTIMATE.message_class()   # message classes
         self.create_subscription(topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name,
-                                 self._on_image, topics.HEAD_IMAGE.qos_profile())
+                                 self._on_image, topics.HEAD_IMAGE.qos_profile(),
+                                 qos_overriding_options=topics.HEAD_IMAGE.qos_overriding())
         self._set_state_subscription(self.learning)
         if p['await_trial_start']:
             t = topics.WORLD_INFO

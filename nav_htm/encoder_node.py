@@ -169,7 +169,8 @@ class NavEncoderNode(Node):
         for topic, cb in ((topics.COLOR_IMAGE, self._on_color),
                           (topics.DEPTH_IMAGE, self._on_depth), motion):
             sub = self.create_subscription(topic.message_class(), topic.name, cb,
-                                           topic.qos_profile())
+                                           topic.qos_profile(),
+                                           qos_overriding_options=topic.qos_overriding())
             if topic is not motion[0]:
                 self._image_subs.append(sub)
         self.sensors_matched = False

@@ -33,6 +33,15 @@ class Topic:
         """The rclpy QoSProfile of this topic."""
         return qos_profile(self.qos)
 
+    def qos_overriding(self):
+        """rclpy QoSOverridingOptions for a sensor stream (its history, depth and reliability
+        overridable at start by the parameters ``qos_overrides.<topic>.publisher.<policy>`` or
+        ``.subscription.<policy>``, as ROS 2 drivers allow); None for other kinds."""
+        if self.qos != SENSOR:
+            return None
+        from rclpy.qos_overriding_options import QoSOverridingOptions
+        return QoSOverridingOptions.with_default_policies()
+
 
 def message_class(msg_type: str):
     """Resolve ``'pkg/msg/Type'`` to its Python class (``get_message`` stand-in)."""
@@ -52,7 +61,10 @@ def qos_profile(kind: str):
     from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                            qos_profile_sensor_data)
     if kind == SENSOR:
-        return qos_profile_sensor_data
+        # a copy: rclpy's QoS overriding writes the overridden policies into the profile given
+        base = qos_profile_sensor_data
+        return QoSProfile(history=base.history, depth=base.depth, reliability=base.reliability,
+                          durability=base.durability)
     if kind == RELIABLE:
         return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                           reliability=ReliabilityPolicy.RELIABLE,

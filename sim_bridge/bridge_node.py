@@ -99,7 +99,8 @@ class BridgeNode(Node):
         self._msg_args = self._io.message_arguments(self.description)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
 
-        self._pubs = {t.name: self.create_publisher(t.message_class(), t.name, t.qos_profile())
+        self._pubs = {t.name: self.create_publisher(t.message_class(), t.name, t.qos_profile(),
+                                                    qos_overriding_options=t.qos_overriding())
                       for t in self._io.PUBLISHED_TOPICS}
         # worlds with a grasp signal (docking): the last Bool is latched into the next command.
         # Created before the command subscription: the executor serves ready subscriptions in

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 136000000000
+    nanoseconds: 137000000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 1380
+  message_count: 1520
   topics_with_message_count:
   - topic_metadata:
       name: /camera/color/camera_info
@@ -184,8 +184,30 @@ rosbag2_bagfile_information:
       type_description_hash: RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0
     message_count: 138
   - topic_metadata:
-      name: /sim/ground_truth/image_category
+      name: /robot_description
       type: std_msgs/msg/String
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 100
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+    message_count: 1
+  - topic_metadata:
+      name: /sim/ground_truth/image_category
+      type: sensorimotor_interfaces/msg/ImageCategory
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
@@ -203,7 +225,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+      type_description_hash: RIHS01_298125058a633e36d19e5e753605d81fe9ea8e852405a65ad679ae3ac564cc89
     message_count: 138
   - topic_metadata:
       name: /sim/ground_truth/pose
@@ -229,7 +251,7 @@ rosbag2_bagfile_information:
     message_count: 138
   - topic_metadata:
       name: /sim/world_info
-      type: std_msgs/msg/String
+      type: sensorimotor_interfaces/msg/WorldInfo
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
@@ -247,7 +269,51 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+      type_description_hash: RIHS01_4fd37d69abc8016d3ea86ff4070eb06124b15cc936e6e62a110ac9528bbc5803
+    message_count: 1
+  - topic_metadata:
+      name: /tf
+      type: tf2_msgs/msg/TFMessage
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 100
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
+    message_count: 138
+  - topic_metadata:
+      name: /tf_static
+      type: tf2_msgs/msg/TFMessage
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: keep_last
+        depth: 100
+        reliability: reliable
+        durability: transient_local
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
     message_count: 1
   compression_format: ''
   compression_mode: ''
@@ -258,7 +324,7 @@ rosbag2_bagfile_information:
     starting_time:
       nanoseconds_since_epoch: 0
     duration:
-      nanoseconds: 136000000000
-    message_count: 1380
+      nanoseconds: 137000000000
+    message_count: 1520
   custom_data: null
   ros_distro: jazzy

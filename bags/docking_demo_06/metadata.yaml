@@ -75,7 +75,7 @@ rosbag2_bagfile_information:
     message_count: 14
   - topic_metadata:
       name: /sim/docking/state
-      type: std_msgs/msg/String
+      type: sensorimotor_interfaces/msg/DockingState
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
@@ -93,7 +93,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+      type_description_hash: RIHS01_72423d4c710fc1371d1a2329244f8cad2a2b46d2aedd9bb24ad6f1da895aef68
     message_count: 14
   compression_format: ''
   compression_mode: ''

@@ -106,3 +106,21 @@ def test_docking_tf_places_the_torso_and_its_camera(context):
                                          'head', 'torso']
     finally:
         rig.close()
+
+
+def test_sensor_qos_is_overridable_by_parameter(context):
+    """qos_overrides.<topic>.publisher.reliability (rclpy's QoS overriding options) turns the
+    best-effort camera stream reliable; other sensor topics keep their profile."""
+    from rclpy.qos import ReliabilityPolicy
+    rig = Rig(context, world='corridor', **{
+        'qos_overrides./camera/color/image_raw.publisher.reliability': 'reliable'})
+    try:
+        def reliability(topic):
+            infos = rig.node.get_publishers_info_by_topic(topic)
+            return [i.qos_profile.reliability for i in infos]
+        rig.spin_until(lambda: reliability(topics.COLOR_IMAGE.name)
+                       and reliability(topics.DEPTH_IMAGE.name))
+        assert reliability(topics.COLOR_IMAGE.name) == [ReliabilityPolicy.RELIABLE]
+        assert reliability(topics.DEPTH_IMAGE.name) == [ReliabilityPolicy.BEST_EFFORT]
+    finally:
+        rig.close()

@@ -133,3 +133,46 @@ def test_training_runs_blas_on_one_thread(monkeypatch, tmp_path):
     DE.train(tmp_path / 'bags', tmp_path / 'out', config=None)
     assert seen == [[1] * len(before)]
     assert blas_threads() == before
+
+
+def test_demonstration_bags_read_typed_and_older_json_states(tmp_path):
+    """A demonstration written with DockingState and the same steps written as the
+    std_msgs/String JSON of bags recorded before it load into the same arrays."""
+    import json
+    import cv2
+    import pybullet as pb
+    from sensor_msgs.msg import CompressedImage
+    from std_msgs.msg import String
+    from docking_predictor.training import load_demonstration
+    from sensorimotor_common.bags import BagWriter
+    from sim_bridge import docking_demonstrations as demos
+    from sim_bridge.worlds.docking import DockingWorld
+    client = pb.connect(pb.DIRECT)
+    try:
+        world = DockingWorld(client, seed=100)
+        rec = demos.record_demonstration(world, (0.7, -0.05, -3.0454), seed=100)
+        world.close()
+    finally:
+        pb.disconnect(physicsClientId=client)
+    demos.write_bag(str(tmp_path / 'typed'), rec)
+    with BagWriter(str(tmp_path / 'old')) as bag:
+        bag.add_topic(demos.IMAGE_TOPIC, demos.IMAGE_TYPE, 'sensor')
+        bag.add_topic(demos.STATE_TOPIC, 'std_msgs/msg/String', 'reliable')
+        for k, cmd in enumerate(rec['commands']):
+            t_ns = int(round(rec['times'][k] * 1e9))
+            _, buf = cv2.imencode('.png', cv2.cvtColor(rec['images'][k], cv2.COLOR_RGB2BGR))
+            bag.write(demos.IMAGE_TOPIC, t_ns, CompressedImage(format='rgb8; png compressed bgr8',
+                                                               data=buf.tobytes()))
+            state = {'step': k, 'time': float(rec['times'][k]),
+                     'pose': [float(v) for v in rec['poses'][k]],
+                     'command': {'direction': cmd.direction, 'speed': cmd.speed,
+                                 'turn': cmd.turn, 'grasp': cmd.grasp},
+                     'outcome': rec['outcome'] if k == len(rec['commands']) - 1 else None}
+            bag.write(demos.STATE_TOPIC, t_ns, String(data=json.dumps(state)))
+    typed, old = load_demonstration(str(tmp_path / 'typed')), load_demonstration(
+        str(tmp_path / 'old'))
+    assert typed.outcome == old.outcome == rec['outcome'] == 'docked'
+    assert np.array_equal(typed.actions, old.actions)
+    assert np.array_equal(typed.grasp, old.grasp) and typed.grasp[-1] == 1.0
+    assert np.array_equal(typed.poses, old.poses)
+    assert all(np.array_equal(a, b) for a, b in zip(typed.images, old.images))

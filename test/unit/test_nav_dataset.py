@@ -22,8 +22,11 @@ COMMANDS = [(0.2, 0.0), (0.2, 0.0), (0.1, 0.0), (0.0, 0.0), (0.0, -0.349), (0.0,
             (0.0, 0.0)]
 
 
-def _write_bag(path, skip_command_after=None):
+def _write_bag(path, skip_command_after=None, typed=True):
+    """A small demonstration; ``typed=False`` writes the category as the std_msgs/String of
+    bags recorded before sensorimotor_interfaces/ImageCategory."""
     from geometry_msgs.msg import PoseStamped, Twist
+    from sim_bridge.corridor_io import image_category
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import Image
     from std_msgs.msg import String
@@ -34,7 +37,9 @@ def _write_bag(path, skip_command_after=None):
                            ('/camera/depth/image_raw', 'sensor_msgs/msg/Image'),
                            ('/cmd_vel', 'geometry_msgs/msg/Twist'),
                            ('/odom', 'nav_msgs/msg/Odometry'),
-                           ('/sim/ground_truth/image_category', 'std_msgs/msg/String'),
+                           ('/sim/ground_truth/image_category',
+                            'sensorimotor_interfaces/msg/ImageCategory' if typed
+                            else 'std_msgs/msg/String'),
                            ('/sim/ground_truth/pose', 'geometry_msgs/msg/PoseStamped')):
             w.add_topic(name, kind)
         for i in range(N):
@@ -64,8 +69,9 @@ def _write_bag(path, skip_command_after=None):
             w.write('/sim/ground_truth/pose', log, serialize_message(pose))
             w.write('/camera/color/image_raw', log, serialize_message(img))
             w.write('/camera/depth/image_raw', log, serialize_message(dimg))
-            w.write('/sim/ground_truth/image_category', log,
-                    serialize_message(String(data=LABELS[i])))
+            label = (image_category(LABELS[i], img.header.stamp, 'camera') if typed
+                     else String(data=LABELS[i]))
+            w.write('/sim/ground_truth/image_category', log, serialize_message(label))
             if i != skip_command_after:
                 cmd = Twist()
                 cmd.linear.x, cmd.angular.z = COMMANDS[i]
@@ -73,8 +79,9 @@ def _write_bag(path, skip_command_after=None):
     return frames, depths
 
 
-def test_small_bag_loads_with_exact_counts_and_alignment(tmp_path):
-    frames, depths = _write_bag(tmp_path / 'demo')
+@pytest.mark.parametrize('typed', [True, False], ids=['typed', 'recorded_before_the_types'])
+def test_small_bag_loads_with_exact_counts_and_alignment(tmp_path, typed):
+    frames, depths = _write_bag(tmp_path / 'demo', typed=typed)
     d = load_demonstration(tmp_path / 'demo', with_images=True, with_depth=True)
     assert len(d) == N
     assert d.stamps.tolist() == [(i + 1) * 1_000_000_000 for i in range(N)]
@@ -103,6 +110,12 @@ def test_missing_command_keeps_the_previous_one(tmp_path):
 
 
 def test_compressed_copy_gives_the_same_samples(tmp_path):
+    """The compact copy: PNG colour, image_transport's compressedDepth (checked by decoding it
+    as image_transport does), the same samples."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from sensorimotor_common.bags import bag_files
+    from sensorimotor_common.conversions import decode_compressed_depth
     _write_bag(tmp_path / 'demo')
     counts = compress_bag(tmp_path / 'demo', tmp_path / 'small')
     assert counts['/camera/color/image_raw/compressed'] == N
@@ -115,6 +128,13 @@ def test_compressed_copy_gives_the_same_samples(tmp_path):
     assert np.isnan(b.depth[0, 0, 0])
     assert np.array_equal(a.commands(), b.commands())
     assert np.array_equal(a.category, b.category)
+    with open(bag_files(str(tmp_path / 'small'))[0], 'rb') as fh:
+        depth = [dec for _, ch, _, dec in make_reader(
+            fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages()
+            if ch.topic == '/camera/depth/image_raw/compressedDepth']
+    assert depth[0].format == '16UC1; compressedDepth png'
+    mm = decode_compressed_depth(depth[0])
+    assert mm.dtype == np.uint16 and mm[5, 7] == 300 and mm[0, 0] == 0
 
 
 def test_bag_without_frames_is_refused(tmp_path):
