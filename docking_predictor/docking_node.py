@@ -51,6 +51,7 @@ from pathlib import Path
 import time
 
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -217,7 +218,10 @@ class DockingNode(Node):
             t = topics.WORLD_INFO
             self.create_subscription(t.message_class(), t.name, self._on_world_info,
                                      t.qos_profile())
-        self._hold_timer = self.create_timer(0.05, self._release_held)
+        # steady clock: the waits it ends are wall-time ones, and in a lockstep graph on
+        # use_sim_time sim time stands still until this node answers
+        self._hold_timer = self.create_timer(0.05, self._release_held,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         from std_srvs.srv import SetBool, Trigger
         self.create_service(SetBool, '~/set_learning', learning_service(self, 'learning'))
         self.create_service(Trigger, '~/save_model', save_service(

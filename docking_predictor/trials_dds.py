@@ -196,8 +196,8 @@ class TrialManager:
         from sensorimotor_interfaces.srv import ResetTrial
         self._Trigger, self._ResetTrial = Trigger, ResetTrial
         self.sim_reset = self.node.create_client(ResetTrial, topics.SIM_RESET_SERVICE)
-        self.node_reset = self.node.create_client(Trigger, '/docking/reset')
-        self.node_save = self.node.create_client(Trigger, '/docking/save_model')
+        self.node_reset = self.node.create_client(Trigger, 'docking/reset')
+        self.node_save = self.node.create_client(Trigger, 'docking/save_model')
 
     def subscribe_poses(self):
         """Subscribe the ground-truth pose (the bridge starts once this subscriber matches)."""
@@ -418,7 +418,7 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
         with ProcessGraph(log_dir) as graph:
             graph.start(NodeProcess('docking', 'docking', params={
                 'model_dir': str(model_dir), 'mode': mode, 'learning': bool(learning),
-                'save_dir': str(save_dir or ''),
+                'save_dir': str(save_dir or ''), 'use_sim_time': True,
                 'hold_grasp': True, 'await_trial_start': True,
                 'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT},
                 ready=r'docking ready'), ready_timeout=120.0)

@@ -152,9 +152,9 @@ def route_from_bag(bag: str) -> tuple[list, dict | None]:
     from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
     from sensorimotor_common.world_info import from_bag_message
     route, world = [], None
-    for topic, msg, _ in read_decoded(bag, [topics.GROUND_TRUTH_POSE.name,
-                                            topics.WORLD_INFO.name], recover=True):
-        if topic == topics.WORLD_INFO.name:
+    for topic, msg, _ in read_decoded(bag, [topics.GROUND_TRUTH_POSE.path,
+                                            topics.WORLD_INFO.path], recover=True):
+        if topic == topics.WORLD_INFO.path:
             world = from_bag_message(msg) if world is None else world
             continue
         q = msg.pose.orientation

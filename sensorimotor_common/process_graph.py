@@ -78,7 +78,10 @@ class NodeProcess:
     after ``--ros-args`` (``--params-file`` first, so ``-p`` overrides them).  ``rename``
     remaps the node name to ``name`` (``-r __node:=name``); a process of several nodes (e.g.
     ``nav_htm_composed``) needs ``rename=False``, and ``params`` keys of the form
-    ``node:param`` then reach one of its nodes.
+    ``node:param`` then reach one of its nodes.  ``namespace`` (e.g. ``/robot2``) puts the
+    node in that namespace (``-r __ns:=``, which moves every relative name of the package) and
+    remaps ``/clock`` into it (``-r /clock:=/robot2/clock``), so two simulated graphs in one
+    domain keep their own sim time.
     """
 
     name: str
@@ -92,6 +95,14 @@ class NodeProcess:
     ready: str | None = None
     ros_args: bool = True
     rename: bool = True
+    namespace: str = ''
+
+    @property
+    def key(self) -> str:
+        """The node's name in a ProcessGraph (and its log file): ``robot2/sim_bridge`` in a
+        namespace, else the name."""
+        ns = self.namespace.strip('/')
+        return f'{ns}/{self.name}' if ns else self.name
 
     def command(self, executable: str | None = None) -> list[str]:
         """The argv of the process (the executable is resolved unless given)."""
@@ -99,6 +110,9 @@ class NodeProcess:
         argv += [str(a) for a in self.arguments]
         if self.ros_args:
             ros = ['-r', f'__node:={self.name}'] if self.rename else []
+            if self.namespace:
+                ns = '/' + self.namespace.strip('/')
+                ros += ['-r', f'__ns:={ns}', '-r', f'/clock:={ns}/clock']
             for path in self.params_files:
                 ros += ['--params-file', str(path)]
             for key, value in self.params.items():
@@ -126,7 +140,7 @@ class Running:
 
     @property
     def name(self) -> str:
-        return self.spec.name
+        return self.spec.key
 
     def alive(self) -> bool:
         return self.popen.poll() is None
@@ -172,12 +186,12 @@ class ProcessGraph:
         Raises ProcessGraphError (with the log tail) if the process exits first or the
         pattern does not appear within ``ready_timeout`` wall seconds.
         """
-        if spec.name in self.nodes:
-            raise ProcessGraphError(f'a node called {spec.name!r} is already running')
+        if spec.key in self.nodes:
+            raise ProcessGraphError(f'a node called {spec.key!r} is already running')
         argv = spec.command(executable)
         env = dict(self.env)
         env.update({k: str(v) for k, v in spec.env.items()})
-        log_path = self.log_dir / f'{spec.name}.log'
+        log_path = self.log_dir / f'{spec.key.replace("/", "_")}.log'
         log_file = open(log_path, 'wb')
         log_file.write(('$ ' + ' '.join(argv) + '\n').encode())
         log_file.flush()
@@ -185,9 +199,9 @@ class ProcessGraph:
                                  stderr=subprocess.STDOUT, env=env, start_new_session=True,
                                  preexec_fn=_set_pdeathsig if sys.platform == 'linux' else None)
         running = Running(spec, popen, log_path, log_file)
-        self.nodes[spec.name] = running
+        self.nodes[spec.key] = running
         if spec.ready is not None:
-            self.wait_log(spec.name, spec.ready, ready_timeout)
+            self.wait_log(spec.key, spec.ready, ready_timeout)
         return running
 
     def wait_log(self, name: str, pattern: str, timeout: float) -> re.Match:

@@ -125,7 +125,8 @@ class BagRecorder(Node):
                                  flush_bytes=p['flush_bytes'],
                                  flush_messages=p['flush_messages'],
                                  flush_period=p['flush_period'], fsync=p['fsync'])
-        self._wanted = list(dict.fromkeys(topics))
+        # relative names resolve in the recorder's namespace (as the graph it records)
+        self._wanted = list(dict.fromkeys(self.resolve_topic_name(t) for t in topics))
         self._all = all_topics
         self._exclude = re.compile(p['exclude_regex']) if p['exclude_regex'] else None
         self._include_hidden = p['include_hidden_topics']
@@ -252,7 +253,8 @@ class BagRecorder(Node):
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog='bag_record', description='Record topics into a rosbag2 MCAP bag directory.')
-    p.add_argument('topics', nargs='*', help='topics to record')
+    p.add_argument('topics', nargs='*',
+                   help='topics to record (relative names resolve in the recorder namespace)')
     p.add_argument('-a', '--all', action='store_true',
                    help='record every topic, including ones that appear later')
     p.add_argument('-o', '--output', default=None,
@@ -292,9 +294,10 @@ def main(args=None):
     opts = build_parser().parse_args(own[1:])
     if not opts.all and not opts.topics:
         return _error('give topics to record, or -a for all')
-    bad = [t for t in opts.topics if not t.startswith('/')]
+    # relative names resolve in the recorder's namespace, as ros2 bag record does
+    bad = [t for t in opts.topics if not t.strip('/') or any(c.isspace() for c in t)]
     if bad:
-        return _error(f'topic names must be absolute: {bad}')
+        return _error(f'invalid topic names: {bad}')
     output = opts.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
     if os.path.lexists(output) and not opts.overwrite:
         return _error(f'output {os.path.abspath(output)} already exists '

@@ -1,5 +1,11 @@
 """Every topic of the package: name, message type and QoS, in one table.
 
+Names are relative (``odom``, ``camera/color/image_raw``), so ``--ros-args -r __ns:=/robot2``
+moves a whole graph; ``path`` is the name in the root namespace (``/odom``), as bags recorded
+there name the topic.  ``/clock`` stays absolute, as rclpy's time source subscribes it: a graph
+in a namespace also remaps it (``-r /clock:=/robot2/clock``;
+:class:`sensorimotor_common.process_graph.NodeProcess` does both with ``namespace``).
+
 Sensor streams use best-effort ``qos_profile_sensor_data`` (keep last 5), as drivers do;
 commands, predictions and events are reliable (keep last 10), so none is lost between
 processes.  Nodes never spell a topic name themselves: they take a :class:`Topic` from here.
@@ -18,12 +24,18 @@ LATCHED = 'latched'
 
 @dataclass(frozen=True)
 class Topic:
-    """One topic: absolute ``name``, ``msg_type`` as ``'pkg/msg/Type'``, ``qos`` kind."""
+    """One topic: ``name`` (relative, but for ``/clock``), ``msg_type`` as ``'pkg/msg/Type'``,
+    ``qos`` kind."""
 
     name: str
     msg_type: str
     qos: str
     description: str = ''
+
+    @property
+    def path(self) -> str:
+        """The name in the root namespace (``/odom``): what a bag recorded there holds."""
+        return self.name if self.name.startswith('/') else '/' + self.name
 
     def message_class(self):
         """The rclpy message class of this topic."""
@@ -80,35 +92,35 @@ def qos_profile(kind: str):
 CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', RELIABLE, 'sim time, owned by the sim bridge')
 
 # --- TF and the robot description (sim_bridge/robot_description.py; REP 105 frames) ----------
-TF = Topic('/tf', 'tf2_msgs/msg/TFMessage', RELIABLE,
+TF = Topic('tf', 'tf2_msgs/msg/TFMessage', RELIABLE,
            'moving frames: odom -> base_footprint (corridor odometry), world -> torso (docking)')
-TF_STATIC = Topic('/tf_static', 'tf2_msgs/msg/TFMessage', LATCHED,
+TF_STATIC = Topic('tf_static', 'tf2_msgs/msg/TFMessage', LATCHED,
                   'fixed frames: the URDF\'s fixed joints, base_footprint, optical frames, IMU')
-ROBOT_DESCRIPTION = Topic('/robot_description', 'std_msgs/msg/String', LATCHED,
+ROBOT_DESCRIPTION = Topic('robot_description', 'std_msgs/msg/String', LATCHED,
                           'URDF of the simulated robot, as robot_state_publisher offers it')
 
 # --- mobile base (TurtleBot 2 stand-in, REP 103 units: m/s, rad/s) ----------------------------
-CMD_VEL = Topic('/cmd_vel', 'geometry_msgs/msg/Twist', RELIABLE,
+CMD_VEL = Topic('cmd_vel', 'geometry_msgs/msg/Twist', RELIABLE,
                 'velocity command to the base: linear.x m/s, angular.z rad/s')
-ODOM = Topic('/odom', 'nav_msgs/msg/Odometry', SENSOR, 'wheel odometry with noise, frame odom')
-IMU = Topic('/imu', 'sensor_msgs/msg/Imu', SENSOR, 'gyro (angular velocity, rad/s)')
-COLOR_IMAGE = Topic('/camera/color/image_raw', 'sensor_msgs/msg/Image', SENSOR,
+ODOM = Topic('odom', 'nav_msgs/msg/Odometry', SENSOR, 'wheel odometry with noise, frame odom')
+IMU = Topic('imu', 'sensor_msgs/msg/Imu', SENSOR, 'gyro (angular velocity, rad/s)')
+COLOR_IMAGE = Topic('camera/color/image_raw', 'sensor_msgs/msg/Image', SENSOR,
                     'RGB-D colour image, rgb8')
-COLOR_INFO = Topic('/camera/color/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR,
+COLOR_INFO = Topic('camera/color/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR,
                    'colour camera intrinsics')
-DEPTH_IMAGE = Topic('/camera/depth/image_raw', 'sensor_msgs/msg/Image', SENSOR,
+DEPTH_IMAGE = Topic('camera/depth/image_raw', 'sensor_msgs/msg/Image', SENSOR,
                     'RGB-D depth image, 32FC1 in metres, registered to the colour image')
-DEPTH_INFO = Topic('/camera/depth/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR,
+DEPTH_INFO = Topic('camera/depth/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR,
                    'depth camera intrinsics')
 
 # --- simulator ground truth (recorded in demonstrations, never used for control) ---------------
-GROUND_TRUTH_POSE = Topic('/sim/ground_truth/pose', 'geometry_msgs/msg/PoseStamped', RELIABLE,
+GROUND_TRUTH_POSE = Topic('sim/ground_truth/pose', 'geometry_msgs/msg/PoseStamped', RELIABLE,
                           'true base pose in the world frame')
-GROUND_TRUTH_CATEGORY = Topic('/sim/ground_truth/image_category',
+GROUND_TRUTH_CATEGORY = Topic('sim/ground_truth/image_category',
                               'sensorimotor_interfaces/msg/ImageCategory', RELIABLE,
                               'category of the object the camera sees (image category ground '
                               'truth), stamped with the colour frame')
-WORLD_INFO = Topic('/sim/world_info', 'sensorimotor_interfaces/msg/WorldInfo', LATCHED,
+WORLD_INFO = Topic('sim/world_info', 'sensorimotor_interfaces/msg/WorldInfo', LATCHED,
                    'the loaded world (name, seeds, objects, route, figures) and the bridge '
                    'settings; again at each trial reset')
 
@@ -118,47 +130,51 @@ WORLD_INFO = Topic('/sim/world_info', 'sensorimotor_interfaces/msg/WorldInfo', L
 # walking direction = atan2(linear.y, linear.x), torso turn per step = angular.z * 0.3 s
 # (clamped to +-0.1 rad): WalkCommand.from_velocity.  GROUND_TRUTH_POSE, WORLD_INFO and CLOCK
 # are shared with the corridor.
-HEAD_IMAGE = Topic('/nao/camera/image_raw', 'sensor_msgs/msg/Image', SENSOR,
+HEAD_IMAGE = Topic('nao/camera/image_raw', 'sensor_msgs/msg/Image', SENSOR,
                    'NAO head camera (QVGA), rgb8, stamped with its capture time (delayed)')
-HEAD_CAMERA_INFO = Topic('/nao/camera/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR,
+HEAD_CAMERA_INFO = Topic('nao/camera/camera_info', 'sensor_msgs/msg/CameraInfo', SENSOR,
                          'head camera intrinsics, same stamp as the image')
-GRASP = Topic('/nao/grasp', 'std_msgs/msg/Bool', RELIABLE,
+GRASP = Topic('nao/grasp', 'std_msgs/msg/Bool', RELIABLE,
               'grasp signal: true makes the next /cmd_vel a halting grasp step')
-DOCKING_STATE = Topic('/sim/docking/state', 'sensorimotor_interfaces/msg/DockingState',
+DOCKING_STATE = Topic('sim/docking/state', 'sensorimotor_interfaces/msg/DockingState',
                       RELIABLE, 'ground truth of a docking step (stopping area, grasp reached '
                       'and executed, halted, collision, pose, feet, commands); never for '
                       'control')
 
 # --- Nav-HTM (seed 000; nav_htm/encoder_node.py, nav_htm/nav_htm_node.py) -----------------------
-NAV_SDR = Topic('/nav_htm/sdr', 'sensorimotor_interfaces/msg/Sdr', RELIABLE,
+NAV_SDR = Topic('nav_htm/sdr', 'sensorimotor_interfaces/msg/Sdr', RELIABLE,
                 'eq. (13) SDR of one sample: width and sorted active bits, observation stamp')
-NAV_RECORD = Topic('/nav_htm/record', 'sensorimotor_interfaces/msg/NavRecord', RELIABLE,
+NAV_RECORD = Topic('nav_htm/record', 'sensorimotor_interfaces/msg/NavRecord', RELIABLE,
                    'the same sample decoded: SDR, category, ROI minimum depth (m), motion '
                    '(m/s, rad/s) and input flags (the Nav-HTM node input)')
-PREDICTED_CMD = Topic('/nav_htm/predicted_cmd', 'geometry_msgs/msg/TwistStamped', RELIABLE,
+PREDICTED_CMD = Topic('nav_htm/predicted_cmd', 'geometry_msgs/msg/TwistStamped', RELIABLE,
                       'next motion command predicted by Nav-HTM (m/s, rad/s), observation stamp')
-ANOMALY_LIKELIHOOD = Topic('/nav_htm/anomaly_likelihood',
+ANOMALY_LIKELIHOOD = Topic('nav_htm/anomaly_likelihood',
                            'sensorimotor_interfaces/msg/NavAnomaly', RELIABLE,
                            'per step: raw anomaly, likelihood, log likelihood, retrieved, '
                            'inputs (category, min depth, sent/input motion), predicted command')
-RETRIEVAL_EVENT = Topic('/nav_htm/retrieval', 'sensorimotor_interfaces/msg/NavRetrieval',
+RETRIEVAL_EVENT = Topic('nav_htm/retrieval', 'sensorimotor_interfaces/msg/NavRetrieval',
                         RELIABLE,
                         'when a prediction above P_th is replaced by the remembered action')
 
 # --- docking node (seed 001; docking_predictor/docking_node.py) and docking trials ------------
-DOCKING_ESTIMATE = Topic('/docking/estimate', 'sensorimotor_interfaces/msg/DockingEstimate',
+DOCKING_ESTIMATE = Topic('docking/estimate', 'sensorimotor_interfaces/msg/DockingEstimate',
                          RELIABLE, 'per answered frame (capture stamp): percept and predicted '
                          'identities (I1 px, I2, I3 px; NaN when none), command, stop reason')
 # sensorimotor_interfaces/srv/ResetTrial on the sim bridge: the next trial (seed, start pose)
-SIM_RESET_SERVICE = '/sim/reset'
+SIM_RESET_SERVICE = 'sim/reset'
 
 ALL_TOPICS = tuple(v for v in list(globals().values()) if isinstance(v, Topic))
 
 
 def by_name(name: str) -> Topic:
-    """The Topic with this absolute name; ValueError lists the known names otherwise."""
+    """The Topic with this name: relative, in the root namespace (``/odom``) or in any
+    namespace (``/robot2/odom``); ValueError lists the known names otherwise."""
     for topic in ALL_TOPICS:
-        if topic.name == name:
+        if name in (topic.name, topic.path):
+            return topic
+    for topic in sorted(ALL_TOPICS, key=lambda t: -len(t.path)):
+        if name.endswith(topic.path):
             return topic
     known = ', '.join(sorted(t.name for t in ALL_TOPICS))
     raise ValueError(f'unknown topic {name!r}; known topics: {known}')

@@ -202,7 +202,7 @@ def summarise(original: dict, replayed: dict | None) -> dict:
     from sim_bridge.corridor_demonstrator_node import behaviour_of
     msgs, types = original['messages'], original['types']
     rows = []
-    for name in corridor_graph.RECORDED_TOPICS:
+    for name in (topics.by_name(n).path for n in corridor_graph.RECORDED_TOPICS):
         entries = msgs.get(name, [])
         times = [_stamp_ns(t, m) for t, _, m in entries]
         span = (times[-1] - times[0]) * 1e-9 if len(times) > 1 else 0.0
@@ -215,20 +215,20 @@ def summarise(original: dict, replayed: dict | None) -> dict:
             row['identical'] = [d for _, d, _ in rep] == [d for _, d, _ in entries]
         rows.append(row)
     poses = []
-    for _, _, m in msgs.get(topics.GROUND_TRUTH_POSE.name, []):
+    for _, _, m in msgs.get(topics.GROUND_TRUTH_POSE.path, []):
         q = m.pose.orientation
         poses.append((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.pose.position.x,
                        m.pose.position.y, quaternion_to_yaw(q.x, q.y, q.z, q.w)))
     stamps = [p[0] for p in poses]
     length = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(poses, poses[1:]))
-    commands = [(m.linear.x, m.angular.z) for _, _, m in msgs.get(topics.CMD_VEL.name, [])]
+    commands = [(m.linear.x, m.angular.z) for _, _, m in msgs.get(topics.CMD_VEL.path, [])]
     behaviours = _runs([behaviour_of(v, w) for v, w in commands])
     categories = _runs([getattr(m, 'label', None) or getattr(m, 'data', '') for _, _, m in
-                        msgs.get(topics.GROUND_TRUTH_CATEGORY.name, [])])
+                        msgs.get(topics.GROUND_TRUTH_CATEGORY.path, [])])
     info = {}
-    if msgs.get(topics.WORLD_INFO.name):
+    if msgs.get(topics.WORLD_INFO.path):
         from sensorimotor_common.world_info import from_bag_message
-        info = from_bag_message(msgs[topics.WORLD_INFO.name][-1][2])
+        info = from_bag_message(msgs[topics.WORLD_INFO.path][-1][2])
     route = {'length': length, 'duration': (stamps[-1] - stamps[0]) if stamps else 0.0,
              'final_pose': poses[-1][1:] if poses else None, 'commands': len(commands),
              'max_linear': max((abs(v) for v, _ in commands), default=0.0),

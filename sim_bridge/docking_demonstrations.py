@@ -57,9 +57,9 @@ from sim_bridge.worlds.docking import (GOBLET_POSITION, OPTIMAL_POSITION, STEP_L
                                        TURN_LIMIT, DockingWorld, WalkCommand, quiet_stdout,
                                        wrap_angle)
 
-IMAGE_TOPIC = topics.HEAD_IMAGE.name + '/compressed'     # image_transport's convention
+IMAGE_TOPIC = topics.HEAD_IMAGE.path + '/compressed'     # image_transport's convention
 IMAGE_TYPE = 'sensor_msgs/msg/CompressedImage'
-STATE_TOPIC = topics.DOCKING_STATE.name
+STATE_TOPIC = topics.DOCKING_STATE.path
 BAG_PREFIX = 'docking_demo_'
 MAX_STEPS = 60
 
@@ -145,8 +145,8 @@ def write_bag(path: str, rec: dict, image_format: str = 'png', overwrite: bool =
     count = 0
     with BagWriter(path, overwrite=overwrite, compression='zstd') as bag:
         bag.add_topic(IMAGE_TOPIC, IMAGE_TYPE, topics.SENSOR)
-        bag.add_topic(topics.CMD_VEL.name, topics.CMD_VEL.msg_type, topics.CMD_VEL.qos)
-        bag.add_topic(topics.GRASP.name, topics.GRASP.msg_type, topics.GRASP.qos)
+        bag.add_topic(topics.CMD_VEL.path, topics.CMD_VEL.msg_type, topics.CMD_VEL.qos)
+        bag.add_topic(topics.GRASP.path, topics.GRASP.msg_type, topics.GRASP.qos)
         bag.add_topic(STATE_TOPIC, topics.DOCKING_STATE.msg_type, topics.DOCKING_STATE.qos)
         last = len(rec['commands']) - 1
         for k, cmd in enumerate(rec['commands']):
@@ -164,8 +164,8 @@ def write_bag(path: str, rec: dict, image_format: str = 'png', overwrite: bool =
             vx, vy, wz = cmd.velocity()
             tw = Twist()
             tw.linear.x, tw.linear.y, tw.angular.z = vx, vy, wz
-            bag.write(topics.CMD_VEL.name, t_ns, tw)
-            bag.write(topics.GRASP.name, t_ns, Bool(data=bool(cmd.grasp)))
+            bag.write(topics.CMD_VEL.path, t_ns, tw)
+            bag.write(topics.GRASP.path, t_ns, Bool(data=bool(cmd.grasp)))
             state = dict(rec['states'][k])
             state['applied'] = {'direction': cmd.direction, 'speed': cmd.speed,
                                 'turn': cmd.turn, 'grasp': cmd.grasp}

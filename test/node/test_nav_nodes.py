@@ -557,7 +557,7 @@ def test_topics_without_subscribers_are_skipped_and_a_late_subscriber_gets_them(
         h.spin_until(lambda: h.enc._sdr_pub.get_subscription_count() == 2
                      and h.nav._lik_pub.get_subscription_count() == 2)
         h.node.destroy_subscription(next(s for s in h.node.subscriptions
-                                         if s.topic_name == topics.NAV_SDR.name))
+                                         if s.topic_name == topics.NAV_SDR.path))
         h.spin_until(lambda: h.enc._sdr_pub.get_subscription_count() == 1)
         h.step(1.0, *route()[1], wait_sdr=False)
         h.spin_until(lambda: sdrs and len(likes) == 1)

@@ -168,13 +168,13 @@ def test_corridor_demo_records_and_replays(installed, tmp_path):
     bag = result.stdout.strip().splitlines()[-1]
     assert bag.startswith(str(tmp_path)) and bag.endswith('corridor_bag')
     recorded = read_bag(Path(bag))['messages']
-    poses = recorded[topics.GROUND_TRUTH_POSE.name]
-    commands = recorded[topics.CMD_VEL.name]
+    poses = recorded[topics.GROUND_TRUTH_POSE.path]
+    commands = recorded[topics.CMD_VEL.path]
     # Every step up to the end of the route was answered by a command.  Steps after the
     # demonstrator exited (the bridge times out until corridor_demo stops it) do not count.
     answered = [p for p in poses if p[0] <= commands[-1][0]]
     assert len(poses) > 100 and len(commands) >= len(answered) - 2
-    info = from_bag_message(recorded[topics.WORLD_INFO.name][-1][2])
+    info = from_bag_message(recorded[topics.WORLD_INFO.path][-1][2])
     stop = next(m['stop'] for m in info['route']['landmarks'] if m['name'] == 'cabinet')
     last = poses[-1][2].pose.position
     assert math.hypot(last.x - stop[0], last.y - stop[1]) < 0.3, 'did not end at the cabinet'
@@ -182,9 +182,68 @@ def test_corridor_demo_records_and_replays(installed, tmp_path):
     summary = json.loads((Path(bag).parent / 'summary.json').read_text())
     assert summary['bag'] == bag and summary['seed'] == 1
     counts = {row['topic']: row['count'] for row in summary['topics']}
-    assert counts[topics.GROUND_TRUTH_POSE.name] == len(poses)
+    assert counts[topics.GROUND_TRUTH_POSE.path] == len(poses)
     for row in summary['topics']:
         if topics.by_name(row['topic']).qos != topics.SENSOR:   # reliable: nothing may be lost
             assert row['identical'], row
         else:                                                   # best effort: allow a few drops
             assert row['replayed'] >= 0.9 * row['count'], row
+
+
+def _namespaced_listener(ctx, namespaces):
+    from rclpy.qos import QoSProfile
+    node = rclpy.create_node('two_graphs_listener', context=ctx)
+    deep = QoSProfile(depth=100)      # reliable: every pose kept while this node is not spun
+    got = {ns: {'pose': [], 'info': []} for ns in namespaces}
+    for ns in namespaces:
+        node.create_subscription(topics.GROUND_TRUTH_POSE.message_class(),
+                                 f'{ns}/{topics.GROUND_TRUTH_POSE.name}',
+                                 got[ns]['pose'].append, deep)
+        node.create_subscription(topics.WORLD_INFO.message_class(),
+                                 f'{ns}/{topics.WORLD_INFO.name}', got[ns]['info'].append,
+                                 topics.WORLD_INFO.qos_profile())
+    return node, got
+
+
+def test_two_corridor_graphs_in_two_namespaces_do_not_cross(installed, listener, tmp_path):
+    """/robot1 (seed 3) and /robot2 (seed 4) in one domain, each graph moved by
+    ``-r __ns:=`` alone (plus its /clock): each drives exactly the trajectory its seed drives
+    alone in the root namespace, on its own clock, and sees only its own peers."""
+    solo = {3: _lockstep_run(listener, tmp_path / 'solo3', seed=3)[0],
+            4: _lockstep_run(listener, tmp_path / 'solo4', seed=4)[0]}
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    node, got = _namespaced_listener(ctx, ('/robot1', '/robot2'))
+    executor = SingleThreadedExecutor(context=ctx)
+    executor.add_node(node)
+    seeds = {'/robot1': 3, '/robot2': 4}
+    try:
+        with ProcessGraph(tmp_path / 'two') as graph:
+            for ns, seed in seeds.items():
+                graph.start(NodeProcess('corridor_demonstrator', 'corridor_demonstrator',
+                                        namespace=ns,
+                                        params={'use_sim_time': True, 'seed': seed},
+                                        ready='corridor_demonstrator ready'))
+            for ns, seed in seeds.items():
+                graph.start(NodeProcess('sim_bridge', 'sim_bridge', namespace=ns, params={
+                    'mode': 'lockstep', 'seed': seed, 'max_steps': STEPS,
+                    'wait_for_command_publishers': 1, 'wait_for_subscribers': 2,
+                    'lockstep_timeout': 30.0}, ready='sim_bridge ready'))
+            bridges = [f'{ns.strip("/")}/sim_bridge' for ns in seeds]
+            _spin_while(executor, lambda: any(graph.nodes[b].alive() for b in bridges), 180.0)
+            for b in bridges:
+                assert graph.nodes[b].popen.returncode == 0, graph.nodes[b].log_tail()
+                assert 'No command within lockstep_timeout' not in graph.nodes[b].log_text()
+            _spin_while(executor, lambda: any(len(got[ns]['pose']) < STEPS + 1
+                                              for ns in seeds), 5.0)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+    for ns, seed in seeds.items():
+        poses = got[ns]['pose']
+        assert [stamp_to_ns(m.header.stamp) for m in poses] == \
+            [k * 1_000_000_000 for k in range(STEPS + 1)], f'{ns}: the clocks crossed'
+        assert trajectory_hash(poses) == trajectory_hash(solo[seed]), f'{ns} crossed'
+        assert got[ns]['info'][-1].seed == seed
+    assert trajectory_hash(got['/robot1']['pose']) != trajectory_hash(got['/robot2']['pose'])

@@ -90,7 +90,7 @@ def test_launch_file_parses_and_matches_the_graph_description():
         assert isinstance(package, ast.Name) and package.id == 'PACKAGE'
     # every node the graph starts is a declared executable
     assert {e['executable'] for e in NODES} <= set(_console_scripts())
-    assert '/cmd_vel' in RECORDED_TOPICS and '/clock' in RECORDED_TOPICS
+    assert 'cmd_vel' in RECORDED_TOPICS and '/clock' in RECORDED_TOPICS
 
 
 def test_launch_file_loads_with_ros2_launch_when_installed(prefix):
