@@ -155,6 +155,28 @@ def write_json(path: str, payload: dict) -> None:
 
 
 # --- the trial manager (an rclpy participant in this process) -------------------------------
+def trial_graph(model_dir: str, mode: str = 'predictive', latency: str = 'none', seed: int = 1,
+                learning: bool = False, save_dir: str | None = None,
+                namespace: str = '') -> list:
+    """The docking trial graph as :class:`~sensorimotor_common.process_graph.NodeProcess`
+    specs, in start order (the docking node, then the lockstep bridge at QVGA): what
+    ``docking_trials_dds`` runs and ``launch/docking_trials.launch.py`` launches."""
+    return [
+        NodeProcess('docking', 'docking', params={
+            'model_dir': str(model_dir), 'mode': mode, 'learning': bool(learning),
+            'save_dir': str(save_dir or ''), 'use_sim_time': True,
+            'hold_grasp': True, 'await_trial_start': True,
+            'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT},
+            ready=r'docking ready', namespace=namespace),
+        NodeProcess('sim_bridge', 'sim_bridge', params={
+            'world': 'docking', 'mode': 'lockstep', 'seed': int(seed),
+            'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT, 'latency': latency,
+            'wait_for_command_publishers': 1, 'wait_for_subscribers': 1,
+            'lockstep_timeout': 10.0, 'discovery_timeout': 60.0},
+            ready=r'sim_bridge ready', namespace=namespace),
+    ]
+
+
 class TrialManager:
     """Resets, watches and records docking trials in a running graph (own rclpy Context)."""
 
@@ -416,18 +438,8 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
     wall0 = time.monotonic()
     try:
         with ProcessGraph(log_dir) as graph:
-            graph.start(NodeProcess('docking', 'docking', params={
-                'model_dir': str(model_dir), 'mode': mode, 'learning': bool(learning),
-                'save_dir': str(save_dir or ''), 'use_sim_time': True,
-                'hold_grasp': True, 'await_trial_start': True,
-                'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT},
-                ready=r'docking ready'), ready_timeout=120.0)
-            graph.start(NodeProcess('sim_bridge', 'sim_bridge', params={
-                'world': 'docking', 'mode': 'lockstep', 'seed': seeds[0],
-                'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT, 'latency': latency,
-                'wait_for_command_publishers': 1, 'wait_for_subscribers': 1,
-                'lockstep_timeout': 10.0, 'discovery_timeout': 60.0},
-                ready=r'sim_bridge ready'), ready_timeout=120.0)
+            for spec in trial_graph(model_dir, mode, latency, seeds[0], learning, save_dir):
+                graph.start(spec, ready_timeout=120.0)
 
             def alive():
                 for name, rc in graph.return_codes().items():

@@ -276,6 +276,51 @@ class _Listener:
             self.executor.spin_once(timeout_sec=0.02)
 
 
+def online_graph(model: str, seed: int = 1, max_steps: int = 200, impulse_step: int = 0,
+                 impulse_amplitude: float = 15.0, composed: bool = False,
+                 bag: str | None = None, namespace: str = '') -> list:
+    """The closed-loop graph as :class:`~sensorimotor_common.process_graph.NodeProcess` specs,
+    in start order (recorder when ``bag`` is given, the Nav-HTM nodes or their composed
+    process, the lockstep bridge last): what ``nav_htm_online`` runs and
+    ``launch/nav_htm_online.launch.py`` launches."""
+    from sensorimotor_common import topics
+    from sensorimotor_common.process_graph import NodeProcess
+    from sim_bridge.corridor_graph import config_path, RECORDED_TOPICS
+    specs = []
+    if bag:
+        nav_topics = (topics.NAV_SDR.name, topics.NAV_RECORD.name, topics.PREDICTED_CMD.name,
+                      topics.ANOMALY_LIKELIHOOD.name, topics.RETRIEVAL_EVENT.name)
+        specs.append(NodeProcess('bag_recorder', 'bag_record', arguments=[
+            '--use-sim-time', '-o', str(bag), '--overwrite', *RECORDED_TOPICS, *nav_topics],
+            ready=r'recording into', namespace=namespace))
+    enc_params = {'use_sim_time': True, 'model_dir': str(model), 'motion_source': 'cmd_vel'}
+    nav_params = {'use_sim_time': True, 'model_dir': str(model), 'closed_loop': True,
+                  'learn': False, 'impulse_step': int(impulse_step),
+                  'impulse_amplitude': float(impulse_amplitude)}
+    files = [config_path('nav_htm_encoder.yaml'), config_path('nav_htm.yaml')]
+    if composed:
+        params = {f'{node}:{k}': v for node, table in (('nav_htm_encoder', enc_params),
+                                                       ('nav_htm', nav_params))
+                  for k, v in table.items()}
+        specs.append(NodeProcess('nav_htm_composed', 'nav_htm_composed', params=params,
+                                 params_files=files, rename=False,
+                                 ready=r'nav_htm_composed ready', namespace=namespace))
+    else:
+        specs.append(NodeProcess('nav_htm_encoder', 'nav_htm_encoder', params=enc_params,
+                                 params_files=files[:1], ready=r'nav_htm_encoder ready',
+                                 namespace=namespace))
+        specs.append(NodeProcess('nav_htm', 'nav_htm', params=nav_params,
+                                 params_files=files[1:], ready=r'nav_htm ready',
+                                 namespace=namespace))
+    specs.append(NodeProcess('sim_bridge', 'sim_bridge', params={
+        'world': 'corridor', 'mode': 'lockstep', 'seed': int(seed), 'gui': False,
+        'wait_for_command_publishers': 1, 'wait_for_subscribers': 2 if bag else 1,
+        'max_steps': int(max_steps), 'lockstep_timeout': 10.0},
+        params_files=[config_path('sim_bridge.yaml')], ready=r'sim_bridge ready',
+        namespace=namespace))
+    return specs
+
+
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog='nav_htm_online', description=__doc__.split('\n')[0])
     ap.add_argument('--model', required=True, help='model folder written by nav_htm_train')
@@ -301,9 +346,7 @@ def _parser() -> argparse.ArgumentParser:
 def run(args) -> dict:
     """Run the closed loop; the online.json content."""
     import rclpy
-    from sensorimotor_common import topics
-    from sensorimotor_common.process_graph import NodeProcess, ProcessGraph
-    from sim_bridge.corridor_graph import config_path, RECORDED_TOPICS
+    from sensorimotor_common.process_graph import ProcessGraph
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -318,43 +361,14 @@ def run(args) -> dict:
     status = 'timeout'
     try:
         with ProcessGraph(out / 'logs') as graph:
-            if not args.no_bag:
-                bag_dir = out / 'online_bag'
-                nav_topics = (topics.NAV_SDR.name, topics.NAV_RECORD.name,
-                              topics.PREDICTED_CMD.name, topics.ANOMALY_LIKELIHOOD.name,
-                              topics.RETRIEVAL_EVENT.name)
-                graph.start(NodeProcess('bag_recorder', 'bag_record', arguments=[
-                    '--use-sim-time', '-o', str(bag_dir), '--overwrite', *RECORDED_TOPICS,
-                    *nav_topics], ready=r'recording into'))
-            enc_params = {'use_sim_time': True, 'model_dir': str(args.model),
-                          'motion_source': 'cmd_vel'}
-            nav_params = {'use_sim_time': True, 'model_dir': str(args.model),
-                          'closed_loop': True, 'learn': False,
-                          'impulse_step': int(args.impulse_step),
-                          'impulse_amplitude': float(args.impulse_amplitude)}
-            files = [config_path('nav_htm_encoder.yaml'), config_path('nav_htm.yaml')]
-            if args.composed:
-                params = {f'{node}:{k}': v for node, table in (('nav_htm_encoder', enc_params),
-                                                               ('nav_htm', nav_params))
-                          for k, v in table.items()}
-                graph.start(NodeProcess('nav_htm_composed', 'nav_htm_composed', params=params,
-                                        params_files=files, rename=False,
-                                        ready=r'nav_htm_composed ready'), ready_timeout=120.0)
-            else:
-                graph.start(NodeProcess('nav_htm_encoder', 'nav_htm_encoder', params=enc_params,
-                                        params_files=files[:1],
-                                        ready=r'nav_htm_encoder ready'))
-                graph.start(NodeProcess('nav_htm', 'nav_htm', params=nav_params,
-                                        params_files=files[1:], ready=r'nav_htm ready'),
-                            ready_timeout=120.0)
+            for spec in online_graph(args.model, seed=args.seed, max_steps=max_steps,
+                                     impulse_step=args.impulse_step,
+                                     impulse_amplitude=args.impulse_amplitude,
+                                     composed=args.composed,
+                                     bag=None if args.no_bag else str(out / 'online_bag')):
+                graph.start(spec, ready_timeout=120.0)
             enc_log, nav_log = (('nav_htm_composed',) * 2 if args.composed
                                 else ('nav_htm_encoder', 'nav_htm'))
-            subscribers = 1 if args.no_bag else 2
-            graph.start(NodeProcess('sim_bridge', 'sim_bridge', params={
-                'world': 'corridor', 'mode': 'lockstep', 'seed': int(args.seed), 'gui': False,
-                'wait_for_command_publishers': 1, 'wait_for_subscribers': subscribers,
-                'max_steps': max_steps, 'lockstep_timeout': 10.0},
-                params_files=[config_path('sim_bridge.yaml')], ready=r'sim_bridge ready'))
             # the bridge publishes its first observation once this process subscribes the
             # pose; before that, make sure the encoder reads the bridge's images and the
             # Nav-HTM node the encoder's records (a lost first observation would stall the

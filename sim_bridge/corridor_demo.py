@@ -56,21 +56,8 @@ def parse_args(argv=None):
 
 
 def _processes(bag: Path, opts) -> list[NodeProcess]:
-    specs = []
-    for entry in corridor_graph.NODES:
-        params = dict(entry['parameters'])
-        args = list(entry['arguments'])
-        if entry['executable'] == 'bag_record':
-            args = ['-o', str(bag)] + args
-        if entry['executable'] == 'corridor_demonstrator':
-            params['seed'] = opts.seed
-        if entry['executable'] == 'sim_bridge':
-            params.update(seed=opts.seed, gui=bool(opts.gui),
-                          mode='realtime' if opts.realtime else 'lockstep')
-        files = [corridor_graph.config_path(entry['config'])] if entry['config'] else []
-        specs.append(NodeProcess(entry['name'], entry['executable'], arguments=args,
-                                 params=params, params_files=files, ready=entry['ready']))
-    return specs
+    return corridor_graph.processes(str(bag), seed=opts.seed, realtime=bool(opts.realtime),
+                                    gui=bool(opts.gui))
 
 
 def _stream(graph: ProcessGraph, name: str, seen: int) -> int:

@@ -40,6 +40,29 @@ NODES = (
 )
 
 
+def processes(bag: str, seed: int = 0, realtime: bool = False, gui: bool = False,
+              namespace: str = '') -> list:
+    """The graph as :class:`~sensorimotor_common.process_graph.NodeProcess` specs, in start
+    order: what ``corridor_demo`` runs and ``launch/corridor_demo.launch.py`` launches."""
+    from sensorimotor_common.process_graph import NodeProcess
+    specs = []
+    for entry in NODES:
+        params = dict(entry['parameters'])
+        args = list(entry['arguments'])
+        if entry['executable'] == 'bag_record':
+            args = ['-o', str(bag)] + args
+        if entry['executable'] == 'corridor_demonstrator':
+            params['seed'] = int(seed)
+        if entry['executable'] == 'sim_bridge':
+            params.update(seed=int(seed), gui=bool(gui),
+                          mode='realtime' if realtime else 'lockstep')
+        files = [config_path(entry['config'])] if entry['config'] else []
+        specs.append(NodeProcess(entry['name'], entry['executable'], arguments=args,
+                                 params=params, params_files=files, ready=entry['ready'],
+                                 namespace=namespace))
+    return specs
+
+
 def node(name: str) -> dict:
     """The entry of NODES called ``name``."""
     for entry in NODES:

@@ -14,7 +14,6 @@ from sim_bridge.corridor_graph import NODES, PACKAGE, RECORDED_TOPICS
 
 pytestmark = pytest.mark.system
 ROOT = Path(__file__).resolve().parents[2]
-LAUNCH_FILE = ROOT / 'launch' / 'corridor_demo.launch.py'
 
 
 def _console_scripts():
@@ -60,48 +59,98 @@ def test_console_scripts_point_at_functions_that_exist():
 
 def test_configs_and_launch_file_are_installed(prefix):
     share = Path(prefix) / 'share' / PACKAGE
-    assert (share / 'launch' / LAUNCH_FILE.name).is_file()
+    for launch_file in LAUNCH_GRAPHS:
+        assert (share / 'launch' / launch_file).is_file()
     for entry in NODES:
         if entry['config']:
             assert (share / 'config' / entry['config']).is_file()
 
 
-def _launch_nodes(tree):
-    """(executable, name) of every ``Node(...)`` call in the launch file, in order."""
-    found = []
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Call) and getattr(node.func, 'id', None) == 'Node':
-            kw = {k.arg: k.value for k in node.keywords}
-            found.append((ast.literal_eval(kw['executable']), ast.literal_eval(kw['name']),
-                          kw['package']))
-    found.sort(key=lambda item: (item[2].lineno, item[2].col_offset))
-    return found
+LAUNCH_GRAPHS = {
+    'corridor_demo.launch.py': ('sim_bridge.corridor_graph', 'processes',
+                                dict(bag='b', seed=3)),
+    'nav_htm_online.launch.py': ('nav_htm.online', 'online_graph',
+                                 dict(model='m', seed=2, bag='b', impulse_step=65)),
+    'docking_trials.launch.py': ('docking_predictor.trials_dds', 'trial_graph',
+                                 dict(model_dir='m', latency='lan')),
+}
 
 
-def test_launch_file_parses_and_matches_the_graph_description():
-    source = LAUNCH_FILE.read_text()
-    tree = ast.parse(source, filename=str(LAUNCH_FILE))
-    compile(tree, str(LAUNCH_FILE), 'exec')
-    functions = [n.name for n in tree.body if isinstance(n, ast.FunctionDef)]
-    assert 'generate_launch_description' in functions
-    nodes = _launch_nodes(tree)
-    assert [(e, n) for e, n, _ in nodes] == [(e['executable'], e['name']) for e in NODES]
-    for _, _, package in nodes:
-        assert isinstance(package, ast.Name) and package.id == 'PACKAGE'
-    # every node the graph starts is a declared executable
+def _launched_argv(kw: dict) -> list:
+    """The command line ``ros2 launch`` gives a launch_ros Node with these arguments (its
+    parameters as ``-p``; launch writes dicts to a temporary file, the same values)."""
+    from sensorimotor_common.process_graph import _ros_value
+    ros = ['-r', f'__node:={kw["name"]}'] if 'name' in kw else []
+    if 'namespace' in kw:
+        ros += ['-r', f'__ns:={kw["namespace"]}']
+    for p in kw['parameters']:
+        if isinstance(p, str):
+            ros += ['--params-file', p]
+        else:
+            ros += [a for k, v in p.items() for a in ('-p', f'{k}:={_ros_value(v)}')]
+    ros += list(kw.get('ros_arguments', []))
+    for a, b in kw['remappings']:
+        ros += ['-r', f'{a}:={b}']
+    return [kw['executable'], *kw['arguments'], '--ros-args', *ros]
+
+
+def _runner_argv(spec) -> list:
+    argv = spec.command(executable=spec.executable)
+    head, ros = argv[:argv.index('--ros-args') + 1], argv[argv.index('--ros-args') + 1:]
+    return head + ros
+
+
+def _as_sets(argv):
+    """argv with the ``--ros-args`` part as a set of (flag, value) pairs (order-free)."""
+    k = argv.index('--ros-args')
+    pairs = {(argv[i], argv[i + 1]) for i in range(k + 1, len(argv) - 1, 2)}
+    return argv[:k], pairs
+
+
+@pytest.mark.parametrize('launch_file', sorted(LAUNCH_GRAPHS))
+@pytest.mark.parametrize('namespace', ['', '/robot2'])
+def test_launch_files_launch_the_runners_graphs(launch_file, namespace):
+    """Each launch file builds its nodes from the graph function the runner uses, and a
+    launch Node of each spec names the same executable, node name, namespace, parameter
+    files, parameters, remappings and arguments as the runner's command line."""
+    import importlib
+    from sensorimotor_common.graph_launch import node_arguments
+    module, function, kwargs = LAUNCH_GRAPHS[launch_file]
+    tree = ast.parse((ROOT / 'launch' / launch_file).read_text())
+    imported = {(n.module, a.name) for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
+                for a in n.names}
+    assert (module, function) in imported and ('sensorimotor_common.graph_launch',
+                                               'launch_nodes') in imported
+    called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call)
+              and isinstance(n.func, ast.Name)}
+    assert {function, 'launch_nodes', 'OpaqueFunction'} <= called
+    specs = getattr(importlib.import_module(module), function)(**kwargs, namespace=namespace)
+    assert specs and {s.executable for s in specs} <= set(_console_scripts())
+    for spec in specs:
+        kw = node_arguments(spec)
+        assert kw['package'] == PACKAGE
+        assert _as_sets(_launched_argv(kw)) == _as_sets(_runner_argv(spec)), spec.name
+        if namespace:
+            assert kw['namespace'] == namespace
+            assert ('/clock', f'{namespace}/clock') in kw['remappings']
+
+
+def test_corridor_graph_description():
+    assert [s.name for s in __import__('sim_bridge.corridor_graph', fromlist=['x']).processes(
+        'b')] == [e['name'] for e in NODES]
     assert {e['executable'] for e in NODES} <= set(_console_scripts())
     assert 'cmd_vel' in RECORDED_TOPICS and '/clock' in RECORDED_TOPICS
 
 
-def test_launch_file_loads_with_ros2_launch_when_installed(prefix):
+@pytest.mark.parametrize('launch_file', sorted(LAUNCH_GRAPHS))
+def test_launch_file_loads_with_ros2_launch_when_installed(prefix, launch_file):
     launch = pytest.importorskip('launch')
     if not hasattr(launch, 'LaunchDescription'):  # only the repo's launch/ folder, no ROS launch
         pytest.skip('ROS 2 launch is not installed')
     pytest.importorskip('launch_ros')
-    spec = importlib.util.spec_from_file_location('corridor_demo_launch', LAUNCH_FILE)
+    path = ROOT / 'launch' / launch_file
+    spec = importlib.util.spec_from_file_location(path.stem.replace('.', '_'), path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     description = module.generate_launch_description()
-    from launch_ros.actions import Node
-    nodes = [a for a in description.entities if isinstance(a, Node)]
-    assert [n.node_executable for n in nodes] == [e['executable'] for e in NODES]
+    assert description.entities

@@ -86,7 +86,7 @@ def write_demo_bag(samples, path: Path):
     from sensorimotor_common.conversions import ns_to_stamp, yaw_to_quaternion
     writer = BagWriter(str(path), overwrite=True)
     t = topics.GROUND_TRUTH_POSE
-    writer.add_topic(t.name, t.msg_type)
+    writer.add_topic(t.path, t.msg_type)
     for s in samples:
         msg = PoseStamped()
         ns = int(round(s['t'] * 1e9))
@@ -94,7 +94,7 @@ def write_demo_bag(samples, path: Path):
         msg.pose.position.x, msg.pose.position.y = float(s['pose'][0]), float(s['pose'][1])
         o = msg.pose.orientation
         o.x, o.y, o.z, o.w = yaw_to_quaternion(float(s['pose'][2]))
-        writer.write(t.name, ns, serialize_message(msg))
+        writer.write(t.path, ns, serialize_message(msg))
     writer.close()
 
 
