@@ -95,6 +95,11 @@ class BagPlayer(Node):
                  wait_for_subscribers: int | None = None, wait_timeout: float | None = None,
                  recover: bool = False, node_name: str = 'bag_player', **node_kwargs):
         super().__init__(node_name, **node_kwargs)
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.published = 0
+        self.diagnostics = NodeDiagnostics(
+            self, update=lambda: self.diagnostics.set_value('messages published',
+                                                            self.published))
         p = declare(self, PLAYER_PARAMETERS, {
             'rate': rate, 'loop': loop, 'start_offset': start_offset, 'clock': clock_hz,
             'delay': delay, 'wait_for_subscribers': wait_for_subscribers,

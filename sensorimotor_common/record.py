@@ -139,6 +139,8 @@ class BagRecorder(Node):
         self._started = time.monotonic()
         self._max_duration = p['max_duration']
         self.done = False
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(self, update=self._update_diagnostics)
         self._discover()
         self.create_timer(p['discovery_period'], self._discover)
         self.create_timer(0.2, self._tick)
@@ -214,6 +216,13 @@ class BagRecorder(Node):
                 f'recording {name} [{msg_type}] '
                 f'({qos.reliability.name.lower()}, {qos.durability.name.lower()})')
 
+    def _update_diagnostics(self):
+        d = self.diagnostics
+        d.set_value('messages written', self._writer.message_count)
+        d.set_value('messages flushed', self._writer.flushed_count)
+        d.set_value('topics recorded', len(self._subs))
+        d.set_value('write errors', self._errors)
+
     def _on_message(self, name: str, data: bytes, info=None):
         # Log time: the middleware's reception stamp (system clock, unaffected by how long
         # this callback waited in the executor), or the node clock under use_sim_time.
@@ -237,6 +246,7 @@ class BagRecorder(Node):
                                self.get_clock().ros_time_is_active else t)
         except (ValueError, OSError) as exc:
             self._errors += 1
+            self.diagnostics.rejected('write failed')
             self.get_logger().warning(f'could not write a message of {name}: {exc}',
                                       throttle_duration_sec=5.0)
 

@@ -58,6 +58,9 @@ class CorridorDemonstratorNode(Node):
         self._held = None             # first pose, held until /cmd_vel has its subscribers
         self._pub = self.create_publisher(topics.CMD_VEL.message_class(), topics.CMD_VEL.name,
                                           topics.CMD_VEL.qos_profile())
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(
+            self, update=lambda: self.diagnostics.set_value('commands', self.commands))
         self.create_subscription(topics.WORLD_INFO.message_class(), topics.WORLD_INFO.name,
                                  self._on_world_info, topics.WORLD_INFO.qos_profile())
         self.create_subscription(topics.GROUND_TRUTH_POSE.message_class(),
@@ -107,6 +110,7 @@ class CorridorDemonstratorNode(Node):
 
     def _on_pose(self, msg):
         """Answer a pose whose stamp is at least one sample period after the last answer."""
+        self.diagnostics.received('pose')
         if self._demo is None:
             self._pending = msg
             return
