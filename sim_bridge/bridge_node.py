@@ -125,7 +125,8 @@ class BridgeNode(Node):
                                               self._on_reset)
         self._obs = self.world.reset(seed=p['seed'])
         self._publish_world_info()
-        for topic, msg in self._io.static_messages(self.description):
+        # worlds whose message module has no static frames yet publish none
+        for topic, msg in getattr(self._io, 'static_messages', lambda _: [])(self.description):
             self._pubs[topic.name].publish(msg)        # latched: /tf_static, /robot_description
 
         self._wall_start = time.monotonic()
