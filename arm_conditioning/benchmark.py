@@ -121,8 +121,8 @@ def _messages(bag: str, steps: int) -> list:
     from sensorimotor_common.bags import read_decoded
     from sensorimotor_common.conversions import stamp_to_ns
     parts = {}
-    wanted = {topics.ARM_JOINT_STATES.name: 0, topics.ARM_MUSCLE_STATES.name: 1,
-              topics.ARM_STIMULUS.name: 2}
+    wanted = {topics.ARM_JOINT_STATES.path: 0, topics.ARM_MUSCLE_STATES.path: 1,
+              topics.ARM_STIMULUS.path: 2}
     for topic, msg, _ in read_decoded(bag, list(wanted)):
         parts.setdefault(stamp_to_ns(msg.header.stamp), [None] * 3)[wanted[topic]] = msg
     out = [tuple(p) for _, p in sorted(parts.items()) if all(x is not None for x in p)]

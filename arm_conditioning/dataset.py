@@ -92,18 +92,18 @@ class ArmRecording:
     def from_bag(cls, path, recover: bool = False) -> 'ArmRecording':
         """Read an arm bag (see module doc).  ValueError when it holds no arm steps."""
         from sensorimotor_common.bags import read_decoded
-        wanted = [topics.ARM_JOINT_STATES.name, topics.ARM_MUSCLE_STATES.name,
-                  topics.ARM_STIMULUS.name, topics.ARM_GUIDANCE.name,
-                  topics.ARM_PREDICTION.name]
+        wanted = [topics.ARM_JOINT_STATES.path, topics.ARM_MUSCLE_STATES.path,
+                  topics.ARM_STIMULUS.path, topics.ARM_GUIDANCE.path,
+                  topics.ARM_PREDICTION.path]
         joints, muscles, stimuli, guidance, predictions = {}, {}, {}, {}, {}
-        table = {topics.ARM_JOINT_STATES.name: (joints, joint_fields),
-                 topics.ARM_MUSCLE_STATES.name: (muscles, muscle_fields),
-                 topics.ARM_STIMULUS.name: (stimuli, joint_fields)}
+        table = {topics.ARM_JOINT_STATES.path: (joints, joint_fields),
+                 topics.ARM_MUSCLE_STATES.path: (muscles, muscle_fields),
+                 topics.ARM_STIMULUS.path: (stimuli, joint_fields)}
         for topic, msg, _ in read_decoded(str(path), wanted, recover=recover):
-            if topic == topics.ARM_GUIDANCE.name:
+            if topic == topics.ARM_GUIDANCE.path:
                 guidance[_stamp_ns(msg)] = (bool(msg.hand_active), float(msg.knob_command))
                 continue
-            if topic == topics.ARM_PREDICTION.name:
+            if topic == topics.ARM_PREDICTION.path:
                 predictions[_stamp_ns(msg)] = msg
                 continue
             store, convert = table[topic]

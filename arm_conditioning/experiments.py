@@ -64,9 +64,14 @@ ELBOW = 'elbow.position'
 MOTOR = 'biceps_longus.motor_position'
 SETPOINT = 'biceps_longus.setpoint'
 KNOB = 'stimulus_knob.position'
-# topics every live run records
-LIVE_TOPICS = ('/arm/joint_states', '/arm/muscle_states', '/arm/stimulus',
-               '/arm/muscle_command', '/sim/arm/guidance', '/arm/prediction')
+
+
+def _live_topics() -> tuple:
+    """Names of the topics every live run records (relative: the recorder's namespace)."""
+    from sensorimotor_common import topics
+    return tuple(t.name for t in (topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES,
+                                  topics.ARM_STIMULUS, topics.ARM_MUSCLE_COMMAND,
+                                  topics.ARM_GUIDANCE, topics.ARM_PREDICTION))
 
 
 def _plt():
@@ -146,7 +151,7 @@ class LiveRun:
         t0 = time.monotonic()
         try:
             graph.start(NodeProcess('bag_recorder', 'bag_record', arguments=[
-                '-o', str(self.bag), '--use-sim-time', '--header-stamp', *LIVE_TOPICS],
+                '-o', str(self.bag), '--use-sim-time', '--header-stamp', *_live_topics()],
                 ready=r'recording into'), ready_timeout=60.0)
             graph.start(NodeProcess('arm_htm', 'arm_htm', params_files=[
                 config_path('arm_htm.yaml')], params=htm, ready=r'arm_htm ready'),

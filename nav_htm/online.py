@@ -150,11 +150,12 @@ def route_from_bag(bag: str) -> tuple[list, dict | None]:
     from sensorimotor_common import topics
     from sensorimotor_common.bags import read_decoded
     from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
+    from sensorimotor_common.world_info import from_bag_message
     route, world = [], None
-    for topic, msg, _ in read_decoded(bag, [topics.GROUND_TRUTH_POSE.name,
-                                            topics.WORLD_INFO.name], recover=True):
-        if topic == topics.WORLD_INFO.name:
-            world = json.loads(msg.data) if world is None else world
+    for topic, msg, _ in read_decoded(bag, [topics.GROUND_TRUTH_POSE.path,
+                                            topics.WORLD_INFO.path], recover=True):
+        if topic == topics.WORLD_INFO.path:
+            world = from_bag_message(msg) if world is None else world
             continue
         q = msg.pose.orientation
         route.append([stamp_to_ns(msg.header.stamp) * 1e-9, msg.pose.position.x,
@@ -204,7 +205,13 @@ class _Listener:
     def __init__(self, context):
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
+        from nav_htm.nav_htm_node import anomaly_from_message, retrieval_from_message
         from sensorimotor_common import topics
+        from sensorimotor_common.world_info import to_description
+        # the converters are imported here, not in the callbacks: an import in the middle of
+        # the run would stall this reader while the graph goes on
+        self._convert = {'anomaly': anomaly_from_message, 'retrieval': retrieval_from_message,
+                         'world': to_description}
         self.topics = topics
         self.node = rclpy.create_node('nav_htm_online', context=context)
         self.poses = {}        # stamp ns -> (x, y, yaw)
@@ -232,7 +239,7 @@ class _Listener:
                                       t.qos_profile())
 
     def _on_world(self, msg):
-        self.world = json.loads(msg.data)
+        self.world = self._convert['world'](msg)
 
     def _on_pose(self, msg):
         from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
@@ -258,15 +265,60 @@ class _Listener:
                                  msg.twist.angular.z))
 
     def _on_like(self, msg):
-        self.likelihoods.append(json.loads(msg.data))
+        self.likelihoods.append(self._convert['anomaly'](msg))
 
     def _on_ret(self, msg):
-        self.retrievals.append(json.loads(msg.data))
+        self.retrievals.append(self._convert['retrieval'](msg))
 
     def spin(self, seconds: float):
         deadline = time.monotonic() + seconds
         while time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.02)
+
+
+def online_graph(model: str, seed: int = 1, max_steps: int = 200, impulse_step: int = 0,
+                 impulse_amplitude: float = 15.0, composed: bool = False,
+                 bag: str | None = None, namespace: str = '') -> list:
+    """The closed-loop graph as :class:`~sensorimotor_common.process_graph.NodeProcess` specs,
+    in start order (recorder when ``bag`` is given, the Nav-HTM nodes or their composed
+    process, the lockstep bridge last): what ``nav_htm_online`` runs and
+    ``launch/nav_htm_online.launch.py`` launches."""
+    from sensorimotor_common import topics
+    from sensorimotor_common.process_graph import NodeProcess
+    from sim_bridge.corridor_graph import config_path, RECORDED_TOPICS
+    specs = []
+    if bag:
+        nav_topics = (topics.NAV_SDR.name, topics.NAV_RECORD.name, topics.PREDICTED_CMD.name,
+                      topics.ANOMALY_LIKELIHOOD.name, topics.RETRIEVAL_EVENT.name)
+        specs.append(NodeProcess('bag_recorder', 'bag_record', arguments=[
+            '--use-sim-time', '-o', str(bag), '--overwrite', *RECORDED_TOPICS, *nav_topics],
+            ready=r'recording into', namespace=namespace))
+    enc_params = {'use_sim_time': True, 'model_dir': str(model), 'motion_source': 'cmd_vel'}
+    nav_params = {'use_sim_time': True, 'model_dir': str(model), 'closed_loop': True,
+                  'learn': False, 'impulse_step': int(impulse_step),
+                  'impulse_amplitude': float(impulse_amplitude)}
+    files = [config_path('nav_htm_encoder.yaml'), config_path('nav_htm.yaml')]
+    if composed:
+        params = {f'{node}:{k}': v for node, table in (('nav_htm_encoder', enc_params),
+                                                       ('nav_htm', nav_params))
+                  for k, v in table.items()}
+        specs.append(NodeProcess('nav_htm_composed', 'nav_htm_composed', params=params,
+                                 params_files=files, rename=False,
+                                 ready=r'nav_htm_composed ready', namespace=namespace))
+    else:
+        specs.append(NodeProcess('nav_htm_encoder', 'nav_htm_encoder', params=enc_params,
+                                 params_files=files[:1], ready=r'nav_htm_encoder ready',
+                                 namespace=namespace))
+        specs.append(NodeProcess('nav_htm', 'nav_htm', params=nav_params,
+                                 params_files=files[1:], ready=r'nav_htm ready',
+                                 namespace=namespace))
+    specs.append(NodeProcess('sim_bridge', 'sim_bridge', params={
+        'world': 'corridor', 'mode': 'lockstep', 'seed': int(seed), 'gui': False,
+        'wait_for_command_publishers': 1, 'wait_for_subscribers': 2 if bag else 1,
+        'max_steps': int(max_steps), 'lockstep_timeout': 10.0},
+        params_files=[config_path('sim_bridge.yaml')], ready=r'sim_bridge ready',
+        namespace=namespace))
+    return specs
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -294,9 +346,7 @@ def _parser() -> argparse.ArgumentParser:
 def run(args) -> dict:
     """Run the closed loop; the online.json content."""
     import rclpy
-    from sensorimotor_common import topics
-    from sensorimotor_common.process_graph import NodeProcess, ProcessGraph
-    from sim_bridge.corridor_graph import config_path, RECORDED_TOPICS
+    from sensorimotor_common.process_graph import ProcessGraph
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -311,43 +361,14 @@ def run(args) -> dict:
     status = 'timeout'
     try:
         with ProcessGraph(out / 'logs') as graph:
-            if not args.no_bag:
-                bag_dir = out / 'online_bag'
-                nav_topics = (topics.NAV_SDR.name, topics.NAV_RECORD.name,
-                              topics.PREDICTED_CMD.name, topics.ANOMALY_LIKELIHOOD.name,
-                              topics.RETRIEVAL_EVENT.name)
-                graph.start(NodeProcess('bag_recorder', 'bag_record', arguments=[
-                    '--use-sim-time', '-o', str(bag_dir), '--overwrite', *RECORDED_TOPICS,
-                    *nav_topics], ready=r'recording into'))
-            enc_params = {'use_sim_time': True, 'model_dir': str(args.model),
-                          'motion_source': 'cmd_vel'}
-            nav_params = {'use_sim_time': True, 'model_dir': str(args.model),
-                          'closed_loop': True, 'learn': False,
-                          'impulse_step': int(args.impulse_step),
-                          'impulse_amplitude': float(args.impulse_amplitude)}
-            files = [config_path('nav_htm_encoder.yaml'), config_path('nav_htm.yaml')]
-            if args.composed:
-                params = {f'{node}:{k}': v for node, table in (('nav_htm_encoder', enc_params),
-                                                               ('nav_htm', nav_params))
-                          for k, v in table.items()}
-                graph.start(NodeProcess('nav_htm_composed', 'nav_htm_composed', params=params,
-                                        params_files=files, rename=False,
-                                        ready=r'nav_htm_composed ready'), ready_timeout=120.0)
-            else:
-                graph.start(NodeProcess('nav_htm_encoder', 'nav_htm_encoder', params=enc_params,
-                                        params_files=files[:1],
-                                        ready=r'nav_htm_encoder ready'))
-                graph.start(NodeProcess('nav_htm', 'nav_htm', params=nav_params,
-                                        params_files=files[1:], ready=r'nav_htm ready'),
-                            ready_timeout=120.0)
+            for spec in online_graph(args.model, seed=args.seed, max_steps=max_steps,
+                                     impulse_step=args.impulse_step,
+                                     impulse_amplitude=args.impulse_amplitude,
+                                     composed=args.composed,
+                                     bag=None if args.no_bag else str(out / 'online_bag')):
+                graph.start(spec, ready_timeout=120.0)
             enc_log, nav_log = (('nav_htm_composed',) * 2 if args.composed
                                 else ('nav_htm_encoder', 'nav_htm'))
-            subscribers = 1 if args.no_bag else 2
-            graph.start(NodeProcess('sim_bridge', 'sim_bridge', params={
-                'world': 'corridor', 'mode': 'lockstep', 'seed': int(args.seed), 'gui': False,
-                'wait_for_command_publishers': 1, 'wait_for_subscribers': subscribers,
-                'max_steps': max_steps, 'lockstep_timeout': 10.0},
-                params_files=[config_path('sim_bridge.yaml')], ready=r'sim_bridge ready'))
             # the bridge publishes its first observation once this process subscribes the
             # pose; before that, make sure the encoder reads the bridge's images and the
             # Nav-HTM node the encoder's records (a lost first observation would stall the

@@ -12,6 +12,18 @@ set(INTERFACE_FILES
   "msg/MuscleCommand.msg"
   "msg/ArmGuidance.msg"
   "msg/ArmPrediction.msg"
+  "msg/WalkCommand.msg"
+  "msg/LandmarkIdentities.msg"
+  "msg/DockingState.msg"
+  "msg/DockingEstimate.msg"
+  "msg/NavRecord.msg"
+  "msg/NavAnomaly.msg"
+  "msg/NavRetrieval.msg"
+  "msg/ImageCategory.msg"
+  "msg/WorldObject.msg"
+  "msg/RouteLandmark.msg"
+  "msg/WorldInfo.msg"
+  "srv/ResetTrial.srv"
   "srv/SaveModel.srv"
   "srv/LoadModel.srv"
 )
@@ -20,6 +32,7 @@ set(INTERFACE_DEPENDENCIES
   builtin_interfaces
   std_msgs
   geometry_msgs
+  diagnostic_msgs
 )
 
 foreach(dependency IN LISTS INTERFACE_DEPENDENCIES)

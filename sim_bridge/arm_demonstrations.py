@@ -139,16 +139,16 @@ def check_and_summarise(bag: Path, info: dict) -> dict:
     for name, msg, _ in read_decoded(str(bag)):
         if name in stamps:
             stamps[name].append(_stamp_ns(msg))
-        if name == topics.ARM_JOINT_STATES.name:
+        if name == topics.ARM_JOINT_STATES.path:
             joints.append((_stamp_ns(msg), list(msg.position)))
-        elif name == topics.ARM_MUSCLE_STATES.name:
+        elif name == topics.ARM_MUSCLE_STATES.path:
             muscles[_stamp_ns(msg)] = msg
-        elif name == topics.ARM_STIMULUS.name:
+        elif name == topics.ARM_STIMULUS.path:
             knobs[_stamp_ns(msg)] = msg.position[0]
-        elif name == topics.ARM_HAND.name:
+        elif name == topics.ARM_HAND.path:
             f = msg.wrench.force
             hand.append(math.sqrt(f.x * f.x + f.y * f.y + f.z * f.z))
-        elif name == topics.ARM_MUSCLE_COMMAND.name and len(msg.name):
+        elif name == topics.ARM_MUSCLE_COMMAND.path and len(msg.name):
             commands += 1
     steps = steps_of(info['duration'])
     expected = [k * 20_000_000 for k in range(steps)]
@@ -184,7 +184,7 @@ def check_and_summarise(bag: Path, info: dict) -> dict:
             'duration': float(info['duration'])}
 
 
-def compact_bag(src: Path, dst: Path, leave_out=(topics.CLOCK.name,)) -> dict:
+def compact_bag(src: Path, dst: Path, leave_out=(topics.CLOCK.path,)) -> dict:
     """Copy bag ``src`` to ``dst`` but the ``leave_out`` topics, in large chunks: the same CDR
     bytes, log time = header stamp for every stamped message (the recorder keeps its receive
     time for a stamp of 0), publish time = log time, in log-time order; topic -> count."""
@@ -314,7 +314,7 @@ def main(argv=None) -> int:
                 print(f'  {name}: not kept: ' + '; '.join(row['problems']), file=sys.stderr)
                 return 1
             compact = run / name
-            kept = {t: n for t, n in row['counts'].items() if t != topics.CLOCK.name}
+            kept = {t: n for t, n in row['counts'].items() if t != topics.CLOCK.path}
             if compact_bag(bag, compact) != kept:
                 print(f'  {name}: the compact copy lost messages; not kept', file=sys.stderr)
                 return 1

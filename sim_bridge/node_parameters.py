@@ -50,11 +50,6 @@ BRIDGE_PARAMETERS = (
     # arm world only (sim_bridge/arm_io.py world_arguments)
     ParamSpec('arm_noise', 1.0, "arm: scale of the sensor noise and quantisation (1 = the real "
               "arm's, 0 = exact readings)", 0.0, 10.0),
-    # /sim/reset (the next trial in the same graph), read at each reset
-    ParamSpec('trial_seed', -1, 'seed of the world at the next /sim/reset; negative = seed + '
-              'the number of resets so far', -1, 2**31 - 1, read_only=False),
-    ParamSpec('start_pose', '', "start pose 'x, y, yaw' (m, m, rad) at the next /sim/reset, "
-              'for worlds that take one (docking); empty = the random start', read_only=False),
 )
 register('sim_bridge', BRIDGE_PARAMETERS, 'sim_bridge.yaml')
 

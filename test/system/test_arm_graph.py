@@ -57,9 +57,9 @@ def test_every_step_is_in_the_bag_once_on_every_topic(recorded):
     got = _mcap_messages(bag)
     for t in (topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS,
               topics.ARM_HAND, topics.ARM_GUIDANCE, topics.ARM_MUSCLE_COMMAND):
-        times = [lt for lt, _ in got[t.name]]
+        times = [lt for lt, _ in got[t.path]]
         assert times == [k * 20_000_000 for k in range(STEPS)], t.name
-        stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in got[t.name]]
+        stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in got[t.path]]
         assert stamps == times, t.name
     assert len(got[topics.WORLD_INFO.name]) == 1
     assert topics.CLOCK.name not in got                       # left out of the committed copy
