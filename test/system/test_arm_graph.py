@@ -61,28 +61,28 @@ def test_every_step_is_in_the_bag_once_on_every_topic(recorded):
         assert times == [k * 20_000_000 for k in range(STEPS)], t.name
         stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for _, m in got[t.path]]
         assert stamps == times, t.name
-    assert len(got[topics.WORLD_INFO.name]) == 1
+    assert len(got[topics.WORLD_INFO.path]) == 1
     assert topics.CLOCK.name not in got                       # left out of the committed copy
     # the recorder's own bag had the clock, one per step
     raw = _mcap_messages(work / 'arm_stimulus_lifts' / 'bag')
-    assert len(raw[topics.CLOCK.name]) >= STEPS
+    assert len(raw[topics.CLOCK.path]) >= STEPS
 
 
 def test_the_bag_holds_a_stimulus_then_a_lift(recorded):
     got = _mcap_messages(recorded[0])
-    knob = np.array([m.position[0] for _, m in got[topics.ARM_STIMULUS.name]])
-    elbow = np.array([m.position[3] for _, m in got[topics.ARM_JOINT_STATES.name]])
-    assert list(got[topics.ARM_JOINT_STATES.name][0][1].name)[3] == 'elbow'
+    knob = np.array([m.position[0] for _, m in got[topics.ARM_STIMULUS.path]])
+    elbow = np.array([m.position[3] for _, m in got[topics.ARM_JOINT_STATES.path]])
+    assert list(got[topics.ARM_JOINT_STATES.path][0][1].name)[3] == 'elbow'
     onset = int(np.argmax(knob > 0.3))
     assert onset > 0 and knob.max() > 0.8
     lift = int(np.argmax(elbow > elbow[0] + math.radians(20.0)))
     assert onset < lift < onset + 60                          # the lift follows within 1.2 s
-    modes = [list(m.control_mode) for _, m in got[topics.ARM_MUSCLE_STATES.name]]
+    modes = [list(m.control_mode) for _, m in got[topics.ARM_MUSCLE_STATES.path]]
     assert set(modes[-1]) == {1}                              # FORCE mode while taught
-    assert all(g.hand_active for _, g in got[topics.ARM_GUIDANCE.name][:STEPS - 1])
-    first = got[topics.ARM_MUSCLE_COMMAND.name][0][1]
+    assert all(g.hand_active for _, g in got[topics.ARM_GUIDANCE.path][:STEPS - 1])
+    first = got[topics.ARM_MUSCLE_COMMAND.path][0][1]
     assert len(first.name) == 11 and all(len(m.name) == 0 for _, m in
-                                         got[topics.ARM_MUSCLE_COMMAND.name][1:])
+                                         got[topics.ARM_MUSCLE_COMMAND.path][1:])
 
 
 def test_rosbags_reads_it_too(recorded):
@@ -91,15 +91,15 @@ def test_rosbags_reads_it_too(recorded):
         counts = {}
         for connection, _, _ in reader.messages():
             counts[connection.topic] = counts.get(connection.topic, 0) + 1
-    assert counts[topics.ARM_MUSCLE_STATES.name] == STEPS
+    assert counts[topics.ARM_MUSCLE_STATES.path] == STEPS
 
 
 def test_the_graph_run_equals_the_in_process_run(recorded):
     """Lockstep over DDS changes nothing: the same seed gives the same readings."""
     from sim_bridge.arm_guidance import run_scenario
     got = _mcap_messages(recorded[0])
-    joints = [m for _, m in got[topics.ARM_JOINT_STATES.name]]
-    muscles = [m for _, m in got[topics.ARM_MUSCLE_STATES.name]]
+    joints = [m for _, m in got[topics.ARM_JOINT_STATES.path]]
+    muscles = [m for _, m in got[topics.ARM_MUSCLE_STATES.path]]
     for k, (obs, _) in enumerate(run_scenario('stimulus_lifts', SECONDS, seed=SEED)):
         assert list(joints[k].position) == obs.joint_position.tolist(), k
         assert list(muscles[k].force) == obs.force.tolist(), k
