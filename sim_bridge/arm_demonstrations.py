@@ -133,7 +133,7 @@ def check_and_summarise(bag: Path, info: dict) -> dict:
     from sensorimotor_common.bags import bag_summary, read_decoded
     from sim_bridge.worlds.arm_model import JOINT_NAMES
     summary = bag_summary(str(bag), recover=False)
-    stamps = {t.name: [] for t in STAMPED}
+    stamps = {t.path: [] for t in STAMPED}
     joints, muscles, knobs, hand = [], {}, {}, []
     commands = 0
     for name, msg, _ in read_decoded(str(bag)):
@@ -191,7 +191,7 @@ def compact_bag(src: Path, dst: Path, leave_out=(topics.CLOCK.path,)) -> dict:
     from sensorimotor_common.bags import BagWriter, bag_topics, read_messages
     from sensorimotor_common.record import header_stamp_ns
     infos = {n: i for n, i in bag_topics(str(src)).items() if n not in leave_out}
-    stamped = {t.name for t in STAMPED}
+    stamped = {t.path for t in STAMPED}
     messages = []
     for m in read_messages(str(src), topics=list(infos)):
         t = header_stamp_ns(m.data) if m.topic in stamped else m.log_time
