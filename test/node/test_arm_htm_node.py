@@ -162,6 +162,21 @@ def test_a_stalled_stream_is_reported(context, fields_file):
     assert not h.arm._stalled
 
 
+def test_in_recall_a_stalled_stream_holds_the_last_setpoint(context, fields_file):
+    h = ArmHarness(context, fields_file=str(fields_file), stall_timeout=0.05)
+    for step in range(6 * PERIOD):
+        h.send_step(step, setpoint_at(step))
+    assert h.arm.set_parameters([Parameter('recall', value=True)])[0].successful
+    for step in range(6 * PERIOD, 6 * PERIOD + 5):
+        cmd = h.send_step(step, setpoint_at(step))
+    last = cmd.setpoint[0]
+    assert h.arm.last_setpoint == last
+    before = len(h.commands)
+    h.spin_until(lambda: h.arm.stalls == 1 and len(h.commands) > before)
+    held = h.commands[-1]
+    assert list(held.name) == ['biceps_longus'] and held.setpoint[0] == last
+
+
 def test_save_load_and_refusals(context, fields_file, tmp_path):
     from sensorimotor_interfaces.srv import LoadModel, SaveModel
     h = ArmHarness(context, fields_file=str(fields_file))
