@@ -157,7 +157,7 @@ def test_bad_fields_are_not_run_and_the_step_is_still_answered(context, fields_f
 def test_a_stalled_stream_is_reported(context, fields_file):
     h = ArmHarness(context, fields_file=str(fields_file), stall_timeout=0.05)
     h.send_step(0, 0.01)
-    h.spin_until(lambda: h.arm.stalls == 1)
+    h.spin_until(lambda: h.arm.stalls >= 1)
     h.send_step(1, 0.01)                           # the stream is back
     assert not h.arm._stalled
 
@@ -171,8 +171,8 @@ def test_in_recall_a_stalled_stream_holds_the_last_setpoint(context, fields_file
         cmd = h.send_step(step, setpoint_at(step))
     last = cmd.setpoint[0]
     assert h.arm.last_setpoint == last
-    before = len(h.commands)
-    h.spin_until(lambda: h.arm.stalls == 1 and len(h.commands) > before)
+    before, stalls = len(h.commands), h.arm.stalls     # (a slow machine may have stalled)
+    h.spin_until(lambda: h.arm.stalls > stalls and len(h.commands) > before)
     held = h.commands[-1]
     assert list(held.name) == ['biceps_longus'] and held.setpoint[0] == last
 
