@@ -17,10 +17,11 @@ The search runs in sprints, as NuPIC's swarming did:
    each; the best few go on;
 3. for each of those, PSO over both encoders' ``n`` and the classifier's learning rate;
 4. the best pair plus each other finalist as a third field, tuned likewise; a third field
-   stays only when it improves the score.
+   stays only when it lowers the best score by more than 5 % of it (less is within the noise
+   of one run: the paper's model has two fields).
 
 PSO: positions in ``[0, 1]^d`` (``n`` on a log scale over 64..1024 bits, the classifier rate
-on a log scale over 0.003..0.3), inertia 0.7, cognitive and social weights 1.5, velocities
+on a log scale over 0.0005..0.3), inertia 0.7, cognitive and social weights 1.5, velocities
 clamped to 0.3, seeded.  Each sprint's particles run in parallel on ``--jobs`` processes.
 The winner is written (``--out``) as the model config the arm HTM node loads
 (``fields_file``), with the scores of every sprint under ``about``.  Progress goes to
@@ -44,7 +45,8 @@ __all__ = ['SearchSpace', 'score_config', 'field_range', 'candidate_fields', 'ps
            'search_fields', 'main']
 
 N_BOUNDS = (64, 1024)          # encoder bits searched (log scale)
-ALPHA_BOUNDS = (0.003, 0.3)    # classifier learning rate searched (log scale)
+ALPHA_BOUNDS = (0.0005, 0.3)   # classifier learning rate searched (log scale)
+MIN_GAIN = 0.05                # a third field must lower the score by 5 % of it to stay
 DEFAULT_N = 272                # bits per field of the paper's two-field models
 W = 21                         # active bits per field (NuPIC's default)
 
@@ -248,7 +250,7 @@ def search_fields(recording, target: str, horizon: int = 10, window: float = 60.
                 p, s, _ = pso(sp, evaluate, max(2, particles // 2), max(1, iterations // 2),
                               rng, log, start=start)
                 trio[c] = round(s, 3)
-                if s < best[1]:
+                if s < best[1] * (1.0 - MIN_GAIN):
                     best = (sp.config(p), s)
             sprints.append({'sprint': 4, 'third_fields': trio})
     finally:
