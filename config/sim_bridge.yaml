@@ -21,4 +21,8 @@ sim_bridge:
     latency: none                # docking only: none | lan | wifi (paper Table 1)
     camera_share: 0.5            # docking only: share of each cycle latency on the camera
     command_share: -1.0          # docking only: share on the commands; negative = 1 - camera_share
+    start_jitter: 0.03           # corridor only: std of the start position, m (cut at 3 std)
+    start_yaw_jitter: 2.0        # corridor only: std of the start heading, deg
+    layout_jitter: 0.0           # corridor only: objects up to this far from nominal, m (per seed)
+    chair_turn: 20.0             # corridor only: with layout_jitter, the chair turned up to this, deg
     arm_noise: 1.0               # arm only: sensor noise scale (1 = the real arm's, 0 = exact)

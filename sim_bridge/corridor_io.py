@@ -8,6 +8,7 @@ REP 105 / REP 103: ``odom -> base_footprint``, optical frames z forward, x right
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 from sensorimotor_common import topics, world_info as world_info_msg
 from sensorimotor_common.conversions import (array_to_image, finite_twist, ns_to_stamp,
@@ -66,6 +67,15 @@ class Covariances:
 def time_to_ns(t: float) -> int:
     """Sim time in seconds -> integer nanoseconds (rounded, so 0.1 s steps stay exact)."""
     return int(round(float(t) * 1e9))
+
+
+def world_arguments(params: dict) -> dict:
+    """Bridge parameters -> CorridorWorld keyword arguments (start and layout variation;
+    degrees to radians)."""
+    return {'start_jitter': (float(params.get('start_jitter', 0.03)),
+                             math.radians(float(params.get('start_yaw_jitter', 2.0)))),
+            'layout_jitter': float(params.get('layout_jitter', 0.0)),
+            'chair_turn': math.radians(float(params.get('chair_turn', 20.0)))}
 
 
 def message_arguments(description: dict) -> tuple:

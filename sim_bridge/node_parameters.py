@@ -47,6 +47,16 @@ BRIDGE_PARAMETERS = (
               'camera frames', 0.0, 1.0),
     ParamSpec('command_share', -1.0, 'docking: fraction of each cycle latency that delays the '
               'walk commands; negative = 1 - camera_share', -1.0, 1.0),
+    # corridor world only (sim_bridge/corridor_io.py world_arguments)
+    ParamSpec('start_jitter', 0.03, 'corridor: std of the start position per axis, m (each '
+              'draw cut at 3 std); 0.10 = the varied starts of the online rate', 0.0, 0.2),
+    ParamSpec('start_yaw_jitter', 2.0, 'corridor: std of the start heading, deg (cut at 3 '
+              'std); 5 = the varied starts of the online rate', 0.0, 10.0),
+    ParamSpec('layout_jitter', 0.0, 'corridor: the doors, the chair and the cabinet up to this '
+              'far from their nominal places, m, drawn per seed; 0 = the nominal layout',
+              0.0, 0.3),
+    ParamSpec('chair_turn', 20.0, 'corridor: with layout_jitter the chair is turned by up to '
+              'this much, deg', 0.0, 90.0),
     # arm world only (sim_bridge/arm_io.py world_arguments)
     ParamSpec('arm_noise', 1.0, "arm: scale of the sensor noise and quantisation (1 = the real "
               "arm's, 0 = exact readings)", 0.0, 10.0),

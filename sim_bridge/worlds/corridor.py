@@ -62,13 +62,22 @@ small jitter; wheel odometry integrates the measured wheel joint velocities with
 per-period scale noise and a per-run calibration bias (``odom_noise``), so it drifts like a real
 Kobuki; the gyro reads the base's yaw rate plus a per-run bias and white noise (``gyro_noise``).
 
+Variation by seed (a real hallway never repeats a run): the start (``start_jitter``: by default
+std 3 cm per axis and 2 deg, the demonstrations' worlds; :data:`VARIED_START` = 10 cm and 5 deg,
+up to 30 cm and 15 deg; every draw cut at 3 std), the wheel gains and the sensor noise; with
+``layout_jitter`` the objects move too (:class:`CorridorLayout`: the open door along its wall and
+its wall along the corridor, the closed door along the end wall, the chair along and off the end
+wall and turned by up to ``chair_turn``, the cabinet along and off the office wall), drawn from
+their own stream of the seed, so the start and noise of a seed are the same with and without it;
+``describe()['route']`` follows the moved objects (its ``layout`` entry holds the offsets).
+
 The world receives its pybullet client id and never connects, disconnects or owns the loop
 (the bullet_client / gym-pybullet-drones convention): the bridge calls :meth:`step` once per
 control period.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 import math
 from pathlib import Path
 
@@ -129,6 +138,10 @@ ROUTE_Y = CHAIR_FRONT + STOP_DISTANCE                # -6.58: office drive line
 CABINET_FRONT = OFFICE_X[1] - CABINET_DEPTH - 0.02   # 16.08 (drawer fronts)
 CABINET_STOP_X = CABINET_FRONT - STOP_DISTANCE       # 15.68
 OFFICE_DOOR_WIDTH = 1.0
+CHAIR_MAX_EAST = 0.05                                 # m; the chair's room towards the east wall
+START_CUT = 3.0                                       # start jitter draws are cut at 3 std
+VARIED_START = (0.10, math.radians(5.0))              # m, rad: std of the varied starts
+VARIED_LAYOUT = 0.20                                  # m: objects up to this far off nominal
 
 COLORS = {
     'wall': (0.86, 0.82, 0.72, 1.0),
@@ -162,6 +175,42 @@ class BaseCommand:
 
     linear: float
     angular: float
+
+
+@dataclass(frozen=True)
+class CorridorLayout:
+    """Where the movable objects stand, as offsets from the nominal layout (m, rad).
+
+    open_door_y : the open door's centre along its wall (nominal 0).
+    cross_wall_dx : the wall holding the open door, along the corridor (nominal x = 6.0).
+    closed_door_y : the closed door's centre along the end wall (nominal 0).
+    chair_dx : the chair's centre across the side corridor (nominal x = ROUTE_X).
+    chair_dy : the chair's back off the side corridor's end wall (>= 0; nominal 2 cm).
+    chair_yaw : the chair turned about its centre (nominal: facing north).
+    cabinet_y : the cabinet's centre along the office's east wall (nominal ROUTE_Y).
+    cabinet_dx : the cabinet's back off that wall (>= 0).
+    """
+
+    open_door_y: float = 0.0
+    cross_wall_dx: float = 0.0
+    closed_door_y: float = 0.0
+    chair_dx: float = 0.0
+    chair_dy: float = 0.0
+    chair_yaw: float = 0.0
+    cabinet_y: float = 0.0
+    cabinet_dx: float = 0.0
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator, jitter: float, chair_turn: float) -> 'CorridorLayout':
+        """Offsets uniform within +-``jitter`` m (the chair across the corridor at most 5 cm
+        towards the near wall; the chair and the cabinet off their walls by 0 .. ``jitter``)
+        and the chair turned uniformly within +-``chair_turn`` rad."""
+        u = [float(x) for x in rng.uniform(-1.0, 1.0, 8)]
+        j = float(jitter)
+        return cls(open_door_y=j * u[0], cross_wall_dx=j * u[1], closed_door_y=j * u[2],
+                   chair_dx=min(j * u[3], CHAIR_MAX_EAST), chair_dy=j * 0.5 * (u[4] + 1.0),
+                   chair_yaw=float(chair_turn) * u[5], cabinet_y=j * u[6],
+                   cabinet_dx=j * 0.5 * (u[7] + 1.0))
 
 
 @dataclass(frozen=True)
@@ -248,10 +297,16 @@ class CorridorWorld:
     gyro_noise : float
         rad/s, std of the gyro's white noise (the per-run bias has a fifth of it).
     start_jitter : (float, float)
-        Std of the start position (m, per axis) and yaw (rad).
+        Std of the start position (m, per axis) and yaw (rad), each draw cut at 3 std
+        (default 3 cm and 2 deg; :data:`VARIED_START`: starts up to 30 cm and 15 deg off).
     speed_noise : float
         Std of the per-run speed gain of both wheels (each wheel adds a twentieth of it, and a
         quarter of it is drawn anew for each wheel every control period).
+    layout_jitter : float
+        m; the objects move by up to this much from the nominal layout, drawn per seed
+        (:meth:`CorridorLayout.draw`); 0 = the nominal layout.
+    chair_turn : float
+        rad; with ``layout_jitter`` the chair is turned by up to this much.
     """
 
     name = 'corridor'
@@ -261,15 +316,19 @@ class CorridorWorld:
 
     def __init__(self, client_id: int, seed: int = 0, image_width=160, image_height=120,
                  odom_noise=0.005, gyro_noise=0.005, start_jitter=(0.03, math.radians(2.0)),
-                 speed_noise=0.02):
+                 speed_noise=0.02, layout_jitter=0.0, chair_turn=math.radians(20.0)):
         image_width, image_height = int(image_width), int(image_height)
         if not (8 <= image_width <= MAX_IMAGE[0] and 8 <= image_height <= MAX_IMAGE[1]):
             raise ValueError(f'image size must be between 8x8 and {MAX_IMAGE[0]}x{MAX_IMAGE[1]},'
                              f' got {image_width}x{image_height}')
         for label, value in (('odom_noise', odom_noise), ('gyro_noise', gyro_noise),
-                             ('speed_noise', speed_noise)):
+                             ('speed_noise', speed_noise), ('layout_jitter', layout_jitter),
+                             ('chair_turn', chair_turn)):
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f'{label} must be finite and >= 0, got {value!r}')
+        if layout_jitter > 0.30:
+            raise ValueError(f'layout_jitter above 0.30 m leaves no room to pass, got '
+                             f'{layout_jitter!r}')
         start_jitter = tuple(float(s) for s in start_jitter)
         if len(start_jitter) != 2 or not all(math.isfinite(s) and s >= 0 for s in start_jitter):
             raise ValueError(f'start_jitter must be (metres >= 0, radians >= 0), '
@@ -280,6 +339,9 @@ class CorridorWorld:
         self.gyro_noise = float(gyro_noise)
         self.start_jitter = start_jitter
         self.speed_noise = float(speed_noise)
+        self.layout_jitter = float(layout_jitter)
+        self.chair_turn = float(chair_turn)
+        self.layout = CorridorLayout()
         self.camera = self._intrinsics(image_width, image_height)
         self._substep = 1.0 / self.physics_rate
         self._objects: list[dict] = []        # name, category, body ids, aabb
@@ -288,7 +350,7 @@ class CorridorWorld:
         self._static_bodies: list[int] = []
         self._robot: int | None = None
         self._configure_physics()
-        self._build_scene()
+        self._build_scene(self.layout)
         self.reset(self.seed)
 
     # --- public API ------------------------------------------------------------------------
@@ -298,9 +360,14 @@ class CorridorWorld:
             self.seed = int(seed)
         self._rng = np.random.default_rng(self.seed)
         rng = self._rng
-        dx, dy = rng.normal(0.0, self.start_jitter[0], 2)
-        dyaw = rng.normal(0.0, self.start_jitter[1])
+        dx, dy = np.clip(rng.normal(0.0, 1.0, 2), -START_CUT, START_CUT) * self.start_jitter[0]
+        dyaw = float(np.clip(rng.normal(0.0, 1.0), -START_CUT, START_CUT)) * self.start_jitter[1]
         self._start = (float(dx), float(dy), float(dyaw))
+        layout = (CorridorLayout.draw(np.random.default_rng([self.seed, 2]), self.layout_jitter,
+                                      self.chair_turn) if self.layout_jitter else CorridorLayout())
+        if layout != self.layout:
+            self._clear_scene()
+            self._build_scene(layout)
         # per run: a common speed gain and a small left/right imbalance of the wheels
         self._wheel_gain = (1.0 + rng.normal(0.0, self.speed_noise)
                             + rng.normal(0.0, self.speed_noise / 20.0, 2))
@@ -458,38 +525,73 @@ class CorridorWorld:
                          'center': [round(v, 4) for v in o['center']],
                          'size': [round(v, 4) for v in o['size']]}
                         for o in self._objects],
-            'route': {
-                'stop_distance': STOP_DISTANCE,
-                'stop_distance_from': 'base centre (= camera optical centre) to the face',
-                'start': [0.0, 0.0, 0.0],
-                'landmarks': [
-                    {'name': 'open_door', 'behaviour': 'pass_through',
-                     'point': [CROSS_WALL_X, 0.0], 'width': DOOR_WIDTH, 'heading': 0.0},
-                    {'name': 'closed_door', 'behaviour': 'stop_and_turn',
-                     'face': ['x', CLOSED_DOOR_FACE], 'stop': [ROUTE_X, 0.0],
-                     'heading': 0.0, 'turn_to': -math.pi / 2},
-                    {'name': 'chair', 'behaviour': 'stop_and_turn_left',
-                     'face': ['y', CHAIR_FRONT], 'stop': [ROUTE_X, ROUTE_Y],
-                     'heading': -math.pi / 2, 'turn_to': 0.0},
-                    {'name': 'cabinet', 'behaviour': 'stop',
-                     'face': ['x', CABINET_FRONT], 'stop': [CABINET_STOP_X, ROUTE_Y],
-                     'heading': 0.0},
-                ],
-            },
+            'layout': {k: round(v, 4) for k, v in asdict(self.layout).items()},
+            'route': self._route(),
         }
+
+    def _route(self) -> dict:
+        """The route of ``describe()``: start and landmarks where this run's layout puts
+        them (stop points 0.40 m before the faces)."""
+        g = self._geometry(self.layout)
+        return {
+            'stop_distance': STOP_DISTANCE,
+            'stop_distance_from': 'base centre (= camera optical centre) to the face',
+            'start': [0.0, 0.0, 0.0],
+            'landmarks': [
+                {'name': 'open_door', 'behaviour': 'pass_through',
+                 'point': [g['cross_x'], g['open_y']], 'width': DOOR_WIDTH, 'heading': 0.0},
+                {'name': 'closed_door', 'behaviour': 'stop_and_turn',
+                 'face': ['x', CLOSED_DOOR_FACE],
+                 'stop': [CLOSED_DOOR_FACE - STOP_DISTANCE, g['closed_y']],
+                 'heading': 0.0, 'turn_to': -math.pi / 2},
+                {'name': 'chair', 'behaviour': 'stop_and_turn_left',
+                 'face': ['y', g['chair_front']],
+                 'stop': [g['chair_x'], g['chair_front'] + STOP_DISTANCE],
+                 'heading': -math.pi / 2, 'turn_to': 0.0},
+                {'name': 'cabinet', 'behaviour': 'stop',
+                 'face': ['x', g['cabinet_front']],
+                 'stop': [g['cabinet_front'] - STOP_DISTANCE, g['cabinet_y']],
+                 'heading': 0.0},
+            ],
+        }
+
+    @staticmethod
+    def _geometry(layout: 'CorridorLayout') -> dict:
+        """Positions (m, rad) of a layout's movable objects: the open door's wall x and
+        centre y, the closed door's y, the chair's centre, yaw and front-most y (the face the
+        route stops at), the cabinet's back x, centre y and drawer-front x."""
+        sx, sy = CHAIR_SIZE[0] / 2, CHAIR_SIZE[1] / 2
+        chair_y = SIDE_SOUTH + 0.02 + layout.chair_dy + sy
+        yaw = layout.chair_yaw
+        back = OFFICE_X[1] - layout.cabinet_dx
+        return {'cross_x': CROSS_WALL_X + layout.cross_wall_dx, 'open_y': layout.open_door_y,
+                'closed_y': layout.closed_door_y, 'chair_x': ROUTE_X + layout.chair_dx,
+                'chair_y': chair_y, 'chair_yaw': yaw,
+                'chair_front': chair_y + sy * math.cos(yaw) + sx * abs(math.sin(yaw)),
+                'cabinet_back': back, 'cabinet_y': ROUTE_Y + layout.cabinet_y,
+                'cabinet_front': back - CABINET_DEPTH - 0.02}
 
     def close(self):
         """Remove this world's bodies from the client (the client itself stays open)."""
-        bodies = list(self._static_bodies)
+        self._clear_scene()
         if self._robot is not None:
-            bodies.append(self._robot)
-        for body in bodies:
+            try:
+                pb.removeBody(self._robot, physicsClientId=self.client)
+            except pb.error:
+                pass
+        self._robot = None
+
+    def _clear_scene(self):
+        """Remove the static bodies (everything but the robot)."""
+        for body in self._static_bodies:
             try:
                 pb.removeBody(body, physicsClientId=self.client)
             except pb.error:
                 pass
         self._static_bodies = []
-        self._robot = None
+        self._objects = []
+        self._category_of_body = {}
+        self._name_of_body = {}
 
     # --- internals ---------------------------------------------------------------------------
     @staticmethod
@@ -508,13 +610,16 @@ class CorridorWorld:
                                      numSolverIterations=SOLVER_ITERATIONS,
                                      deterministicOverlappingPairs=1, physicsClientId=c)
 
-    def _body(self, parts, category, name, collide=True):
-        """Static bodies from boxes, parts = [(center, half_extents, rgba), ...].
+    def _body(self, parts, category, name, collide=True, base=(0.0, 0.0, 0.0)):
+        """Static bodies from boxes, parts = [(center, half_extents, rgba), ...] in the frame
+        of ``base`` = (x m, y m, yaw rad) on the floor (default: the world frame).
 
         pybullet takes at most 16 shapes per shape array, so longer lists become several
-        bodies; they form one object of ``describe()``.
+        bodies; they form one object of ``describe()`` (its box: the world-frame bounds).
         """
         c = self.client
+        bx, by, byaw = (float(v) for v in base)
+        orn = pb.getQuaternionFromEuler((0.0, 0.0, byaw))
         bodies = []
         for k in range(0, len(parts), MAX_SHAPES):
             chunk = parts[k:k + MAX_SHAPES]
@@ -529,13 +634,17 @@ class CorridorWorld:
                 col = pb.createCollisionShapeArray(
                     shapeTypes=[pb.GEOM_BOX] * len(chunk), halfExtents=halves,
                     collisionFramePositions=centers, physicsClientId=c)
-            body = pb.createMultiBody(0.0, col, vis, [0.0, 0.0, 0.0], physicsClientId=c)
+            body = pb.createMultiBody(0.0, col, vis, [bx, by, 0.0], orn, physicsClientId=c)
             self._static_bodies.append(body)
             self._category_of_body[body] = category
             self._name_of_body[body] = name
             bodies.append(body)
-        lo = np.min([np.subtract(p[0], p[1]) for p in parts], axis=0)
-        hi = np.max([np.add(p[0], p[1]) for p in parts], axis=0)
+        cy, sy = math.cos(byaw), math.sin(byaw)
+        corners = np.array([[p[0][0] + ex * p[1][0], p[0][1] + ey * p[1][1], p[0][2] + ez * p[1][2]]
+                            for p in parts for ex in (-1, 1) for ey in (-1, 1) for ez in (-1, 1)])
+        world = np.column_stack([bx + cy * corners[:, 0] - sy * corners[:, 1],
+                                 by + sy * corners[:, 0] + cy * corners[:, 1], corners[:, 2]])
+        lo, hi = world.min(axis=0), world.max(axis=0)
         self._objects.append({'name': name, 'category': category, 'bodies': bodies,
                               'center': ((lo + hi) / 2).tolist(), 'size': (hi - lo).tolist()})
         return bodies
@@ -546,7 +655,11 @@ class CorridorWorld:
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
         return (((lo + hi) / 2).tolist(), ((hi - lo) / 2).tolist(), COLORS[color])
 
-    def _build_scene(self):
+    def _build_scene(self, layout: 'CorridorLayout'):
+        """Build floor, walls, doors and objects where ``layout`` puts them."""
+        self.layout = layout
+        g = self._geometry(layout)
+        cross_x, open_y = g['cross_x'], g['open_y']
         c, box, t, h = self.client, self._box, WALL_T, WALL_H
         y0, y1 = CORRIDOR_Y
         # floor: an infinite collision plane, a light slab and darker 1 m tiles on top
@@ -563,7 +676,7 @@ class CorridorWorld:
         self._name_of_body[floor] = 'floor'
         self._floor = floor
         # (x0, y0, x1, y1, dim): the far corridor beyond the open door is unlit (dim colours)
-        xd = CROSS_WALL_X + t / 2
+        xd = cross_x + t / 2
         rooms = [(CORRIDOR_WEST, y0, xd, y1, ''), (xd, y0, END_WALL_X, y1, '_dim'),
                  (SIDE_X[0], SIDE_SOUTH, SIDE_X[1], y0, ''),
                  (OFFICE_X[0] - t, OFFICE_Y[0], OFFICE_X[1], OFFICE_Y[1], '')]
@@ -592,10 +705,10 @@ class CorridorWorld:
             box((xd, y0 - t, 0), (SIDE_X[0], y0, h), 'wall_dim'),
             box((CORRIDOR_WEST - t, y0 - t, 0), (CORRIDOR_WEST, y1 + t, h), 'wall'),  # west
             # cross wall with the open door's opening
-            box((CROSS_WALL_X - t / 2, y0, 0), (CROSS_WALL_X + t / 2, -dh, h), 'wall'),
-            box((CROSS_WALL_X - t / 2, dh, 0), (CROSS_WALL_X + t / 2, y1, h), 'wall'),
-            box((CROSS_WALL_X - t / 2, -dh, DOOR_HEIGHT + 0.06),
-                (CROSS_WALL_X + t / 2, dh, h), 'wall'),
+            box((cross_x - t / 2, y0, 0), (cross_x + t / 2, open_y - dh, h), 'wall'),
+            box((cross_x - t / 2, open_y + dh, 0), (cross_x + t / 2, y1, h), 'wall'),
+            box((cross_x - t / 2, open_y - dh, DOOR_HEIGHT + 0.06),
+                (cross_x + t / 2, open_y + dh, h), 'wall'),
             # side corridor
             box((SIDE_X[0] - t, SIDE_SOUTH - t, 0), (SIDE_X[0], y0, h), 'wall'),     # west
             box((SIDE_X[0] - t, SIDE_SOUTH - t, 0), (SIDE_X[1], SIDE_SOUTH, h), 'wall'),
@@ -615,36 +728,39 @@ class CorridorWorld:
         # the start door, beside the start in the north wall
         self._closed_door('start_door', axis='y', face=y1 - 0.03, center=0.0, outward=-1.0)
         # the open door: frame and leaf swung open into the dim far corridor
-        xa, xb = CROSS_WALL_X - t / 2 - 0.02, CROSS_WALL_X + t / 2 + 0.02
+        xa, xb = cross_x - t / 2 - 0.02, cross_x + t / 2 + 0.02
         half = DOOR_WIDTH / 2
-        frame = [box((xa, half, 0), (xb, dh, DOOR_HEIGHT + 0.06), 'open_frame'),
-                 box((xa, -dh, 0), (xb, -half, DOOR_HEIGHT + 0.06), 'open_frame'),
-                 box((xa, -dh, DOOR_HEIGHT), (xb, dh, DOOR_HEIGHT + 0.06), 'open_frame'),
-                 box((xb, half - 0.04, 0.01), (xb + DOOR_WIDTH - 0.05, half, DOOR_HEIGHT - 0.01),
-                     'open_leaf')]
+        frame = [box((xa, open_y + half, 0), (xb, open_y + dh, DOOR_HEIGHT + 0.06),
+                     'open_frame'),
+                 box((xa, open_y - dh, 0), (xb, open_y - half, DOOR_HEIGHT + 0.06),
+                     'open_frame'),
+                 box((xa, open_y - dh, DOOR_HEIGHT), (xb, open_y + dh, DOOR_HEIGHT + 0.06),
+                     'open_frame'),
+                 box((xb, open_y + half - 0.04, 0.01),
+                     (xb + DOOR_WIDTH - 0.05, open_y + half, DOOR_HEIGHT - 0.01), 'open_leaf')]
         self._body(frame, 'open_door', 'open_door')
         # the closed door at the end of the corridor
-        self._closed_door('closed_door', axis='x', face=CLOSED_DOOR_FACE, center=0.0,
-                          outward=-1.0)
-        # the chair at the end of the side corridor, facing north
-        cx, sx, sy = ROUTE_X, CHAIR_SIZE[0] / 2, CHAIR_SIZE[1]
-        yb, yf = SIDE_SOUTH + 0.02, SIDE_SOUTH + 0.02 + sy
-        chair = [box((cx - sx, yb, 0.40), (cx + sx, yf, 0.48), 'chair_red'),        # seat
-                 box((cx - sx, yb, 0.48), (cx + sx, yb + 0.06, 1.00), 'chair_red')]  # back
-        for lx in (cx - sx, cx + sx - 0.035):
-            for ly in (yb, yf - 0.035):
+        self._closed_door('closed_door', axis='x', face=CLOSED_DOOR_FACE,
+                          center=g['closed_y'], outward=-1.0)
+        # the chair at the end of the side corridor, facing north (built about its centre)
+        sx, sy = CHAIR_SIZE[0] / 2, CHAIR_SIZE[1] / 2
+        chair = [box((-sx, -sy, 0.40), (sx, sy, 0.48), 'chair_red'),                 # seat
+                 box((-sx, -sy, 0.48), (sx, -sy + 0.06, 1.00), 'chair_red')]         # back
+        for lx in (-sx, sx - 0.035):
+            for ly in (-sy, sy - 0.035):
                 chair.append(box((lx, ly, 0.0), (lx + 0.035, ly + 0.035, 0.40), 'chair_legs'))
-        self._body(chair, 'chair', 'chair')
-        # the cabinet against the office's east wall, facing west
-        xb_, xf = OFFICE_X[1] - CABINET_DEPTH, OFFICE_X[1]
+        self._body(chair, 'chair', 'chair', base=(g['chair_x'], g['chair_y'], g['chair_yaw']))
+        # the cabinet against (or off) the office's east wall, facing west
+        xf, front, cy = g['cabinet_back'], g['cabinet_front'], g['cabinet_y']
+        xb_ = xf - CABINET_DEPTH
         wy = CABINET_WIDTH / 2
-        cab = [box((xb_, ROUTE_Y - wy, 0.0), (xf, ROUTE_Y + wy, CABINET_HEIGHT), 'cabinet')]
+        cab = [box((xb_, cy - wy, 0.0), (xf, cy + wy, CABINET_HEIGHT), 'cabinet')]
         for k in range(4):
             z0 = 0.06 + k * 0.385
-            cab.append(box((CABINET_FRONT, ROUTE_Y - wy + 0.04, z0),
-                           (xb_, ROUTE_Y + wy - 0.04, z0 + 0.35), 'drawer'))
-            cab.append(box((CABINET_FRONT - 0.025, ROUTE_Y - 0.12, z0 + 0.27),
-                           (CABINET_FRONT, ROUTE_Y + 0.12, z0 + 0.30), 'drawer_handle'))
+            cab.append(box((front, cy - wy + 0.04, z0), (xb_, cy + wy - 0.04, z0 + 0.35),
+                           'drawer'))
+            cab.append(box((front - 0.025, cy - 0.12, z0 + 0.27), (front, cy + 0.12, z0 + 0.30),
+                           'drawer_handle'))
         self._body(cab, 'cabinet', 'cabinet')
 
     def _closed_door(self, name, axis, face, center, outward):
@@ -774,9 +890,10 @@ class CorridorWorld:
         d = (forward[None, None, :] + a[None, :, None] * right[None, None, :]
              - b[:, None, None] * up[None, None, :])
         with np.errstate(divide='ignore', invalid='ignore'):
-            s = (CROSS_WALL_X - eye[0]) / d[:, :, 0]
+            door_x, door_y = CROSS_WALL_X + self.layout.cross_wall_dx, self.layout.open_door_y
+            s = (door_x - eye[0]) / d[:, :, 0]
             p = eye[None, None, :] + s[:, :, None] * d
-            through = ((s > 0) & (s < z) & (np.abs(p[:, :, 1]) < DOOR_WIDTH / 2)
+            through = ((s > 0) & (s < z) & (np.abs(p[:, :, 1] - door_y) < DOOR_WIDTH / 2)
                        & (p[:, :, 2] > 0.0) & (p[:, :, 2] < DOOR_HEIGHT))
         labels[through] = 'open_door'
         names, counts = np.unique(labels[labels != 'background'].astype(str),

@@ -12,7 +12,7 @@ import pytest
 from sim_bridge.worlds import world_class
 from sim_bridge.worlds.corridor import (
     CABINET_FRONT, CHAIR_FRONT, CLOSED_DOOR_FACE, CROSS_WALL_X, MAX_ANGULAR, MAX_LINEAR,
-    ROUTE_X, ROUTE_Y, BaseCommand, CorridorWorld, depth_buffer_to_metric, pb)
+    ROUTE_X, ROUTE_Y, VARIED_LAYOUT, VARIED_START, BaseCommand, CorridorWorld, depth_buffer_to_metric, pb)
 
 # a fixed command sequence with straight driving and turns in both directions
 SCRIPT = ([BaseCommand(0.2, 0.0)] * 6 + [BaseCommand(0.0, math.radians(20))] * 3
@@ -61,6 +61,57 @@ def test_start_pose_jitters_with_the_seed(client):
         assert abs(x) < 0.15 and abs(y) < 0.15 and abs(yaw) < math.radians(10)
     assert len({tuple(np.round(p, 6)) for p in poses}) == 4
     assert world.reset(2).true_pose == pytest.approx(poses[2], abs=1e-9)
+
+
+def test_varied_starts_reach_tens_of_centimetres_within_the_cut(client):
+    world = CorridorWorld(client, seed=0, start_jitter=VARIED_START)
+    poses = np.array([world.reset(s).true_pose for s in range(40)])
+    # std 0.10 m and 5 deg, every draw cut at 3 std (the physics settles a few mm)
+    assert np.abs(poses[:, :2]).max() <= 0.30 + 0.01
+    assert np.abs(poses[:, 2]).max() <= math.radians(15.0) + 1e-3
+    assert 0.06 < poses[:, 1].std() < 0.14
+    assert math.radians(3) < poses[:, 2].std() < math.radians(7)
+    assert np.abs(poses[:, :2]).max() > 0.15 and np.abs(poses[:, 2]).max() > math.radians(8)
+
+
+def test_layout_moves_the_objects_and_the_route_with_them(client):
+    nominal = CorridorWorld(client, seed=7)
+    base = nominal.describe()
+    start = nominal.true_pose()
+    nominal.close()
+    world = CorridorWorld(client, seed=7, layout_jitter=VARIED_LAYOUT)
+    moved = world.describe()
+    # the seed's start is the same with and without the layout variation
+    assert world.true_pose() == pytest.approx(start, abs=1e-9)
+    offsets = moved['layout']
+    assert any(abs(v) > 0.02 for v in offsets.values())
+    assert all(abs(v) <= VARIED_LAYOUT + 1e-9 for k, v in offsets.items() if k != 'chair_yaw')
+    assert 0 < abs(offsets['chair_yaw']) <= math.radians(20.0)
+    marks = {m['name']: m for m in moved['route']['landmarks']}
+    objects = {o['name']: o for o in moved['objects']}
+    # the route's faces are where the moved objects are
+    chair = objects['chair']
+    assert marks['chair']['face'][1] == pytest.approx(chair['center'][1] + chair['size'][1] / 2,
+                                                      abs=1e-3)
+    assert marks['chair']['stop'][0] == pytest.approx(chair['center'][0], abs=1e-3)
+    cab = objects['cabinet']
+    # (the drawer fronts; their handles stand 2.5 cm proud of them)
+    assert marks['cabinet']['face'][1] == pytest.approx(
+        cab['center'][0] - cab['size'][0] / 2 + 0.025, abs=1e-3)
+    assert marks['cabinet']['stop'][1] == pytest.approx(cab['center'][1], abs=1e-3)
+    assert marks['open_door']['point'][1] == pytest.approx(objects['open_door']['center'][1],
+                                                           abs=1e-3)
+    assert marks != {m['name']: m for m in base['route']['landmarks']}
+    # the camera sees the moved chair where it stands: facing it from its stop point
+    stop = marks['chair']['stop']
+    obs = world.set_pose(stop[0], stop[1], -math.pi / 2)
+    assert obs.category == 'chair'
+    # another seed, another layout; a reset brings the seed's layout back
+    other = world.reset(8)
+    assert world.describe()['layout'] != offsets and other is not None
+    world.reset(7)
+    assert world.describe()['layout'] == offsets
+    assert json.loads(json.dumps(world.describe())) == world.describe()
 
 
 def test_drives_physically_and_odometry_drifts(client):
