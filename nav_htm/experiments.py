@@ -153,7 +153,25 @@ def run_offline(bags, out: Path, seed: int) -> tuple:
         _plot_commands(out / f'fig8_demonstration_{k}.png',
                        f'Offline one-step-ahead prediction, demonstration {k} '
                        f'(trained on 1)', pred, act, switch_mask(act))
+    # the paper-literal layout (eq. 13, reserved bits zero), trained on the same demonstration
+    from .encoding import PAPER_LAYOUT
+    from .model import NavHTMConfig
+    paper_dir = out / 'model_paper_layout'
+    paper_info = train_bag(bags[0], paper_dir, seed=seed, overwrite=True, demo=demos[0],
+                           config=NavHTMConfig(encoding=PAPER_LAYOUT))
+    paper_model, _ = load_models(paper_dir)
+    paper_rows = []
+    for demo in demos[1:]:
+        cats, _ = clf.predict_batch(demo.color)
+        pred, act, _ = offline_predictions(paper_model, demo, cats)
+        paper_rows.append(command_errors(paper_model, pred, act))
+    paper = {'train_seconds': paper_info['nav_htm_train_seconds'],
+             'exact_share_mean': float(np.mean([r['exact_share'] for r in paper_rows])),
+             'exact_share_at_switches_mean': float(np.nanmean(
+                 [r['exact_share_at_switches'] for r in paper_rows])),
+             'exact_share_at_switches': [r['exact_share_at_switches'] for r in paper_rows]}
     res = {
+        'paper_layout': paper,
         'train_bag': str(bags[0]), 'train_samples': info['samples'],
         'train_passes': info['passes'], 'train_seconds': info['nav_htm_train_seconds'],
         'classifier_train_seconds': info['classifier_train_seconds'],
@@ -181,6 +199,11 @@ def run_offline(bags, out: Path, seed: int) -> tuple:
                      f'{r["exact_share_at_switches"]:.3f} | {r["tran_error_mean_cm_s"]:.2f} '
                      f'+- {r["tran_error_std_cm_s"]:.2f} | {r["rot_error_mean_deg_s"]:.2f} +- '
                      f'{r["rot_error_std_deg_s"]:.2f} |')
+    lines += ['', f'The paper-literal layout (`PAPER_LAYOUT`), trained alike: exact next '
+              f'commands {paper["exact_share_mean"]:.3f}, at the switches '
+              f'{paper["exact_share_at_switches_mean"]:.3f} (per demonstration '
+              + ', '.join(f'{x:.3f}' for x in paper['exact_share_at_switches'])
+              + f'), training {paper["train_seconds"]:.2f} s.']
     lines += ['', 'Paper: the predicted commands "are consistent with the practical ones", also '
               'at the command switches (qualitative, Fig. 8); VHTM: every test frame right '
               '(Table 2).', '']
@@ -188,12 +211,169 @@ def run_offline(bags, out: Path, seed: int) -> tuple:
               f'{r["demonstration"]}.png)' for r in rows]
     (out / 'report.md').write_text('\n'.join(lines) + '\n')
     write_json(out / 'results.json', res)
-    return res, model_dir
+    return res, model_dir, paper_dir
 
 
-# ---- 2. online -----------------------------------------------------------------------------
-def run_online(model_dir: Path, bag, out: Path, skip: bool) -> dict:
+# ---- 2. online ----------------------------------------------------------------------------
+ONLINE_SEEDS = {'default': tuple(range(2101, 2111)), 'start': tuple(range(2001, 2011)),
+                'layout': tuple(range(3001, 3011))}
+"""World seeds of the online rate, per variation (:data:`nav_htm.closed_loop.VARIANTS`): no
+training (demonstrations 1-5 are seeds 1-5) or tuning (seeds 1001-1010) used them."""
+TUNING_SEEDS = tuple(range(1001, 1011))
+"""World seeds for development sweeps; never part of the reported rate."""
+
+
+def _online_dds(exe, model_dir, bag, seed, variation, out: Path, record: bool = False) -> dict:
+    """One ``nav_htm_online`` run over DDS; its ``online.json`` (or status 'failed')."""
+    import json
+    args = [exe, '--model', str(model_dir), '--demonstration', str(bag), '--seed', str(seed),
+            '--variation', variation, '--out', str(out)]
+    if not record:
+        args.append('--no-bag')
     out.mkdir(parents=True, exist_ok=True)
+    proc = subprocess.run(args, text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          timeout=1800)
+    (out / 'nav_htm_online.log').write_text(proc.stdout)
+    lines = proc.stdout.strip().splitlines()
+    path = Path(lines[-1]) if lines else None
+    if proc.returncode != 0 or path is None or not path.is_file():
+        return {'status': 'failed', 'return_code': proc.returncode,
+                'log': str(out / 'nav_htm_online.log')}
+    data = json.loads(path.read_text())
+    data['online_json'] = str(path)
+    return data
+
+
+def _goal_error(route, world) -> float | None:
+    from .online import _landmark
+    goal = _landmark(world or {}, 'cabinet')
+    if not route or goal is None:
+        return None
+    return math.hypot(route[-1][1] - float(goal['stop'][0]),
+                      route[-1][2] - float(goal['stop'][1]))
+
+
+def _row(seed, variation, path, route, demo_route, world, steps, status, beh) -> dict:
+    from .closed_loop import BEHAVIOURS, route_completed
+    end = (math.hypot(route[-1][1] - demo_route[-1][1], route[-1][2] - demo_route[-1][2])
+           if route else None)
+    return {'seed': int(seed), 'variation': variation, 'path': path, 'status': status,
+            'steps': int(steps), 'completed': route_completed(beh),
+            **{k: bool(beh.get(k)) for k in BEHAVIOURS},
+            'closed_door_stop_distance_m': beh.get('closed_door_stop_distance_m'),
+            'chair_turn_distance_m': beh.get('chair_turn_distance_m'),
+            'cabinet_stop_distance_m': beh.get('cabinet_stop_distance_m'),
+            'end_pose_error_m': end, 'goal_error_m': _goal_error(route, world),
+            'route': [[round(x, 4) for x in r] for r in route]}
+
+
+def online_rate(model_dir: Path, bag, seeds: dict | None = None, dds_exe=None,
+                dds_check: int = 1, out: Path | None = None, log=print) -> dict:
+    """The closed-loop rate: the route driven from every seed of ``seeds`` (variation ->
+    seeds; default :data:`ONLINE_SEEDS`) in-process (:func:`nav_htm.closed_loop.drive_route`,
+    the lockstep graph's loop), or over DDS (``nav_htm_online``) for every run when
+    ``dds_check`` < 0, else for the first ``dds_check`` seeds of each variation beside the
+    in-process run (the two must agree; ``dds_agreement``).  Per variation: completed routes,
+    the rate and its 95 % Wilson interval, the share of each behaviour; per seed the four
+    behaviours, stop distances and the end-pose errors (to the demonstration's last pose and
+    to this world's stop point before the cabinet)."""
+    from .closed_loop import BEHAVIOURS, drive_route, wilson_interval
+    from .evaluate import load_models
+    from .online import behaviours, route_from_bag
+    seeds = ONLINE_SEEDS if seeds is None else seeds
+    demo_route, _ = route_from_bag(str(bag))
+    max_steps = int(math.ceil(1.3 * len(demo_route)))
+    model, clf = load_models(model_dir)
+    res = {'max_steps': max_steps, 'variations': {}, 'runs': [], 'dds_agreement': [],
+           'path': 'dds' if dds_check < 0 else 'in_process'}
+    step_times = []
+    for variation, seed_list in seeds.items():
+        rows = []
+        for k, seed in enumerate(seed_list):
+            if dds_check < 0:
+                data = _online_dds(dds_exe, model_dir, bag, seed, variation,
+                                   out / f'{variation}_{seed}')
+                if data.get('status') == 'failed':
+                    raise RuntimeError(f'nav_htm_online failed for seed {seed}: '
+                                       f'{data.get("log")}')
+                row = _row(seed, variation, 'dds', data['route_driven'], demo_route,
+                           None, data['steps'], data['status'], data['behaviours'])
+                row['goal_error_m'] = data.get('goal_error_m')
+            else:
+                run = drive_route(model, clf, seed, variation, max_steps=max_steps)
+                step_times += run.step_seconds
+                row = _row(seed, variation, 'in_process', run.route, demo_route, run.world,
+                           len(run.predictions), run.status, behaviours(run.route, run.world))
+                if dds_exe is not None and k < dds_check:
+                    data = _online_dds(dds_exe, model_dir, bag, seed, variation,
+                                       out / f'dds_{variation}_{seed}')
+                    agree = {'seed': int(seed), 'variation': variation,
+                             'status': data.get('status')}
+                    if data.get('status') != 'failed':
+                        agree.update(
+                            steps_in_process=row['steps'], steps_dds=data['steps'],
+                            behaviours_equal=all(bool(data['behaviours'].get(b)) == row[b]
+                                                 for b in BEHAVIOURS),
+                            end_difference_m=math.hypot(
+                                data['route_driven'][-1][1] - row['route'][-1][1],
+                                data['route_driven'][-1][2] - row['route'][-1][2])
+                            if data['route_driven'] else None,
+                            latency_ms=data.get('latency_ms'))
+                    res['dds_agreement'].append(agree)
+            rows.append(row)
+            log(f'  online {variation:7} seed {seed}: '
+                + ('completed' if row['completed'] else 'not completed')
+                + f' after {row["steps"]} steps ('
+                + ', '.join(f'{b} {"yes" if row[b] else "no"}' for b in BEHAVIOURS)
+                + f'), end {_fmt(row["goal_error_m"])} m from the goal')
+        n, ok = len(rows), sum(r['completed'] for r in rows)
+        lo, hi = wilson_interval(ok, n)
+        res['variations'][variation] = {
+            'seeds': [int(s) for s in seed_list], 'completed': ok, 'runs': n,
+            'rate': ok / n if n else math.nan, 'wilson_95': [lo, hi],
+            'behaviour_shares': {b: float(np.mean([r[b] for r in rows])) for b in BEHAVIOURS}}
+        res['runs'] += rows
+    if step_times:
+        st = np.sort(np.asarray(step_times)) * 1e3
+        res['in_process_step_ms'] = {'median': float(np.median(st)),
+                                     'p90': float(st[int(0.9 * (len(st) - 1))]),
+                                     'max': float(st[-1]), 'n': int(st.size)}
+    return res
+
+
+def _plot_runs(path, demo_route, runs, title):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 5))
+    demo = np.asarray(demo_route, dtype=float).reshape(-1, 4)
+    if len(demo):
+        ax.plot(demo[:, 1], demo[:, 2], color='tab:blue', linewidth=2.5, label='demonstrated')
+    for i, r in enumerate(runs):
+        d = np.asarray(r['route'], dtype=float).reshape(-1, 4)
+        if len(d):
+            ax.plot(d[:, 1], d[:, 2], color='tab:green' if r['completed'] else 'tab:red',
+                    linewidth=0.9, alpha=0.8,
+                    label=None if i else 'online runs (green: route completed)')
+            ax.plot(d[-1, 1], d[-1, 2], 'x', color='black', markersize=4)
+    ax.set_xlabel('x (m)')
+    ax.set_ylabel('y (m)')
+    ax.axis('equal')
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def run_online(model_dir: Path, bag, out: Path, skip: bool, dds_check: int = 1,
+               paper_model_dir: Path | None = None) -> dict:
+    """Fig. 9 as a rate: :func:`online_rate` of the trained model (and of the paper-literal
+    layout's model when ``paper_model_dir``), plus seed 1 (the training demonstration's own
+    world) over DDS."""
+    import json
+    out.mkdir(parents=True, exist_ok=True)
+    from .closed_loop import BEHAVIOURS
+    from .online import route_from_bag
     exe = None
     if not skip:
         try:
@@ -201,61 +381,142 @@ def run_online(model_dir: Path, bag, out: Path, skip: bool) -> dict:
             exe = find_executable('nav_htm_online')
         except RuntimeError:
             exe = None
-    if exe is None:
-        res = {'status': 'not run', 'reason': 'skipped (--skip-online)' if skip else
-               'nav_htm_online not found (build and source the install)'}
-        (out / 'report.md').write_text('# Online evaluation (seed 000 Fig. 9)\n\nNot run: '
-                                       f'{res["reason"]}.\n')
-        write_json(out / 'results.json', res)
-        return res
     t0 = time.perf_counter()
-    proc = subprocess.run([exe, '--model', str(model_dir), '--demonstration', str(bag),
-                           '--seed', '1', '--out', str(out / 'run')], text=True,
-                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=1800)
-    (out / 'nav_htm_online.log').write_text(proc.stdout)
-    lines = proc.stdout.strip().splitlines()
-    path = Path(lines[-1]) if lines else None
-    if proc.returncode != 0 or path is None or not path.is_file():
-        res = {'status': 'failed', 'return_code': proc.returncode,
-               'log': str(out / 'nav_htm_online.log')}
-        (out / 'report.md').write_text('# Online evaluation (seed 000 Fig. 9)\n\nThe run '
-                                       f'failed (code {proc.returncode}); see '
-                                       'nav_htm_online.log.\n')
-        write_json(out / 'results.json', res)
-        return res
-    import json
-    data = json.loads(path.read_text())
-    res = {'status': data.get('status', 'done'), 'online_json': str(path),
-           'wall_seconds': time.perf_counter() - t0, 'steps': data.get('steps'),
-           'end_pose_error_m': data.get('end_pose_error_m'),
-           'behaviours': data.get('behaviours'), 'max_likelihood': data.get('max_likelihood'),
-           'retrievals': len(data.get('retrievals') or []),
-           'latency_ms': data.get('latency_ms')}
-    driven = np.array(data.get('route_driven') or [], dtype=float).reshape(-1, 4)
-    demo = np.array(data.get('route_demonstrated') or [], dtype=float).reshape(-1, 4)
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 5))
-    if len(demo):
-        ax.plot(demo[:, 1], demo[:, 2], color='tab:blue', label='demonstrated')
-    if len(driven):
-        ax.plot(driven[:, 1], driven[:, 2], color='tab:red', label='online (closed loop)')
-    ax.set_xlabel('x (m)')
-    ax.set_ylabel('y (m)')
-    ax.axis('equal')
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title('Navigation routine in online evaluation')
-    fig.tight_layout()
-    fig.savefig(out / 'fig9_route.png', dpi=90)
-    plt.close(fig)
-    lines = ['# Online evaluation (seed 000 Fig. 9)', '',
-             f'`nav_htm_online` (closed loop, lockstep sim, from the first command): status '
-             f'{res["status"]}, {res["steps"]} steps, end-pose error '
-             f'{res["end_pose_error_m"]} m, retrievals {res["retrievals"]}, max likelihood '
-             f'{res["max_likelihood"]}.', '', 'Behaviours (from `online.json`):', '',
-             '```', json.dumps(res['behaviours'], indent=1, sort_keys=True), '```', '',
-             'Paper: the online route "recreates the learned routine" (Fig. 9, qualitative).',
-             '', '![route](fig9_route.png)']
+    res = {'status': 'done', 'seeds': {k: list(v) for k, v in ONLINE_SEEDS.items()},
+           'tuning_seeds': list(TUNING_SEEDS)}
+    # seed 1: the world of the training demonstration, over DDS (the paper's Fig. 9 setting)
+    if exe is not None:
+        data = _online_dds(exe, model_dir, bag, 1, 'default', out / 'run', record=True)
+        res['training_world'] = {k: data.get(k) for k in (
+            'status', 'steps', 'end_pose_error_m', 'goal_error_m', 'behaviours',
+            'max_likelihood', 'latency_ms', 'online_json')}
+        res['training_world']['retrievals'] = len(data.get('retrievals') or [])
+    else:
+        res['training_world'] = {'status': 'not run', 'reason': 'skipped (--skip-online)'
+                                 if skip else 'nav_htm_online not found'}
+    print('online rate (default model) ...', flush=True)
+    rate = online_rate(model_dir, bag, dds_exe=exe, dds_check=dds_check if exe else 0,
+                       out=out, log=lambda m: print(m, flush=True))
+    res['rate'] = rate
+    res['rate_summary'] = {v: {k: r[k] for k in ('completed', 'runs', 'rate', 'wilson_95')}
+                           for v, r in rate['variations'].items()}
+    if paper_model_dir is not None:
+        print('online rate (PAPER_LAYOUT model) ...', flush=True)
+        paper = online_rate(paper_model_dir, bag, dds_exe=None, dds_check=0,
+                            log=lambda m: print(m, flush=True))
+        res['rate_paper_layout'] = paper
+        res['rate_summary_paper_layout'] = {
+            v: {k: r[k] for k in ('completed', 'runs', 'rate', 'wilson_95')}
+            for v, r in paper['variations'].items()}
+    res['wall_seconds'] = time.perf_counter() - t0
+    demo_route, _ = route_from_bag(str(bag))
+    for variation in rate['variations']:
+        runs = [r for r in rate['runs'] if r['variation'] == variation]
+        v = rate['variations'][variation]
+        _plot_runs(out / f'fig9_routes_{variation}.png', demo_route, runs,
+                   f'Online routes from {v["runs"]} unseen seeds, variation {variation!r}: '
+                   f'{v["completed"]} completed')
+    lines = ['# Online evaluation (seed 000 Fig. 9) as a rate', '',
+             'The trained model drives the corridor closed loop (its own predictions fed back '
+             'from the first sample on) from world seeds no training or tuning used, per '
+             'variation of the world: `default` (the demonstrations\' variation: start std 3 '
+             'cm and 2 deg, wheel gains, sensor noise), `start` (start std 10 cm and 5 deg, up '
+             'to 30 cm and 15 deg) and `layout` (that start, and the doors, the chair and the '
+             'cabinet up to 20 cm off their places, the chair turned up to 20 deg). A route '
+             'is completed when all four behaviours are shown: through the open door, stop '
+             '0.40 +- 0.10 m before the closed door, left turn at the chair, stop 0.40 +- 0.10 '
+             'm before the cabinet. Runs: '
+             + ('in-process (`nav_htm.closed_loop`, the lockstep graph\'s loop without DDS)'
+                if rate['path'] == 'in_process' else 'over DDS (`nav_htm_online`)') + '.',
+             '', '| variation | seeds | completed | rate | 95 % Wilson | open door | closed '
+             'door | chair | cabinet |', '|---|---|---|---|---|---|---|---|---|']
+    for name, v in rate['variations'].items():
+        b = v['behaviour_shares']
+        lines.append(f'| {name} | {v["seeds"][0]}-{v["seeds"][-1]} | {v["completed"]}/'
+                     f'{v["runs"]} | {v["rate"]:.2f} | [{v["wilson_95"][0]:.2f}, '
+                     f'{v["wilson_95"][1]:.2f}] | ' + ' | '.join(
+                         f'{b[k]:.1f}' for k in BEHAVIOURS) + ' |')
+    if 'rate_paper_layout' in res:
+        lines += ['', 'The same with the paper-literal layout (`PAPER_LAYOUT`: eq. 13 without '
+                  'the fields in the reserved bits), trained on the same demonstration:', '',
+                  '| variation | completed | rate | 95 % Wilson |', '|---|---|---|---|']
+        for name, v in res['rate_paper_layout']['variations'].items():
+            lines.append(f'| {name} | {v["completed"]}/{v["runs"]} | {v["rate"]:.2f} | '
+                         f'[{v["wilson_95"][0]:.2f}, {v["wilson_95"][1]:.2f}] |')
+    lines += ['', 'Per seed (default model):', '', '| variation | seed | steps | open door | '
+              'closed door stop (m) | chair turn left (at m) | cabinet stop (m) | end to '
+              'demonstrated end (m) | end to goal (m) |', '|---|---|---|---|---|---|---|---|---|']
+    for r in rate['runs']:
+        lines.append(f'| {r["variation"]} | {r["seed"]} | {r["steps"]} | '
+                     f'{_fmt(r["through_open_door"])} | {_fmt(r["closed_door_stop_distance_m"])}'
+                     f' ({_fmt(r["closed_door_ok"])}) | {_fmt(r["chair_turn_left"])} (at '
+                     f'{_fmt(r["chair_turn_distance_m"])}) | {_fmt(r["cabinet_stop_distance_m"])}'
+                     f' ({_fmt(r["cabinet_stop"])}) | {_fmt(r["end_pose_error_m"])} | '
+                     f'{_fmt(r["goal_error_m"])} |')
+    tw = res['training_world']
+    lines += ['', 'The training demonstration\'s own world (seed 1) over DDS: status '
+              f'{tw.get("status")}, {tw.get("steps")} steps, end-pose error '
+              f'{_fmt(tw.get("end_pose_error_m"))} m, behaviours '
+              + (', '.join(f'{k} {_fmt(tw["behaviours"].get(k))}' for k in BEHAVIOURS)
+                 if isinstance(tw.get('behaviours'), dict) else '-') + '.']
+    if rate['dds_agreement']:
+        lines += ['', 'In-process vs DDS (`nav_htm_online`, the same seed and variation):', '',
+                  '| variation | seed | steps in-process | steps DDS | same behaviours | end '
+                  'difference (m) |', '|---|---|---|---|---|---|']
+        for a in rate['dds_agreement']:
+            lines.append(f'| {a["variation"]} | {a["seed"]} | {a.get("steps_in_process")} | '
+                         f'{a.get("steps_dds")} | {_fmt(a.get("behaviours_equal"))} | '
+                         f'{_fmt(a.get("end_difference_m"))} |')
+    lines += ['', 'Paper: the online route "recreates the learned routine" (Fig. 9, one run, '
+              'qualitative).', '']
+    lines += [f'![{v}](fig9_routes_{v}.png)' for v in rate['variations']]
+    (out / 'report.md').write_text('\n'.join(lines) + '\n')
+    write_json(out / 'results.json', res)
+    print(json.dumps(res['rate_summary']), flush=True)
+    return res
+
+
+# ---- what carries the decisions ----------------------------------------------------------
+def run_decisions(model_dir: Path, bags, out: Path) -> dict:
+    """Per command switch of demonstration 2 what the model sees and which columns win, and
+    the ablation over demonstrations 2-5 (:mod:`nav_htm.decisions`)."""
+    from .dataset import load_demonstration
+    from .decisions import PERCEPTION_FIELDS, SPEED_FIELDS, ablation, switch_table
+    from .evaluate import load_models
+    out.mkdir(parents=True, exist_ok=True)
+    model, clf = load_models(model_dir)
+    demos = [load_demonstration(b, with_images=True) for b in bags[1:]]
+    cats = [clf.predict_batch(d.color)[0] for d in demos]
+    table = switch_table(model, demos[0], cats[0])
+    abl = ablation(model, demos, cats)
+    res = {'switch_table_demonstration': 2, 'switch_table': table, 'ablation': abl,
+           'perception_fields': list(PERCEPTION_FIELDS), 'speed_fields': list(SPEED_FIELDS)}
+    lines = ['# What carries each decision', '',
+             'The model trained on demonstration 1; demonstrations 2-5 offline (categories '
+             'from the classifier, the demonstrated command in force as the motion input). A '
+             'column belongs to the field holding most of its connected synapses. Blanked: '
+             'the field\'s bits removed from every SDR before the SP (perception: '
+             + ', '.join(f for f in PERCEPTION_FIELDS) + '; speeds: tran, rot).', '',
+             '| input | exact next | exact at switches | same as full | same as full at '
+             'switches |', '|---|---|---|---|---|']
+    for name in ('full', 'perception_blanked', 'speeds_blanked'):
+        a_ = abl[name]
+        lines.append(f'| {name.replace("_", " ")} | {a_["exact_share"]:.3f} | '
+                     f'{a_["exact_share_at_switches"]:.3f} | {a_["same_as_full"]:.3f} | '
+                     f'{a_["same_as_full_at_switches"]:.3f} |')
+    lines += ['', 'Active columns per field (all samples): ' + ', '.join(
+        f'{k} {v:.2f}' for k, v in abl['active_column_share_by_field'].items()) + '.', '',
+        'Per command switch of demonstration 2 (speeds in cm/s and deg/s; winning columns '
+        'per field):', '',
+        '| sample | category | near | ROI min (m) | in force | demonstrated next | predicted '
+        '| exact | winning columns | perception blanked | speeds blanked |',
+        '|---|---|---|---|---|---|---|---|---|---|---|']
+    for r in table:
+        wins = ', '.join(f'{k} {v}' for k, v in r['winning_columns'].items())
+        lines.append(f'| {r["sample"]} | {r["category"]} | {_fmt(r["near"])} | '
+                     f'{_fmt(r["min_depth_m"])} | {r["in_force"]} | {r["demonstrated_next"]} | '
+                     f'{r["predicted_next"]} | {_fmt(r["exact"])} | {wins} | '
+                     f'{r["perception_blanked"]} | {r["speeds_blanked"]} |')
     (out / 'report.md').write_text('\n'.join(lines) + '\n')
     write_json(out / 'results.json', res)
     return res
@@ -443,7 +704,11 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='nav_htm_experiments', description=__doc__.split('\n')[0])
     p.add_argument('--bags', default='bags', help='folder with corridor_demo_1 .. _5')
     p.add_argument('--out', default='reports/nav_htm')
-    p.add_argument('--skip-online', action='store_true')
+    p.add_argument('--skip-online', action='store_true',
+                   help='no DDS runs (the online rate is still driven in-process)')
+    p.add_argument('--dds-check', type=int, default=1,
+                   help='per variation, run this many of the rate\'s seeds over DDS too and '
+                        'compare; -1 = the whole rate over DDS (slow: about 2 min a run)')
     p.add_argument('--seed', type=int, default=0)
     opts = p.parse_args(argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -455,13 +720,21 @@ def main(argv=None) -> int:
         return 2
     out = Path(opts.out)
     t0 = time.perf_counter()
-    offline, model_dir = run_offline(bags, out / 'offline', opts.seed)
-    online = run_online(model_dir, bags[0], out / 'online', opts.skip_online)
+    offline, model_dir, paper_dir = run_offline(bags, out / 'offline', opts.seed)
+    decisions = run_decisions(model_dir, bags, out / 'decisions')
+    online = run_online(model_dir, bags[0], out / 'online', opts.skip_online,
+                        dds_check=opts.dds_check, paper_model_dir=paper_dir)
     odd_even = run_odd_even(bags, out / 'odd_even', opts.seed)
     anomaly = run_anomaly(model_dir, bags, out / 'anomaly')
     results = {'offline': offline, 'online': online, 'odd_even': odd_even, 'anomaly': anomaly,
+               'decisions': {'ablation': decisions['ablation']},
+               'online_rate': online['rate_summary'],
+               'online_rate_paper_layout': online.get('rate_summary_paper_layout'),
                'paper': PAPER, 'wall_seconds': time.perf_counter() - t0}
-    beh = online.get('behaviours') if isinstance(online.get('behaviours'), dict) else {}
+    tw = online.get('training_world') or {}
+    beh = tw.get('behaviours') if isinstance(tw.get('behaviours'), dict) else {}
+    rate = online['rate_summary']
+    abl = decisions['ablation']
     rows = [
         ('offline: exact next commands (demos 2-5)', offline['exact_share_mean'],
          'consistent (Fig. 8)'),
@@ -469,10 +742,27 @@ def main(argv=None) -> int:
          'correct (Fig. 8)'),
         ('classifier accuracy, held-out frames', offline['classifier_accuracy_mean'], '1.000'),
         ('Nav-HTM training time, 1 demonstration (s)', offline['train_seconds'], '80.9'),
-        ('online: status', online.get('status'), '-'),
-        ('online: end-pose error (m)', online.get('end_pose_error_m'), 'small (Fig. 9)'),
-        ('online: behaviours', ', '.join(f'{k}={_fmt(v)}' for k, v in sorted(beh.items())
-                                         if isinstance(v, bool)) or '-', 'all'),
+        ('offline (PAPER_LAYOUT): exact at switches',
+         offline['paper_layout']['exact_share_at_switches_mean'], 'correct (Fig. 8)'),
+        ('offline: exact at switches, perception blanked',
+         abl['perception_blanked']['exact_share_at_switches'], '-'),
+        ('offline: exact at switches, speeds blanked',
+         abl['speeds_blanked']['exact_share_at_switches'], '-'),
+        ('online, training world (seed 1): status', tw.get('status'), '-'),
+        ('online, training world: end-pose error (m)', tw.get('end_pose_error_m'),
+         'small (Fig. 9)'),
+        ('online, training world: behaviours', ', '.join(
+            f'{k}={_fmt(v)}' for k, v in sorted(beh.items()) if isinstance(v, bool)) or '-',
+         'all'),
+    ] + [
+        (f'online rate, unseen seeds, {name}',
+         f'{r["completed"]}/{r["runs"]} [{r["wilson_95"][0]:.2f}, {r["wilson_95"][1]:.2f}]',
+         'recreates the route (1 run)')
+        for name, r in rate.items()
+    ] + [
+        (f'online rate (PAPER_LAYOUT), {name}', f'{r["completed"]}/{r["runs"]}', '-')
+        for name, r in (online.get('rate_summary_paper_layout') or {}).items()
+    ] + [
         ('odd/even: mean tran. error (cm/s)', odd_even['tran_error_mean_cm_s'], '0.0077'),
         ('odd/even: std tran. error (cm/s)', odd_even['tran_error_std_cm_s'], '1.08'),
         ('odd/even: mean rot. error (deg/s)', odd_even['rot_error_mean_deg_s'], '-0.24'),
@@ -495,6 +785,7 @@ def main(argv=None) -> int:
                '|---|---|---|']
     summary += [f'| {a} | {_fmt(b, 4)} | {c} |' for a, b, c in rows]
     summary += ['', 'Reports: [offline](offline/report.md), [online](online/report.md), '
+                '[decisions](decisions/report.md), '
                 '[odd/even](odd_even/report.md), [anomaly](anomaly/report.md).', '']
     (out / 'report.md').write_text('\n'.join(summary))
     path = out / 'results.json'

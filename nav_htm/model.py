@@ -184,6 +184,11 @@ class NavHTMConfig:
         closed-loop replay 0.78 / 0.74 / 0.76 vs 0.02-0.06: after a reset the predicted
         columns are a union of every learned continuation, and the wrong one fed back locks
         the loop into it.
+    predictor_input : {'tm_cells', 'active_columns'}
+        What the next-command predictors read: the TM's active cells (``'tm_cells'``,
+        default: the command in the context of the sequence so far) or the SP's active
+        columns (``'active_columns'``: the present record only; seed 000, "lateral connections
+        between cells will typically be turned off in sensorimotor inference").
     anomaly_fields : tuple of str
         Fields whose columns the guard's raw anomaly counts (('tran', 'rot'): the anomaly of
         the *action*, seed 000's "anomaly likelihood for each predicted action"); a column
@@ -219,6 +224,7 @@ class NavHTMConfig:
     htm_passes: int = 100
     predictor_passes: int = 24
     readout: str = 'classifier'
+    predictor_input: str = 'tm_cells'
     anomaly_fields: tuple = ('tran', 'rot')
     guard_rule: str = 'tm_and_predictor'
     sp_seed: int = None
@@ -237,6 +243,9 @@ class NavHTMConfig:
                              f'{self.guard_rule!r}')
         if self.readout not in ('columns', 'classifier'):
             raise ValueError(f"readout must be 'columns' or 'classifier', got {self.readout!r}")
+        if self.predictor_input not in ('active_columns', 'tm_cells'):
+            raise ValueError(f"predictor_input must be 'active_columns' or 'tm_cells', got "
+                             f"{self.predictor_input!r}")
         a = self.predictor_alpha
         if not (isinstance(a, (int, float)) and math.isfinite(a) and a > 0):
             raise ValueError(f'predictor_alpha must be > 0, got {a!r}')
@@ -252,6 +261,7 @@ class NavHTMConfig:
                 'predictor_alpha': float(self.predictor_alpha),
                 'htm_passes': int(self.htm_passes),
                 'predictor_passes': int(self.predictor_passes), 'readout': self.readout,
+                'predictor_input': self.predictor_input,
                 'anomaly_fields': list(self.anomaly_fields), 'guard_rule': self.guard_rule,
                 'sp_seed': self.sp_seed,
                 'tm_seed': self.tm_seed}
@@ -270,6 +280,7 @@ class NavHTMConfig:
                        anomaly_fields=tuple(d.get('anomaly_fields', ())),
                        guard_rule=str(d.get('guard_rule', 'tm')),
                        readout=str(d['readout']),
+                       predictor_input=str(d.get('predictor_input', 'tm_cells')),
                        sp_seed=d['sp_seed'],
                        tm_seed=d['tm_seed'])
         except (KeyError, TypeError, AttributeError) as exc:
@@ -504,7 +515,7 @@ class NavHTM:
         raw = float(h.tm.anomaly)
         if learn:
             self._last_guard_anomaly = raw
-        cells = np.asarray(h.tm.active_cells, dtype=np.int32)
+        cells = self._predictor_cells(cols)
         trial_buckets, self._trial_buckets = self._trial_buckets, None
         buckets = (trial_buckets[1] if trial_buckets is not None and trial_buckets[0] is record
                    else self._record_buckets(record))
@@ -514,6 +525,15 @@ class NavHTM:
                                      actual_value=float(record[name]), learn=learn,
                                      infer=True)
         return raw, out
+
+    def _predictor_cells(self, cols) -> np.ndarray:
+        """Sorted int32 inputs of the next-command predictors (``config.predictor_input``):
+        the TM's active cells (``'tm_cells'``), or one input per active SP column, the
+        column's first cell index (``'active_columns'``)."""
+        if self.config.predictor_input == 'active_columns':
+            return np.sort(np.asarray(cols, dtype=np.int32)) * np.int32(
+                self.htm.config.tm.cells_per_column)
+        return np.asarray(self.htm.tm.active_cells, dtype=np.int32)
 
     def _connections(self) -> np.ndarray:
         """(columns, input bits) float32 0/1 connected proximal synapses (cached while the SP
@@ -658,7 +678,7 @@ class NavHTM:
         for bits, targets in encoded:
             cols = h.sp.compute(bits, learn=True)
             h.tm.compute(cols, learn=True)
-            cells = np.asarray(h.tm.active_cells, dtype=np.int32)
+            cells = self._predictor_cells(cols)
             for name, pred in h.predictors.items():
                 b, x = targets[name]
                 pred.compute(cells, bucket_index=b, actual_value=x, learn=True, infer=False)
@@ -677,7 +697,7 @@ class NavHTM:
             g = (self._guard_anomaly(cols, learn=False) if guard
                  else math.nan)
             h.tm.compute(cols, learn=False)
-            out.append((np.asarray(h.tm.active_cells, dtype=np.int32).copy(), targets, g))
+            out.append((self._predictor_cells(cols).copy(), targets, g))
         self.reset()
         return out
 

@@ -1,7 +1,8 @@
 """nav_htm_online: seed 000's online experiment, closed loop in the lockstep corridor sim.
 
     nav_htm_online --model MODEL_DIR --demonstration BAG --seed S --out DIR \\
-        [--impulse-step 65 --impulse-amplitude 15] [--max-steps N] [--stop-steps 5]
+        [--variation default|start|layout] [--impulse-step 65 --impulse-amplitude 15]
+        [--max-steps N] [--stop-steps 5]
 
 Starts, each its own process (:mod:`sensorimotor_common.process_graph`): ``bag_record`` (into
 ``DIR/online_bag``), ``nav_htm_encoder``, ``nav_htm`` (closed loop: from the first motion
@@ -16,7 +17,9 @@ or after ``--max-steps`` (default 1.3 x the demonstration's length).  It then wr
 ``route_driven`` / ``route_demonstrated``
     ``[[t s, x m, y m, yaw rad], ...]``: ground truth of this run and of the demonstration bag.
 ``end_pose_error_m``
-    distance between the last driven and the last demonstrated position.
+    distance between the last driven and the last demonstrated position; ``goal_error_m``:
+    between the last driven position and this world's stop point before the cabinet (the
+    route's end where the layout varies).
 ``behaviours``
     from the ground truth and the world description (``/sim/world_info``): passing the open
     door's wall inside its opening; stop distance before the closed door (``closed_door_ok``:
@@ -278,11 +281,14 @@ class _Listener:
 
 def online_graph(model: str, seed: int = 1, max_steps: int = 200, impulse_step: int = 0,
                  impulse_amplitude: float = 15.0, composed: bool = False,
-                 bag: str | None = None, namespace: str = '') -> list:
+                 bag: str | None = None, namespace: str = '',
+                 variation: str = 'default') -> list:
     """The closed-loop graph as :class:`~sensorimotor_common.process_graph.NodeProcess` specs,
     in start order (recorder when ``bag`` is given, the Nav-HTM nodes or their composed
     process, the lockstep bridge last): what ``nav_htm_online`` runs and
-    ``launch/nav_htm_online.launch.py`` launches."""
+    ``launch/nav_htm_online.launch.py`` launches.  ``variation``: the world's start and
+    layout variation (:data:`nav_htm.closed_loop.BRIDGE_PARAMETERS`)."""
+    from nav_htm.closed_loop import BRIDGE_PARAMETERS
     from sensorimotor_common import topics
     from sensorimotor_common.process_graph import NodeProcess
     from sim_bridge.corridor_graph import config_path, RECORDED_TOPICS
@@ -315,7 +321,8 @@ def online_graph(model: str, seed: int = 1, max_steps: int = 200, impulse_step: 
     specs.append(NodeProcess('sim_bridge', 'sim_bridge', params={
         'world': 'corridor', 'mode': 'lockstep', 'seed': int(seed), 'gui': False,
         'wait_for_command_publishers': 1, 'wait_for_subscribers': 2 if bag else 1,
-        'max_steps': int(max_steps), 'lockstep_timeout': 10.0},
+        'max_steps': int(max_steps), 'lockstep_timeout': 10.0,
+        **BRIDGE_PARAMETERS[variation]},
         params_files=[config_path('sim_bridge.yaml')], ready=r'sim_bridge ready',
         namespace=namespace))
     return specs
@@ -326,6 +333,10 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--model', required=True, help='model folder written by nav_htm_train')
     ap.add_argument('--demonstration', required=True, help='demonstration bag (route to match)')
     ap.add_argument('--seed', type=int, default=0, help='seed of the corridor world')
+    ap.add_argument('--variation', default='default', choices=('default', 'start', 'layout'),
+                    help="the world's variation: default (the demonstrations'), start (starts "
+                         'up to 30 cm and 15 deg off), layout (that, and the objects up to '
+                         '20 cm off their places, the chair turned up to 20 deg)')
     ap.add_argument('--out', required=True, help='output folder (online.json, online_bag)')
     ap.add_argument('--impulse-step', type=int, default=0,
                     help='prediction that gets the impulse (seed 000: 65); 0 = none')
@@ -364,7 +375,7 @@ def run(args) -> dict:
             for spec in online_graph(args.model, seed=args.seed, max_steps=max_steps,
                                      impulse_step=args.impulse_step,
                                      impulse_amplitude=args.impulse_amplitude,
-                                     composed=args.composed,
+                                     composed=args.composed, variation=args.variation,
                                      bag=None if args.no_bag else str(out / 'online_bag')):
                 graph.start(spec, ready_timeout=120.0)
             enc_log, nav_log = (('nav_htm_composed',) * 2 if args.composed
@@ -414,16 +425,21 @@ def run(args) -> dict:
     route = [[ns * 1e-9, *listener.poses[ns]] for ns in pose_stamps]
     end_err = (math.hypot(route[-1][1] - demo_route[-1][1], route[-1][2] - demo_route[-1][2])
                if route else None)
+    goal = _landmark(world, 'cabinet')
+    goal_err = (math.hypot(route[-1][1] - float(goal['stop'][0]),
+                           route[-1][2] - float(goal['stop'][1]))
+                if route and goal is not None else None)
     likes = [d.get('likelihood') for d in likelihoods]
     finite = [x for x in likes if x is not None]
     return {
-        'status': status, 'seed': int(args.seed), 'model': str(args.model),
+        'status': status, 'seed': int(args.seed), 'variation': args.variation,
+        'model': str(args.model),
         'graph': 'composed' if args.composed else 'processes',
         'demonstration': str(args.demonstration),
         'impulse': {'step': int(args.impulse_step),
                     'amplitude_cm_s': float(args.impulse_amplitude)},
         'route_driven': route, 'route_demonstrated': demo_route,
-        'end_pose_error_m': end_err,
+        'end_pose_error_m': end_err, 'goal_error_m': goal_err,
         'behaviours': behaviours(route, world),
         'behaviours_demonstrated': behaviours(demo_route, world),
         'steps': len(predictions), 'steps_observed': steps_observed,

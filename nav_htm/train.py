@@ -24,9 +24,9 @@ __all__ = ['train_bag', 'main']
 
 
 def train_bag(bag, out, passes: int = 6, seed: int = 0, overwrite: bool = False,
-              demo=None) -> dict:
+              demo=None, config=None) -> dict:
     """Train both models on ``bag`` (or an already loaded ``demo``) and save them in ``out``;
-    the figures of train.json."""
+    the figures of train.json.  ``config``: the NavHTMConfig (default NavHTMConfig())."""
     from .dataset import load_demonstration
     from .evaluate import CLASSIFIER_FILE, write_json
     from .image_category import ImageCategoryClassifier
@@ -39,7 +39,7 @@ def train_bag(bag, out, passes: int = 6, seed: int = 0, overwrite: bool = False,
     t0 = time.perf_counter()
     clf = ImageCategoryClassifier().fit(demo.color, demo.category)
     t_clf = time.perf_counter() - t0
-    model = NavHTM(seed=seed)
+    model = NavHTM(config=config, seed=seed)
     rep = model.train(demo.records(), passes=passes)
     out.mkdir(parents=True, exist_ok=True)
     clf_path = out / CLASSIFIER_FILE

@@ -12,7 +12,8 @@ Runs, each as its own process (each of them starts its own graph of node process
    conditioned expectation and reaction).
 
 Each part prints its own table beside the paper's and names its JSON on its last line; this
-command gathers those paths into ``<out>/results.json`` and names that file on its last line.
+command gathers those paths into ``<out>/results.json`` (with the headline figures under
+stable keys, :func:`headline_figures`) and names that file on its last line.
 A part that fails is reported, the others still run, and the exit code is non-zero.
 """
 from __future__ import annotations
@@ -67,6 +68,23 @@ def run_part(name: str, out: Path) -> dict:
     return result
 
 
+def headline_figures(results: dict) -> dict:
+    """Figures the main job's JSON carries under stable keys, read from the parts' JSON:
+    ``nav_htm_online_rate`` (variation -> completed, runs, rate, wilson_95: the Nav-HTM's
+    closed-loop rate on unseen world seeds) and ``nav_htm_online_rate_paper_layout``."""
+    out = {}
+    nav = results.get('nav_htm', {}).get('output')
+    if nav:
+        try:
+            data = json.loads(Path(nav).read_text())
+        except (OSError, ValueError):
+            return out
+        for key in ('online_rate', 'online_rate_paper_layout'):
+            if data.get(key) is not None:
+                out[f'nav_htm_{key}'] = data[key]
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='main_job', description=__doc__.split('\n\n')[0])
     parser.add_argument('--out', default='reports', help='report folder (default reports/)')
@@ -89,7 +107,8 @@ def main(argv=None) -> int:
               f'{res.get("output", res.get("error", res.get("last_line", "")))}')
     summary = out / 'results.json'
     tmp = summary.with_suffix('.json.tmp')
-    tmp.write_text(json.dumps({'parts': results}, indent=2) + '\n')
+    tmp.write_text(json.dumps({'parts': results, **headline_figures(results)}, indent=2)
+                   + '\n')
     os.replace(tmp, summary)
     print(summary)
     return 0 if all(r['status'] == 'ok' for r in results.values()) else 1

@@ -640,7 +640,8 @@ class CorridorWorld:
             self._name_of_body[body] = name
             bodies.append(body)
         cy, sy = math.cos(byaw), math.sin(byaw)
-        corners = np.array([[p[0][0] + ex * p[1][0], p[0][1] + ey * p[1][1], p[0][2] + ez * p[1][2]]
+        corners = np.array([[p[0][0] + ex * p[1][0], p[0][1] + ey * p[1][1],
+                             p[0][2] + ez * p[1][2]]
                             for p in parts for ex in (-1, 1) for ey in (-1, 1) for ez in (-1, 1)])
         world = np.column_stack([bx + cy * corners[:, 0] - sy * corners[:, 1],
                                  by + sy * corners[:, 0] + cy * corners[:, 1], corners[:, 2]])

@@ -12,7 +12,8 @@ import pytest
 from sim_bridge.worlds import world_class
 from sim_bridge.worlds.corridor import (
     CABINET_FRONT, CHAIR_FRONT, CLOSED_DOOR_FACE, CROSS_WALL_X, MAX_ANGULAR, MAX_LINEAR,
-    ROUTE_X, ROUTE_Y, VARIED_LAYOUT, VARIED_START, BaseCommand, CorridorWorld, depth_buffer_to_metric, pb)
+    ROUTE_X, ROUTE_Y, VARIED_LAYOUT, VARIED_START, BaseCommand, CorridorWorld,
+    depth_buffer_to_metric, pb)
 
 # a fixed command sequence with straight driving and turns in both directions
 SCRIPT = ([BaseCommand(0.2, 0.0)] * 6 + [BaseCommand(0.0, math.radians(20))] * 3
