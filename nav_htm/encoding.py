@@ -94,6 +94,15 @@ class NavEncodingConfig:
         Active bits of the near echo field (21; 0 = none), after the category echo: the depth
         bit again, as the first block of this many bits when far (or missing) and the second
         when near (width ``2 * near_echo_active``).
+    near_echo_threshold : float
+        m; the near echo's "near": the ROI minimum below it (0.45 m).  Not the depth bit's
+        0.40 m: the demonstrations stop with the base 0.39-0.40 m from the face, right at the
+        bit's threshold, so that from one run to the next the same stop reads near or far by
+        a few millimetres and the 21 echo bits flip with it (seen in closed loop: the robot
+        stopped at 0.401 m, read far and drove on into the closed door).  Measured on ten
+        world seeds (4001-4010, default variation) no choice before had used: 0.40 completed
+        0 routes (behaviours shown 7/2/0/0 of 10: open door, closed door, chair, cabinet),
+        0.45 completed 1 (8/5/2/1).  The paper's depth bit keeps 0.40 m.
         Both echoes are a documented deviation from eq. (13): the paper's 3 category bits and
         1 depth bit lie below Table 1's SP stimulus threshold (5 connected active synapses)
         and, beside 42 speed bits, cannot win columns, so the model could not tell a closed
@@ -119,6 +128,7 @@ class NavEncodingConfig:
     range_log: bool = True
     category_echo_active: int = 21
     near_echo_active: int = 21
+    near_echo_threshold: float = 0.45
     total_bits: int = 1024
 
     def __post_init__(self):
@@ -143,6 +153,12 @@ class NavEncodingConfig:
         if not 0 <= int(self.depth_bit) < self.depth_bits:
             raise ValueError(f'depth_bit must be in [0, {self.depth_bits}), got '
                              f'{self.depth_bit}')
+        t = self.near_echo_threshold
+        if isinstance(t, bool) or not isinstance(t, numbers.Real) or \
+                not (math.isfinite(t) and t > 0):
+            raise ValueError(f'near_echo_threshold must be a positive number of metres, got '
+                             f'{t!r}')
+        object.__setattr__(self, 'near_echo_threshold', float(t))
         if not (math.isfinite(self.depth_threshold) and self.depth_threshold > 0):
             raise ValueError(f'depth_threshold must be a positive number of metres, got '
                              f'{self.depth_threshold!r}')
@@ -500,7 +516,8 @@ class NavEncoder:
         if self.config.category_echo_active:
             rec['category_echo'] = float(k)
         if self.config.near_echo_active:
-            rec['near_echo'] = 1.0 if near else 0.0
+            echo = (not missing) and dmin < self.config.near_echo_threshold
+            rec['near_echo'] = 1.0 if echo else 0.0
         idx = self.encode_record(rec)
         return NavEncoding(indices=idx, record=rec, min_depth=dmin, near=near,
                            depth_missing=missing, v_clipped=not lo <= v_cm <= hi,

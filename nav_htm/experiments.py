@@ -215,12 +215,14 @@ def run_offline(bags, out: Path, seed: int) -> tuple:
 
 
 # ---- 2. online ----------------------------------------------------------------------------
-ONLINE_SEEDS = {'default': tuple(range(2101, 2111)), 'start': tuple(range(2001, 2011)),
-                'layout': tuple(range(3001, 3011))}
+ONLINE_SEEDS = {'default': tuple(range(7001, 7011)), 'start': tuple(range(8001, 8011)),
+                'layout': tuple(range(9001, 9011))}
 """World seeds of the online rate, per variation (:data:`nav_htm.closed_loop.VARIANTS`): no
-training (demonstrations 1-5 are seeds 1-5) or tuning (seeds 1001-1010) used them."""
-TUNING_SEEDS = tuple(range(1001, 1011))
-"""World seeds for development sweeps; never part of the reported rate."""
+training (demonstrations 1-5 are seeds 1-5), development or selection run used them."""
+TUNING_SEEDS = (tuple(range(1001, 1011)) + tuple(range(2001, 2011)) + tuple(range(2101, 2111))
+                + tuple(range(3001, 3011)) + tuple(range(4001, 4011)))
+"""World seeds the encoding and model choices were developed and selected on (closed-loop
+sweeps and diagnosis); never part of the reported rate."""
 
 
 def _online_dds(exe, model_dir, bag, seed, variation, out: Path, record: bool = False) -> dict:

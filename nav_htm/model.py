@@ -243,7 +243,7 @@ class NavHTMConfig:
                              f'{self.guard_rule!r}')
         if self.readout not in ('columns', 'classifier'):
             raise ValueError(f"readout must be 'columns' or 'classifier', got {self.readout!r}")
-        if self.predictor_input not in ('active_columns', 'tm_cells'):
+        if self.predictor_input not in ('active_columns', 'tm_cells', 'tm_cells_and_columns'):
             raise ValueError(f"predictor_input must be 'active_columns' or 'tm_cells', got "
                              f"{self.predictor_input!r}")
         a = self.predictor_alpha
@@ -533,6 +533,11 @@ class NavHTM:
         if self.config.predictor_input == 'active_columns':
             return np.sort(np.asarray(cols, dtype=np.int32)) * np.int32(
                 self.htm.config.tm.cells_per_column)
+        if self.config.predictor_input == 'tm_cells_and_columns':
+            first = np.asarray(cols, dtype=np.int32) * np.int32(
+                self.htm.config.tm.cells_per_column)
+            return np.union1d(np.asarray(self.htm.tm.active_cells, dtype=np.int32),
+                              first).astype(np.int32)
         return np.asarray(self.htm.tm.active_cells, dtype=np.int32)
 
     def _connections(self) -> np.ndarray:

@@ -176,3 +176,30 @@ def test_composed_process_drives_the_same_closed_loop(installed, model, run_a):
     assert c['likelihoods'] == run_a['likelihoods']      # inputs, anomalies, the impulse
     assert c['route_driven'] == run_a['route_driven']
     assert c['retrievals'] == run_a['retrievals']
+
+
+def test_in_process_loop_drives_what_the_graph_drives_on_an_unseen_layout(installed, model):
+    """The online rate's in-process loop (nav_htm.closed_loop) against the DDS graph on a
+    world seed and layout the training did not see: the same commands, the same route."""
+    from nav_htm.closed_loop import drive_route
+    from nav_htm.evaluate import load_models
+    root, _, _ = model
+    seed = 3004
+    out = root / 'run_layout'
+    proc = subprocess.run([installed['nav_htm_online'], '--model', str(root / 'model'),
+                           '--demonstration', str(root / 'demo_bag'), '--seed', str(seed),
+                           '--variation', 'layout', '--out', str(out), '--max-steps',
+                           str(CLOSED_LOOP_STEPS), '--no-bag', '--timeout', '120'],
+                          capture_output=True, text=True, timeout=180)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    dds = json.loads((out / 'online.json').read_text())
+    assert dds['variation'] == 'layout' and dds['steps'] >= CLOSED_LOOP_STEPS - 1
+    m, clf = load_models(root / 'model')
+    run = drive_route(m, clf, seed, 'layout', max_steps=dds['steps'])
+    assert any(abs(v) > 0.01 for v in run.world['layout'].values())
+    assert np.asarray([p[1:] for p in run.predictions]) == pytest.approx(
+        np.asarray([p[1:] for p in dds['predictions']]), abs=1e-9)
+    n = min(len(run.route), len(dds['route_driven']))
+    assert n >= CLOSED_LOOP_STEPS - 1
+    assert np.asarray(run.route[:n]) == pytest.approx(np.asarray(dds['route_driven'][:n]),
+                                                      abs=1e-6)

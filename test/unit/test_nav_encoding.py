@@ -312,6 +312,24 @@ def test_default_echo_fields_bit_by_bit():
         NavEncodingConfig(near_echo_active=-1)
 
 
+def test_near_echo_has_its_own_threshold_beyond_the_depth_bit():
+    """The echo reads near below 0.45 m, the paper's depth bit below 0.40 m: a stop at
+    0.39-0.41 m reads near in the echo either way."""
+    enc = NavEncoder()
+    assert enc.config.near_echo_threshold == 0.45 and enc.config.depth_threshold == 0.40
+    for d, bit, echo in ((0.39, True, True), (0.401, False, True), (0.449, False, True),
+                         (0.451, False, False), (math.nan, False, False)):
+        bits = dense(enc.encode('closed_door', d, 0.0, 0.0), 1024)
+        assert bits[23] == bit, d
+        first = 21 if echo else 0
+        assert np.flatnonzero(bits[897:939]).tolist() == list(range(first, first + 21)), d
+    same = NavEncoder(NavEncodingConfig(near_echo_threshold=0.40))
+    assert dense(same.encode('chair', 0.401, 0.0, 0.0), 1024)[897:918].all()    # far block
+    for bad in (0.0, -0.1, math.nan, True):
+        with pytest.raises(ValueError, match='near_echo_threshold'):
+            NavEncodingConfig(near_echo_threshold=bad)
+
+
 @pytest.mark.parametrize('config', [NavEncodingConfig(), PAPER_LAYOUT],
                          ids=['default', 'paper'])
 def test_cached_bucket_bits_equal_the_multi_encoder(config, monkeypatch):
