@@ -188,7 +188,13 @@ class NavHTMConfig:
         What the next-command predictors read: the TM's active cells (``'tm_cells'``,
         default: the command in the context of the sequence so far) or the SP's active
         columns (``'active_columns'``: the present record only; seed 000, "lateral connections
-        between cells will typically be turned off in sensorimotor inference").
+        between cells will typically be turned off in sensorimotor inference"), or both
+        (``'tm_cells_and_columns'``: the active cells and the first cell of every active
+        column).  Measured in closed loop on development seeds (seed 1 and 1001-1005, default
+        variation): ``'active_columns'`` completed no route, not even seed 1's (it never
+        stops for good: in the demonstration a stopped record is followed by both a stop and
+        a turn, which only the sequence context tells apart); ``'tm_cells_and_columns'`` seed
+        1's only, as the default.
     anomaly_fields : tuple of str
         Fields whose columns the guard's raw anomaly counts (('tran', 'rot'): the anomaly of
         the *action*, seed 000's "anomaly likelihood for each predicted action"); a column
@@ -270,6 +276,8 @@ class NavHTMConfig:
     def from_json(cls, d: dict) -> 'NavHTMConfig':
         try:
             enc = {k: tuple(v) if isinstance(v, list) else v for k, v in d['encoding'].items()}
+            # models saved before the near echo had its own threshold read near at the bit's
+            enc.setdefault('near_echo_threshold', enc.get('depth_threshold', 0.40))
             return cls(encoding=NavEncodingConfig(**enc),
                        likelihood=AnomalyLikelihoodConfig(**d['likelihood']),
                        likelihood_threshold=float(d['likelihood_threshold']),
