@@ -224,14 +224,27 @@ class _Listener:
         self.world = None
         self._waiting = None   # stamp ns of the last pose not yet answered
         n = self.node
+        self._subs = {}
         for topic, cb in ((topics.WORLD_INFO, self._on_world),
                           (topics.PREDICTED_CMD, self._on_pred),
                           (topics.ANOMALY_LIKELIHOOD, self._on_like),
                           (topics.RETRIEVAL_EVENT, self._on_ret),
                           (topics.CMD_VEL, self._on_cmd)):
-            n.create_subscription(topic.message_class(), topic.name, cb, topic.qos_profile())
+            self._subs[topic.name] = n.create_subscription(
+                topic.message_class(), topic.name, cb, topic.qos_profile())
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(n)
+
+    def wait_matched(self, names, timeout_s: float) -> list:
+        """Spin until each subscription in ``names`` has a matched publisher; the names still
+        unmatched after ``timeout_s`` wall seconds (the nodes publish those topics only to a
+        matched reader, so a run started earlier would lose its first messages)."""
+        deadline = time.monotonic() + timeout_s
+        missing = list(names)
+        while missing and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+            missing = [n for n in missing if self._subs[n].get_publisher_count() == 0]
+        return missing
 
     def subscribe_poses(self):
         t = self.topics.GROUND_TRUTH_POSE
@@ -375,6 +388,14 @@ def run(args) -> dict:
             # lockstep and change the run)
             graph.wait_log(enc_log, r'Sensor streams matched', 60.0)
             graph.wait_log(nav_log, r'Record stream (matched|in-process)', 60.0)
+            # this process reads the Nav-HTM node's predictions, anomalies and retrievals,
+            # which it sends only to a matched reader
+            from sensorimotor_common import topics
+            missing = listener.wait_matched(
+                [t.name for t in (topics.PREDICTED_CMD, topics.ANOMALY_LIKELIHOOD,
+                                  topics.RETRIEVAL_EVENT, topics.CMD_VEL)], 60.0)
+            if missing:
+                raise RuntimeError(f'no publisher matched within 60 s: {", ".join(missing)}')
             # the readers see the writers first; give the writers' side time to match too
             # (best-effort images are not resent)
             listener.spin(START_MARGIN)

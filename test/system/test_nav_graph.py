@@ -171,7 +171,7 @@ def test_composed_process_drives_the_same_closed_loop(installed, model, run_a):
     root, _, _ = model
     c = _online(installed, root, 'run_composed', composed=True)
     assert c['graph'] == 'composed' and run_a['graph'] == 'processes'
-    assert c['steps'] == run_a['steps'] >= CLOSED_LOOP_STEPS - 1
+    assert c['steps'] == run_a['steps'] >= CLOSED_LOOP_STEPS - 1, (c['status'], run_a['status'])
     assert c['predictions'] == run_a['predictions']
     assert c['likelihoods'] == run_a['likelihoods']      # inputs, anomalies, the impulse
     assert c['route_driven'] == run_a['route_driven']
