@@ -199,11 +199,17 @@ def search_fields(recording, target: str, horizon: int = 10, window: float = 60.
     count = [0]
     pool = ProcessPoolExecutor(max_workers=jobs) if jobs > 1 else None
 
-    def evaluate(configs):
+    def evaluate(configs, on_result=None):
+        """Scores of ``configs`` in order; ``on_result(i, score)`` as each one arrives."""
         jobs_ = [(c, {n: columns[n] for n in c.field_names}, horizon) for c in configs]
-        results = list(pool.map(_evaluate, jobs_)) if pool else [_evaluate(j) for j in jobs_]
-        count[0] += len(results)
-        return [s for s, _ in results]
+        results = pool.map(_evaluate, jobs_) if pool else map(_evaluate, jobs_)
+        scores = []
+        for i, (s, _) in enumerate(results):
+            scores.append(s)
+            count[0] += 1
+            if on_result:
+                on_result(i, s)
+        return scores
 
     def space(fields, alpha=True):
         return SearchSpace(tuple(fields), tuple(ranges[f] for f in fields), target, horizon,
@@ -220,7 +226,11 @@ def search_fields(recording, target: str, horizon: int = 10, window: float = 60.
         best = (s1.config(p1), score1)
         sprints.append({'sprint': 1, 'fields': [target], 'score': round(score1, 3)})
         log(f'sprint 2: each of {len(cands)} candidates beside the target (default encoders)')
-        pair_scores = evaluate([space([target, c]).config() for c in cands])
+        pair_scores = evaluate(
+            [space([target, c]).config() for c in cands],
+            lambda i, s: log(f'    [{i + 1}/{len(cands)}] {s:7.2f} %  {target} + {cands[i]} '
+                             f'({time.monotonic() - t_start:.0f} s)'))
+        log('  ranked:')
         ranked = sorted(zip(cands, pair_scores), key=lambda cs: cs[1])
         for c, s in ranked:
             log(f'    {s:7.2f} %  {target} + {c}')
