@@ -446,12 +446,13 @@ def run_online(model_dir: Path, bag, out: Path, skip: bool, dds_check: int = 1,
             lines.append(f'| {name} | {v["completed"]}/{v["runs"]} | {v["rate"]:.2f} | '
                          f'[{v["wilson_95"][0]:.2f}, {v["wilson_95"][1]:.2f}] |')
     lines += ['', 'Per seed (default model):', '', '| variation | seed | steps | open door | '
-              'closed door stop (m) | chair turn left (at m) | cabinet stop (m) | end to '
-              'demonstrated end (m) | end to goal (m) |', '|---|---|---|---|---|---|---|---|---|']
+              'closed door stop (m) | left turn at the chair (closest m) | cabinet stop (m) | '
+              'end to demonstrated end (m) | end to goal (m) |',
+              '|---|---|---|---|---|---|---|---|---|']
     for r in rate['runs']:
         lines.append(f'| {r["variation"]} | {r["seed"]} | {r["steps"]} | '
                      f'{_fmt(r["through_open_door"])} | {_fmt(r["closed_door_stop_distance_m"])}'
-                     f' ({_fmt(r["closed_door_ok"])}) | {_fmt(r["chair_turn_left"])} (at '
+                     f' ({_fmt(r["closed_door_ok"])}) | {_fmt(r["chair_turn_ok"])} (at '
                      f'{_fmt(r["chair_turn_distance_m"])}) | {_fmt(r["cabinet_stop_distance_m"])}'
                      f' ({_fmt(r["cabinet_stop"])}) | {_fmt(r["end_pose_error_m"])} | '
                      f'{_fmt(r["goal_error_m"])} |')

@@ -103,6 +103,7 @@ def behaviours(route, world: dict) -> dict:
     """
     out = {'through_open_door': False, 'closed_door_stop_distance_m': None,
            'closed_door_ok': False, 'chair_turn_distance_m': None, 'chair_turn_left': False,
+           'chair_turn_ok': False,
            'cabinet_stop_distance_m': None, 'cabinet_stop': False}
     if not route:
         return out
@@ -135,6 +136,7 @@ def behaviours(route, world: dict) -> dict:
             yaws = _unwrap([r[3] for r in route[k:]])
             turn = max(yaws, key=lambda y: abs(y - yaws[0])) - yaws[0] if yaws else 0.0
             out['chair_turn_left'] = bool(turn > math.radians(45.0))
+            out['chair_turn_ok'] = out['chair_turn_left'] and abs(d - stop_target) <= TOLERANCE
     cabinet = _landmark(world, 'cabinet')
     if cabinet is not None:
         last = route[-1]

@@ -59,6 +59,7 @@ def test_a_route_that_does_everything_right(world):
     assert b['closed_door_stop_distance_m'] == pytest.approx(0.40)
     assert b['closed_door_ok'] and b['chair_turn_left'] and b['cabinet_stop']
     assert b['chair_turn_distance_m'] == pytest.approx(0.40)
+    assert b['chair_turn_ok']
     assert b['cabinet_stop_distance_m'] == pytest.approx(0.40)
 
 
@@ -66,7 +67,15 @@ def test_stops_outside_the_tolerance_and_right_turns_are_reported(world):
     b = behaviours(_route(world, door_gap=0.65, cabinet_gap=0.25, turn_left=False), world)
     assert b['closed_door_stop_distance_m'] == pytest.approx(0.65)
     assert not b['closed_door_ok'] and not b['chair_turn_left'] and not b['cabinet_stop']
+    assert not b['chair_turn_ok']
     assert behaviours(_route(world, door_gap=0.49), world)['closed_door_ok']
+
+
+def test_a_left_turn_far_from_the_chair_is_not_the_chair_turn(world):
+    # the turn must come 0.40 +- 0.10 m from the chair's face, not just anywhere on its line
+    b = behaviours(_route(world, chair_gap=0.70), world)
+    assert b['chair_turn_left'] and b['chair_turn_distance_m'] == pytest.approx(0.70)
+    assert not b['chair_turn_ok']
 
 
 def test_passing_beside_the_open_door_is_not_going_through(world):
