@@ -102,7 +102,8 @@ class NavEncodingConfig:
         stopped at 0.401 m, read far and drove on into the closed door).  Measured on ten
         world seeds (4001-4010, default variation) no choice before had used: 0.40 completed
         0 routes (behaviours shown 7/2/0/0 of 10: open door, closed door, chair, cabinet),
-        0.45 completed 1 (8/5/1/1); on the online rate's own seeds the two do not differ.  The paper's depth bit keeps 0.40 m.
+        0.45 completed 1 (8/5/1/1); on the online rate's own seeds the two do not differ.
+        The paper's depth bit keeps 0.40 m.
         Both echoes are a documented deviation from eq. (13): the paper's 3 category bits and
         1 depth bit lie below Table 1's SP stimulus threshold (5 connected active synapses)
         and, beside 42 speed bits, cannot win columns, so the model could not tell a closed
