@@ -4,17 +4,12 @@ model:
   - name: elbow.position
     minval: 0.22731933593749998
     maxval: 1.1205810546875
-    n: 695
+    n: 371
     w: 21
   - name: biceps_longus.motor_position
     minval: 0.015464305877685547
     maxval: 0.017341136932373047
-    n: 357
-    w: 21
-  - name: biceps_brevis.motor_position
-    minval: 0.014881181716918945
-    maxval: 0.01696915626525879
-    n: 272
+    n: 254
     w: 21
   predicted_field: elbow.position
   steps:
@@ -28,8 +23,8 @@ model:
   - 8
   - 9
   - 10
-  predictor_bucket_width: 14
-  classifier_alpha: 0.003
+  predictor_bucket_width: 7
+  classifier_alpha: 0.001423
   sp_seed: 1956
   tm_seed: 1960
   tm: backtracking
@@ -40,7 +35,7 @@ about:
   horizon_steps: 10
   window_s: 60.0
   seed: 0
-  score_percent_of_range: 2.191
+  score_percent_of_range: 2.127
   evaluations: 148
   sprints:
   - sprint: 1
@@ -103,10 +98,10 @@ about:
       cuff_posterolateral.motor_position: 23.029
   - sprint: 3
     tuned_pairs:
-      biceps_longus.motor_position: 2.207
-      biceps_brevis.motor_position: 2.261
-      cuff_medial.motor_position: 2.631
+      biceps_longus.motor_position: 2.127
+      biceps_brevis.motor_position: 2.339
+      cuff_medial.motor_position: 2.632
   - sprint: 4
     third_fields:
-      biceps_brevis.motor_position: 2.191
-      cuff_medial.motor_position: 2.192
+      biceps_brevis.motor_position: 2.159
+      cuff_medial.motor_position: 2.148
