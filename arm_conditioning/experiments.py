@@ -230,7 +230,7 @@ def part_pose(opts, out: Path, log) -> tuple:
         horizons.append(row)
     spikes = {name: an.spikes(s[settled], x[settled]) for name, s in series.items()}
     res = {
-        'seed': opts.seed, 'fields_file': str(fields_file),
+        'seed': opts.seed, 'fields_file': _shown_path(fields_file),
         'fields': [f.as_dict() for f in config.fields], 'steps': len(x),
         'period_steps': period, 'repetitions': int(len(starts) - 1),
         'repetitions_until_within_10pct': until,
@@ -246,6 +246,16 @@ def part_pose(opts, out: Path, log) -> tuple:
         'node': run.node_summary, 'wall_seconds': round(run.wall, 1)}
     _plot_pose(out, rec.times, x, series)
     return res, _pose_report(res)
+
+
+def _shown_path(path: Path) -> str:
+    """``config/NAME`` for one of the package's config files (installed or in the source
+    tree), else the path as given."""
+    parent = Path(path).resolve().parent
+    if parent.name == 'config' and (parent.parent.name == 'sensorimotor_prediction'
+                                    or (parent.parent / 'package.xml').is_file()):
+        return f'config/{Path(path).name}'
+    return str(path)
 
 
 def _dominant_period(x: np.ndarray) -> float:
