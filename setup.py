@@ -38,6 +38,8 @@ CONSOLE_SCRIPTS = [
     'bag_record = sensorimotor_common.record:main',
     'bag_play = sensorimotor_common.play:main',
     'bag_info = sensorimotor_common.bag_info:main',
+    # the managed nodes' transitions (a stand-in for `ros2 lifecycle`)
+    'lifecycle = sensorimotor_common.lifecycle:main',
     # HTM core: SP + TM speed benchmark (issue 3)
     'htm_benchmark = htm_core.benchmark:main',
     # HTM anomaly detector on the Numenta Anomaly Benchmark (issue 3 item 9)

@@ -11,3 +11,4 @@ nav_htm:
     impulse_amplitude: 15.0           # cm/s on the predicted translational speed
     warm_up: true                     # compile kernels on a copy before the first sample
     stage_log: ''                     # per-step stage times file (JSON lines); '' = none
+    autostart: true                   # false: wait unconfigured for lifecycle transitions

@@ -28,8 +28,14 @@ Services: ``~/set_learning`` (std_srvs/SetBool, same as the ``learn`` parameter)
 ``~/save_model`` (std_srvs/Trigger: :meth:`NavHTM.save` into ``save_dir`` or ``model_dir``,
 new files first and the manifest replaced last, so a crash leaves a loadable model),
 ``~/reset`` (std_srvs/Trigger: sequence reset; in closed loop the next motion comes from the
-sensors again).  A model that does not load is a one-line refusal to start (exit 1); the model
-folder is never written except through ``~/save_model``.
+sensors again).  The model folder is never written except through ``~/save_model``.
+
+A managed node (:mod:`sensorimotor_common.lifecycle`): ``configure`` loads the model (a model
+that does not load fails the transition, one ERROR line, the node stays unconfigured),
+``activate`` starts the predictions (and in closed loop ``/cmd_vel``), ``deactivate`` sends a
+zero Twist and ignores records until the next ``activate``.  With ``autostart`` (the default)
+the node does both at start, and a model that does not load is a one-line refusal to start
+(exit 1).
 """
 from __future__ import annotations
 
@@ -41,12 +47,12 @@ import time
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from nav_htm.encoder_node import decode_record, write_stage_log
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import ns_to_stamp, stamp_to_ns
+from sensorimotor_common.lifecycle import AUTOSTART, current_parameters, ManagedNode
 from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
@@ -56,7 +62,7 @@ WARN_PERIOD = 5.0
 
 PARAMETERS = register(NODE_NAME, (
     ParamSpec('model_dir', '', 'folder of the trained model written by nav_htm_train; '
-              'required'),
+              'required (read at configure; changeable while unconfigured)', read_only=False),
     ParamSpec('save_dir', '', 'folder ~/save_model writes to; empty = model_dir',
               read_only=False),
     ParamSpec('closed_loop', False, 'drive /cmd_vel with the predictions and feed them back '
@@ -73,6 +79,7 @@ PARAMETERS = register(NODE_NAME, (
               'the first sample (keeps the first lockstep step fast)'),
     ParamSpec('stage_log', '', 'file the per-step stage times are written to when the node '
               'stops (JSON lines, see STAGES; nav_htm_benchmark reads it); empty = none'),
+    AUTOSTART,
 ), 'nav_htm.yaml')
 
 STAGES = ('stamp_ns', 't_record', 't_stepped', 't_commanded', 't_published')
@@ -100,18 +107,19 @@ def set_threshold(model, p_threshold: float):
     model.config = dataclasses.replace(model.config, likelihood_threshold=float(p_threshold))
 
 
-class NavHTMNode(Node):
-    """Records in, predicted commands (and in closed loop /cmd_vel) out."""
+class NavHTMNode(ManagedNode):
+    """Records in, predicted commands (and in closed loop /cmd_vel) out; a managed node
+    (:mod:`sensorimotor_common.lifecycle`): configure loads the model, activate starts the
+    predictions and the commands, deactivate stops the robot."""
+
+    UNCONFIGURED_ONLY = ('model_dir',)
 
     def __init__(self, record_topic: bool = True, **kwargs):
         """``record_topic=False`` (the composed process, :mod:`nav_htm.composed`): no
         ``/nav_htm/record`` subscription; the records come in through :meth:`take_record`."""
         super().__init__(NODE_NAME, **kwargs)
         self.params = p = declare(self, PARAMETERS)
-        self.model = load_model(p['model_dir'])
-        set_threshold(self.model, p['p_threshold'])
-        if p['warm_up']:
-            self._warm_up(p['model_dir'])
+        self.model = None
         self.learn = bool(p['learn'])
         self.steps = 0
         self.retrievals = 0
@@ -122,46 +130,76 @@ class NavHTMNode(Node):
         self.last_prediction = None
         self._feedback = None         # closed loop: (v, w) fed back as the next motion input
         self._last_ns = None
-        msg = topics.PREDICTED_CMD.message_class()
-        self._pred_pub = self.create_publisher(msg, topics.PREDICTED_CMD.name,
-                                               topics.PREDICTED_CMD.qos_profile())
-        self._lik_pub = self.create_publisher(topics.ANOMALY_LIKELIHOOD.message_class(),
-                                              topics.ANOMALY_LIKELIHOOD.name,
-                                              topics.ANOMALY_LIKELIHOOD.qos_profile())
-        self._ret_pub = self.create_publisher(topics.RETRIEVAL_EVENT.message_class(),
-                                              topics.RETRIEVAL_EVENT.name,
-                                              topics.RETRIEVAL_EVENT.qos_profile())
+        self._record_topic = bool(record_topic)
+        self._record_sub = None
         self._cmd_pub = None
-        self._msg_types = {'pred': msg, 'likelihood': topics.ANOMALY_LIKELIHOOD.message_class(),
+        self.records_matched = False
+        self._msg_types = {'pred': topics.PREDICTED_CMD.message_class(),
+                           'likelihood': topics.ANOMALY_LIKELIHOOD.message_class(),
                            'retrieval': topics.RETRIEVAL_EVENT.message_class()}
         self._cmd_msg = topics.CMD_VEL.message_class()()
-        if p['closed_loop']:
-            self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
-                                                  topics.CMD_VEL.name,
-                                                  topics.CMD_VEL.qos_profile())
-        self._record_sub = None
-        self.records_matched = False
-        if record_topic:
-            self._record_sub = self.create_subscription(
-                topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name, self._on_record,
-                topics.NAV_RECORD.qos_profile())
-            # steady clock: with use_sim_time there is no /clock before the bridge starts
-            self._match_timer = self.create_timer(
-                0.05, self._check_matched, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        from std_srvs.srv import SetBool, Trigger
-        self.create_service(SetBool, '~/set_learning', learning_service(self, 'learn'))
-        self.create_service(Trigger, '~/save_model', save_service(
-            self, lambda path: self.model.save(path), self.params['model_dir']))
-        self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_on_set_parameters_callback(self._on_parameters)
-        from sensorimotor_common.diagnostics import NodeDiagnostics
-        self.diagnostics = NodeDiagnostics(self)
+        self.start_lifecycle(p['autostart'])
+
+    # --- lifecycle ------------------------------------------------------------------------------
+    def _configure(self):
+        """Load and check the model (and compile its kernels); make the topics and services."""
+        self.params = p = current_parameters(self, PARAMETERS)
+        model = load_model(p['model_dir'])
+        set_threshold(model, p['p_threshold'])
+        if p['warm_up']:
+            self._warm_up(p['model_dir'])
+        self.model = model
+        self.learn = bool(p['learn'])
+        self._feedback = None
+        self._pred_pub = self.own_lifecycle_publisher(
+            self._msg_types['pred'], topics.PREDICTED_CMD.name,
+            topics.PREDICTED_CMD.qos_profile())
+        self._lik_pub = self.own_lifecycle_publisher(
+            self._msg_types['likelihood'], topics.ANOMALY_LIKELIHOOD.name,
+            topics.ANOMALY_LIKELIHOOD.qos_profile())
+        self._ret_pub = self.own_lifecycle_publisher(
+            self._msg_types['retrieval'], topics.RETRIEVAL_EVENT.name,
+            topics.RETRIEVAL_EVENT.qos_profile())
+        if self._record_topic:
+            self._record_sub = self.own(self.create_subscription(
+                topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name, self._on_record,
+                topics.NAV_RECORD.qos_profile()))
+            # steady clock: with use_sim_time there is no /clock before the bridge starts
+            self._match_timer = self.own(self.create_timer(
+                0.05, self._check_matched, clock=Clock(clock_type=ClockType.STEADY_TIME)))
+        from std_srvs.srv import SetBool, Trigger
+        self.own(self.create_service(SetBool, '~/set_learning',
+                                     learning_service(self, 'learn')))
+        self.own(self.create_service(Trigger, '~/save_model', save_service(
+            self, lambda path: self.model.save(path), p['model_dir'])))
+        self.own(self.create_service(Trigger, '~/reset', self._on_reset))
         self.diagnostics.set_model(source=p['model_dir'], learning=self.learn,
                                    closed_loop=bool(p['closed_loop']))
-        self.get_logger().info(
-            f'nav_htm ready: model {p["model_dir"]}, '
-            f'{"closed" if p["closed_loop"] else "open"} loop, learning '
-            f'{"on" if self.learn else "off"}, P_th {p["p_threshold"]:g}')
+
+    def _activate(self) -> str:
+        p = self.params
+        if p['closed_loop']:
+            self._cmd_pub = self.own_command_publisher(
+                topics.CMD_VEL.message_class(), topics.CMD_VEL.name, topics.CMD_VEL.qos_profile())
+        return (f'nav_htm ready: model {p["model_dir"]}, '
+                f'{"closed" if p["closed_loop"] else "open"} loop, learning '
+                f'{"on" if self.learn else "off"}, P_th {p["p_threshold"]:g}')
+
+    def _stop(self):
+        """Closed loop: a zero Twist on /cmd_vel; the next motion input comes from the sensors
+        again (the fed-back prediction is no longer what drives the robot)."""
+        if self._cmd_pub is not None:
+            self._cmd_msg.linear.x = self._cmd_msg.angular.z = 0.0
+            self._cmd_pub.publish(self._cmd_msg)
+        self._cmd_pub = None
+        self._feedback = None
+
+    def _release(self):
+        self.model = None
+        self._record_sub = None
+        self.records_matched = False
+        self.diagnostics.set_model(source='')
 
     def _check_matched(self):
         """Say once when the record stream has a matched publisher (graphs wait for it)."""
@@ -205,6 +243,8 @@ class NavHTMNode(Node):
     # --- the step -----------------------------------------------------------------------------
     def _on_record(self, msg):
         t_record = time.perf_counter()
+        if not self.active:
+            return                     # inactive: inputs are ignored
         self.diagnostics.received('record')
         try:
             rec = decode_record(msg)
@@ -216,7 +256,10 @@ class NavHTMNode(Node):
     def take_record(self, rec: dict, t_record: float):
         """One step on a checked record (:func:`~nav_htm.encoder_node.decode_record` of a
         ``/nav_htm/record`` message, or the encoder's dict handed over in the composed
-        process); ``t_record``: ``time.perf_counter()`` when it came in (stage log)."""
+        process); ``t_record``: ``time.perf_counter()`` when it came in (stage log).  Ignored
+        while the node is not active."""
+        if not self.active:
+            return
         ns = int(rec['stamp_ns'])
         if self._last_ns is not None and ns <= self._last_ns:
             self._warn('stamp', f'Record stamp {ns * 1e-9:.3f} s not after the last one '
@@ -338,8 +381,8 @@ def main(args=None):
         print(f'nav_htm stopped: {node.summary()}.', file=sys.stderr, flush=True)
         write_stage_log(node.params['stage_log'], STAGES, node.stage_times)
 
-    return run_node(NavHTMNode, NODE_NAME, args=args, on_exit=on_exit,
-                    executor=events_executor)
+    return run_node(NavHTMNode, NODE_NAME, args=args, until=lambda node: node.finalized,
+                    on_exit=on_exit, executor=events_executor)
 
 
 if __name__ == '__main__':
