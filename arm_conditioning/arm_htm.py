@@ -24,7 +24,19 @@ sequence (TM and filter histories; learned synapses kept).
 Bad input never stops the node: a step with a missing or non-finite field is not learned or
 predicted (throttled warning naming the field); in recall the last setpoint is held.  When no
 complete step arrives for ``stall_timeout`` wall seconds the node says so (throttled) and, in
-recall, repeats the last setpoint.  A model that does not load is a one-line refusal to start.
+recall, repeats the last setpoint.
+
+Sensor QoS (best effort, keep last 5) is overridable at start, e.g.
+``-p qos_overrides./arm/joint_states.subscription.reliability:=reliable``.  ``/diagnostics``
+(1 Hz): model step time, the three inputs' rates, the steps not run by reason, stalls, the
+model state (learning, recall, predicted field, where the model came from).
+
+A managed node (:mod:`sensorimotor_common.lifecycle`): ``configure`` loads the model (a model
+that does not load fails the transition, one ERROR line, the node stays unconfigured, no file
+written), ``activate`` creates ``/arm/muscle_command`` (the node joins the lockstep loop) and
+takes the steps, ``deactivate`` answers with a hold and leaves the loop.  With ``autostart``
+(the default) the node does both at start, and a model that does not load is a one-line
+refusal to start (exit 1).
 """
 from __future__ import annotations
 
@@ -34,11 +46,11 @@ import sys
 import time
 
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import ns_to_stamp, stamp_to_ns
+from sensorimotor_common.lifecycle import AUTOSTART, current_parameters, ManagedNode
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
@@ -49,12 +61,18 @@ NODE_NAME = 'arm_htm'
 WARN_PERIOD = 5.0            # s between repeats of a throttled warning
 PENDING_STEPS = 64           # stamps waiting for their other messages, at most
 STEP_TIMES_KEPT = 10_000     # model step times kept for the summary (a ring)
+INPUT_NAMES = ('joint_states', 'muscle_states', 'stimulus')   # /diagnostics input names
+REJECTION_TEXT = {           # steps not run, by reason: the /diagnostics sentence
+    'incomplete': 'step without all three messages',
+    'malformed': 'malformed arm message',
+    'bad_field': 'field missing or not finite'}
 
 PARAMETERS = register(NODE_NAME, (
-    ParamSpec('model_file', '', 'arm HTM model (.npz) to load at start; empty = a new model '
-              'from fields_file'),
+    ParamSpec('model_file', '', 'arm HTM model (.npz) to load at configure; empty = a new '
+              'model from fields_file (changeable while unconfigured)', read_only=False),
     ParamSpec('fields_file', '', 'model config (YAML: fields, predicted field, horizons), e.g. '
-              'the winner arm_field_search writes; used when model_file is empty'),
+              'the winner arm_field_search writes; used when model_file is empty (changeable '
+              'while unconfigured)', read_only=False),
     ParamSpec('save_file', '', 'file ~/save_model writes when its request names none; empty = '
               'model_file', read_only=False),
     ParamSpec('learn', True, 'learn online (SP, TM, classifier); off while recall is on',
@@ -79,6 +97,7 @@ PARAMETERS = register(NODE_NAME, (
               0.02, 60.0, read_only=False),
     ParamSpec('warm_up', True, 'compile the kernels on a throw-away model before the first '
               'step (keeps the first steps inside the 20 ms cycle)'),
+    AUTOSTART,
 ), 'arm_htm.yaml')
 
 
@@ -99,21 +118,27 @@ def load_arm_model(model_file: str, fields_file: str):
     return ArmHTM(ArmModelConfig.read(fields_file))
 
 
-class ArmHTMNode(Node):
-    """Arm sensor streams in; predictions and (in recall) muscle setpoints out."""
+def check_recall_horizon(model, k: int):
+    """ValueError unless the model predicts ``k`` steps ahead (recall_step)."""
+    if k not in model.steps:
+        raise ValueError(f'recall_step {k} is not a predicted horizon: the model predicts '
+                         f'{list(model.steps)}')
+
+
+class ArmHTMNode(ManagedNode):
+    """Arm sensor streams in; predictions and (in recall) muscle setpoints out; a managed node
+    (:mod:`sensorimotor_common.lifecycle`)."""
+
+    UNCONFIGURED_ONLY = ('model_file', 'fields_file')
+    SENSOR_TOPICS = (topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS)
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self.params = p = declare(self, PARAMETERS)
-        if p['setpoint_min'] >= p['setpoint_max']:
-            raise ValueError(f'setpoint_min {p["setpoint_min"]} must be below setpoint_max '
-                             f'{p["setpoint_max"]}')
-        self.model = load_arm_model(p['model_file'], p['fields_file'])
-        self._check_recall_horizon(p['recall_step'])
-        if p['warm_up']:
-            self._warm_up()
+        self.model = None
         self.learn = bool(p['learn'])
         self.recall = bool(p['recall'])
+        self.source = ''               # where the model came from (file or config)
         self.steps = 0                 # complete steps the model ran
         self.answered = 0              # complete steps answered on the command topic
         self.rejected = {}             # reason -> count of steps not run
@@ -126,43 +151,91 @@ class ArmHTMNode(Node):
         self._last_step_clock = None   # the node's clock (sim time in the sim) at the last step
         self._stalled = False
         self.stalls = 0                # times the stream stalled (no complete step in time)
-        for i, topic in enumerate((topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES,
-                                   topics.ARM_STIMULUS)):
-            self.create_subscription(topic.message_class(), topic.name,
-                                     lambda msg, i=i: self._on_part(i, msg),
-                                     topic.qos_profile())
         self._pred_msg = topics.ARM_PREDICTION.message_class()
         self._cmd_msg = topics.ARM_MUSCLE_COMMAND.message_class()
-        self._pred_pub = self.create_publisher(self._pred_msg, topics.ARM_PREDICTION.name,
-                                               topics.ARM_PREDICTION.qos_profile())
-        self._cmd_pub = self.create_publisher(self._cmd_msg, topics.ARM_MUSCLE_COMMAND.name,
-                                              topics.ARM_MUSCLE_COMMAND.qos_profile())
+        self._cmd_pub = None
+        self.add_on_set_parameters_callback(self._on_parameters)
+        self.diagnostics.update = self._update_diagnostics
+        self.start_lifecycle(p['autostart'])
+
+    # --- lifecycle ------------------------------------------------------------------------------
+    def _configure(self):
+        """Read the parameters, load and check the model (and compile its kernels); make the
+        sensor subscriptions, the prediction topic, the services and the stall check."""
+        self.params = p = current_parameters(self, PARAMETERS)
+        if p['setpoint_min'] >= p['setpoint_max']:
+            raise ValueError(f'setpoint_min {p["setpoint_min"]} must be below setpoint_max '
+                             f'{p["setpoint_max"]}')
+        model = load_arm_model(p['model_file'], p['fields_file'])
+        check_recall_horizon(model, p['recall_step'])
+        self.model = model
+        self.source = p['model_file'] or f'new model of {p["fields_file"]}'
+        if p['warm_up']:
+            self._warm_up()
+        self.learn = bool(p['learn'])
+        self.recall = bool(p['recall'])
+        self._pending.clear()
+        self._last_ns = None
+        for i, topic in enumerate(self.SENSOR_TOPICS):
+            self.own(self.create_subscription(
+                topic.message_class(), topic.name, lambda msg, i=i: self._on_part(i, msg),
+                topic.qos_profile(), qos_overriding_options=topic.qos_overriding()))
+        self._pred_pub = self.own_lifecycle_publisher(
+            self._pred_msg, topics.ARM_PREDICTION.name, topics.ARM_PREDICTION.qos_profile())
         from std_srvs.srv import SetBool, Trigger
         from sensorimotor_interfaces.srv import LoadModel, SaveModel
-        self.create_service(SetBool, '~/set_learning', self._bool_service('learn'))
-        self.create_service(SetBool, '~/set_recall', self._bool_service('recall'))
-        self.create_service(SaveModel, '~/save_model', self._on_save)
-        self.create_service(LoadModel, '~/load_model', self._on_load)
-        self.create_service(Trigger, '~/reset', self._on_reset)
-        self.add_on_set_parameters_callback(self._on_parameters)
+        self.own(self.create_service(SetBool, '~/set_learning', self._bool_service('learn')))
+        self.own(self.create_service(SetBool, '~/set_recall', self._bool_service('recall')))
+        self.own(self.create_service(SaveModel, '~/save_model', self._on_save))
+        self.own(self.create_service(LoadModel, '~/load_model', self._on_load))
+        self.own(self.create_service(Trigger, '~/reset', self._on_reset))
         # on the node's clock: with use_sim_time a lockstep sim that waits is not a stall
-        self._stall_timer = self.create_timer(0.05, self._check_stall)
-        self.get_logger().info(
-            f'arm_htm ready: {self._describe_model()}; learning '
-            f'{"on" if self.learn else "off"}, recall {"on" if self.recall else "off"} '
-            f'({p["recall_unit"]}, {p["recall_step"]}-step {p["recall_filter"]} prediction)')
+        self.own(self.create_timer(0.05, self._check_stall))
+        self._set_model_diagnostics()
+
+    def _activate(self) -> str:
+        """Answer the steps from now on (the command publisher joins the lockstep loop)."""
+        self._cmd_pub = self.own_command_publisher(
+            self._cmd_msg, topics.ARM_MUSCLE_COMMAND.name,
+            topics.ARM_MUSCLE_COMMAND.qos_profile())
+        self._last_step_clock = None
+        self._stalled = False
+        p = self.params
+        return (f'arm_htm ready: {self._describe_model()}; learning '
+                f'{"on" if self.learn else "off"}, recall {"on" if self.recall else "off"} '
+                f'({p["recall_unit"]}, {p["recall_step"]}-step {p["recall_filter"]} '
+                'prediction)')
+
+    def _stop(self):
+        """A hold (an empty command: every unit keeps its setpoint, so a recalled motion stops
+        where it is), stamped with the newest step seen, so that a lockstep bridge waiting for
+        this node's answer is released; then the node leaves the loop."""
+        if self._cmd_pub is not None:
+            stamps = list(self._pending) + ([self._last_ns] if self._last_ns is not None
+                                            else [])
+            if stamps:
+                msg = self._cmd_msg()
+                msg.header.stamp = ns_to_stamp(max(stamps))
+                self._cmd_pub.publish(msg)
+        self._cmd_pub = None
+        self._pending.clear()
+        self._stalled = False
+
+    def _release(self):
+        self.model = None
+        self.source = ''
+        self._pending.clear()
+        self.diagnostics.set_model(source='', learning=False, recall=False)
 
     # --- set-up ------------------------------------------------------------------------------
     def _describe_model(self) -> str:
         m = self.model
-        source = self.params['model_file'] or self.params['fields_file']
         return (f'predicts {m.predicted_field} {m.steps[0]}..{m.steps[-1]} steps ahead from '
-                f'{", ".join(m.field_names)} ({source})')
+                f'{", ".join(m.field_names)} ({self.source})')
 
-    def _check_recall_horizon(self, k: int):
-        if k not in self.model.steps:
-            raise ValueError(f'recall_step {k} is not a predicted horizon: the model predicts '
-                             f'{list(self.model.steps)}')
+    def _set_model_diagnostics(self):
+        self.diagnostics.set_model(source=self.source, learning=self.learn and not self.recall,
+                                   recall=self.recall, predicts=self.model.predicted_field)
 
     def _warm_up(self):
         """A few steps on a throw-away model of the same config, so numba compiles first."""
@@ -176,6 +249,13 @@ class ArmHTMNode(Node):
         self.warnings[key] = self.warnings.get(key, 0) + 1
         self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
 
+    def _update_diagnostics(self):
+        d = self.diagnostics
+        d.set_value('steps answered', self.answered)
+        d.set_value('stalls', self.stalls)
+        d.set_value('last setpoint (m)', math.nan if self.last_setpoint is None
+                    else self.last_setpoint)
+
     # --- parameters and services --------------------------------------------------------------
     def _on_parameters(self, params):
         for param in params:
@@ -183,9 +263,9 @@ class ArmHTMNode(Node):
                 if param.type_ != Parameter.Type.BOOL:
                     return SetParametersResult(successful=False,
                                                reason=f'{param.name} must be a bool')
-            if param.name == 'recall_step':
+            if param.name == 'recall_step' and self.model is not None:
                 try:
-                    self._check_recall_horizon(int(param.value))
+                    check_recall_horizon(self.model, int(param.value))
                 except ValueError as exc:
                     return SetParametersResult(successful=False, reason=str(exc))
         for param in params:
@@ -197,6 +277,8 @@ class ArmHTMNode(Node):
                 self.get_logger().info(f'Recall {"on" if self.recall else "off"}.')
             elif param.name in self.params:
                 self.params[param.name] = param.value
+        if self.model is not None:
+            self._set_model_diagnostics()
         return SetParametersResult(successful=True)
 
     def _bool_service(self, name: str):
@@ -245,6 +327,8 @@ class ArmHTMNode(Node):
             self.get_logger().error(response.message)
             return response
         self.model = model
+        self.source = request.path
+        self._set_model_diagnostics()
         self._pending.clear()
         response.success = True
         response.message = f'loaded {request.path}: {self._describe_model()}'
@@ -261,13 +345,19 @@ class ArmHTMNode(Node):
 
     # --- the step -----------------------------------------------------------------------------
     def _on_part(self, index: int, msg):
-        """Keep one of a step's three messages; run the step when its three are in."""
+        """Keep one of a step's three messages; run the step when its three are in.  Ignored
+        while the node is not active."""
+        if not self.active:
+            return
+        self.diagnostics.received(INPUT_NAMES[index])
         try:
             ns = stamp_to_ns(msg.header.stamp)
         except (AttributeError, ValueError, TypeError):
+            self.diagnostics.rejected('message without a valid stamp')
             self._warn('stamp', 'An arm message without a valid header stamp: ignored.')
             return
         if self._last_ns is not None and ns <= self._last_ns:
+            self.diagnostics.rejected('message not after the last step')
             self._warn('stale', f'Arm message stamped {ns * 1e-9:.3f} s, not after the last '
                        f'step ({self._last_ns * 1e-9:.3f} s): ignored.')
             return
@@ -276,15 +366,20 @@ class ArmHTMNode(Node):
         if len(self._pending) > PENDING_STEPS:
             oldest = min(self._pending)
             del self._pending[oldest]
-            self.rejected['incomplete'] = self.rejected.get('incomplete', 0) + 1
+            self._count_rejected('incomplete')
             self._warn('incomplete', f'Step {oldest * 1e-9:.3f} s never got all three arm '
                        'messages (joint states, muscle states, stimulus): dropped.')
         if all(part is not None for part in parts):
             for old in [s for s in self._pending if s < ns]:
                 del self._pending[old]
-                self.rejected['incomplete'] = self.rejected.get('incomplete', 0) + 1
+                self._count_rejected('incomplete')
             del self._pending[ns]
             self.take_step(ns, *parts)
+
+    def _count_rejected(self, reason: str):
+        """A step not run, by reason (``rejected`` and /diagnostics)."""
+        self.rejected[reason] = self.rejected.get(reason, 0) + 1
+        self.diagnostics.rejected(REJECTION_TEXT[reason])
 
     def _switches(self, ns: int):
         """Apply the sim-time switches learn_until / recall_from at this stamp."""
@@ -299,7 +394,9 @@ class ArmHTMNode(Node):
         """One control step on its three messages (stamp ``ns``)."""
         self._last_ns = ns
         self._last_step_clock = self.get_clock().now().nanoseconds
-        self._stalled = False
+        if self._stalled:
+            self._stalled = False
+            self.diagnostics.set_warning('')
         self._switches(ns)
         try:
             values = step_fields(joint_states, muscle_states, stimulus)
@@ -314,7 +411,9 @@ class ArmHTMNode(Node):
         learn = self.learn and not self.recall
         t0 = time.perf_counter()
         out = self.model.step(values, learn=learn)
-        self.step_times.append(time.perf_counter() - t0)
+        elapsed = time.perf_counter() - t0
+        self.step_times.append(elapsed)
+        self.diagnostics.add_step(elapsed)
         self.steps += 1
         self.last_prediction = out
         setpoint = None
@@ -343,12 +442,14 @@ class ArmHTMNode(Node):
         return self.last_setpoint
 
     def _reject(self, ns: int, reason: str, text: str):
-        self.rejected[reason] = self.rejected.get(reason, 0) + 1
+        self._count_rejected(reason)
         self._warn(reason, text)
         self._answer(ns, self.last_setpoint if self.recall else None)
 
     def _answer(self, ns: int, setpoint):
         """The step's answer on the command topic: hold, or recall_unit's setpoint."""
+        if self._cmd_pub is None:
+            return
         msg = self._cmd_msg()
         msg.header.stamp = ns_to_stamp(ns)
         if setpoint is not None:
@@ -376,7 +477,7 @@ class ArmHTMNode(Node):
     def _check_stall(self):
         """Say when the sensor stream stalls while the clock runs on; in recall, repeat the
         last setpoint (the motor holds it)."""
-        if self._last_step_clock is None:
+        if self._last_step_clock is None or not self.active:
             return
         quiet = (self.get_clock().now().nanoseconds - self._last_step_clock) * 1e-9
         if quiet <= self.get_parameter('stall_timeout').value:
@@ -384,6 +485,8 @@ class ArmHTMNode(Node):
         if not self._stalled:
             self._stalled = True
             self.stalls += 1
+            self.diagnostics.set_warning('sensor stream stalled (no complete step within '
+                                         'stall_timeout)')
         held = 'holding the last setpoint' if self.recall and self.last_setpoint is not None \
             else 'nothing commanded'
         self._warn('stalled', f'No complete arm step for {quiet:.2f} s (sensor stream '
@@ -409,8 +512,8 @@ def main(args=None):
     """Entry point: ``arm_htm --ros-args -p fields_file:=FIELDS.yaml [-p recall:=true]``."""
     def on_exit(node):
         print(f'arm_htm stopped: {node.summary()}.', file=sys.stderr, flush=True)
-    return run_node(ArmHTMNode, NODE_NAME, args=args, on_exit=on_exit,
-                    executor=events_executor)
+    return run_node(ArmHTMNode, NODE_NAME, args=args, until=lambda node: node.finalized,
+                    on_exit=on_exit, executor=events_executor)
 
 
 if __name__ == '__main__':

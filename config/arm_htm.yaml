@@ -15,3 +15,4 @@ arm_htm:
     setpoint_max: 0.1
     stall_timeout: 0.2
     warm_up: true
+    autostart: true

@@ -13,3 +13,4 @@ docking:
     reward_timeout: 1.0          # wall s a frame waits for its step's state (learning)
     warm_up: true                # compile the kernels before the first frame
     await_trial_start: false     # after ~/reset, STOP until the bridge's next trial start
+    autostart: true              # false: wait unconfigured for lifecycle transitions

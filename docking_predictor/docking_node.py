@@ -40,8 +40,14 @@ e.g. a restarted bridge) also starts a new trial.  The bridge's ``/sim/reset`` k
 running, and frames of the old trial may still arrive after ``~/reset``: with
 ``await_trial_start`` those are answered with STOP, without the agent, until the first frame
 stamped at or after the trial start the bridge announces next (``/sim/world_info``,
-its stamp), which starts the trial.  A model that does not load is a
-one-line refusal to start (exit 1); the model folder is written only by ``~/save_model``.
+its stamp), which starts the trial.  The model folder is written only by ``~/save_model``.
+
+A managed node (:mod:`sensorimotor_common.lifecycle`): ``configure`` loads the model (a model
+that does not load fails the transition, one ERROR line, the node stays unconfigured),
+``activate`` creates ``/nao/grasp`` and ``/cmd_vel`` and answers frames, ``deactivate`` sends
+the STOP command and answers nothing until the next ``activate``.  With ``autostart`` (the
+default) the node does both at start, and a model that does not load is a one-line refusal to
+start (exit 1).
 """
 from __future__ import annotations
 
@@ -52,11 +58,11 @@ import time
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from sensorimotor_common import topics
 from sensorimotor_common.conversions import image_to_array, ns_to_stamp, stamp_to_ns
+from sensorimotor_common.lifecycle import AUTOSTART, current_parameters, ManagedNode
 from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import run_node
 from sim_bridge.docking_io import state_from_message
@@ -73,7 +79,8 @@ FULL_SPEED = STEP_LENGTH / STEP_PERIOD   # m/s of speed 1
 
 PARAMETERS = register(NODE_NAME, (
     ParamSpec('model_dir', '', 'folder of the DockingAgent model (agent.json + weights, '
-              'written by the docking training); required'),
+              'written by the docking training); required (read at configure; changeable '
+              'while unconfigured)', read_only=False),
     ParamSpec('save_dir', '', 'folder ~/save_model writes to; empty = model_dir',
               read_only=False),
     ParamSpec('mode', 'predictive', 'predictive: motor units on the mean of prediction and '
@@ -94,6 +101,7 @@ PARAMETERS = register(NODE_NAME, (
               'agent untouched) until one stamped at or after the trial start that the bridge '
               'announces next on /sim/world_info (docking_trials_dds: frames of the old trial '
               'still arrive, and sim time runs on across /sim/reset)'),
+    AUTOSTART,
 ), 'docking.yaml')
 
 
@@ -169,19 +177,17 @@ def estimate_from_message(msg) -> dict:
     return out
 
 
-class DockingNode(Node):
-    """Head-camera frames in; walk command, grasp and estimate out (see the module docstring)."""
+class DockingNode(ManagedNode):
+    """Head-camera frames in; walk command, grasp and estimate out (see the module docstring);
+    a managed node (:mod:`sensorimotor_common.lifecycle`)."""
+
+    UNCONFIGURED_ONLY = ('model_dir',)
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
         self.params = p = declare(self, PARAMETERS)
-        self.agent = load_agent(p['model_dir'], seed=p['seed'])
+        self.agent = None
         self.predictive = p['mode'] == 'predictive'
-        if self.predictive and self.agent.elman is None:
-            raise ValueError(f'the model in {p["model_dir"]} has no Elman network: it cannot '
-                             'run in predictive mode (use mode:=reactive)')
-        if p['warm_up']:
-            self._warm_up(p['model_dir'])
         self.learning = bool(p['learning'])
         self.frames = 0               # frames answered
         self.stops = {}               # stop_reason -> count
@@ -189,52 +195,89 @@ class DockingNode(Node):
         self._loggers = {}            # warning key -> child logger
         self.step_times = []          # wall s inside the node per answered frame
         self.trials = 1
+        self._reset_trial_state()
+        self._states = deque(maxlen=32)
+        self._state_sub = None
+        self._grasp_pub = self._cmd_pub = None
+        self._twist = topics.CMD_VEL.message_class()
+        self._bool = topics.GRASP.message_class()
+        self._estimate = topics.DOCKING_ESTIMATE.message_class()   # message classes
+        self.add_on_set_parameters_callback(self._on_parameters)
+        self.start_lifecycle(p['autostart'])
+
+    def _reset_trial_state(self):
         self._last_stamp = None
         self._frame_id = ''           # frame id of the last answered image (the estimates')
         self._episode_over = False    # learning: terminal reward given, until the next trial
         self._grasp_held = False      # hold_grasp: the grasp fired in this trial
         self._held = None             # learning: (msg, wall time) waiting for its state
-        self._states = deque(maxlen=32)
-        self._state_sub = None
         self._bridge_resets = None    # await_trial_start: resets the world info reported
         self._awaiting = None         # await_trial_start: resets count at ~/reset, or None
         self._trial_start_ns = None   # await_trial_start: the announced start being awaited
         self._await_held = None       # await_trial_start: (msg, wall time) until it is known
-        self._grasp_pub = self.create_publisher(topics.GRASP.message_class(), topics.GRASP.name,
-                                                topics.GRASP.qos_profile())
-        self._cmd_pub = self.create_publisher(topics.CMD_VEL.message_class(),
-                                              topics.CMD_VEL.name, topics.CMD_VEL.qos_profile())
-        self._est_pub = self.create_publisher(topics.DOCKING_ESTIMATE.message_class(),
-                                              topics.DOCKING_ESTIMATE.name,
-                                              topics.DOCKING_ESTIMATE.qos_profile())
-        self._twist = topics.CMD_VEL.message_class()
-        self._bool = topics.GRASP.message_class()
-        self._estimate = topics.DOCKING_ESTIMATE.message_class()   # message classes
-        self.create_subscription(topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name,
-                                 self._on_image, topics.HEAD_IMAGE.qos_profile(),
-                                 qos_overriding_options=topics.HEAD_IMAGE.qos_overriding())
+
+    # --- lifecycle ------------------------------------------------------------------------------
+    def _configure(self):
+        """Load and check the agent (and compile its kernels); make the topics and services."""
+        self.params = p = current_parameters(self, PARAMETERS)
+        agent = load_agent(p['model_dir'], seed=p['seed'])
+        self.predictive = p['mode'] == 'predictive'
+        if self.predictive and agent.elman is None:
+            raise ValueError(f'the model in {p["model_dir"]} has no Elman network: it cannot '
+                             'run in predictive mode (use mode:=reactive)')
+        if p['warm_up']:
+            self._warm_up(p['model_dir'])
+        self.agent = agent
+        self.learning = bool(p['learning'])
+        self._reset_trial_state()
+        self._est_pub = self.own_lifecycle_publisher(
+            self._estimate, topics.DOCKING_ESTIMATE.name, topics.DOCKING_ESTIMATE.qos_profile())
+        self.own(self.create_subscription(
+            topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name, self._on_image,
+            topics.HEAD_IMAGE.qos_profile(),
+            qos_overriding_options=topics.HEAD_IMAGE.qos_overriding()))
         self._set_state_subscription(self.learning)
         if p['await_trial_start']:
             t = topics.WORLD_INFO
-            self.create_subscription(t.message_class(), t.name, self._on_world_info,
-                                     t.qos_profile())
+            self.own(self.create_subscription(t.message_class(), t.name, self._on_world_info,
+                                              t.qos_profile()))
         # steady clock: the waits it ends are wall-time ones, and in a lockstep graph on
         # use_sim_time sim time stands still until this node answers
-        self._hold_timer = self.create_timer(0.05, self._release_held,
-                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.own(self.create_timer(0.05, self._release_held,
+                                   clock=Clock(clock_type=ClockType.STEADY_TIME)))
         from std_srvs.srv import SetBool, Trigger
-        self.create_service(SetBool, '~/set_learning', learning_service(self, 'learning'))
-        self.create_service(Trigger, '~/save_model', save_service(
-            self, lambda path: self.agent.save(path), self.params['model_dir']))
-        self.create_service(Trigger, '~/reset', self._on_reset)
-        self.add_on_set_parameters_callback(self._on_parameters)
-        from sensorimotor_common.diagnostics import NodeDiagnostics
-        self.diagnostics = NodeDiagnostics(self)
+        self.own(self.create_service(SetBool, '~/set_learning',
+                                     learning_service(self, 'learning')))
+        self.own(self.create_service(Trigger, '~/save_model', save_service(
+            self, lambda path: self.agent.save(path), p['model_dir'])))
+        self.own(self.create_service(Trigger, '~/reset', self._on_reset))
         self.diagnostics.set_model(source=p['model_dir'], learning=self.learning,
                                    mode=p['mode'])
-        self.get_logger().info(
-            f'docking ready: model {p["model_dir"]}, mode {p["mode"]}, learning '
-            f'{"on" if self.learning else "off"}, {p["image_width"]}x{p["image_height"]} rgb8')
+
+    def _activate(self) -> str:
+        # grasp first: the bridge latches the Bool into the next Twist
+        self._grasp_pub = self.own_command_publisher(
+            topics.GRASP.message_class(), topics.GRASP.name, topics.GRASP.qos_profile())
+        self._cmd_pub = self.own_command_publisher(
+            topics.CMD_VEL.message_class(), topics.CMD_VEL.name, topics.CMD_VEL.qos_profile())
+        p = self.params
+        return (f'docking ready: model {p["model_dir"]}, mode {p["mode"]}, learning '
+                f'{"on" if self.learning else "off"}, {p["image_width"]}x{p["image_height"]} '
+                'rgb8')
+
+    def _stop(self):
+        """The STOP command (a zero Twist, no grasp); frames held for a reward or for the
+        trial start are dropped."""
+        if self._cmd_pub is not None:
+            self._publish(False, 0.0, 0.0, 0.0)
+        self._grasp_pub = self._cmd_pub = None
+        self._held = self._await_held = None
+
+    def _release(self):
+        self.agent = None
+        self._state_sub = None
+        self._states.clear()
+        self.diagnostics.set_model(source='')
 
     def _warm_up(self, model_dir: str):
         """Steps on a synthetic landmark frame with a second copy (numba compiles now)."""
@@ -256,11 +299,13 @@ class DockingNode(Node):
 
     # --- parameters and services --------------------------------------------------------------
     def _set_state_subscription(self, on: bool):
-        if on and self._state_sub is None:
+        """The reward channel is subscribed while learning (and the node configured)."""
+        if on and self._state_sub is None and self.agent is not None:
             t = topics.DOCKING_STATE
-            self._state_sub = self.create_subscription(t.message_class(), t.name,
-                                                       self._on_state, t.qos_profile())
+            self._state_sub = self.own(self.create_subscription(
+                t.message_class(), t.name, self._on_state, t.qos_profile()))
         elif not on and self._state_sub is not None:
+            self._owned.remove(self._state_sub)
             self.destroy_subscription(self._state_sub)
             self._state_sub = None
             self._states.clear()
@@ -349,6 +394,8 @@ class DockingNode(Node):
         the bridge to announce the new trial's start: it is either a late frame of the old
         trial (answered STOP) or the new trial's first, whose announcement may come after it.
         """
+        if not self.active:
+            return                     # inactive: frames are not answered
         self.diagnostics.received('image')
         if self._await_held is not None:     # a newer frame: the held one was an old one
             held, _ = self._await_held
@@ -502,7 +549,8 @@ def main(args=None):
     """Entry point: ``docking --ros-args -p model_dir:=M -p mode:=predictive``."""
     def bye(node):
         print(f'docking stopped: {node.summary()}.', flush=True)
-    return run_node(DockingNode, NODE_NAME, args=args, on_exit=bye)
+    return run_node(DockingNode, NODE_NAME, args=args, until=lambda node: node.finalized,
+                    on_exit=bye)
 
 
 if __name__ == '__main__':

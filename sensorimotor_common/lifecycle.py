@@ -126,7 +126,8 @@ class ManagedNode(LifecycleNode):
         """Configure and activate now (``autostart``), or wait unconfigured.
 
         Raises ValueError with the refusal's one line when the autostart fails (the caller's
-        one FATAL line); an unexpected exception of a transition is raised as it was."""
+        one FATAL line), after destroying the node; an unexpected exception of a transition is
+        raised as it was."""
         name = self.get_name()
         self._set_state_value()
         if not autostart:
@@ -138,9 +139,10 @@ class ManagedNode(LifecycleNode):
         try:
             for trigger in (self.trigger_configure, self.trigger_activate):
                 if trigger() != SUCCESS:
-                    if self._exception is not None:
-                        raise self._exception
-                    raise ValueError(self.failure or f'{name} did not start')
+                    exc = self._exception or ValueError(self.failure or f'{name} did not start')
+                    self._exception = None
+                    self.destroy_node()       # a node that refuses to start leaves nothing
+                    raise exc
         finally:
             self._autostarting = False
 
@@ -203,6 +205,16 @@ class ManagedNode(LifecycleNode):
         self._clean()
         self._set_state_value('unconfigured')
         return SUCCESS
+
+    def destroy_node(self):
+        """Destroy the node and its lifecycle state machine (which holds the node's handle:
+        without it the node would outlive this call, its /rosout name still taken)."""
+        result = super().destroy_node()
+        try:
+            self._state_machine.destroy_when_not_in_use()
+        except Exception:  # noqa: BLE001 - already gone
+            pass
+        return result
 
     # --- internals ------------------------------------------------------------------------------
     def _refuse(self, transition: str, exc: Exception):
