@@ -17,3 +17,20 @@ class Spinning:
         deadline = time.monotonic() + seconds
         while time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.01)
+
+    def change_state(self, node_name, transition, timeout=60.0):
+        """Ask a managed node for a transition through its ``change_state`` service (called
+        from the harness's test node, ``client_node``, by default ``self.node``); True when it
+        succeeded."""
+        from lifecycle_msgs.srv import ChangeState
+        clients = self.__dict__.setdefault('_lifecycle_clients', {})
+        if node_name not in clients:
+            node = getattr(self, 'client_node', None) or self.node
+            clients[node_name] = node.create_client(ChangeState, f'{node_name}/change_state')
+        client = clients[node_name]
+        self.spin_until(client.service_is_ready)
+        request = ChangeState.Request()
+        request.transition.label = transition
+        future = client.call_async(request)
+        self.spin_until(future.done, timeout)
+        return future.result().success

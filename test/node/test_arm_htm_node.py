@@ -36,10 +36,10 @@ def setpoint_at(step):
 class ArmHarness(Spinning):
     """The arm HTM node plus a test node standing in for the bridge."""
 
-    def __init__(self, context, **params):
-        self.arm = ArmHTMNode(context=context, parameter_overrides=[
+    def __init__(self, context, namespace='', **params):
+        self.arm = ArmHTMNode(context=context, namespace=namespace, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
-        self.node = rclpy.create_node('arm_test_bridge', context=context)
+        self.node = rclpy.create_node('arm_test_bridge', context=context, namespace=namespace)
         self.commands, self.predictions = [], []
         self.node.create_subscription(topics.ARM_MUSCLE_COMMAND.message_class(),
                                       topics.ARM_MUSCLE_COMMAND.name, self.commands.append,
@@ -53,9 +53,19 @@ class ArmHarness(Spinning):
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.arm)
         self.executor.add_node(self.node)
-        self.spin_until(lambda: all(p.get_subscription_count() for p in self.pubs)
-                        and self.arm._cmd_pub.get_subscription_count()
-                        and self.arm._pred_pub.get_subscription_count())
+        if self.arm.active:
+            self.spin_until(self.matched)
+
+    def matched(self):
+        """The node's sensor subscriptions and both its publishers are matched."""
+        return (all(p.get_subscription_count() for p in self.pubs)
+                and self.arm._cmd_pub is not None and self.arm._cmd_pub.get_subscription_count()
+                and self.arm._pred_pub.get_subscription_count())
+
+    def command_publishers(self):
+        """Publishers of /arm/muscle_command the test node sees (0 while arm_htm is not
+        active: it has left the lockstep loop)."""
+        return self.node.count_publishers(topics.ARM_MUSCLE_COMMAND.name)
 
     def messages(self, step, setpoint, elbow=1.0):
         stamp = ns_to_stamp((step + 1) * STEP_NS)
@@ -189,3 +199,72 @@ def test_a_model_file_that_does_not_load_refuses_to_start(context, tmp_path):
     assert bad.read_bytes() == b'junk'
     with pytest.raises(ValueError, match='set model_file'):
         ArmHTMNode(context=context)
+
+
+def test_lifecycle_as_a_manager_drives_it(context, fields_file, tmp_path):
+    """autostart:=false: unconfigured; a bad model fails configure (files untouched, the node
+    alive, /diagnostics ERROR); another model configures; only activate answers steps and
+    joins the loop; deactivate holds and leaves it; cleanup releases; shutdown finalizes."""
+    from sensorimotor_common.diagnostics import ERROR, OK, WARN
+    bad = tmp_path / 'bad.npz'
+    bad.write_bytes(b'junk')
+    # a namespace of its own: the graph counts below see no node of another test
+    h = ArmHarness(context, namespace='/managed', model_file=str(bad), autostart=False,
+                   warm_up=False)
+    assert h.arm.lifecycle_state == 'unconfigured' and h.arm.model is None
+    assert not h.change_state('/managed/arm_htm', 'configure')
+    assert h.arm.lifecycle_state == 'unconfigured' and bad.read_bytes() == b'junk'
+    level, message = h.arm.diagnostics.core.level()
+    assert level == ERROR and 'cannot load the arm model' in message
+    # the model parameters change while unconfigured (and only then)
+    assert h.arm.set_parameters([Parameter('model_file', value=''), Parameter(
+        'fields_file', value=str(fields_file))])[0].successful
+    assert h.change_state('/managed/arm_htm', 'configure')
+    assert h.arm.lifecycle_state == 'inactive' and h.arm.model is not None
+    assert h.arm.diagnostics.core.level()[0] == WARN
+    refused = h.arm.set_parameters([Parameter('fields_file', value='other.yaml')])[0]
+    assert not refused.successful and 'unconfigured' in refused.reason
+    h.spin_for(0.3)
+    assert h.command_publishers() == 0                 # not in the lockstep loop yet
+    for i, msg in enumerate(h.messages(0, 0.01)):
+        h.pubs[i].publish(msg)
+    h.spin_for(0.3)
+    assert h.commands == [] and h.arm.steps == 0       # inactive: no answer, no step
+    assert h.change_state('/managed/arm_htm', 'activate')
+    assert h.arm.lifecycle_state == 'active'
+    assert h.arm.diagnostics.core.level() == (OK, 'running')
+    h.spin_until(h.matched)
+    for step in range(1, 4):
+        h.send_step(step, setpoint_at(step))
+    h.spin_until(lambda: len(h.predictions) == 3)
+    assert h.arm.steps == 3
+    # deactivate: one hold answering the newest step, then the publisher goes
+    before = len(h.commands)
+    assert h.change_state('/managed/arm_htm', 'deactivate')
+    h.spin_until(lambda: len(h.commands) == before + 1)
+    hold = h.commands[-1]
+    assert list(hold.name) == [] and hold.header.stamp.nanosec == 4 * STEP_NS
+    h.spin_until(lambda: h.command_publishers() == 0)
+    for i, msg in enumerate(h.messages(4, 0.01)):
+        h.pubs[i].publish(msg)
+    h.spin_for(0.3)
+    assert h.arm.steps == 3 and len(h.commands) == before + 1
+    assert h.change_state('/managed/arm_htm', 'cleanup')
+    assert h.arm.lifecycle_state == 'unconfigured' and h.arm.model is None
+    assert h.change_state('/managed/arm_htm', 'shutdown')
+    assert h.arm.lifecycle_state == 'finalized' and h.arm.finalized
+
+
+def test_sensor_qos_is_overridable_by_parameter(context, fields_file):
+    from rclpy.qos import ReliabilityPolicy
+    name = 'qos_overrides./arm/joint_states.subscription.reliability'
+    arm = ArmHTMNode(context=context, parameter_overrides=[
+        Parameter('fields_file', value=str(fields_file)), Parameter('warm_up', value=False),
+        Parameter(name, value='reliable')])
+    try:
+        assert arm.get_parameter(name).value == 'reliable'
+        subs = {s.topic_name: s for s in arm.subscriptions}
+        assert subs['/arm/joint_states'].qos_profile.reliability == ReliabilityPolicy.RELIABLE
+        assert subs['/arm/stimulus'].qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
+    finally:
+        arm.destroy_node()

@@ -65,12 +65,14 @@ class Rig(Spinning):
     """The docking node plus a test node that sends frames and records what comes back."""
 
     spin_timeout = 10.0
+    client_node = property(lambda self: self.peer)
 
-    def __init__(self, context, model_dir, **params):
+    def __init__(self, context, model_dir, namespace='', **params):
         params = {'model_dir': str(model_dir), **params}
-        self.node = DockingNode(context=context, parameter_overrides=[
+        self.node = DockingNode(context=context, namespace=namespace, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
-        self.peer = rclpy.create_node('docking_test_peer', context=context)
+        self.peer = rclpy.create_node('docking_test_peer', context=context,
+                                      namespace=namespace)
         self.got = {'cmd': [], 'grasp': [], 'estimate': []}
         for key, t in (('cmd', topics.CMD_VEL), ('grasp', topics.GRASP),
                        ('estimate', topics.DOCKING_ESTIMATE)):
@@ -86,6 +88,10 @@ class Rig(Spinning):
         self.executor.add_node(self.node)
         self.executor.add_node(self.peer)
         self.stamp = 0
+        if self.node.active:
+            self.wait_matched()
+
+    def wait_matched(self):
         self.spin_until(lambda: self.image_pub.get_subscription_count() > 0
                         and self.peer.count_publishers(topics.CMD_VEL.name) > 0, 10.0)
 
@@ -206,6 +212,38 @@ def test_bad_model_is_refused_and_left_untouched(context, model_dir, tmp_path, c
     lines = [ln for ln in (err.out + err.err).splitlines() if ln.strip()]
     assert len(lines) == 1 and 'Cannot start: cannot load the docking model' in lines[0]
     assert tree_digest(bad) == before
+
+
+def test_lifecycle_bad_model_then_good_activate_answers_deactivate_stops(
+        context, model_dir, frames, tmp_path):
+    """autostart:=false: configure refuses a missing folder (the node stays unconfigured and
+    alive), configures with the real one, answers frames only while active, and deactivate
+    sends the STOP command and removes /cmd_vel."""
+    rig = Rig(context, tmp_path / 'missing', namespace='/managed', autostart=False,
+              warm_up=False)
+    try:
+        assert not rig.change_state('/managed/docking', 'configure')
+        assert rig.node.lifecycle_state == 'unconfigured' and rig.node.agent is None
+        assert not (tmp_path / 'missing').exists()
+        assert rig.node.set_parameters([Parameter('model_dir', value=str(model_dir))])[
+            0].successful
+        assert rig.change_state('/managed/docking', 'configure')
+        image = array_to_image(frames[0], 'rgb8', ns_to_stamp(0), 'head_camera_optical_frame')
+        rig.spin_until(lambda: rig.image_pub.get_subscription_count() > 0)
+        rig.image_pub.publish(image)
+        rig.spin_for(0.3)
+        assert rig.got['estimate'] == [] and rig.node.frames == 0     # inactive: no answer
+        assert rig.change_state('/managed/docking', 'activate')
+        rig.wait_matched()
+        rig.send(frames[0])
+        n = len(rig.got['cmd'])
+        assert rig.change_state('/managed/docking', 'deactivate')
+        rig.spin_until(lambda: len(rig.got['cmd']) == n + 1)
+        assert is_stop(rig.got['cmd'][-1])
+        rig.spin_until(lambda: rig.peer.count_publishers(topics.CMD_VEL.name) == 0)
+        assert rig.node.frames == 1
+    finally:
+        rig.close()
 
 
 def test_modes_feed_the_motor_module_as_in_section_4_2_2(context, model_dir, frames):

@@ -252,13 +252,13 @@ class NavHarness(Spinning):
 
     spin_timeout = 10.0
 
-    def __init__(self, context, model_dir, **params):
+    def __init__(self, context, model_dir, namespace='', **params):
         from nav_htm.nav_htm_node import NavHTMNode
         params.setdefault('model_dir', str(model_dir))
         params.setdefault('warm_up', False)
-        self.nav = NavHTMNode(context=context, parameter_overrides=[
+        self.nav = NavHTMNode(context=context, namespace=namespace, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
-        self.node = rclpy.create_node('nav_test', context=context)
+        self.node = rclpy.create_node('nav_test', context=context, namespace=namespace)
         self.got = {t.name: [] for t in (topics.PREDICTED_CMD, topics.ANOMALY_LIKELIHOOD,
                                          topics.RETRIEVAL_EVENT, topics.CMD_VEL)}
         for t in (topics.PREDICTED_CMD, topics.ANOMALY_LIKELIHOOD, topics.RETRIEVAL_EVENT,
@@ -271,6 +271,10 @@ class NavHarness(Spinning):
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.nav)
         self.executor.add_node(self.node)
+        if self.nav.active:
+            self.wait_matched()
+
+    def wait_matched(self):
         self.spin_until(lambda: self.pub.get_subscription_count() > 0
                         and self.node.count_publishers(topics.PREDICTED_CMD.name))
         self.spin_for(0.3)
@@ -363,6 +367,43 @@ def test_set_learning_freezes_the_model_and_save_writes_a_loadable_model(context
         assert all(np.array_equal(v, _learned(loaded)[k]) for k, v in learned.items())
         assert h.call(Trigger, 'reset', Trigger.Request()).success
         assert h.nav.model._step == 0
+    finally:
+        h.close()
+
+
+def test_nav_htm_lifecycle_configure_refuses_then_loads_and_deactivate_stops(
+        context, nav_model_dir, tmp_path):
+    """autostart:=false: a folder that does not load fails configure (the node stays
+    unconfigured, the folder untouched); the trained one configures; activate drives the
+    closed loop; deactivate sends a zero Twist and the records after it are ignored."""
+    bad = tmp_path / 'bad'
+    bad.mkdir()
+    (bad / 'nav_htm.json').write_text('{"kind": "something else"')
+    h = NavHarness(context, bad, namespace='/managed', closed_loop=True, autostart=False)
+    try:
+        assert not h.change_state('/managed/nav_htm', 'configure')
+        assert h.nav.lifecycle_state == 'unconfigured'
+        assert sorted(p.name for p in bad.iterdir()) == ['nav_htm.json']
+        assert 'cannot load the Nav-HTM model' in h.nav.diagnostics.core.level()[1]
+        assert h.nav.set_parameters([Parameter('model_dir', value=str(nav_model_dir))])[
+            0].successful
+        assert h.change_state('/managed/nav_htm', 'configure')
+        assert h.node.count_publishers(topics.CMD_VEL.name) == 0     # commands need activate
+        assert h.change_state('/managed/nav_htm', 'activate')
+        h.wait_matched()
+        h.spin_until(lambda: h.node.count_publishers(topics.CMD_VEL.name) == 1)
+        first = h.send(0.0, route()[0])
+        h.spin_until(lambda: len(h.got[topics.CMD_VEL.name]) == 1)
+        assert h.got[topics.CMD_VEL.name][0].linear.x == pytest.approx(first.twist.linear.x)
+        assert h.change_state('/managed/nav_htm', 'deactivate')
+        h.spin_until(lambda: len(h.got[topics.CMD_VEL.name]) == 2)
+        stop = h.got[topics.CMD_VEL.name][-1]
+        assert (stop.linear.x, stop.angular.z) == (0.0, 0.0)
+        h.pub.publish(_record(1.0, *route()[1]))
+        h.spin_for(0.3)
+        assert len(h.predictions) == 1 and h.nav.steps == 1
+        assert h.change_state('/managed/nav_htm', 'shutdown')
+        assert h.nav.finalized and h.nav.model is None
     finally:
         h.close()
 
