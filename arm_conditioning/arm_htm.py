@@ -512,7 +512,7 @@ def main(args=None):
     """Entry point: ``arm_htm --ros-args -p fields_file:=FIELDS.yaml [-p recall:=true]``."""
     def on_exit(node):
         print(f'arm_htm stopped: {node.summary()}.', file=sys.stderr, flush=True)
-    return run_node(ArmHTMNode, NODE_NAME, args=args, until=lambda node: node.finalized,
+    return run_node(ArmHTMNode, NODE_NAME, args=args, until=lambda node: node.done,
                     on_exit=on_exit, executor=events_executor)
 
 

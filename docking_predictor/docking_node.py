@@ -549,7 +549,7 @@ def main(args=None):
     """Entry point: ``docking --ros-args -p model_dir:=M -p mode:=predictive``."""
     def bye(node):
         print(f'docking stopped: {node.summary()}.', flush=True)
-    return run_node(DockingNode, NODE_NAME, args=args, until=lambda node: node.finalized,
+    return run_node(DockingNode, NODE_NAME, args=args, until=lambda node: node.done,
                     on_exit=bye)
 
 

@@ -159,15 +159,16 @@ def trial_graph(model_dir: str, mode: str = 'predictive', latency: str = 'none',
                 learning: bool = False, save_dir: str | None = None,
                 namespace: str = '') -> list:
     """The docking trial graph as :class:`~sensorimotor_common.process_graph.NodeProcess`
-    specs, in start order (the docking node, then the lockstep bridge at QVGA): what
-    ``docking_trials_dds`` runs and ``launch/docking_trials.launch.py`` launches."""
+    specs, in start order (the docking node, managed: configured and activated before the
+    bridge starts, then the lockstep bridge at QVGA): what ``docking_trials_dds`` runs and
+    ``launch/docking_trials.launch.py`` launches."""
     return [
         NodeProcess('docking', 'docking', params={
             'model_dir': str(model_dir), 'mode': mode, 'learning': bool(learning),
             'save_dir': str(save_dir or ''), 'use_sim_time': True,
             'hold_grasp': True, 'await_trial_start': True,
             'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT},
-            ready=r'docking ready', namespace=namespace),
+            ready=r'docking ready', namespace=namespace, managed=True),
         NodeProcess('sim_bridge', 'sim_bridge', params={
             'world': 'docking', 'mode': 'lockstep', 'seed': int(seed),
             'image_width': IMAGE_WIDTH, 'image_height': IMAGE_HEIGHT, 'latency': latency,

@@ -381,7 +381,7 @@ def main(args=None):
         print(f'nav_htm stopped: {node.summary()}.', file=sys.stderr, flush=True)
         write_stage_log(node.params['stage_log'], STAGES, node.stage_times)
 
-    return run_node(NavHTMNode, NODE_NAME, args=args, until=lambda node: node.finalized,
+    return run_node(NavHTMNode, NODE_NAME, args=args, until=lambda node: node.done,
                     on_exit=on_exit, executor=events_executor)
 
 

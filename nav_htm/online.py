@@ -282,7 +282,9 @@ def online_graph(model: str, seed: int = 1, max_steps: int = 200, impulse_step: 
     """The closed-loop graph as :class:`~sensorimotor_common.process_graph.NodeProcess` specs,
     in start order (recorder when ``bag`` is given, the Nav-HTM nodes or their composed
     process, the lockstep bridge last): what ``nav_htm_online`` runs and
-    ``launch/nav_htm_online.launch.py`` launches."""
+    ``launch/nav_htm_online.launch.py`` launches.  ``nav_htm`` is managed (configured and
+    activated by the runner or the launch file's lifecycle events, deactivated at the end);
+    the composed process starts its two nodes itself."""
     from sensorimotor_common import topics
     from sensorimotor_common.process_graph import NodeProcess
     from sim_bridge.corridor_graph import config_path, RECORDED_TOPICS
@@ -311,7 +313,7 @@ def online_graph(model: str, seed: int = 1, max_steps: int = 200, impulse_step: 
                                  namespace=namespace))
         specs.append(NodeProcess('nav_htm', 'nav_htm', params=nav_params,
                                  params_files=files[1:], ready=r'nav_htm ready',
-                                 namespace=namespace))
+                                 namespace=namespace, managed=True))
     specs.append(NodeProcess('sim_bridge', 'sim_bridge', params={
         'world': 'corridor', 'mode': 'lockstep', 'seed': int(seed), 'gui': False,
         'wait_for_command_publishers': 1, 'wait_for_subscribers': 2 if bag else 1,

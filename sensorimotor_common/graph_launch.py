@@ -7,8 +7,11 @@ own runner starts those specs as processes; a launch file (for ROS installs with
 ``ros2 launch``) turns each into a ``launch_ros.actions.Node`` with :func:`node_arguments`: the
 same executable, node name, namespace, parameter files, parameters, remappings and arguments.
 A process of several nodes (``rename=False``, e.g. ``nav_htm_composed``) gets its
-``node:param`` parameters as ``ros_arguments`` (``-p``), as the runner passes them.  No ROS
-import here: launch is imported only by :func:`launch_nodes`.
+``node:param`` parameters as ``ros_arguments`` (``-p``), as the runner passes them.  A managed
+node (``NodeProcess(managed=True)``: ``autostart:=false``) becomes a
+``launch_ros.actions.LifecycleNode`` with the lifecycle events the runner's
+``ProcessGraph.start`` stands for: ``configure`` as soon as it runs, ``activate`` when it
+reaches ``inactive``.  No ROS import here: launch is imported only by :func:`launch_nodes`.
 """
 from __future__ import annotations
 
@@ -28,17 +31,47 @@ def node_arguments(spec) -> dict:
         remappings.append(('/clock', f'{ns}/clock'))
     out['remappings'] = remappings
     parameters = [str(p) for p in spec.params_files]
+    params = spec.parameters()
     if spec.rename:
-        if spec.params:
-            parameters.append(dict(spec.params))
+        if params:
+            parameters.append(params)
     else:
-        out['ros_arguments'] = [a for k, v in spec.params.items()
+        out['ros_arguments'] = [a for k, v in params.items()
                                 for a in ('-p', f'{k}:={_ros_value(v)}')]
     out['parameters'] = parameters
     return out
 
 
 def launch_nodes(specs) -> list:
-    """``launch_ros.actions.Node`` actions for the specs (needs ROS 2 launch)."""
+    """``launch_ros.actions.Node`` actions for the specs, and for a managed spec a
+    ``LifecycleNode`` with its configure and activate events (needs ROS 2 launch)."""
     from launch_ros.actions import Node
-    return [Node(**node_arguments(s)) for s in specs]
+    out = []
+    for spec in specs:
+        if spec.managed:
+            out += lifecycle_actions(spec)
+        else:
+            out.append(Node(**node_arguments(spec)))
+    return out
+
+
+def lifecycle_actions(spec) -> list:
+    """A managed spec as launch actions: the handler that activates the node once it is
+    inactive, the ``LifecycleNode``, and the event that configures it."""
+    from launch.actions import EmitEvent, RegisterEventHandler
+    from launch.events import matches_action
+    from launch_ros.actions import LifecycleNode
+    from launch_ros.event_handlers import OnStateTransition
+    from launch_ros.events.lifecycle import ChangeState
+    from lifecycle_msgs.msg import Transition
+    kw = node_arguments(spec)
+    kw.setdefault('namespace', '')
+    node = LifecycleNode(**kw)
+
+    def change(transition_id):
+        return EmitEvent(event=ChangeState(lifecycle_node_matcher=matches_action(node),
+                                           transition_id=transition_id))
+    activate = RegisterEventHandler(OnStateTransition(
+        target_lifecycle_node=node, start_state='configuring', goal_state='inactive',
+        entities=[change(Transition.TRANSITION_ACTIVATE)]))
+    return [activate, node, change(Transition.TRANSITION_CONFIGURE)]

@@ -22,7 +22,7 @@ The learner nodes (``nav_htm``, ``docking``, ``arm_htm``) are ROS 2 managed node
     releases the model and everything ``configure`` made.
 ``shutdown``
     (from any state) deactivates and cleans up as needed; the process then exits with 0 and
-    its summary line.
+    its summary line (half a second later, once the answer is out).
 
 ``autostart`` (default true) configures and activates the node in its constructor, which is
 the plain start of one command: a model that does not load is then one FATAL line and exit 1
@@ -70,6 +70,8 @@ AUTOSTART = ParamSpec('autostart', True, 'configure and activate at start (the p
 REFUSALS = (ValueError, OSError, ParameterException)
 # s a stop command may take to be acknowledged before the command publisher goes
 STOP_ACK_TIMEOUT = 1.0
+# s a finalized node stays up before its process ends (``ManagedNode.done``)
+FINAL_LINGER = 0.5
 
 
 class ManagedNode(LifecycleNode):
@@ -91,6 +93,7 @@ class ManagedNode(LifecycleNode):
     def __init__(self, node_name: str, **kwargs):
         self.active = False
         self.finalized = False
+        self._finalized_at = None
         self.failure = ''             # the last refused transition's message
         self._owned = []              # entities configure made (destroyed at cleanup)
         self._commanders = []         # command publishers activate made
@@ -189,12 +192,20 @@ class ManagedNode(LifecycleNode):
         self.get_logger().info('Cleaned up: model released.')
         return SUCCESS
 
+    @property
+    def done(self) -> bool:
+        """True ``FINAL_LINGER`` s after the node was finalized (its process may end: the
+        shutdown's answer and last log lines have gone out by then)."""
+        return self._finalized_at is not None and \
+            time.monotonic() - self._finalized_at >= FINAL_LINGER
+
     def on_shutdown(self, state):
         if self.active:
             self._deactivate()
             super().on_deactivate(state)
         self._clean()
         self.finalized = True
+        self._finalized_at = time.monotonic()
         self._set_state_value('finalized')
         self.get_logger().info('Shut down (finalized).')
         return SUCCESS
@@ -374,8 +385,12 @@ class LifecycleClient:
                 return None
             self.executor.spin_once(timeout_sec=0.05)
         future = client.call_async(request)
+        gone = None                   # when the server was last seen gone (its node ended)
         while not future.done():
-            if time.monotonic() > deadline or (alive is not None and not alive()):
+            now = time.monotonic()
+            gone = None if client.service_is_ready() else (gone or now)
+            if now > deadline or (alive is not None and not alive()) or (
+                    gone is not None and now - gone > 1.0):
                 client.remove_pending_request(future)
                 return None
             self.executor.spin_once(timeout_sec=0.05)
@@ -450,15 +465,23 @@ class LifecycleClient:
         while time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.05)
 
-    def managed_nodes(self, wait: float = 1.0) -> list[str]:
-        """Fully qualified names of the managed nodes in the graph (after ``wait`` s of
-        discovery)."""
-        self.spin(wait)
-        names = []
-        for service, types in self.node.get_service_names_and_types():
-            if service.endswith('/get_state') and 'lifecycle_msgs/srv/GetState' in types:
-                names.append(service[:-len('/get_state')] or '/')
-        return sorted(names)
+    def managed_nodes(self, wait: float = 2.0, settle: float = 0.5,
+                      limit: float = 10.0) -> list[str]:
+        """Fully qualified names of the managed nodes in the graph: discovery for at least
+        ``wait`` s, then until the list has not changed for ``settle`` s (at most ``limit``)."""
+        start = time.monotonic()
+        names, since = None, start
+        while True:
+            self.spin(0.1)
+            now = sorted(service[:-len('/get_state')] or '/'
+                         for service, types in self.node.get_service_names_and_types()
+                         if service.endswith('/get_state')
+                         and 'lifecycle_msgs/srv/GetState' in types)
+            t = time.monotonic()
+            if now != names:
+                names, since = now, t
+            if (t - start >= wait and t - since >= settle) or t - start >= limit:
+                return names
 
 
 # --- the ``lifecycle`` executable ---------------------------------------------------------------

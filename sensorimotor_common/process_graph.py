@@ -13,7 +13,14 @@ Executables are found as ``ros2 run`` finds them (``<prefix>/lib/<package>/<exe>
 ament_index).  Each process writes stdout and stderr to ``<log_dir>/<name>.log``.  Children get
 their own session (a terminal Ctrl-C reaches only the parent, which stops them in order) and,
 on Linux, ``PR_SET_PDEATHSIG`` so that they die with the parent even if it is killed.
-No ROS imports here except ament_index_python, looked up lazily.
+
+A managed node (``NodeProcess(managed=True)``, :mod:`sensorimotor_common.lifecycle`) starts
+with ``autostart:=false``; :meth:`ProcessGraph.start` then drives it through ``configure`` and
+``activate`` (a refused transition is a ProcessGraphError with the node's reason) before it
+waits for ``ready``, and :meth:`ProcessGraph.stop_node` through ``deactivate`` (the robot
+stops) and ``shutdown`` (the node exits by itself) before any signal.
+No ROS imports here except ament_index_python and, for managed nodes, the lifecycle client,
+both looked up lazily.
 """
 from __future__ import annotations
 
@@ -81,7 +88,8 @@ class NodeProcess:
     ``node:param`` then reach one of its nodes.  ``namespace`` (e.g. ``/robot2``) puts the
     node in that namespace (``-r __ns:=``, which moves every relative name of the package) and
     remaps ``/clock`` into it (``-r /clock:=/robot2/clock``), so two simulated graphs in one
-    domain keep their own sim time.
+    domain keep their own sim time.  ``managed`` marks a managed node started with
+    ``autostart:=false`` for the runner (or a launch file's lifecycle events) to bring up.
     """
 
     name: str
@@ -96,6 +104,12 @@ class NodeProcess:
     ros_args: bool = True
     rename: bool = True
     namespace: str = ''
+    managed: bool = False
+
+    def __post_init__(self):
+        if self.managed and not self.rename:
+            raise ValueError(f'{self.name}: a managed node is one node of its own process '
+                             '(rename=True)')
 
     @property
     def key(self) -> str:
@@ -103,6 +117,16 @@ class NodeProcess:
         namespace, else the name."""
         ns = self.namespace.strip('/')
         return f'{ns}/{self.name}' if ns else self.name
+
+    @property
+    def node_name(self) -> str:
+        """The node's fully qualified name (``/robot2/nav_htm``)."""
+        ns = self.namespace.strip('/')
+        return f'/{ns}/{self.name}' if ns else f'/{self.name}'
+
+    def parameters(self) -> dict:
+        """``params`` plus, for a managed node, ``autostart: False``."""
+        return {**self.params, 'autostart': False} if self.managed else dict(self.params)
 
     def command(self, executable: str | None = None) -> list[str]:
         """The argv of the process (the executable is resolved unless given)."""
@@ -115,7 +139,7 @@ class NodeProcess:
                 ros += ['-r', f'__ns:={ns}', '-r', f'/clock:={ns}/clock']
             for path in self.params_files:
                 ros += ['--params-file', str(path)]
-            for key, value in self.params.items():
+            for key, value in self.parameters().items():
                 ros += ['-p', f'{key}:={_ros_value(value)}']
             for src, dst in self.remappings.items():
                 ros += ['-r', f'{src}:={dst}']
@@ -172,6 +196,7 @@ class ProcessGraph:
         self.sigint_timeout = sigint_timeout
         self.sigterm_timeout = sigterm_timeout
         self.nodes: dict[str, Running] = {}
+        self._lifecycle = None        # LifecycleClient, made for the first managed node
 
     def __enter__(self):
         return self
@@ -200,9 +225,56 @@ class ProcessGraph:
                                  preexec_fn=_set_pdeathsig if sys.platform == 'linux' else None)
         running = Running(spec, popen, log_path, log_file)
         self.nodes[spec.key] = running
+        if spec.managed:
+            self.bring_up(spec.key, ready_timeout)
         if spec.ready is not None:
             self.wait_log(spec.key, spec.ready, ready_timeout)
         return running
+
+    def lifecycle(self):
+        """The graph's LifecycleClient (own rclpy Context; made on first use)."""
+        if self._lifecycle is None:
+            from sensorimotor_common.lifecycle import LifecycleClient
+            self._lifecycle = LifecycleClient('process_graph_lifecycle')
+        return self._lifecycle
+
+    def bring_up(self, name: str, timeout: float = 60.0):
+        """Drive the managed node ``name`` through configure and activate (``timeout`` s
+        each); ProcessGraphError with its reason and log tail when one fails."""
+        running = self.nodes[name]
+        client = self.lifecycle()
+        node = running.spec.node_name
+        if not client.wait(node, timeout, alive=running.alive):
+            raise ProcessGraphError(
+                f'{name} offered no lifecycle services within {timeout:g} s (exit code '
+                f'{running.popen.poll()}); log {running.log_path}:\n{running.log_tail()}')
+        for transition in ('configure', 'activate'):
+            result = client.change_state(node, transition, timeout, alive=running.alive)
+            if not result.success:
+                why = '; '.join(result.messages) or 'no reason logged'
+                raise ProcessGraphError(
+                    f'{name}: {transition} failed ({why}); state {result.state or "unknown"}; '
+                    f'log {running.log_path}:\n{running.log_tail()}')
+
+    def wind_down(self, name: str, timeout: float = 10.0) -> bool:
+        """Drive the managed node ``name`` through deactivate (when active) and shutdown;
+        True when it then exited by itself within ``sigint_timeout``."""
+        running = self.nodes[name]
+        node = running.spec.node_name
+        try:
+            client = self.lifecycle()
+            state = client.get_state(node, timeout, alive=running.alive)
+            if state == 'active':
+                client.change_state(node, 'deactivate', timeout, alive=running.alive)
+            if state in ('active', 'inactive', 'unconfigured'):
+                client.change_state(node, 'shutdown', timeout, alive=running.alive)
+        except Exception:  # noqa: BLE001 - the signals below still stop it
+            return False
+        try:
+            running.popen.wait(self.sigint_timeout)
+        except subprocess.TimeoutExpired:
+            return False
+        return True
 
     def wait_log(self, name: str, pattern: str, timeout: float) -> re.Match:
         """Wait until ``pattern`` appears in the log of ``name``; return the match."""
@@ -246,10 +318,13 @@ class ProcessGraph:
             time.sleep(0.05)
 
     def stop_node(self, name: str) -> int | None:
-        """SIGINT, then SIGTERM, then SIGKILL after the timeouts; the return code."""
+        """SIGINT, then SIGTERM, then SIGKILL after the timeouts (a managed node first gets
+        deactivate and shutdown, :meth:`wind_down`); the return code."""
         running = self.nodes[name]
         popen = running.popen
         try:
+            if running.spec.managed and popen.poll() is None:
+                self.wind_down(name)
             for sig, timeout in ((signal.SIGINT, self.sigint_timeout),
                                  (signal.SIGTERM, self.sigterm_timeout),
                                  (signal.SIGKILL, 5.0)):
@@ -269,8 +344,13 @@ class ProcessGraph:
 
     def stop(self):
         """Stop every node still running, the last started first."""
-        for name in reversed(list(self.nodes)):
-            self.stop_node(name)
+        try:
+            for name in reversed(list(self.nodes)):
+                self.stop_node(name)
+        finally:
+            if self._lifecycle is not None:
+                self._lifecycle.close()
+                self._lifecycle = None
 
     def return_codes(self) -> dict[str, int | None]:
         """Return code of each node (None while it runs)."""

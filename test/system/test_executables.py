@@ -130,6 +130,8 @@ def test_launch_files_launch_the_runners_graphs(launch_file, namespace):
         kw = node_arguments(spec)
         assert kw['package'] == PACKAGE
         assert _as_sets(_launched_argv(kw)) == _as_sets(_runner_argv(spec)), spec.name
+        if spec.managed:          # a LifecycleNode the launch file configures and activates
+            assert kw['parameters'][-1]['autostart'] is False and 'name' in kw
         if namespace:
             assert kw['namespace'] == namespace
             assert ('/clock', f'{namespace}/clock') in kw['remappings']

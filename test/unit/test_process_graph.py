@@ -123,3 +123,15 @@ time.sleep(60)
         assert 'kid SIGTERM' in record.read_text()
     finally:
         proc.kill()
+
+
+def test_a_managed_node_starts_with_autostart_off():
+    spec = NodeProcess('nav_htm', 'nav_htm', params={'closed_loop': True}, managed=True,
+                       namespace='/robot2')
+    argv = spec.command(executable='nav_htm')
+    assert argv[-4:] == ['-p', 'closed_loop:=true', '-p', 'autostart:=false']
+    assert spec.parameters() == {'closed_loop': True, 'autostart': False}
+    assert spec.node_name == '/robot2/nav_htm'
+    assert NodeProcess('nav_htm', 'nav_htm').parameters() == {}
+    with pytest.raises(ValueError, match='managed'):
+        NodeProcess('pair', 'nav_htm_composed', rename=False, managed=True)
