@@ -66,14 +66,6 @@ SETPOINT = 'biceps_longus.setpoint'
 KNOB = 'stimulus_knob.position'
 
 
-def _live_topics() -> tuple:
-    """Names of the topics every live run records (relative: the recorder's namespace)."""
-    from sensorimotor_common import topics
-    return tuple(t.name for t in (topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES,
-                                  topics.ARM_STIMULUS, topics.ARM_MUSCLE_COMMAND,
-                                  topics.ARM_GUIDANCE, topics.ARM_PREDICTION))
-
-
 def _plt():
     import matplotlib
     matplotlib.use('Agg')
@@ -112,7 +104,10 @@ def _field(name: str, values: np.ndarray, n: int, pad: float = 0.1) -> FieldEnco
 
 # ---- live graphs ---------------------------------------------------------------------------
 class LiveRun:
-    """One live lockstep graph: recorder, arm_htm, arm_guide, sim_bridge (each a process)."""
+    """One live lockstep graph: recorder, arm_htm (managed: configured and activated before
+    the guide and the bridge start), arm_guide, sim_bridge, each a process
+    (:func:`arm_conditioning.htm_graph.htm_graph`, the graph ``launch/arm_htm.launch.py``
+    launches)."""
 
     def __init__(self, name: str, out: Path, scenario: str, seed: int, duration: float,
                  htm: dict, guide: dict = None, log=print):
@@ -136,35 +131,18 @@ class LiveRun:
         """Run the graph until the sim's duration is reached; the bag's path."""
         import shutil
         self.warm_up()
-        from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, \
-            ProcessGraphError
-        from sim_bridge.corridor_graph import config_path
+        from sensorimotor_common.process_graph import ProcessGraph, ProcessGraphError
+        from .htm_graph import htm_graph
         if self.bag.exists():
             shutil.rmtree(self.bag)
         logs = self.out / f'{self.name}_logs'
-        guide = {'use_sim_time': True, 'scenario': self.scenario, 'seed': self.seed,
-                 'exit_when_finished': True, 'duration': float(self.duration),
-                 'wait_for_command_subscribers': 2, **self.guide}
-        htm = {'use_sim_time': True, **self.htm}
-        steps = int(math.ceil(self.duration / CONTROL_PERIOD - 1e-6))
         graph = ProcessGraph(logs)
         t0 = time.monotonic()
         try:
-            graph.start(NodeProcess('bag_recorder', 'bag_record', arguments=[
-                '-o', str(self.bag), '--use-sim-time', '--header-stamp', *_live_topics()],
-                ready=r'recording into'), ready_timeout=60.0)
-            graph.start(NodeProcess('arm_htm', 'arm_htm', params_files=[
-                config_path('arm_htm.yaml')], params=htm, ready=r'arm_htm ready'),
-                ready_timeout=300.0)
-            graph.start(NodeProcess('arm_guide', 'arm_guide', params_files=[
-                config_path('arm_guide.yaml')], params=guide, ready=r'arm_guide ready'),
-                ready_timeout=60.0)
-            graph.start(NodeProcess('sim_bridge', 'sim_bridge', params_files=[
-                config_path('sim_bridge.yaml')], params={
-                    'world': 'arm', 'mode': 'lockstep', 'seed': self.seed, 'gui': False,
-                    'duration': steps * CONTROL_PERIOD, 'wait_for_command_publishers': 3,
-                    'wait_for_subscribers': 1, 'lockstep_timeout': 5.0},
-                ready=r'sim_bridge ready'), ready_timeout=60.0)
+            for spec in htm_graph(self.bag, self.scenario, self.seed, self.duration, self.htm,
+                                  self.guide):
+                # arm_htm's configure compiles the kernels (warm from warm_up: seconds)
+                graph.start(spec, ready_timeout=300.0 if spec.managed else 60.0)
             self.log(f'  {self.name}: {self.scenario}, seed {self.seed}, '
                      f'{self.duration:.0f} s of sim time through DDS ...')
             code = graph.wait_exit('sim_bridge', timeout=timeout,

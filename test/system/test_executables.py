@@ -73,6 +73,9 @@ LAUNCH_GRAPHS = {
                                  dict(model='m', seed=2, bag='b', impulse_step=65)),
     'docking_trials.launch.py': ('docking_predictor.trials_dds', 'trial_graph',
                                  dict(model_dir='m', latency='lan')),
+    'arm_htm.launch.py': ('arm_conditioning.htm_graph', 'htm_graph',
+                          dict(bag='b', scenario='lifts', seed=2, duration=3.0,
+                               htm={'fields_file': 'f.yaml', 'learn': True})),
 }
 
 
@@ -135,6 +138,18 @@ def test_launch_files_launch_the_runners_graphs(launch_file, namespace):
         if namespace:
             assert kw['namespace'] == namespace
             assert ('/clock', f'{namespace}/clock') in kw['remappings']
+
+
+@pytest.mark.parametrize('module, function', [
+    ('sim_bridge/corridor_demo.py', 'processes'), ('nav_htm/online.py', 'online_graph'),
+    ('docking_predictor/trials_dds.py', 'trial_graph'),
+    ('arm_conditioning/experiments.py', 'htm_graph')])
+def test_runners_start_the_described_graphs(module, function):
+    """Each runner builds its graph with the function its launch file uses."""
+    tree = ast.parse((ROOT / module).read_text())
+    called = {getattr(n.func, 'id', getattr(n.func, 'attr', None)) for n in ast.walk(tree)
+              if isinstance(n, ast.Call)}
+    assert function in called, f'{module} does not call {function}'
 
 
 def test_corridor_graph_description():

@@ -1,0 +1,46 @@
+"""The arm HTM graph (seed 002's live experiments) for ROS installs with ``ros2 launch``.
+
+    ros2 launch sensorimotor_prediction arm_htm.launch.py fields_file:=FIELDS.yaml \
+        scenario:=handshake seed:=2 duration:=60.0 output:=arm_htm_bag
+
+The recorder, the arm HTM node (a managed node: the launch configures it, which loads the
+model and compiles its kernels, and activates it once it is inactive), the guide and the
+lockstep bridge with the Myorobotics arm: the very specs ``arm_experiments`` runs
+(``arm_conditioning.htm_graph.htm_graph``, turned into launch actions by
+``sensorimotor_common.graph_launch``; ``test/system/test_executables.py`` checks they agree).
+``namespace:=/arm2`` moves the whole graph (and its /clock).  The guide and the bridge end
+with the scenario; stop the rest with Ctrl-C.
+"""
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+
+from arm_conditioning.htm_graph import htm_graph
+from sensorimotor_common.graph_launch import launch_nodes
+
+ARGUMENTS = {
+    'fields_file': ('', 'model config of a new model (the winner arm_field_search wrote)'),
+    'model_file': ('', 'a saved arm model (.npz) instead of fields_file'),
+    'scenario': ('handshake', 'handshake | lifts | stimulus_lifts | sine_setpoint'),
+    'seed': ('2', 'seed of the world and the guide'),
+    'duration': ('60.0', 's of sim time'),
+    'learn': ('true', 'learn online'),
+    'recall_from': ('-1.0', 'sim time, s, from which recall drives the muscle; < 0 = never'),
+    'output': ('arm_htm_bag', 'bag directory to create'),
+    'namespace': ('', 'namespace of the whole graph, e.g. /arm2'),
+}
+
+
+def _nodes(context):
+    c = context.launch_configurations
+    htm = {'learn': c['learn'].lower() == 'true', 'recall_from': float(c['recall_from'])}
+    for key in ('fields_file', 'model_file'):
+        if c[key]:
+            htm[key] = c[key]
+    return launch_nodes(htm_graph(c['output'], c['scenario'], int(c['seed']),
+                                  float(c['duration']), htm, namespace=c['namespace']))
+
+
+def generate_launch_description():
+    return LaunchDescription(
+        [DeclareLaunchArgument(k, default_value=v, description=d)
+         for k, (v, d) in ARGUMENTS.items()] + [OpaqueFunction(function=_nodes)])
