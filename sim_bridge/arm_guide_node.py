@@ -12,6 +12,9 @@ both stamped with the stamp they answer.  In lockstep that is one answer per obs
 realtime the bridge ticks its clock at the control period (50 Hz), so the guide answers at
 that rate.  The plan's time is the stamp minus the trial start the world info names.  After the
 plan's end it lets go (hand off) and, with ``exit_when_finished``, exits after that answer.
+``/diagnostics`` (1 Hz): the time to make an answer, the clock and world info rates, answers,
+repeated stamps, the plan (scenario, seed, duration) and its phase; WARN while waiting for the
+world info or the guidance's subscribers, ERROR when the world cannot be guided.
 """
 from __future__ import annotations
 
@@ -50,6 +53,8 @@ class ArmGuideNode(Node):
         self.params = declare(self, PARAMETERS)
         self.done = False
         self.answers = 0
+        self.repeats = 0              # stamps seen again (not answered twice)
+        self._phase = ''
         self.guide = None
         self._sender = None
         self._trial_start_ns = 0
@@ -73,15 +78,21 @@ class ArmGuideNode(Node):
         # wall-clock retry of a held first stamp (in lockstep sim time waits for the answer)
         self.create_timer(0.05, self._release_held, clock=Clock(clock_type=ClockType.STEADY_TIME))
         p = self.params
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(self, update=self._update_diagnostics)
+        self.diagnostics.set_model(scenario=p['scenario'], seed=p['seed'], plan='none yet')
+        self.diagnostics.set_warning(f'waiting for {topics.WORLD_INFO.name}')
         self.get_logger().info(
             f'arm_guide ready: scenario {p["scenario"]}, seed {p["seed"]}, waiting for '
             f'{topics.WORLD_INFO.name}')
 
     def _on_world_info(self, msg):
         """Build the plan for the arm described (once); follow the trial start at resets."""
+        self.diagnostics.received('world_info')
         try:
             description = world_description(msg)
         except (ValueError, KeyError, TypeError, ImportError) as exc:
+            self.diagnostics.rejected('world info not understood')
             self.get_logger().warning(f'World info not understood ({exc}); still waiting.',
                                       throttle_duration_sec=WARN_PERIOD)
             return
@@ -102,9 +113,12 @@ class ArmGuideNode(Node):
                 test_strengths=tuple(p['test_strengths']),
                 duration=p['duration'] or None)
         except ValueError as exc:
+            self.diagnostics.set_error(f'cannot guide this world: {exc}')
             self.get_logger().error(f'Cannot guide this world: {exc}',
                                     throttle_duration_sec=WARN_PERIOD)
             return
+        self.diagnostics.set_error('')
+        self.diagnostics.set_warning('')
         self._trial_start_ns = start
         self._sender = self._new_sender()
         g = self.guide
@@ -118,6 +132,7 @@ class ArmGuideNode(Node):
                       f'{list(g.test_strengths)}')
         self.get_logger().info(f'Guiding {g.scenario} for {g.duration:.2f} s (seed {g.seed}'
                                f'{extra}).')
+        self.diagnostics.set_model(plan=f'{g.scenario}, {g.duration:.2f} s{extra}')
         if self._pending is not None:
             pending, self._pending = self._pending, None
             self._on_clock(pending)
@@ -144,6 +159,7 @@ class ArmGuideNode(Node):
 
     def _on_clock(self, msg):
         """Answer a new stamp (each once)."""
+        self.diagnostics.received('clock')
         if self.done:
             return
         if self.guide is None:
@@ -154,14 +170,17 @@ class ArmGuideNode(Node):
             return
         ns = stamp_to_ns(msg.clock)
         if self._last_ns is not None and ns <= self._last_ns:
+            self.repeats += 1
             return                # a repeat (or the bridge's closing republication)
         self._last_ns = ns
         t = (ns - self._trial_start_ns) * 1e-9
-        sample = self.guide.at(t)
-        changes = self._sender.changes(sample.muscles)
-        self._muscle_pub.publish(self._io.muscle_command_message(changes, ns))
-        self._guidance_pub.publish(self._io.guidance_message(sample.guidance(), ns))
+        with self.diagnostics.step():
+            sample = self.guide.at(t)
+            changes = self._sender.changes(sample.muscles)
+            self._muscle_pub.publish(self._io.muscle_command_message(changes, ns))
+            self._guidance_pub.publish(self._io.guidance_message(sample.guidance(), ns))
         self.answers += 1
+        self._phase = f'{sample.phase}: {sample.activity}'
         self._log_activity(sample, changes)
         if sample.phase == 'end':
             if not self._ended:
@@ -170,6 +189,17 @@ class ArmGuideNode(Node):
                                        f'{self.answers} answers.')
             if self.params['exit_when_finished']:
                 self.done = True
+
+    def _update_diagnostics(self):
+        d = self.diagnostics
+        d.set_value('answers', self.answers)
+        d.set_value('repeated stamps', self.repeats)
+        d.set_value('phase', self._phase or 'not started')
+        if self.guide is not None and self.answers == 0 and self._subscribers_missing():
+            d.set_warning(f'waiting for {self._subscribers_missing()} more '
+                          f'{topics.ARM_GUIDANCE.name} subscriber(s)')
+        elif self.guide is not None:
+            d.set_warning('finished the plan' if self._ended else '')
 
     def _log_activity(self, sample, changes):
         label = f'{sample.phase}:{sample.activity}'

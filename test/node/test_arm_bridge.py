@@ -255,6 +255,13 @@ def test_guide_answers_each_observation_exactly_once(context):
         assert not any(g.hand_active for g in answers[topics.ARM_GUIDANCE.name])
         sp = [m.setpoint[BL] for m in h.muscles]
         assert sp[3] > sp[2] > sp[1] == pytest.approx(sp[0])     # the sine reached the arm
+        guide.diagnostics.update()
+        values = dict(guide.diagnostics.core.key_values())       # its /diagnostics status
+        assert values['answers'] == str(n) and values['steps'] == str(n)
+        assert int(values['inputs clock']) >= n and values['inputs world_info'] == '1'
+        assert values['model scenario'] == 'sine_setpoint'
+        assert values['model plan'].startswith('sine_setpoint, 0.20 s')
+        assert values['phase'].startswith('end')
     finally:
         h.close()
         guide.destroy_node()

@@ -268,3 +268,34 @@ def test_sensor_qos_is_overridable_by_parameter(context, fields_file):
         assert subs['/arm/stimulus'].qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
     finally:
         arm.destroy_node()
+
+
+def test_diagnostics_report_steps_inputs_rejections_and_the_model(context, fields_file):
+    """The node's DiagnosticArray on /diagnostics: step time, the three inputs, the steps not
+    run by reason, the model state; WARN after a rejected step."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensorimotor_common.diagnostics import level_of, status_values, WARN
+    h = ArmHarness(context, fields_file=str(fields_file))
+    arrays = []
+    h.node.create_subscription(DiagnosticArray, '/diagnostics', arrays.append, 10)
+    for step in range(3):
+        h.send_step(step, setpoint_at(step))
+    h.send_step(3, float('nan'))
+
+    def status():
+        for array in arrays:
+            for s in array.status:
+                if s.name == '/arm_htm' and status_values(s).get('steps') == '3':
+                    return s
+    h.spin_until(status, timeout=15.0)          # 1 Hz; a loaded machine may delay it
+    s = status()
+    values = status_values(s)
+    assert level_of(s) == WARN and 'field missing or not finite' in s.message
+    assert values['rejected: field missing or not finite'] == '1'
+    assert values['inputs joint_states'] == values['inputs muscle_states'] == '4'
+    assert values['inputs stimulus'] == '4' and values['steps answered'] == '4'
+    assert float(values['step time median (ms)']) > 0
+    assert values['model learning'] == 'true' and values['model recall'] == 'false'
+    assert values['model source'] == f'new model of {fields_file}'
+    assert values['model predicts'] == 'biceps_longus.setpoint'
+    assert values['lifecycle state'] == 'active'
