@@ -44,6 +44,16 @@ def lifecycle(installed, *args, timeout=120):
     return proc.returncode, proc.stdout.strip(), proc.stderr.strip()
 
 
+def listed_nodes(installed, expected, attempts=5):
+    """What ``lifecycle nodes`` lists, asked again while ``expected`` is missing (a loaded
+    host can take longer than one listing's discovery to see a new process)."""
+    for _ in range(attempts):
+        names = lifecycle(installed, 'nodes')[1].splitlines()
+        if expected in names:
+            break
+    return names
+
+
 def set_parameters(node_name, **values):
     """Set parameters of a running node through its parameter services."""
     from rclpy.executors import SingleThreadedExecutor
@@ -74,7 +84,7 @@ def test_a_user_drives_arm_htm_through_its_lifecycle(installed, fields_file, tmp
         running = graph.start(NodeProcess('arm_htm', 'arm_htm', namespace=ns, params={
             'model_file': str(bad), 'warm_up': False, 'autostart': False},
             ready=r'unconfigured \(autostart false\)'))
-        assert node in lifecycle(installed, 'nodes')[1].splitlines()
+        assert node in listed_nodes(installed, node)
         assert lifecycle(installed, 'get', node) == (0, 'unconfigured [1]', '')
         code, out, err = lifecycle(installed, 'set', node, 'configure')
         assert code == 1 and err.splitlines()[0] == 'Transitioning failed: still ' \
