@@ -11,7 +11,8 @@ bridge publishes first for every observation, reliable) exactly once, with
 both stamped with the stamp they answer.  In lockstep that is one answer per observation; in
 realtime the bridge ticks its clock at the control period (50 Hz), so the guide answers at
 that rate.  The plan's time is the stamp minus the trial start the world info names.  After the
-plan's end it lets go (hand off) and, with ``exit_when_finished``, exits after that answer.
+plan's end it lets go (hand off) and, with ``exit_when_finished``, exits after that answer
+once its readers have acknowledged it.
 ``/diagnostics`` (1 Hz): the time to make an answer, the clock and world info rates, answers,
 repeated stamps, the plan (scenario, seed, duration) and its phase; WARN while waiting for the
 world info or the guidance's subscribers, ERROR when the world cannot be guided.
@@ -188,7 +189,17 @@ class ArmGuideNode(Node):
                 self.get_logger().info(f'Finished the plan at t = {t:.2f} s after '
                                        f'{self.answers} answers.')
             if self.params['exit_when_finished']:
+                self._wait_for_acknowledgements()
                 self.done = True
+
+    def _wait_for_acknowledgements(self, timeout: float = 5.0):
+        """Block until every matched reader acknowledged the answers (both topics are
+        reliable): a process that exits right after its last publication can lose it."""
+        from rclpy.duration import Duration
+        for pub in (self._muscle_pub, self._guidance_pub):
+            if not pub.wait_for_all_acked(Duration(seconds=timeout)):
+                self.get_logger().warning(f'{pub.topic_name}: the last answer was not '
+                                          f'acknowledged within {timeout:g} s of exiting.')
 
     def _update_diagnostics(self):
         d = self.diagnostics
