@@ -16,8 +16,10 @@ from sim_bridge.corridor_graph import config_path  # noqa: F401 (re-export)
 
 PACKAGE = 'sensorimotor_prediction'
 
-# Everything the arm graph carries: the bridge's topics and the guide's commands.
-RECORDED_TOPICS = tuple(t.name for t in arm_io.PUBLISHED_TOPICS) + tuple(
+# What the arm graph records: the bridge's sensors and the guide's commands.  The frames are
+# left out: /tf follows from /arm/joint_states and the URDF (robot_state_publisher rebuilds
+# it on replay), and the demonstration bags keep the topics they were recorded with.
+RECORDED_TOPICS = tuple(t.name for t in arm_io.SENSOR_TOPICS) + tuple(
     t.name for t in arm_io.COMMAND_TOPICS)
 # log time = header stamp; chunks of about 30 s of sim time (the names and arrays repeat)
 RECORDER_ARGUMENTS = ['--use-sim-time', '--header-stamp', '--flush-messages', '12000',

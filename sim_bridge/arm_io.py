@@ -5,12 +5,18 @@
 
 * ``/arm/joint_states`` (sensor_msgs/JointState): the four joints in ``JOINT_NAMES`` order,
   position rad, velocity rad/s, effort = the tendons' torque N m;
+* ``/tf`` (tf2_msgs/TFMessage): the frames of the four moving joints at those positions, as
+  robot_state_publisher computes them from the URDF (``mount -> shoulder_abduction_link ->
+  shoulder_flexion_link -> upper_arm -> forearm``);
 * ``/arm/muscle_states`` (sensorimotor_interfaces/MuscleStates): the 11 units;
 * ``/arm/stimulus`` (sensor_msgs/JointState): ``['stimulus_knob']``, position rad;
 * ``/sim/arm/hand`` (geometry_msgs/WrenchStamped, frame ``world``): the hand's force on the
   wrist (ground truth);
 
-and every message of a step carries the step's stamp.  Commands come on two topics, each
+and every message of a step carries the step's stamp.  Latched once at the start
+(:func:`static_messages`): ``/robot_description`` (the arm's URDF) and ``/tf_static``
+(``world -> mount``, the arm stands at the world's origin; ``forearm -> wrist``, the point
+the hand holds).  Commands come on two topics, each
 stamped with the observation it answers: ``/arm/muscle_command``
 (sensorimotor_interfaces/MuscleCommand -> :class:`MuscleCommand`) and ``/sim/arm/guidance``
 (sensorimotor_interfaces/ArmGuidance -> :class:`HandGuidance`).  :func:`merge` folds each
@@ -34,15 +40,19 @@ from sim_bridge.corridor_io import time_to_ns, world_info  # noqa: F401 (re-expo
 from sim_bridge.worlds.arm_model import (HOLD, JOINT_NAMES, MODE_NAMES, RELEASED, ArmCommand,
                                          HandGuidance, MuscleCommand)
 
-# The arm graph's topics, in publish order (the clock goes first).
-PUBLISHED_TOPICS = (topics.CLOCK, topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES,
-                    topics.ARM_STIMULUS, topics.ARM_HAND, topics.WORLD_INFO)
+# The arm graph's topics, in publish order (the clock goes first): the sensors, then the
+# frames and the robot description.
+SENSOR_TOPICS = (topics.CLOCK, topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES,
+                 topics.ARM_STIMULUS, topics.ARM_HAND, topics.WORLD_INFO)
+FRAME_TOPICS = (topics.TF, topics.TF_STATIC, topics.ROBOT_DESCRIPTION)
+PUBLISHED_TOPICS = SENSOR_TOPICS + FRAME_TOPICS
 COMMAND_TOPICS = (topics.ARM_MUSCLE_COMMAND, topics.ARM_GUIDANCE)
 COMMAND_TOPIC = topics.ARM_MUSCLE_COMMAND
 POSE_TOPIC = topics.ARM_JOINT_STATES          # what wait_for_subscribers counts
 WORLD_INFO_TOPIC = topics.WORLD_INFO
 STAMPED_COMMANDS = True
 KNOB_NAME = 'stimulus_knob'
+URDF_FILE = 'myorobotics_arm.urdf'            # sim_bridge/models; the world names it too
 
 
 @dataclass(frozen=True)
@@ -51,6 +61,7 @@ class Frames:
 
     world: str = 'world'
     joints: str = ''
+    mount: str = 'mount'                      # the URDF's root link, at the world's origin
 
 
 def world_arguments(params: dict) -> dict:
@@ -59,8 +70,17 @@ def world_arguments(params: dict) -> dict:
 
 
 def message_arguments(description: dict) -> tuple:
-    """Extra arguments of :func:`observation_messages` for a world description."""
-    return (Frames(),)
+    """Extra arguments of :func:`observation_messages` for a world description: the frames
+    and the arm's URDF file (``sim_bridge/models``)."""
+    return (Frames(), description['body']['urdf'])
+
+
+def static_messages(description: dict, frames: Frames = Frames()) -> list:
+    """/tf_static and /robot_description of the arm: the URDF's fixed joint (``forearm ->
+    wrist``) and ``world -> mount`` (the world loads the arm at its origin)."""
+    from sim_bridge.robot_description import static_messages as build
+    return build(description['body']['urdf'], [(frames.world, frames.mount, (0.0, 0.0, 0.0),
+                                                 (0.0, 0.0, 0.0, 1.0))])
 
 
 def realtime_rate(params: dict, world) -> float:
@@ -225,12 +245,23 @@ def hand_wrench(obs, stamp, frames: Frames = Frames()):
     return msg
 
 
-def observation_messages(obs, frames: Frames = Frames()):
-    """One observation -> list of (Topic, message): clock, joints, muscles, knob, hand."""
+def joint_frames(joints, urdf_file: str = URDF_FILE):
+    """/tf of the moving joints at the positions of a sensor_msgs/JointState (its stamp)."""
+    from sim_bridge.robot_description import (joint_transforms, tf_message, transform,
+                                              urdf_text)
+    return tf_message(transform(p, c, xyz, q, joints.header.stamp) for p, c, xyz, q in
+                      joint_transforms(urdf_text(urdf_file), joints.name, joints.position))
+
+
+def observation_messages(obs, frames: Frames = Frames(), urdf_file: str = URDF_FILE):
+    """One observation -> list of (Topic, message): clock, joints, their frames, muscles,
+    knob, hand."""
     from rosgraph_msgs.msg import Clock
     stamp = ns_to_stamp(time_to_ns(obs.time))
+    joints = joint_states(obs, stamp, frames)
     return [(topics.CLOCK, Clock(clock=stamp)),
-            (topics.ARM_JOINT_STATES, joint_states(obs, stamp, frames)),
+            (topics.ARM_JOINT_STATES, joints),
+            (topics.TF, joint_frames(joints, urdf_file)),
             (topics.ARM_MUSCLE_STATES, muscle_states(obs, stamp)),
             (topics.ARM_STIMULUS, stimulus(obs, stamp, frames)),
             (topics.ARM_HAND, hand_wrench(obs, stamp, frames))]

@@ -208,6 +208,81 @@ def test_the_hand_lifts_the_arm_through_the_bridge(context):
         h.close()
 
 
+def test_tf_places_the_forearm_at_the_world_joint_angles(context):
+    """/tf of a step (its stamp) composed with /tf_static puts the forearm frame where the
+    world's true joint angles put the elbow, pointing at the wrist pybullet reports; the
+    joints' frames follow the angles on /arm/joint_states exactly (robot_state_publisher's
+    rule), which differ from the true ones by the encoder noise only."""
+    import numpy as np
+    from tf_tree import frame_in
+    from sim_bridge.worlds.arm_model import REST_POSE, forward_kinematics
+    q = list(REST_POSE)
+    q[1] += 0.5
+    q[3] += 0.9
+    target = tuple(forward_kinematics(q)[1])
+    h = _lockstep(context)
+    try:
+        for _ in range(40):
+            joints, _ = h.step(guidance=HandGuidance(True, target, 0.0))
+        true_q, _ = h.bridge.world.joint_state()      # the world waits for the next answer
+        wrist_true, _ = h.bridge.world.wrist()
+        assert joints.position[3] > REST_POSE[3] + 0.5           # the elbow has moved
+        h.spin_until(lambda: any(m.transforms[0].header.stamp == joints.header.stamp
+                                 for m in h.got[topics.TF.name]))
+        tf = next(m for m in reversed(h.got[topics.TF.name])
+                  if m.transforms[0].header.stamp == joints.header.stamp)
+        assert all(t.header.stamp == joints.header.stamp for t in tf.transforms)
+        assert [t.child_frame_id for t in tf.transforms] == [
+            'shoulder_abduction_link', 'shoulder_flexion_link', 'upper_arm', 'forearm']
+        static = h.got[topics.TF_STATIC.name][-1].transforms
+        tree = list(static) + list(tf.transforms)
+        forearm = frame_in('world', 'forearm', tree)
+        wrist = frame_in('world', 'wrist', tree)
+        elbow_true, _ = forward_kinematics(true_q)
+        assert np.linalg.norm(forearm[:3, 3] - elbow_true) < 2e-3          # m
+        assert np.linalg.norm(wrist[:3, 3] - wrist_true) < 3e-3
+        # the forearm's -z axis points from the elbow to the wrist
+        direction = (wrist_true - elbow_true) / np.linalg.norm(wrist_true - elbow_true)
+        assert float(-forearm[:3, 2] @ direction) > np.cos(5e-3)
+        # exact against the published angles
+        elbow_pub, wrist_pub = forward_kinematics(np.array(joints.position))
+        np.testing.assert_allclose(forearm[:3, 3], elbow_pub, atol=1e-9)
+        np.testing.assert_allclose(wrist[:3, 3], wrist_pub, atol=1e-9)
+        rot = tf.transforms[3].transform.rotation                      # about -y by the elbow
+        assert rot.x == rot.z == 0.0
+        assert 2 * math.atan2(-rot.y, rot.w) == pytest.approx(joints.position[3], abs=1e-12)
+    finally:
+        h.close()
+
+
+def test_robot_description_parses_and_names_the_frames_on_tf(context):
+    """/robot_description (latched) is a URDF whose links are exactly the frames on /tf and
+    /tf_static but ``world``; each moving joint of it is on /tf, each fixed one on
+    /tf_static."""
+    import xml.etree.ElementTree as ElementTree
+    from tf_tree import frame_ids
+    h = _lockstep(context)
+    try:
+        h.step()
+        h.spin_until(lambda: h.got[topics.ROBOT_DESCRIPTION.name] and h.got[topics.TF.name]
+                     and h.got[topics.TF_STATIC.name])
+        urdf = ElementTree.fromstring(h.got[topics.ROBOT_DESCRIPTION.name][-1].data)
+        assert urdf.tag == 'robot' and urdf.get('name') == 'myorobotics_arm'
+        links = {link.get('name') for link in urdf.iter('link')}
+        moving = {(j.find('parent').get('link'), j.find('child').get('link'))
+                  for j in urdf.iter('joint') if j.get('type') != 'fixed'}
+        fixed = {(j.find('parent').get('link'), j.find('child').get('link'))
+                 for j in urdf.iter('joint') if j.get('type') == 'fixed'}
+        tf = h.got[topics.TF.name][-1]
+        static = h.got[topics.TF_STATIC.name][-1]
+        assert {(t.header.frame_id, t.child_frame_id) for t in tf.transforms} == moving
+        assert fixed | {('world', 'mount')} == {(t.header.frame_id, t.child_frame_id)
+                                                 for t in static.transforms}
+        assert frame_ids([tf, static]) == links | {'world'}
+    finally:
+        h.close()
+
+
 def test_realtime_runs_at_the_control_period_and_lets_go_without_guidance(context):
     h = Harness(context, mode='realtime', command_timeout=0.3)
     try:

@@ -29,14 +29,15 @@ def obs():
 
 def test_observation_messages_carry_every_reading_at_one_stamp(obs):
     out = arm_io.observation_messages(obs)
-    assert [t for t, _ in out] == [topics.CLOCK, topics.ARM_JOINT_STATES,
+    assert [t for t, _ in out] == [topics.CLOCK, topics.ARM_JOINT_STATES, topics.TF,
                                    topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS,
                                    topics.ARM_HAND]
     msgs = {t.name: m for t, m in out}
     stamp = stamp_to_ns(msgs[topics.CLOCK.name].clock)
     assert stamp == 40_000_000
     for t, m in out[1:]:
-        assert stamp_to_ns(m.header.stamp) == stamp, t.name
+        headers = [x.header for x in m.transforms] if t == topics.TF else [m.header]
+        assert all(stamp_to_ns(h.stamp) == stamp for h in headers), t.name
         assert isinstance(m, t.message_class())
     js = msgs[topics.ARM_JOINT_STATES.name]
     assert list(js.name) == list(JOINT_NAMES)
