@@ -93,11 +93,15 @@ CLOCK = Topic('/clock', 'rosgraph_msgs/msg/Clock', RELIABLE, 'sim time, owned by
 
 # --- TF and the robot description (sim_bridge/robot_description.py; REP 105 frames) ----------
 TF = Topic('tf', 'tf2_msgs/msg/TFMessage', RELIABLE,
-           'moving frames: odom -> base_footprint (corridor odometry), world -> torso (docking)')
+           'moving frames: odom -> base_footprint (corridor odometry), world -> torso and the '
+           'feet (docking), the arm joints (arm)')
 TF_STATIC = Topic('tf_static', 'tf2_msgs/msg/TFMessage', LATCHED,
                   'fixed frames: the URDF\'s fixed joints, base_footprint, optical frames, IMU')
 ROBOT_DESCRIPTION = Topic('robot_description', 'std_msgs/msg/String', LATCHED,
                           'URDF of the simulated robot, as robot_state_publisher offers it')
+JOINT_STATES = Topic('joint_states', 'sensor_msgs/msg/JointState', SENSOR,
+                     "the NAO stand-in's moving joints (its foot chains), position m / rad, "
+                     'as robot_state_publisher reads them')
 
 # --- mobile base (TurtleBot 2 stand-in, REP 103 units: m/s, rad/s) ----------------------------
 CMD_VEL = Topic('cmd_vel', 'geometry_msgs/msg/Twist', RELIABLE,

@@ -33,12 +33,14 @@ from sim_bridge.corridor_io import camera_info, time_to_ns, world_info  # noqa: 
 
 # The docking graph's topics, in publish order (the clock goes first).
 PUBLISHED_TOPICS = (topics.CLOCK, topics.HEAD_IMAGE, topics.HEAD_CAMERA_INFO,
-                    topics.GROUND_TRUTH_POSE, topics.TF, topics.DOCKING_STATE, topics.WORLD_INFO,
-                    topics.TF_STATIC, topics.ROBOT_DESCRIPTION)
+                    topics.GROUND_TRUTH_POSE, topics.JOINT_STATES, topics.TF,
+                    topics.DOCKING_STATE, topics.WORLD_INFO, topics.TF_STATIC,
+                    topics.ROBOT_DESCRIPTION)
 COMMAND_TOPIC = topics.CMD_VEL
 GRASP_TOPIC = topics.GRASP
 POSE_TOPIC = topics.GROUND_TRUTH_POSE
 WORLD_INFO_TOPIC = topics.WORLD_INFO
+URDF_FILE = 'nao_standin.urdf'                # sim_bridge/models; the world names it too
 # bridge parameters handed to the DockingWorld constructor (see world_arguments)
 WORLD_PARAMETERS = ('latency', 'camera_share', 'command_share')
 
@@ -77,10 +79,11 @@ def world_arguments(params: dict) -> dict:
 
 
 def message_arguments(description: dict) -> tuple:
-    """Extra arguments of :func:`observation_messages` for a world description."""
+    """Extra arguments of :func:`observation_messages` for a world description: the frames,
+    the camera and the robot's URDF file (``sim_bridge/models``)."""
     k = description['camera']
     return (Frames(), Camera(int(k['width']), int(k['height']), float(k['fx']), float(k['fy']),
-                             float(k['cx']), float(k['cy'])))
+                             float(k['cx']), float(k['cy'])), description['robot']['urdf'])
 
 
 def twist_to_command(msg, grasp: bool = False):
@@ -140,22 +143,46 @@ def ground_truth_pose(obs, stamp, frames: Frames):
     return msg
 
 
-def torso_transform(pose, frames: Frames = Frames()):
+def torso_transform(pose, frames: Frames = Frames(), joints=None, urdf_file: str = URDF_FILE):
     """/tf world -> torso from the ground-truth pose (the docking robot has no odometry); the
-    planar pose at the torso's height above the floor (``TORSO_HEIGHT``)."""
-    from sim_bridge.robot_description import tf_message, transform
+    planar pose at the torso's height above the floor (``TORSO_HEIGHT``); then, given the
+    ``joint_states`` message, the frames of the foot chains at its positions (as
+    robot_state_publisher computes them from the URDF)."""
+    from sim_bridge.robot_description import (joint_transforms, tf_message, transform,
+                                              urdf_text)
     from sim_bridge.worlds.docking import TORSO_HEIGHT
     p, q = pose.pose.position, pose.pose.orientation
-    return tf_message([transform(frames.world, frames.torso, (p.x, p.y, TORSO_HEIGHT),
-                                 (q.x, q.y, q.z, q.w), pose.header.stamp)])
+    out = [transform(frames.world, frames.torso, (p.x, p.y, TORSO_HEIGHT),
+                     (q.x, q.y, q.z, q.w), pose.header.stamp)]
+    if joints is not None:
+        out += [transform(parent, child, xyz, rot, joints.header.stamp)
+                for parent, child, xyz, rot in joint_transforms(
+                    urdf_text(urdf_file), joints.name, joints.position)]
+    return tf_message(out)
+
+
+def joint_states(obs, stamp):
+    """The foot chains' joint values of an observation -> sensor_msgs/JointState (position m
+    for the prismatic x and y joints, rad for the yaw joints; no velocity: the walk is
+    kinematic)."""
+    from sim_bridge.robot_description import joint_states as build
+    from sim_bridge.worlds.docking import FOOT_JOINTS, foot_joint_positions
+    values = foot_joint_positions(obs.pose, obs.feet)
+    return build([n for side in FOOT_JOINTS for n in side],
+                 [v for side in values for v in side], stamp)
 
 
 def static_messages(description: dict, frames: Frames = Frames()) -> list:
     """/tf_static and /robot_description of the NAO stand-in (the URDF's fixed joints, the
-    head camera's optical frame under its link)."""
-    from sim_bridge.robot_description import OPTICAL_QUATERNION, static_messages as build
+    head camera's optical frame under its link, pitched down by the world's fixed head pitch
+    ``CAMERA_PITCH``: the link's x axis is level, the optical axis looks down as the rendered
+    image does)."""
+    from sim_bridge.robot_description import (OPTICAL_QUATERNION, quaternion_multiply,
+                                              rpy_to_quaternion, static_messages as build)
+    from sim_bridge.worlds.docking import CAMERA_PITCH
+    optical = quaternion_multiply(rpy_to_quaternion(0.0, CAMERA_PITCH, 0.0), OPTICAL_QUATERNION)
     return build(description['robot']['urdf'],
-                 [(frames.camera_link, frames.camera, (0.0, 0.0, 0.0), OPTICAL_QUATERNION)])
+                 [(frames.camera_link, frames.camera, (0.0, 0.0, 0.0), optical)])
 
 
 def _finite_or_none(values):
@@ -282,7 +309,8 @@ def state_from_message(msg) -> dict:
     }
 
 
-def observation_messages(obs, frames: Frames = Frames(), camera: Camera | None = None):
+def observation_messages(obs, frames: Frames = Frames(), camera: Camera | None = None,
+                         urdf_file: str = URDF_FILE):
     """One observation -> list of (Topic, message): clock, head image + info, pose, state.
 
     The image and its camera info are included only when the observation carries a frame
@@ -302,6 +330,8 @@ def observation_messages(obs, frames: Frames = Frames(), camera: Camera | None =
         out.append((topics.HEAD_CAMERA_INFO, camera_info(camera, captured, frames.camera)))
     pose = ground_truth_pose(obs, stamp, frames)
     out.append((topics.GROUND_TRUTH_POSE, pose))
-    out.append((topics.TF, torso_transform(pose, frames)))
+    joints = joint_states(obs, stamp)
+    out.append((topics.JOINT_STATES, joints))
+    out.append((topics.TF, torso_transform(pose, frames, joints, urdf_file)))
     out.append((topics.DOCKING_STATE, state_message(state_dict(obs), frames.world)))
     return out

@@ -124,6 +124,9 @@ STEP_LENGTH = 0.030                    # m, Delta D, a full step (speed 1)
 STEP_PERIOD = 0.3                      # s of sim time per step = control period (0.1 m/s)
 TURN_LIMIT = 0.1                       # rad, |torso orientation change| per step
 TORSO_HEIGHT = 0.30                    # m, torso origin above the floor (URDF base)
+# the URDF's foot chains (torso -> x -> y -> yaw -> foot), left then right; the only joints
+# that move (the walk sets them kinematically)
+FOOT_JOINTS = (('l_foot_px', 'l_foot_py', 'l_foot_yaw'), ('r_foot_px', 'r_foot_py', 'r_foot_yaw'))
 FOOT_HALF_SEPARATION = 0.05            # m, foot centres beside the torso
 FOOT_LENGTH, FOOT_WIDTH = 0.16, 0.088  # m
 
@@ -354,6 +357,19 @@ def grasp_reaches(pose) -> bool:
     if not GRASP_DISTANCE[0] <= dist <= GRASP_DISTANCE[1]:
         return False
     return abs(wrap_angle(math.atan2(dy, dx) - pose[2])) <= GRASP_YAW_TOLERANCE
+
+
+def foot_joint_positions(torso, feet) -> tuple:
+    """The foot chains' joint values for a torso pose (x m, y m, yaw rad) and the two foot
+    poses ``feet`` (2, 3): per foot (x m, y m ahead of / left of the torso, yaw rad relative
+    to it), in ``FOOT_JOINTS`` order."""
+    cy, sy = math.cos(torso[2]), math.sin(torso[2])
+    out = []
+    for foot in feet:
+        dx, dy = float(foot[0]) - float(torso[0]), float(foot[1]) - float(torso[1])
+        out.append((cy * dx + sy * dy, -sy * dx + cy * dy,
+                    wrap_angle(float(foot[2]) - float(torso[2]))))
+    return tuple(out)
 
 
 def facing_landmark_yaw(x: float, y: float) -> float:
@@ -773,10 +789,7 @@ class DockingWorld:
         orn = pb.getQuaternionFromEuler((0.0, 0.0, float(torso[2])))
         pb.resetBasePositionAndOrientation(robot, [float(torso[0]), float(torso[1]),
                                                    TORSO_HEIGHT], orn, physicsClientId=c)
-        cy, sy = math.cos(torso[2]), math.sin(torso[2])
-        for j, joints in enumerate(self._foot_joints):
-            dx, dy = feet[j][0] - torso[0], feet[j][1] - torso[1]
-            values = (cy * dx + sy * dy, -sy * dx + cy * dy, wrap_angle(feet[j][2] - torso[2]))
+        for joints, values in zip(self._foot_joints, foot_joint_positions(torso, feet)):
             for joint, value in zip(joints, values):
                 pb.resetJointState(robot, joint, float(value), physicsClientId=c)
 
@@ -845,8 +858,7 @@ class DockingWorld:
         self._robot = robot
         names = {pb.getJointInfo(robot, j, physicsClientId=c)[1].decode(): j
                  for j in range(pb.getNumJoints(robot, physicsClientId=c))}
-        self._foot_joints = [[names[f'{s}_foot_px'], names[f'{s}_foot_py'],
-                              names[f'{s}_foot_yaw']] for s in ('l', 'r')]
+        self._foot_joints = [[names[n] for n in side] for side in FOOT_JOINTS]
         self._camera_link = names['head_camera']
         for j in range(-1, pb.getNumJoints(robot, physicsClientId=c)):
             pb.changeDynamics(robot, j, mass=0.0, physicsClientId=c)

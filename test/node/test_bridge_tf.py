@@ -1,6 +1,7 @@
 """TF and the robot description from the sim bridge (in-process): /tf from the odometry it
-publishes (corridor) or the ground truth (docking), /tf_static and /robot_description latched,
-frames as REP 105 and the messages' frame ids name them."""
+publishes (corridor) or the ground truth and the foot joints on /joint_states (docking),
+/tf_static and /robot_description latched, frames as REP 105 and the messages' frame ids name
+them (the arm's: test_arm_bridge.py)."""
 import xml.etree.ElementTree as ElementTree
 
 import pytest
@@ -17,7 +18,7 @@ from sensorimotor_common import topics  # noqa: E402
 from sim_bridge.bridge_node import BridgeNode  # noqa: E402
 
 WATCHED = (topics.TF, topics.TF_STATIC, topics.ROBOT_DESCRIPTION, topics.ODOM,
-           topics.GROUND_TRUTH_POSE, topics.COLOR_IMAGE, topics.HEAD_IMAGE)
+           topics.GROUND_TRUTH_POSE, topics.COLOR_IMAGE, topics.HEAD_IMAGE, topics.JOINT_STATES)
 
 
 class Rig(Spinning):
@@ -104,6 +105,48 @@ def test_docking_tf_places_the_torso_and_its_camera(context):
         frame = rig.got[topics.HEAD_IMAGE.name][-1].header.frame_id
         assert _chain(static, frame) == ['head_camera_optical_frame', 'head_camera_link',
                                          'head', 'torso']
+    finally:
+        rig.close()
+
+
+def test_docking_tf_puts_the_feet_where_the_world_has_them(context):
+    """The walk moves only the foot chains: /joint_states names their six joints, /tf (one
+    message a step, the torso first) composes with them to the world's true foot poses, and
+    every frame on /tf and /tf_static is a link of /robot_description (or world, or the
+    optical frame); the optical axis looks down by the world's head pitch."""
+    import numpy as np
+    from tf_tree import frame_ids, frame_in
+    from sim_bridge.worlds.docking import CAMERA_PITCH, FOOT_JOINTS
+    rig = Rig(context, world='docking', image_width=32, image_height=24)
+    try:
+        rig.drive(4, vx=0.1)
+        pose = rig.got[topics.GROUND_TRUTH_POSE.name][-1]
+        rig.spin_until(lambda: any(m.header.stamp == pose.header.stamp
+                                   for m in rig.got[topics.JOINT_STATES.name])
+                       and any(m.transforms[0].header.stamp == pose.header.stamp
+                               for m in rig.got[topics.TF.name])
+                       and rig.got[topics.TF_STATIC.name]
+                       and rig.got[topics.ROBOT_DESCRIPTION.name])
+        joints = next(m for m in rig.got[topics.JOINT_STATES.name]
+                      if m.header.stamp == pose.header.stamp)
+        assert list(joints.name) == [n for side in FOOT_JOINTS for n in side]
+        tf = next(m for m in rig.got[topics.TF.name]
+                  if m.transforms[0].header.stamp == pose.header.stamp)
+        static = rig.got[topics.TF_STATIC.name][-1]
+        tree = list(static.transforms) + list(tf.transforms)
+        feet = rig.bridge._obs.feet                   # the world's true (x, y, yaw) of each foot
+        assert not np.allclose(feet[:, 0], feet[0, 0])        # the feet are not side by side
+        for foot, (x, y, yaw) in zip(('l_foot', 'r_foot'), feet):
+            m = frame_in('world', foot, tree)
+            np.testing.assert_allclose(m[:2, 3], (x, y), atol=1e-9)
+            assert m[2, 3] == pytest.approx(0.015)              # the sole's half thickness
+            assert np.arctan2(m[1, 0], m[0, 0]) == pytest.approx(yaw, abs=1e-9)
+        urdf = ElementTree.fromstring(rig.got[topics.ROBOT_DESCRIPTION.name][-1].data)
+        links = {link.get('name') for link in urdf.iter('link')}
+        assert frame_ids([tf, static]) == links | {'world', 'head_camera_optical_frame'}
+        optical = frame_in('torso', 'head_camera_optical_frame', tree)
+        z = optical[:3, 2]                                       # the optical axis
+        assert z == pytest.approx((np.cos(CAMERA_PITCH), 0.0, -np.sin(CAMERA_PITCH)))
     finally:
         rig.close()
 
