@@ -1,4 +1,5 @@
-"""Every config/*.yaml matches the parameter table its node declares.
+"""Every parameter file in config/ matches the parameter table its node declares; every other
+YAML there is an arm model config.
 
 Each node registers its table with ``sensorimotor_common.parameters.register`` (node name, table,
 YAML file name) beside the table; the nodes pass the same tables to ``declare``.  Importing the
@@ -18,7 +19,19 @@ from sensorimotor_common.parameters import NODE_TABLES, ParamSpec, register, yam
 from sim_bridge.node_parameters import BRIDGE_PARAMETERS
 
 ROOT = Path(__file__).resolve().parents[2]
-CONFIG_FILES = sorted(p.name for p in (ROOT / 'config').glob('*.yaml'))
+
+
+def _is_parameter_file(path: Path) -> bool:
+    """A ROS 2 parameter file: every top-level key a node with ``ros__parameters``."""
+    data = yaml.safe_load(path.read_text())
+    return isinstance(data, dict) and bool(data) and all(
+        isinstance(v, dict) and 'ros__parameters' in v for v in data.values())
+
+
+CONFIG_FILES = sorted(p.name for p in (ROOT / 'config').glob('*.yaml') if _is_parameter_file(p))
+# the rest of config/ are arm model configs (fields_file of arm_htm, the field search's winners)
+MODEL_CONFIGS = sorted(p.name for p in (ROOT / 'config').glob('*.yaml')
+                       if not _is_parameter_file(p))
 
 
 def _console_script_modules() -> list[str]:
@@ -54,6 +67,13 @@ def test_every_config_yaml_has_a_table_and_every_table_a_yaml():
     assert sorted(set(CONFIG_FILES) - registered) == [], 'config/*.yaml without a table: ' \
         'register(node_name, TABLE, yaml_name) beside the node\'s table'
     assert sorted(registered - set(CONFIG_FILES)) == [], 'registered YAML missing in config/'
+
+
+@pytest.mark.parametrize('filename', MODEL_CONFIGS)
+def test_every_other_config_yaml_is_an_arm_model_config(filename):
+    from arm_conditioning.model import ArmModelConfig
+    config = ArmModelConfig.read(ROOT / 'config' / filename)   # ValueError naming the file
+    assert config.fields and config.predicted_field
 
 
 @pytest.mark.parametrize('filename', CONFIG_FILES)
