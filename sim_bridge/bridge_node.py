@@ -222,6 +222,11 @@ class BridgeNode(Node):
             self.round_trips.append(now - self._wait_start)
             self._lockstep_step()
 
+    def _answer_counts(self) -> str:
+        """'arm/muscle_command 1 of 2 publishers answered, ...' for the current observation."""
+        return ', '.join(f'{name} {self._answers[name]} of {sub.get_publisher_count()} '
+                         'publishers answered' for name, sub in self._cmd_subs.items())
+
     def _all_answered(self) -> bool:
         """Every matched publisher of every command topic answered this observation (and
         there is at least one publisher)."""
@@ -251,7 +256,8 @@ class BridgeNode(Node):
                                > self.get_parameter('lockstep_timeout').value):
             self.get_logger().warning(
                 f'No command within lockstep_timeout for step {self.steps}: keeping the last '
-                'command.', throttle_duration_sec=WARN_PERIOD)
+                'command' + (f' ({self._answer_counts()})' if self._stamped else '') + '.',
+                throttle_duration_sec=WARN_PERIOD)
             self.timeouts += 1
             self.diagnostics.rejected('no command within lockstep_timeout')
             self._lockstep_step()
