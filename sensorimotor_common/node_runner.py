@@ -5,6 +5,8 @@
 
 init, construct, spin until done or shut down, catch KeyboardInterrupt and
 ExternalShutdownException, and in ``finally`` destroy the node and ``rclpy.try_shutdown()``.
+A node that is done (``until``) first waits until its readers have acknowledged its last
+reliable messages (:func:`wait_for_acknowledgements`, at most 5 s).
 A node that cannot start (a bad parameter, an unloadable model: ``ValueError``, ``OSError`` or
 rclpy's ``ParameterException`` from its constructor) logs one FATAL line and the process exits
 with 1, without a traceback.  :func:`run_nodes` does the same for several nodes in one process
@@ -64,6 +66,8 @@ def run_nodes(factories, name: str, *, args=None,
         for node in nodes:
             executor.add_node(node)
         spin_until(executor, lambda: until is not None and until(nodes))
+        if rclpy.ok():
+            wait_for_acknowledgements(nodes)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -74,6 +78,31 @@ def run_nodes(factories, name: str, *, args=None,
                 node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def wait_for_acknowledgements(nodes, timeout: float = 5.0) -> bool:
+    """Block until the matched readers of every reliable publisher of ``nodes`` have
+    acknowledged what was published, at most ``timeout`` s in all; False (and a warning) when
+    some did not.  A node that ends its process by itself calls this first: a process that
+    exits right after its last publications can lose them (a lockstep bridge's last poses, a
+    guide's last answer)."""
+    import time
+
+    from rclpy.duration import Duration
+    deadline = time.monotonic() + timeout
+    ok = True
+    for node in nodes:
+        for pub in list(node.publishers):
+            left = max(0.0, deadline - time.monotonic())
+            try:
+                acked = pub.wait_for_all_acked(Duration(seconds=left))
+            except Exception:  # noqa: BLE001 - a publisher destroyed meanwhile
+                continue
+            if not acked:
+                ok = False
+                node.get_logger().warning(f'{pub.topic_name}: not every reader acknowledged '
+                                          'the last messages before the exit.')
+    return ok
 
 
 def spin_until(executor, done: Callable[[], bool], context=None) -> None:

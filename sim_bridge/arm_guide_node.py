@@ -189,17 +189,7 @@ class ArmGuideNode(Node):
                 self.get_logger().info(f'Finished the plan at t = {t:.2f} s after '
                                        f'{self.answers} answers.')
             if self.params['exit_when_finished']:
-                self._wait_for_acknowledgements()
-                self.done = True
-
-    def _wait_for_acknowledgements(self, timeout: float = 5.0):
-        """Block until every matched reader acknowledged the answers (both topics are
-        reliable): a process that exits right after its last publication can lose it."""
-        from rclpy.duration import Duration
-        for pub in (self._muscle_pub, self._guidance_pub):
-            if not pub.wait_for_all_acked(Duration(seconds=timeout)):
-                self.get_logger().warning(f'{pub.topic_name}: the last answer was not '
-                                          f'acknowledged within {timeout:g} s of exiting.')
+                self.done = True      # run_node waits for the readers' acknowledgements
 
     def _update_diagnostics(self):
         d = self.diagnostics
