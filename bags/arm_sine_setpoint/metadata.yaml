@@ -141,7 +141,7 @@ rosbag2_bagfile_information:
     message_count: 6001
   - topic_metadata:
       name: /sim/world_info
-      type: std_msgs/msg/String
+      type: sensorimotor_interfaces/msg/WorldInfo
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
@@ -159,7 +159,7 @@ rosbag2_bagfile_information:
           sec: 9223372036
           nsec: 854775807
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+      type_description_hash: RIHS01_4fd37d69abc8016d3ea86ff4070eb06124b15cc936e6e62a110ac9528bbc5803
     message_count: 1
   compression_format: ''
   compression_mode: ''
