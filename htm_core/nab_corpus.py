@@ -25,6 +25,8 @@ import sys
 import time
 
 from htm_core import nab_detector
+from sensorimotor_common.atomic import same_place
+from sensorimotor_common.cli import entry_point
 
 DEFAULT_NAB_ROOT = os.environ.get('NAB_CORPUS', '/work/shared/nab')
 
@@ -118,6 +120,9 @@ def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, 
     """
     if jobs < 1:
         raise ValueError(f'jobs must be >= 1, got {jobs}')
+    if same_place(results_dir, data_dir):
+        raise ValueError(f'results folder {results_dir} overlaps the data folder {data_dir} '
+                         '(reading and writing the same place)')
     windows = load_windows(windows_file)
     files = sorted(windows)
     if only:
@@ -155,6 +160,7 @@ def run_corpus(data_dir, windows_file, results_dir, detector='htmcore', jobs=1, 
     return len(files), rows, total
 
 
+@entry_point('nab_corpus')
 def main(argv=None):
     ap = argparse.ArgumentParser(prog='nab_corpus', description=__doc__.split('\n\n')[0])
     ap.add_argument('--data', default=os.path.join(DEFAULT_NAB_ROOT, 'data'),

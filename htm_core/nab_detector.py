@@ -53,9 +53,7 @@ import csv
 import dataclasses
 import datetime
 import math
-import os
 import sys
-import tempfile
 import time
 from typing import NamedTuple
 
@@ -63,6 +61,8 @@ import numpy as np
 
 from htm_core.anomaly_likelihood import AnomalyLikelihood, log_likelihood
 from htm_core.backtracking_tm import FREE_RULES
+from sensorimotor_common.atomic import atomic_open, check_output
+from sensorimotor_common.cli import entry_point, EXIT_USAGE
 
 PROBATIONARY_PERCENT = 0.15     # NAB config: probationaryPercent
 PROBATIONARY_CAP = 750          # NAB util.getProbationPeriod: min(floor(.15 n), .15 * 5000)
@@ -149,7 +149,9 @@ def read_series(path) -> Series:
 
 
 def write_scores(path, series: Series, scores, labels=None) -> None:
-    """Write ``timestamp,value,anomaly_score[,label]`` atomically (temporary file + rename).
+    """Write ``timestamp,value,anomaly_score[,label]`` atomically
+    (:func:`sensorimotor_common.atomic.atomic_open`: temporary file + rename, the permissions
+    of a plain write).
 
     ``scores``: (rows,) floats in [0, 1]; ``labels``: optional (rows,) ints.
     """
@@ -159,24 +161,15 @@ def write_scores(path, series: Series, scores, labels=None) -> None:
         raise ValueError(f'expected {n} scores, got shape {scores.shape}')
     if labels is not None and len(labels) != n:
         raise ValueError(f'expected {n} labels, got {len(labels)}')
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix='.nab-', suffix='.csv.tmp', dir=folder)
-    try:
-        with os.fdopen(fd, 'w', newline='') as f:
-            w = csv.writer(f, lineterminator='\n')
-            header = ['timestamp', 'value', 'anomaly_score']
-            w.writerow(header + ['label'] if labels is not None else header)
-            for i in range(n):
-                row = [series.timestamp_text[i], series.value_text[i], f'{scores[i]:.12g}']
-                if labels is not None:
-                    row.append(int(labels[i]))
-                w.writerow(row)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
+    with atomic_open(path, 'w', newline='') as f:
+        w = csv.writer(f, lineterminator='\n')
+        header = ['timestamp', 'value', 'anomaly_score']
+        w.writerow(header + ['label'] if labels is not None else header)
+        for i in range(n):
+            row = [series.timestamp_text[i], series.value_text[i], f'{scores[i]:.12g}']
+            if labels is not None:
+                row.append(int(labels[i]))
+            w.writerow(row)
 
 
 class NabDetector:
@@ -440,7 +433,11 @@ def detect(series: Series, variant: str = 'cpp', raw_rule: str = DEFAULT_RAW_RUL
 def run_file(input_csv, output_csv, variant: str = 'cpp',
              raw_rule: str = DEFAULT_RAW_RULE, tm: str = DEFAULT_TM, tm_seed: int = None,
              free_rule: str = None, sp_seed: int = None, nupic_exact: bool = None) -> int:
-    """``nab_detector`` on one file: read, score, write; returns the number of rows."""
+    """``nab_detector`` on one file: read, score, write; returns the number of rows.
+
+    The output is checked before any work (:func:`sensorimotor_common.atomic.check_output`):
+    ValueError when it is the input (or a link to it), OSError when it cannot be written."""
+    check_output(output_csv, inputs=[input_csv])
     series = read_series(input_csv)
     write_scores(output_csv, series, detect(series, variant=variant, raw_rule=raw_rule, tm=tm,
                                             tm_seed=tm_seed, free_rule=free_rule,
@@ -457,7 +454,11 @@ def add_nupic_exact_option(ap) -> None:
                          "random generators")
 
 
+@entry_point('nab_detector')
 def main(argv=None) -> int:
+    """Exit codes: 0 scored; 2 a bad input CSV or an output that is the input; 3 an output
+    that cannot be written (a folder, a missing or read-only folder); 130 Ctrl-C (no output
+    is left behind)."""
     import argparse
     ap = argparse.ArgumentParser(
         prog='nab_detector',
@@ -491,7 +492,7 @@ def main(argv=None) -> int:
                         nupic_exact=args.nupic_exact)
     except ValueError as e:
         print(f'nab_detector: error: {e}', file=sys.stderr)
-        return 2
+        return EXIT_USAGE
     secs = time.perf_counter() - t0
     print(f'nab_detector: {rows} rows in {secs:.1f} s ({1e6 * secs / rows:.0f} us/row)',
           file=sys.stderr)

@@ -7,21 +7,22 @@ Layout of a file: a ``__header__`` entry holding UTF-8 JSON in a ``uint8`` array
 and any number of named numeric (or fixed-width bytes) arrays.  Loading uses
 ``numpy.load(..., allow_pickle=False)``, so object arrays can neither be written nor read.
 
-Writing goes to a temporary file in the same directory, which is flushed and fsynced, then
-``os.replace``-d over the target (and the directory fsynced), so a crash leaves either the
-old file or the new one.  An existing file of another kind or version (or one that is not
-a state file at all) is never replaced unless ``overwrite=True``; a failed load never
-touches the file.
+Writing goes through :func:`sensorimotor_common.atomic.atomic_open` (a temporary file in the
+same directory, flushed and fsynced, ``os.replace``-d over the target, the directory fsynced;
+the permissions a plain write gives), so a crash leaves either the old file or the new one.
+An existing file of another kind or version (or one that is not a state file at all) is
+never replaced unless ``overwrite=True``; a failed load never touches the file.
 """
 from __future__ import annotations
 
 import json
 import os
-import tempfile
 import zipfile
 from typing import Mapping
 
 import numpy as np
+
+from sensorimotor_common.atomic import atomic_open
 
 __all__ = ['FORMAT', 'save_state', 'load_state', 'read_header', 'json_to_array',
            'array_to_json']
@@ -116,29 +117,8 @@ def save_state(path, kind: str, version: int, config, arrays: Mapping[str, np.nd
                              f'version {version}; pass overwrite=True')
     header = {'format': FORMAT, 'kind': kind, 'version': int(version), 'config': config}
     data[_HEADER] = json_to_array(header)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix='.' + os.path.basename(path) + '.', suffix='.tmp',
-                               dir=folder)
-    try:
-        with os.fdopen(fd, 'wb') as fh:
-            np.savez(fh, **data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    try:
-        dfd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
+    with atomic_open(path, 'wb') as fh:
+        np.savez(fh, **data)
 
 
 def load_state(path, kind: str, version: int):

@@ -31,6 +31,8 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.atomic import atomic_open
+
 COLOR_IN, COLOR_OUT = '/camera/color/image_raw', '/camera/color/image_raw/compressed'
 DEPTH_IN, DEPTH_OUT = '/camera/depth/image_raw', '/camera/depth/image_raw/compressedDepth'
 COMPRESSED = 'sensor_msgs/msg/CompressedImage'
@@ -154,9 +156,8 @@ def write_manifest(out: Path, rows: list) -> None:
         text = head + section + rest.split(END, 1)[1]
     else:
         text = text.rstrip('\n') + '\n\n' + section + '\n'
-    tmp = out / 'README.md.tmp'
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    with atomic_open(path, 'w') as fh:
+        fh.write(text)
 
 
 def main(argv=None) -> int:

@@ -18,11 +18,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 from pathlib import Path
 import sys
 
 import numpy as np
+
+from sensorimotor_common.atomic import atomic_open
 
 __all__ = ['MODEL_FILE', 'CLASSIFIER_FILE', 'load_models', 'offline_predictions',
            'command_errors', 'switch_mask', 'main']
@@ -111,9 +112,8 @@ def write_json(path, data) -> None:
     """JSON (NaN -> null, sorted keys) written atomically."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name('.' + path.name + '.tmp')
-    tmp.write_text(json.dumps(_clean(data), indent=1, sort_keys=True) + '\n')
-    os.replace(tmp, path)
+    with atomic_open(path, 'w') as fh:
+        fh.write(json.dumps(_clean(data), indent=1, sort_keys=True) + '\n')
 
 
 def main(argv=None) -> int:

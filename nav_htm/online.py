@@ -37,11 +37,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 from pathlib import Path
 import sys
-import tempfile
 import time
+
+from sensorimotor_common.atomic import atomic_open
 
 __all__ = ['behaviours', 'stop_distance', 'route_from_bag', 'run_end', 'main']
 
@@ -191,11 +191,9 @@ def _quantiles(values_s) -> dict:
 
 def write_json(path: Path, data: dict):
     """Write JSON atomically (temp file + os.replace)."""
-    fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp', dir=path.parent)
-    with os.fdopen(fd, 'w') as fh:
+    with atomic_open(path, 'w') as fh:
         json.dump(data, fh, indent=1, sort_keys=True)
         fh.write('\n')
-    os.replace(tmp, path)
 
 
 class _Listener:

@@ -4,8 +4,14 @@
     bag_info BAG --json              the same as JSON (stable keys, see bags.bag_summary)
     bag_info BAG --recover OUT       salvage a killed / truncated bag into a clean bag OUT
 
-A bag whose recorder was killed is reported as not closed cleanly, with how many messages are
-readable up to the last complete chunk.
+Every chunk's CRC is checked.  A bag whose recorder was killed is reported as not closed
+cleanly, with how many messages are readable up to the last complete chunk; a damaged chunk
+(CRC mismatch, undecodable compression) is named, and ``--recover`` copies the sound chunks
+and says how many it dropped.  Exit codes: 0 a readable bag (killed recordings included) or a
+recovery that salvaged messages; 1 a bag with damaged chunks, or a recovery that salvaged
+nothing; 2 not a bag (a missing path, a file that is not MCAP), or a recovery onto its own
+bag; the rest as every executable (:mod:`sensorimotor_common.cli`: 130 Ctrl-C, 141 a closed
+pipe).
 """
 from __future__ import annotations
 
@@ -14,7 +20,8 @@ import json
 import sys
 import time
 
-from sensorimotor_common.bags import BagError, bag_summary, salvage
+from sensorimotor_common.bags import BagError, bag_summary, RecoveryStats, salvage
+from sensorimotor_common.cli import entry_point, EXIT_FAILED, EXIT_OK, EXIT_USAGE
 
 
 def _stamp(ns: int) -> str:
@@ -39,6 +46,15 @@ def format_summary(s: dict) -> str:
     if not s['clean']:
         lines.append(f"Salvageable:       {s['salvageable']} messages"
                      + (f" (file cut: {s['truncation'][0]})" if s['truncation'] else ''))
+    damaged = s.get('damaged_chunks') or []
+    if damaged or s.get('dropped'):
+        lines.append(f"Damaged chunks:    {len(damaged)} ({s.get('dropped', 0)} messages "
+                     'unreadable; --recover copies the sound chunks)')
+        for d in damaged:
+            held = '?' if d['messages'] is None else d['messages']
+            lines.append(f"  chunk {d['chunk']} of {d['file']} (ends at byte {d['offset']}, "
+                         f"log time {d['start_ns']}..{d['end_ns']} ns, {held} messages): "
+                         f"{d['reason']}")
     names = list(s['topics'])
     width = max([len(n) for n in names] + [5])
     lines.append(f"Topic information: {len(names)} topics")
@@ -60,6 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+@entry_point('bag_info')
 def main(args=None):
     argv = sys.argv[1:] if args is None else list(args)
     if '--ros-args' in argv:
@@ -67,18 +84,27 @@ def main(args=None):
     opts = build_parser().parse_args(argv)
     try:
         if opts.recover:
-            n = salvage(opts.bag, opts.recover, overwrite=opts.overwrite)
-            print(f'bag_info: salvaged {n} messages from {opts.bag} into {opts.recover}')
-            return 0 if n > 0 else 1
+            stats = RecoveryStats()
+            n = salvage(opts.bag, opts.recover, overwrite=opts.overwrite, stats=stats)
+            for note in stats.notes:
+                print(f'bag_info: warning: {note}', file=sys.stderr)
+            text = (f'bag_info: salvaged {n} messages from {opts.bag} into {opts.recover}'
+                    if n else f'bag_info: no readable message in {opts.bag}; nothing written')
+            extra = [t for t in (stats.describe_damage(),
+                                 f'file cut: {stats.errors[0]}' if stats.errors else '') if t]
+            print(text + ('; ' + '; '.join(extra) if extra else ''))
+            return EXIT_OK if n > 0 else EXIT_FAILED
         summary = bag_summary(opts.bag, recover=True)
-    except (BagError, ValueError, OSError) as exc:
+    except (BagError, ValueError) as exc:
         print(f'bag_info: error: {exc}', file=sys.stderr)
-        return 2
+        return EXIT_USAGE
+    for note in summary.get('notes', []):
+        print(f'bag_info: warning: {note}', file=sys.stderr)
     if opts.json:
         print(json.dumps(summary, indent=2, sort_keys=True))
     else:
         print(format_summary(summary))
-    return 0
+    return EXIT_OK if summary['sound'] else EXIT_FAILED
 
 
 if __name__ == '__main__':

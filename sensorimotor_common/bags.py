@@ -22,10 +22,13 @@ import json
 import os
 import shutil
 import sys
+import tempfile
 import time
 from typing import Iterable, Iterator, NamedTuple
 
-from mcap.reader import make_reader, NonSeekingReader
+from mcap.reader import make_reader
+from mcap.records import Channel, Chunk, Message, MessageIndex, Schema
+from mcap.stream_reader import breakup_chunk, CRCValidationError, StreamReader
 from mcap.writer import CompressionType, Writer
 import yaml
 
@@ -321,16 +324,29 @@ def read_metadata(bag_dir: str) -> dict | None:
     try:
         with open(path, encoding='utf-8') as fh:
             data = yaml.safe_load(fh)
-        return data['rosbag2_bagfile_information']
-    except (yaml.YAMLError, KeyError, TypeError) as exc:
-        raise BagError(f'{path}: not a rosbag2 metadata file ({exc})') from None
+        info = data['rosbag2_bagfile_information']
+    except (yaml.YAMLError, KeyError, TypeError, UnicodeDecodeError) as exc:
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise BagError(f'{path}: not a rosbag2 metadata file ({text})') from None
+    except OSError as exc:
+        raise BagError(f'cannot read {path}: {exc.strerror}') from None
+    if not isinstance(info, dict):
+        raise BagError(f'{path}: not a rosbag2 metadata file (rosbag2_bagfile_information '
+                       'is not a mapping)')
+    return info
 
 
-def prepare_output(path: str, overwrite: bool = False) -> str:
+def _looks_like_bag_entry(name: str) -> bool:
+    return (name in (METADATA_FILE, METADATA_FILE + '.tmp') or name.endswith('.mcap')
+            or (name.startswith('.' + METADATA_FILE + '.') and name.endswith('.tmp')))
+
+
+def prepare_output(path: str, overwrite: bool = False, remove: bool = True) -> str:
     """Check that ``path`` may become a new bag directory; with ``overwrite`` remove an old bag.
 
     Refuses (BagError) an existing path unless ``overwrite``; even then only a directory that
-    looks like a bag (holds metadata.yaml or .mcap files, or nothing) is removed.
+    looks like a bag (holds metadata.yaml or .mcap files, or nothing) is removed (with
+    ``remove=False`` it is only checked).
     """
     path = os.path.abspath(path)
     if os.path.lexists(path):
@@ -339,10 +355,10 @@ def prepare_output(path: str, overwrite: bool = False) -> str:
         if not os.path.isdir(path):
             raise BagError(f'output {path} exists and is not a directory')
         entries = os.listdir(path)
-        baggy = {METADATA_FILE, METADATA_FILE + '.tmp'}
-        if entries and not all(e in baggy or e.endswith('.mcap') for e in entries):
+        if entries and not all(_looks_like_bag_entry(e) for e in entries):
             raise BagError(f'refusing to overwrite {path}: it does not look like a bag')
-        shutil.rmtree(path)
+        if remove:
+            shutil.rmtree(path)
     parent = os.path.dirname(path)
     if not os.path.isdir(parent):
         raise BagError(f'parent directory {parent} does not exist')
@@ -583,25 +599,89 @@ class BagWriter:
 
 # --- reading -----------------------------------------------------------------------------------
 
-def bag_files(path: str) -> list:
-    """The .mcap files of a bag directory (metadata order), or ``[path]`` for an .mcap file."""
+MCAP_MAGIC = b'\x89MCAP0\r\n'
+
+
+def is_mcap(path: str) -> bool:
+    """True when the file starts with the MCAP magic bytes."""
+    try:
+        with open(path, 'rb') as fh:
+            return fh.read(len(MCAP_MAGIC)) == MCAP_MAGIC
+    except OSError:
+        return False
+
+
+class RecoveryStats:
+    """Filled in by a read: messages read, damaged chunks left out, the error that ended a
+    file (a cut), and notes (a ``metadata.yaml`` that was ignored).
+
+    ``damaged``: one dict per chunk whose CRC or compression did not check out, with
+    ``file``, ``chunk`` (1-based order in its file), ``offset`` (byte offset of its end),
+    ``start_ns`` / ``end_ns`` (the log-time range its header states), ``messages`` (how many
+    it held, from the message index after it; None when unknown) and ``reason``.
+    ``dropped``: messages left out in all (damaged chunks, and messages on a channel whose
+    record was in a damaged chunk).
+    """
+
+    def __init__(self):
+        self.messages = 0
+        self.files_truncated = 0
+        self.errors: list = []
+        self.damaged: list = []
+        self.dropped = 0
+        self.notes: list = []
+
+    @property
+    def dropped_chunks(self) -> int:
+        return len(self.damaged)
+
+    def describe_damage(self) -> str:
+        """'dropped N damaged chunk(s) (M messages)' or '' when nothing was damaged."""
+        if not self.damaged and not self.dropped:
+            return ''
+        n = len(self.damaged)
+        return (f'dropped {n} damaged chunk{"" if n == 1 else "s"} ({self.dropped} '
+                f'message{"" if self.dropped == 1 else "s"})')
+
+
+def bag_files(path: str, stats: RecoveryStats | None = None) -> list:
+    """The .mcap files of a bag directory (metadata order), or ``[path]`` for an .mcap file.
+
+    BagError when there is no bag, or a file is not MCAP at all (no MCAP magic: a text file,
+    say).  With ``stats`` (a recovering read) a ``metadata.yaml`` that does not parse is
+    noted there and the folder's .mcap files are used instead.
+    """
     if os.path.isfile(path):
-        return [path]
-    if not os.path.isdir(path):
+        files = [path]
+    elif not os.path.isdir(path):
         raise BagError(f'no bag at {path}')
-    meta = read_metadata(path)
-    files = []
-    if meta is not None:
-        if meta.get('storage_identifier') not in (None, STORAGE_ID):
-            raise BagError(f"{path}: storage {meta.get('storage_identifier')!r} is not mcap")
-        for rel in meta.get('relative_file_paths') or []:
-            full = os.path.join(path, os.path.basename(rel))
-            if os.path.isfile(full):
-                files.append(full)
-    if not files:
-        files = sorted(glob.glob(os.path.join(path, '*.mcap')))
-    if not files:
-        raise BagError(f'{path}: no .mcap file in the bag')
+    else:
+        try:
+            meta = read_metadata(path)
+        except BagError as exc:
+            if stats is None:
+                raise
+            stats.notes.append(f'{exc}; ignored, reading the .mcap files')
+            meta = None
+        files = []
+        if meta is not None:
+            if meta.get('storage_identifier') not in (None, STORAGE_ID):
+                raise BagError(f"{path}: storage {meta.get('storage_identifier')!r} is not "
+                               'mcap')
+            for rel in meta.get('relative_file_paths') or []:
+                full = os.path.join(path, os.path.basename(str(rel)))
+                if os.path.isfile(full):
+                    files.append(full)
+        if not files:
+            files = sorted(glob.glob(os.path.join(path, '*.mcap')))
+        if not files:
+            raise BagError(f'{path}: no .mcap file in the bag')
+    for file_path in files:
+        with _open_checked(file_path) as fh:
+            head = fh.read(len(MCAP_MAGIC))
+        if head != MCAP_MAGIC:
+            raise BagError(f'{file_path}: not an MCAP file (it does not start with the MCAP '
+                           'magic bytes)')
     return files
 
 
@@ -613,81 +693,154 @@ def _open_checked(path: str):
     return fh
 
 
-class RecoveryStats:
-    """Filled in by a recovering read: messages salvaged and the error that ended the file."""
-
-    def __init__(self):
-        self.messages = 0
-        self.files_truncated = 0
-        self.errors: list = []
+def _summary(fh):
+    """The MCAP summary of a cleanly closed file, or None."""
+    try:
+        summary = make_reader(fh).get_summary()
+        if summary is not None and (summary.chunk_indexes or summary.statistics):
+            return summary
+        return None
+    except Exception:  # noqa: BLE001 - no readable summary, whatever the reason
+        return None
+    finally:
+        fh.seek(0)
 
 
 def _has_summary(fh) -> bool:
+    return _summary(fh) is not None
+
+
+def _chunk_problem(exc) -> str:
+    if isinstance(exc, CRCValidationError):
+        return f'CRC mismatch (stored {exc.expected:#010x}, computed {exc.actual:#010x})'
+    return f'{type(exc).__name__}: {str(exc)[:120]}'
+
+
+def scan_file(fh, file_path: str, stats: RecoveryStats, summary=None):
+    """Yield ``(schema, channel, message)`` of one MCAP file read linearly (file order),
+    verifying the CRC of every chunk: a damaged chunk is left out and recorded in ``stats``
+    (its message count from the message index that follows it), reading goes on after it;
+    the first record that cannot be framed (a cut file) ends the file (``stats.errors``).
+    ``summary`` (of a clean file) supplies channels whose records were in a damaged chunk."""
+    schemas = dict(summary.schemas) if summary is not None else {}
+    channels = dict(summary.channels) if summary is not None else {}
+    chunk_no = 0
+    last_damaged = None
+    name = os.path.basename(file_path)
+
+    def take(record):
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+        elif isinstance(record, Message):
+            ch = channels.get(record.channel_id)
+            if ch is None:
+                stats.dropped += 1
+                return None
+            return schemas.get(ch.schema_id), ch, record
+        return None
+
     try:
-        reader = make_reader(fh)
-        summary = reader.get_summary()
-        return summary is not None and bool(summary.chunk_indexes or summary.statistics)
-    except Exception:  # noqa: BLE001 - no readable summary, whatever the reason
-        return False
-    finally:
-        fh.seek(0)
+        reader = StreamReader(fh, emit_chunks=True, record_size_limit=1 << 32)
+        for record in reader.records:
+            if isinstance(record, Chunk):
+                chunk_no += 1
+                try:
+                    inner = breakup_chunk(record, validate_crc=True)
+                except Exception as exc:  # noqa: BLE001 - CRC, zstd, lz4, struct alike
+                    last_damaged = {
+                        'file': name, 'chunk': chunk_no, 'offset': fh.tell(),
+                        'start_ns': int(record.message_start_time),
+                        'end_ns': int(record.message_end_time), 'messages': None,
+                        'reason': _chunk_problem(exc)}
+                    stats.damaged.append(last_damaged)
+                    continue
+                last_damaged = None
+                for rec in inner:
+                    got = take(rec)
+                    if got is not None:
+                        yield got
+            elif isinstance(record, MessageIndex):
+                if last_damaged is not None:
+                    n = len(record.records)
+                    last_damaged['messages'] = (last_damaged['messages'] or 0) + n
+                    stats.dropped += n
+            else:
+                got = take(record)
+                if got is not None:
+                    yield got
+    except Exception as exc:  # noqa: BLE001 - the cut: mcap, struct or I/O errors
+        stats.files_truncated += 1
+        stats.errors.append(f'{name}: {type(exc).__name__}: {exc}')
 
 
 def read_messages(path: str, topics: Iterable[str] | None = None, recover: bool = False,
                   stats: RecoveryStats | None = None) -> Iterator[BagMessage]:
     """Yield :class:`BagMessage` ``(topic, msg_type, log_time_ns, cdr_bytes)`` of a bag.
 
-    Normally the file must be closed cleanly: it is read through its index in log-time order,
-    and a file without a summary (writer killed), cut short or corrupt raises
-    :class:`BagError`.  With ``recover`` every file is read linearly instead (file order,
-    which is write order) up to its first damaged record, and the counts go to ``stats``.
+    Normally every file must be closed cleanly and sound: it is read through its index in
+    log-time order with every chunk's CRC verified, and a file without a summary (writer
+    killed), cut short, or holding a damaged chunk raises :class:`BagError` (before any
+    message of the damaged chunk is yielded).  With ``recover`` every file is read linearly
+    instead (file order, which is write order): damaged chunks are left out and reading goes
+    on after them, up to the first record that cannot be framed; the counts go to ``stats``.
     """
     wanted = None if topics is None else set(topics)
     stats = stats if stats is not None else RecoveryStats()
-    for file_path in bag_files(path):
+    for file_path in bag_files(path, stats if recover else None):
         with _open_checked(file_path) as fh:
+            summary = _summary(fh)
             if recover:
-                yield from _read_linear(fh, file_path, wanted, stats)
+                for schema, channel, msg in scan_file(fh, file_path, stats, summary):
+                    if wanted is not None and channel.topic not in wanted:
+                        continue
+                    stats.messages += 1
+                    yield BagMessage(channel.topic, schema.name if schema else '',
+                                     msg.log_time, msg.data)
                 continue
-            if not _has_summary(fh):
+            if summary is None:
                 raise BagError(f'{file_path}: not closed cleanly (no MCAP summary: the '
                                'recorder was killed or the file was cut); use --recover')
             try:
-                reader = make_reader(fh)
+                reader = make_reader(fh, validate_crcs=True)
                 for schema, channel, msg in reader.iter_messages(topics=wanted,
                                                                  log_time_order=True):
                     yield BagMessage(channel.topic, schema.name if schema else '',
                                      msg.log_time, msg.data)
+            except CRCValidationError as exc:
+                chunk = exc.record
+                raise BagError(
+                    f'{file_path}: damaged chunk (log time {chunk.message_start_time} to '
+                    f'{chunk.message_end_time} ns: {_chunk_problem(exc)}); use --recover to '
+                    'copy the sound chunks') from None
             except Exception as exc:  # noqa: BLE001 - mcap, zstd, lz4 and struct errors alike
-                raise BagError(f'{file_path}: corrupt MCAP ({type(exc).__name__}: {exc}); '
-                               'use --recover') from None
+                raise BagError(f'{file_path}: damaged or corrupt MCAP ({type(exc).__name__}: '
+                               f'{exc}); use --recover to copy the sound chunks') from None
 
 
-def _read_linear(fh, file_path, wanted, stats: RecoveryStats) -> Iterator[BagMessage]:
-    try:
-        reader = NonSeekingReader(fh)
-        for schema, channel, msg in reader.iter_messages(topics=wanted,
-                                                         log_time_order=False):
-            stats.messages += 1
-            yield BagMessage(channel.topic, schema.name if schema else '',
-                             msg.log_time, msg.data)
-    except Exception as exc:  # noqa: BLE001 - the cut: mcap, zstd, lz4 or struct errors
-        stats.files_truncated += 1
-        stats.errors.append(f'{os.path.basename(file_path)}: {type(exc).__name__}: {exc}')
+def verify(path: str) -> RecoveryStats:
+    """Read every chunk of a bag once (CRCs checked); the stats name the damaged chunks."""
+    stats = RecoveryStats()
+    for _ in read_messages(path, recover=True, stats=stats):
+        pass
+    return stats
 
 
 def bag_topics(path: str, recover: bool = False) -> dict:
     """name -> :class:`TopicInfo` (type, offered QoS, hash, count) of a bag.
 
     From the MCAP summary when the file is clean; otherwise from ``metadata.yaml`` and, with
-    ``recover``, the channels found by a linear read.
+    ``recover``, the channels found by a linear read (a metadata.yaml that does not parse is
+    then ignored).
     """
     out: dict[str, TopicInfo] = {}
     damaged = []
-    for file_path in bag_files(path):
+    stats = RecoveryStats() if recover else None
+    for file_path in bag_files(path, stats):
         with _open_checked(file_path) as fh:
-            if _has_summary(fh):
-                summary = make_reader(fh).get_summary()
+            summary = _summary(fh)
+            if summary is not None:
                 counts = summary.statistics.channel_message_counts if summary.statistics \
                     else {}
                 for cid, ch in summary.channels.items():
@@ -696,7 +849,12 @@ def bag_topics(path: str, recover: bool = False) -> dict:
                     info.message_count += int(counts.get(cid, 0))
             else:
                 damaged.append(file_path)
-    meta = read_metadata(path) if os.path.isdir(path) else None
+    try:
+        meta = read_metadata(path) if os.path.isdir(path) else None
+    except BagError:
+        if not recover:
+            raise
+        meta = None
     try:
         for entry in (meta or {}).get('topics_with_message_count') or []:
             tm = entry['topic_metadata']
@@ -704,22 +862,17 @@ def bag_topics(path: str, recover: bool = False) -> dict:
                 tm['name'], tm['type'], qos_profiles_from_yaml(tm.get('offered_qos_profiles')),
                 tm.get('type_description_hash', ''),
                 tm.get('serialization_format', SERIALIZATION_FORMAT)))
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise BagError(f'{path}: malformed topics in {METADATA_FILE} ({exc})') from None
-    if damaged:
+    except (KeyError, TypeError, ValueError, AttributeError, yaml.YAMLError) as exc:
         if not recover:
-            return out
+            raise BagError(f'{path}: malformed topics in {METADATA_FILE} ({exc})') from None
+    if damaged and recover:
         for file_path in damaged:
             with _open_checked(file_path) as fh:
-                reader = NonSeekingReader(fh)
-                try:
-                    for schema, ch, _msg in reader.iter_messages(log_time_order=False):
-                        info = out.get(ch.topic)
-                        if info is None:
-                            info = out[ch.topic] = _topic_from_channel(ch, schema)
-                        info.message_count += 1
-                except Exception:  # noqa: BLE001 - the cut, as in _read_linear
-                    pass
+                for schema, ch, _msg in scan_file(fh, file_path, RecoveryStats()):
+                    info = out.get(ch.topic)
+                    if info is None:
+                        info = out[ch.topic] = _topic_from_channel(ch, schema)
+                    info.message_count += 1
     return out
 
 
@@ -747,30 +900,33 @@ def read_decoded(path: str, topics: Iterable[str] | None = None, recover: bool =
 def bag_summary(path: str, recover: bool = True) -> dict:
     """What a bag holds, as a dict of plain values (``bag_info`` prints it).
 
-    Keys: ``path``, ``files``, ``size_bytes``, ``clean`` (closed properly), ``message_count``,
-    ``start_ns``, ``end_ns``, ``duration_s``, ``compression`` (chunk compressions seen),
-    ``topics``: name -> {type, count, frequency_hz, offered_qos_profiles,
+    Every chunk is read and its CRC checked.  Keys: ``path``, ``files``, ``size_bytes``,
+    ``clean`` (closed properly), ``sound`` (no damaged chunk), ``message_count`` (readable
+    messages), ``start_ns``, ``end_ns``, ``duration_s``, ``compression`` (chunk compressions
+    seen), ``damaged_chunks`` (see :class:`RecoveryStats`), ``dropped`` (messages in them),
+    ``notes``, ``topics``: name -> {type, count, frequency_hz, offered_qos_profiles,
     type_description_hash}, and when not clean ``salvageable`` / ``truncation``.
     Frequency is (n - 1) / (last - first) log time of the topic, in Hz.
     """
-    files = bag_files(path)
+    stats = RecoveryStats()
+    files = bag_files(path, stats)
     clean = True
     compression = set()
     for file_path in files:
         with _open_checked(file_path) as fh:
-            if not _has_summary(fh):
+            summary = _summary(fh)
+            if summary is None:
                 clean = False
             else:
-                for ci in make_reader(fh).get_summary().chunk_indexes:
+                for ci in summary.chunk_indexes:
                     compression.add(ci.compression or 'none')
     if not clean and not recover:
         raise BagError(f'{path}: not closed cleanly; use --recover')
     topics = bag_topics(path, recover=True)
     per = {name: {'count': 0, 'first': None, 'last': None} for name in topics}
-    stats = RecoveryStats()
     start = end = None
     total = 0
-    for m in read_messages(path, recover=not clean, stats=stats):
+    for m in read_messages(path, recover=True, stats=stats):
         p = per.setdefault(m.topic, {'count': 0, 'first': None, 'last': None})
         p['count'] += 1
         p['first'] = m.log_time if p['first'] is None else min(p['first'], m.log_time)
@@ -795,11 +951,15 @@ def bag_summary(path: str, recover: bool = True) -> dict:
         'files': [os.path.basename(f) for f in files],
         'size_bytes': sum(os.path.getsize(f) for f in files),
         'clean': clean,
+        'sound': not stats.damaged and not stats.dropped,
         'message_count': total,
         'start_ns': start or 0,
         'end_ns': end or 0,
         'duration_s': ((end - start) * 1e-9) if total else 0.0,
         'compression': sorted(compression),
+        'damaged_chunks': stats.damaged,
+        'dropped': stats.dropped,
+        'notes': stats.notes,
         'topics': out_topics,
     }
     if not clean:
@@ -808,27 +968,61 @@ def bag_summary(path: str, recover: bool = True) -> dict:
     return out
 
 
-def salvage(src: str, dst: str, overwrite: bool = False) -> int:
-    """Copy every readable message of a damaged (or intact) bag into a new, clean bag.
+def salvage(src: str, dst: str, overwrite: bool = False,
+            stats: RecoveryStats | None = None) -> int:
+    """Copy every readable message of a killed, cut or damaged (or intact) bag into a new,
+    clean bag ``dst``; returns the number of messages salvaged (``stats`` says what was
+    left out: damaged chunks, a cut).
 
-    Returns the number of messages salvaged.  Topic types, offered QoS and type hashes come from
-    the MCAP channels (or metadata.yaml); message order is the file order.
+    ``src`` and ``dst`` must not be one place (nor one inside the other): BagError.  The new
+    bag is written beside ``dst`` under a temporary name and takes its place only when the
+    copy is complete and holds at least one message, so a failed recovery leaves an existing
+    ``dst`` (with ``overwrite``) as it was and creates nothing otherwise.  Topic types,
+    offered QoS and type hashes come from the MCAP channels (or metadata.yaml); message
+    order is the file order.
     """
+    from sensorimotor_common.atomic import same_place
+    if same_place(src, dst):
+        raise BagError(f'refusing to recover {os.path.abspath(src)} into '
+                       f'{os.path.abspath(dst)}: reading and writing the same place would '
+                       'destroy the bag')
+    final = os.path.abspath(dst)
+    if os.path.lexists(final):
+        if not overwrite:
+            raise BagError(f'output {final} already exists (use --overwrite to replace it)')
+        prepare_output(final, overwrite=True, remove=False)
+    stats = stats if stats is not None else RecoveryStats()
+    bag_files(src, stats)              # not a bag, or not MCAP: refuse before writing
     topics = bag_topics(src, recover=True)
-    stats = RecoveryStats()
+    parent = os.path.dirname(final)
+    if not os.path.isdir(parent):
+        raise BagError(f'parent directory {parent} does not exist')
+    staging = tempfile.mkdtemp(prefix='.' + os.path.basename(final) + '.recovering-',
+                               dir=parent)
+    work = os.path.join(staging, os.path.basename(final))
     count = 0
-    with BagWriter(dst, overwrite=overwrite) as out:
-        for m in read_messages(src, recover=True, stats=stats):
-            if m.topic not in out.topics:
-                info = topics.get(m.topic)
-                msg_type = info.msg_type if info else m.msg_type
-                out.add_topic(m.topic, msg_type,
-                              offered_qos_profiles=info.offered_qos_profiles if info else None,
-                              type_description_hash=(info.type_description_hash
-                                                     if info and info.type_description_hash
-                                                     else None))
-            out.write(m.topic, m.log_time, m.data)
-            count += 1
+    try:
+        with BagWriter(work) as out:
+            for m in read_messages(src, recover=True, stats=stats):
+                if m.topic not in out.topics:
+                    info = topics.get(m.topic)
+                    msg_type = info.msg_type if info and info.msg_type else m.msg_type
+                    out.add_topic(m.topic, msg_type,
+                                  offered_qos_profiles=info.offered_qos_profiles if info
+                                  else None,
+                                  type_description_hash=(info.type_description_hash
+                                                         if info and info.type_description_hash
+                                                         else None))
+                out.write(m.topic, m.log_time, m.data)
+                count += 1
+        if count == 0:
+            return 0
+        if os.path.lexists(final):
+            old = os.path.join(staging, '.replaced')
+            os.replace(final, old)
+        os.replace(work, final)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
     return count
 
 

@@ -23,6 +23,7 @@ import subprocess
 import sys
 import time
 
+from sensorimotor_common.atomic import atomic_open
 from sensorimotor_common.process_graph import executable_path, ProcessGraphError
 
 # part name -> (executable, arguments given the report folder)
@@ -85,9 +86,8 @@ def main(argv=None) -> int:
         print(f'{name:10} {res["status"]:8} {res.get("wall_s", 0):8.1f}  '
               f'{res.get("output", res.get("error", res.get("last_line", "")))}')
     summary = out / 'results.json'
-    tmp = summary.with_suffix('.json.tmp')
-    tmp.write_text(json.dumps({'parts': results}, indent=2) + '\n')
-    os.replace(tmp, summary)
+    with atomic_open(summary, 'w') as fh:
+        fh.write(json.dumps({'parts': results}, indent=2) + '\n')
     print(summary)
     return 0 if all(r['status'] == 'ok' for r in results.values()) else 1
 

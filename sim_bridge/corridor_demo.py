@@ -25,6 +25,7 @@ import sys
 import time
 
 from sensorimotor_common import topics
+from sensorimotor_common.atomic import atomic_open
 from sensorimotor_common.conversions import quaternion_to_yaw
 from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
 from sim_bridge import corridor_graph
@@ -296,9 +297,8 @@ def write_summary(path: Path, summary: dict, bridge_summary: str, bag: Path, opt
                   'world': summary['world'], 'topics': summary['rows'],
                   'route': summary['route'], 'behaviours': summary['behaviours'],
                   'categories': summary['categories'], 'bridge': bridge_summary})
-    tmp = path.with_suffix('.json.tmp')
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + '\n')
-    os.replace(tmp, path)
+    with atomic_open(path, 'w') as fh:
+        fh.write(json.dumps(data, indent=2, sort_keys=True) + '\n')
 
 
 def main(argv=None) -> int:

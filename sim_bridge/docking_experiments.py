@@ -34,6 +34,7 @@ import numpy as np
 from docking_predictor.agent import DockingAgent
 from threadpoolctl import threadpool_limits
 from docking_predictor import training as T
+from sensorimotor_common.atomic import atomic_open
 from sim_bridge.docking_trials import DockingTrial
 from sim_bridge.worlds.docking import DockingWorld, WalkCommand, quiet_stdout
 
@@ -377,11 +378,9 @@ def _config(hidden, elman_epochs, cacla_epochs, table2, seed):
 
 
 def _atomic_json(path: str, data) -> None:
-    tmp = path + '.tmp'
-    with open(tmp, 'w', encoding='utf-8') as fh:
+    with atomic_open(path, 'w') as fh:
         json.dump(data, fh, indent=1, sort_keys=True, default=_jsonable)
         fh.write('\n')
-    os.replace(tmp, path)
 
 
 def _jsonable(v):

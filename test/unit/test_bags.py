@@ -277,9 +277,10 @@ def test_missing_and_corrupt_bags_give_one_line_errors(tmp_path, capsys):
     assert bag_info_main([str(tmp_path / 'nothing')]) == 2
     (tmp_path / 'junk').mkdir()
     (tmp_path / 'junk' / 'junk_0.mcap').write_bytes(os.urandom(4096))
-    with pytest.raises(bags.BagError):
+    with pytest.raises(bags.BagError, match='not an MCAP file'):
         list(bags.read_messages(str(tmp_path / 'junk')))
-    assert list(bags.read_messages(str(tmp_path / 'junk'), recover=True)) == []
+    with pytest.raises(bags.BagError, match='not an MCAP file'):
+        list(bags.read_messages(str(tmp_path / 'junk'), recover=True))
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and err.startswith('bag_info: error:')
 
@@ -321,7 +322,7 @@ def test_recording_qos_matches_offers():
     assert qos_compatible(recording_qos('/x', [be]), [rel])
 
 
-def test_corrupt_chunk_stops_a_recovering_read_without_duplicates(tmp_path):
+def test_corrupt_chunk_is_left_out_of_a_recovering_read_without_duplicates(tmp_path):
     msgs = _cdr(_messages(10))     # 50 messages, chunks of 7
     w = _write(tmp_path / 'bag', msgs, flush_messages=7)
     with open(w.file_path, 'rb') as fh:
@@ -329,9 +330,10 @@ def test_corrupt_chunk_stops_a_recovering_read_without_duplicates(tmp_path):
     with open(w.file_path, 'r+b') as fh:
         fh.seek(chunk.chunk_start_offset + chunk.chunk_length - 200)
         fh.write(bytes(range(100)))      # garble the end of chunk 3's zstd frame
-    with pytest.raises(bags.BagError, match='corrupt'):
+    with pytest.raises(bags.BagError, match='damaged'):
         list(bags.read_messages(str(tmp_path / 'bag')))
     stats = bags.RecoveryStats()
     got = list(bags.read_messages(str(tmp_path / 'bag'), recover=True, stats=stats))
-    assert [m.data for m in got] == [d for _, _, d in msgs[:21]]
-    assert stats.files_truncated == 1
+    assert [m.data for m in got] == [d for _, _, d in msgs[:21] + msgs[28:]]
+    assert stats.files_truncated == 0 and stats.dropped_chunks == 1 and stats.dropped == 7
+    assert stats.damaged[0]['chunk'] == 4
