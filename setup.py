@@ -39,6 +39,7 @@ CONSOLE_SCRIPTS = [
     # HTM anomaly detector on the Numenta Anomaly Benchmark (issue 3 item 9)
     'nab_detector = htm_core.nab_detector:main',
     'nab_corpus = htm_core.nab_corpus:main',
+    'nab_stream_benchmark = htm_core.stream_benchmark:main',
     'docking_benchmark = docking_predictor.benchmark:main',
     # docking node (seed 001): camera in, walk command and grasp out
     'docking = docking_predictor.docking_node:main',

@@ -33,9 +33,10 @@ FLAGS = dict(cache=True, nogil=True, fastmath=False)
 
 # integer parameters (ip)
 # (P_M: synapse slots per segment in the pool; P_MAXSYN: maxSynapsesPerSegment; P_FREE: the
-# synapse-freeing rule, FREE_FIXED or FREE_0410)
+# synapse-freeing rule, FREE_FIXED or FREE_0410; P_MAXTOT: live segments of the whole model at
+# most, 0 = no model-wide limit)
 P_COLS, P_CPC, P_ACT, P_MIN, P_NEW, P_MAXSEG, P_M, P_VALID, P_PAM, P_INFBT, P_LRNBT, \
-    P_MAXSEQ, P_MAXSYN, P_FREE, P_SIZE = range(15)
+    P_MAXSEQ, P_MAXSYN, P_FREE, P_MAXTOT, P_SIZE = range(16)
 FREE_FIXED, FREE_0410 = 0, 1
 # float parameters (fp)
 F_INIT, F_CONN, F_MAX, F_DEC, F_INC, F_SIZE = range(6)
@@ -641,21 +642,13 @@ def process_updates(col_on, ip, fp, ctr, segi, segdc, syn_src, syn_perm, syn_loc
 
 
 @njit(**FLAGS)
-def cell_for_new_segment(col, ip, ctr, rng, segi, segdc, syn_src, syn_perm, syn_loc, blk_data,
-                         blki, prei, bctr, seg_free, cell_slots, cell_nslots, updi, upd_src,
-                         cand_buf):
-    """A cell of ``col`` to grow a new segment on: a random one of the non-start cells
-    (1 .. cpc-1) with fewer than maxSegmentsPerCell segment slots; when all are full, the
-    column's segment of lowest duty cycle is released and its cell returned."""
+def _free_lowest_dc(col, ip, ctr, segi, segdc, syn_src, syn_perm, syn_loc, blk_data, blki, prei,
+                    bctr, seg_free, cell_slots, cell_nslots, updi, upd_src):
+    """Release the segment of lowest duty cycle among the non-start cells of ``col`` (ties to
+    the first found: cell order, then the cell's segment order) with its queued updates;
+    its cell, or -1 when the column holds no segment."""
     cpc = ip[P_CPC]
     base = col * cpc
-    nc = 0
-    for i in range(1, cpc):
-        if cell_nslots[base + i] < ip[P_MAXSEG]:
-            cand_buf[nc] = base + i
-            nc += 1
-    if nc > 0:
-        return cand_buf[draw_below(rng, nc)]
     best_s = -1
     best_dc = 1.0
     it = ctr[C_IT]
@@ -668,6 +661,8 @@ def cell_for_new_segment(col, ip, ctr, rng, segi, segdc, syn_src, syn_perm, syn_
                 if best_s < 0 or dc < best_dc:
                     best_s = s
                     best_dc = dc
+    if best_s < 0:
+        return -1
     cell = segi[best_s, SG_CELL]
     u = 0
     while u < ctr[C_NUPD]:
@@ -678,6 +673,58 @@ def cell_for_new_segment(col, ip, ctr, rng, segi, segdc, syn_src, syn_perm, syn_
     _release_segment(best_s, ip[P_M], ctr, segi, syn_src, syn_perm, syn_loc, blk_data, blki, prei,
                      bctr, seg_free, cell_slots)
     return cell
+
+
+@njit(**FLAGS)
+def _fullest_column(ip, ctr, segi, counts):
+    """The column holding the most live segments (ties to the lower column); ``counts`` is
+    scratch of at least one entry per column."""
+    ncols = ip[P_COLS]
+    cpc = ip[P_CPC]
+    for c in range(ncols):
+        counts[c] = 0
+    for s in range(ctr[C_HW]):
+        cell = segi[s, SG_CELL]
+        if cell >= 0:
+            counts[cell // cpc] += 1
+    best = 0
+    for c in range(1, ncols):
+        if counts[c] > counts[best]:
+            best = c
+    return best
+
+
+@njit(**FLAGS)
+def cell_for_new_segment(col, ip, ctr, rng, segi, segdc, syn_src, syn_perm, syn_loc, blk_data,
+                         blki, prei, bctr, seg_free, cell_slots, cell_nslots, updi, upd_src,
+                         cand_buf):
+    """A cell of ``col`` to grow a new segment on: a random one of the non-start cells
+    (1 .. cpc-1) with fewer than maxSegmentsPerCell segment slots; when all are full, the
+    column's segment of lowest duty cycle is released and its cell returned (Cells4).  When
+    the model holds ``P_MAXTOT`` live segments, the same release is made first, so the count
+    never exceeds it: in this column, or, if it holds none, in the column holding the most."""
+    cpc = ip[P_CPC]
+    base = col * cpc
+    if ip[P_MAXTOT] > 0 and ctr[C_HW] - ctr[C_NFREE] >= ip[P_MAXTOT]:
+        cell = _free_lowest_dc(col, ip, ctr, segi, segdc, syn_src, syn_perm, syn_loc, blk_data,
+                               blki, prei, bctr, seg_free, cell_slots, cell_nslots, updi,
+                               upd_src)
+        if cell >= 0:
+            return cell
+        other = _fullest_column(ip, ctr, segi, cand_buf)
+        _free_lowest_dc(other, ip, ctr, segi, segdc, syn_src, syn_perm, syn_loc, blk_data, blki,
+                        prei, bctr, seg_free, cell_slots, cell_nslots, updi, upd_src)
+    nc = 0
+    for i in range(1, cpc):
+        if cell_nslots[base + i] < ip[P_MAXSEG]:
+            cand_buf[nc] = base + i
+            nc += 1
+    if nc > 0:
+        return cand_buf[draw_below(rng, nc)]
+    cell = _free_lowest_dc(col, ip, ctr, segi, segdc, syn_src, syn_perm, syn_loc, blk_data, blki,
+                           prei, bctr, seg_free, cell_slots, cell_nslots, updi, upd_src)
+    # every slot of every cell is a hole (no live segment): the first cell takes one
+    return cell if cell >= 0 else base + 1
 
 
 # ---------------------------------------------------------------------------------------------

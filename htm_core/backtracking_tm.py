@@ -19,7 +19,11 @@ Learning state (one *learning cell* per active column at most)
       ``new_synapse_count``.  Otherwise a random non-start cell (cells 1 .. n-1; cell 0 is
       the column's *start cell*) with fewer than ``max_segments_per_cell`` segments gets a
       new segment with ``new_synapse_count`` synapses to learning cells of t-1 (when every
-      cell is full, the column's segment of lowest duty cycle is freed first).
+      cell is full, the column's segment of lowest duty cycle is freed first).  When the
+      whole model holds ``max_segments`` live segments (a limit of this package, not of
+      Cells4), the same freeing comes first: in the column, or in the column holding the most
+      segments if it holds none; so segment and synapse counts, memory and the cost of a
+      step stay bounded however long the stream.
     * The input is "in sequence" when fewer than half (integer division) of its columns
       were unpredicted.  A grace counter is reset to ``pam_length`` on every input in
       sequence and counts down otherwise; when it reaches 0, or after
@@ -103,6 +107,13 @@ class BacktrackingTMConfig:
     new_synapse_count: int = 20             # newSynapseCount
     max_segments_per_cell: int = 128        # maxSegmentsPerCell
     max_synapses_per_segment: int = 32      # maxSynapsesPerSegment
+    # live segments of the whole model at most (not a Cells4 parameter; 0 = only the per-cell
+    # limit, Cells4's own bound: 2048 x 31 x 128 = 8.1 million segments).  When the model holds
+    # this many, a new segment first frees the segment of lowest duty cycle in its column
+    # (Cells4's rule for a full column), so the cost of a step and the memory stay bounded on
+    # a stream of any length.  2**18 is more than twice what any NAB file grows (113,687
+    # segments at most, art_noisy), so NAB's results are unchanged.
+    max_segments: int = 2 ** 18
     initial_permanence: float = 0.21        # initialPerm
     connected_permanence: float = 0.5       # connectedPerm
     permanence_max: float = 1.0             # permanenceMax
@@ -133,6 +144,7 @@ class BacktrackingTMConfig:
         need(self.min_threshold >= 1, 'min_threshold must be >= 1')
         need(self.new_synapse_count >= 1, 'new_synapse_count must be >= 1')
         need(self.max_segments_per_cell >= 1, 'max_segments_per_cell must be >= 1')
+        need(self.max_segments >= 0, 'max_segments must be >= 0 (0: no model-wide limit)')
         need(self.max_synapses_per_segment >= self.new_synapse_count,
              'max_synapses_per_segment must be >= new_synapse_count')
         need(0 < self.initial_permanence <= self.permanence_max, 'initial_permanence must be '
@@ -182,11 +194,12 @@ class BacktrackingTM:
         self._ip = np.zeros(_k.P_SIZE, np.int64)
         self._ip[[_k.P_COLS, _k.P_CPC, _k.P_ACT, _k.P_MIN, _k.P_NEW, _k.P_MAXSEG, _k.P_M,
                   _k.P_VALID, _k.P_PAM, _k.P_INFBT, _k.P_LRNBT, _k.P_MAXSEQ, _k.P_MAXSYN,
-                  _k.P_FREE]] = [
+                  _k.P_FREE, _k.P_MAXTOT]] = [
             ncols, cpc, c.activation_threshold, c.min_threshold, c.new_synapse_count,
             c.max_segments_per_cell, M, c.segment_update_valid_duration, c.pam_length,
             c.max_inf_backtrack, c.max_lrn_backtrack, c.max_seq_length,
-            c.max_synapses_per_segment, _k.FREE_0410 if old_rule else _k.FREE_FIXED]
+            c.max_synapses_per_segment, _k.FREE_0410 if old_rule else _k.FREE_FIXED,
+            c.max_segments]
         self._fp = np.zeros(_k.F_SIZE, np.float32)
         self._fp[[_k.F_INIT, _k.F_CONN, _k.F_MAX, _k.F_DEC, _k.F_INC]] = [
             c.initial_permanence, c.connected_permanence, c.permanence_max,
@@ -238,7 +251,7 @@ class BacktrackingTM:
         self._lrn_hist = np.zeros((c.max_lrn_backtrack + 2, ncols), np.int32)
         self._lrn_hist_n = np.zeros(c.max_lrn_backtrack + 2, np.int32)
         self._segi = np.zeros((0, _k.SG_SIZE), np.int32)
-        self._alloc(self._SEG_INIT)
+        self._alloc(self._SEG_INIT if not c.max_segments else min(self._SEG_INIT, c.max_segments))
 
     def _alloc(self, cap):
         """(Re)allocate the segment pool with capacity cap, keeping its contents."""
@@ -291,10 +304,15 @@ class BacktrackingTM:
         if cols.size > 1 and np.any(cols[1:] == cols[:-1]):
             raise ValueError('active columns must be unique')
         cap = self._segi.shape[0]
-        # at most one new segment per column per learning pass (the step and its replays)
+        # at most one new segment per column per learning pass (the step and its replays);
+        # with max_segments the live count never exceeds it and freed slots are used first,
+        # so the pool never needs more slots than that
         need = (self._cfg.max_lrn_backtrack + 2) * cols.size + 1
-        if cap - self._ctr[_k.C_HW] + self._ctr[_k.C_NFREE] < need:
-            self._alloc(max(2 * cap, int(self._ctr[_k.C_HW]) + need))
+        limit = self._cfg.max_segments
+        if cap - self._ctr[_k.C_HW] + self._ctr[_k.C_NFREE] < need and not (limit and
+                                                                             cap >= limit):
+            grow = max(2 * cap, int(self._ctr[_k.C_HW]) + need)
+            self._alloc(min(grow, limit) if limit else grow)
         # each synapse added needs at most one new index block; per pass at most one update
         # per column is applied and one new or reinforced segment per column grows
         need_blk = 2 * (self._cfg.max_lrn_backtrack + 2) * cols.size * self._cfg.new_synapse_count

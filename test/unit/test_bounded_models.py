@@ -1,0 +1,53 @@
+"""The HTM models keep their segment, synapse and history counts under fixed limits on a
+stream of any length (noise: every step a surprise, so every step wants new segments)."""
+import numpy as np
+import pytest
+
+from htm_core.backtracking_tm import BacktrackingTM, BacktrackingTMConfig
+
+
+def _noise_columns(rng, ncols, active):
+    return np.sort(rng.choice(ncols, active, replace=False))
+
+
+@pytest.mark.parametrize('rule', ['fixed', 'nupic_core_0.4.10'])
+def test_backtracking_tm_holds_its_model_wide_segment_limit(rule):
+    cfg = BacktrackingTMConfig(column_count=64, cells_per_column=4, activation_threshold=3,
+                               min_threshold=2, new_synapse_count=4,
+                               max_synapses_per_segment=6, max_segments=150,
+                               synapse_free_rule=rule)
+    tm = BacktrackingTM(cfg, seed=3)
+    rng = np.random.default_rng(0)
+    counts = []
+    for _ in range(1500):
+        tm.compute(_noise_columns(rng, 64, 6), learn=True)
+        counts.append(tm.num_segments())
+    assert max(counts) == 150                     # it fills ...
+    assert counts[-500:] == [150] * 500            # ... and stays full, never above
+    assert tm._segi.shape[0] == 150                # the pool never grew past the limit
+    slots = tm.num_synapses()
+    assert slots <= 150 * tm._M
+    tm.check_invariants()
+
+
+def test_backtracking_tm_limit_frees_in_a_column_that_holds_no_segment():
+    """Once full, a column that never learned still gets segments (from the fullest one)."""
+    cfg = BacktrackingTMConfig(column_count=16, cells_per_column=4, activation_threshold=3,
+                               min_threshold=2, new_synapse_count=3,
+                               max_synapses_per_segment=6, max_segments=40)
+    tm = BacktrackingTM(cfg, seed=1)
+    rng = np.random.default_rng(1)
+    for _ in range(400):
+        tm.compute(np.sort(rng.choice(8, 3, replace=False)), learn=True)   # columns 0-7 only
+    assert tm.num_segments() == 40
+    for _ in range(50):
+        tm.compute(np.sort(rng.choice(np.arange(8, 16), 3, replace=False)), learn=True)
+    cells = np.array([tm.segment_cell(s) for s in tm._live_segments()])
+    assert tm.num_segments() == 40 and np.any(cells // 4 >= 8)
+    tm.check_invariants()
+
+
+def test_the_nab_detector_carries_the_limit():
+    from htm_core.nab_detector import NabDetector
+    det = NabDetector(0.0, 1.0, 4000)
+    assert det.btm.config.max_segments == 2 ** 18
