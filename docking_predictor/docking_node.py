@@ -21,8 +21,10 @@ and ``predicted`` identities (I1 px, I2, I3 px; null when none), the command, ``
 ``step_ms`` = wall time of the step inside the node).
 
 Bad input never crashes the node and never lets the robot walk blind: a frame of the wrong
-size or encoding, a frame without the landmark, NaN anywhere in the decision, or an error in
-the core gives a throttled warning and the STOP command (zero Twist).
+size or encoding, a frame stamped more than ``stamp_tolerance`` from the node's clock, a
+frame without the landmark, NaN anywhere in the decision, or an error in the core gives a
+throttled warning and the STOP command (zero Twist); a docking state or world info with a
+bad field is dropped with a throttled warning naming it (:mod:`sensorimotor_common.inputs`).
 
 Learning (``learning`` parameter, or ``~/set_learning``): the agent explores (CACLA's Gaussian)
 and learns (eq. 10-13) from the reward of each step, read from the simulator's
@@ -55,7 +57,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from sensorimotor_common import topics
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import image_to_array, stamp_to_ns
+from sensorimotor_common.inputs import (check_record, Field, guarded, json_object, StampGuard,
+                                        Warnings)
 from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
@@ -68,6 +73,18 @@ AWAIT_TIMEOUT = 0.5             # wall s a frame after ~/reset waits for the tri
 STEP_LENGTH = 0.030             # m, a full step (speed 1)
 STEP_PERIOD = 0.3               # s per step
 FULL_SPEED = STEP_LENGTH / STEP_PERIOD   # m/s of speed 1
+
+STEP_TIMES_KEPT = 100_000      # step times kept (the last ones): bounded for any run
+# the fields of a /sim/docking/state the node reads (learning: the reward of a step)
+STATE_FIELDS = (
+    Field('image_stamp_ns', 'stamp', required=False, nullable=True),
+    Field('collision', 'bool', required=False, default=False),
+    Field('grasp_executed', 'bool', required=False, default=False),
+    Field('in_stopping_area', 'bool', required=False, default=False),
+    Field('grasp_reached', 'bool', required=False, default=False),
+)
+# the fields of the bridge's /sim/world_info the node reads (await_trial_start)
+WORLD_INFO_FIELDS = (Field('bridge.resets', 'int', 0), Field('bridge.trial_start_ns', 'stamp'))
 
 PARAMETERS = register(NODE_NAME, (
     ParamSpec('model_dir', '', 'folder of the DockingAgent model (agent.json + weights, '
@@ -157,9 +174,9 @@ class DockingNode(Node):
         self.learning = bool(p['learning'])
         self.frames = 0               # frames answered
         self.stops = {}               # stop_reason -> count
-        self.warnings = {}            # warning key -> count
-        self._loggers = {}            # warning key -> child logger
-        self.step_times = []          # wall s inside the node per answered frame
+        self.warnings = Warnings(self, WARN_PERIOD)     # warning kind -> count
+        self.stamps = StampGuard(self, self.warnings)
+        self.step_times = deque(maxlen=STEP_TIMES_KEPT)  # wall s inside the node per frame
         self.trials = 1
         self._last_stamp = None
         self._episode_over = False    # learning: terminal reward given, until the next trial
@@ -182,11 +199,13 @@ class DockingNode(Node):
         self._bool = topics.GRASP.message_class()
         self._string = topics.DOCKING_ESTIMATE.message_class()   # message classes
         self.create_subscription(topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name,
-                                 self._on_image, topics.HEAD_IMAGE.qos_profile())
+                                 guarded(self.warnings, topics.HEAD_IMAGE.name, self._on_image),
+                                 topics.HEAD_IMAGE.qos_profile())
         self._set_state_subscription(self.learning)
         if p['await_trial_start']:
             t = topics.WORLD_INFO
-            self.create_subscription(t.message_class(), t.name, self._on_world_info,
+            self.create_subscription(t.message_class(), t.name,
+                                     guarded(self.warnings, t.name, self._on_world_info),
                                      t.qos_profile())
         self._hold_timer = self.create_timer(0.05, self._release_held)
         from std_srvs.srv import SetBool, Trigger
@@ -208,20 +227,16 @@ class DockingNode(Node):
             copy.step(frame, predictive=self.predictive and copy.elman is not None)
 
     def _warn(self, key: str, text: str):
-        """Count and log a warning, throttled per kind (one child logger per kind: rclpy
-        throttles per logger and call site)."""
-        self.warnings[key] = self.warnings.get(key, 0) + 1
-        logger = self._loggers.get(key)
-        if logger is None:
-            logger = self._loggers[key] = self.get_logger().get_child(key)
-        logger.warning(text, throttle_duration_sec=WARN_PERIOD)
+        """Count and log a warning, throttled per kind (:class:`Warnings`)."""
+        self.warnings.warn(key, text)
 
     # --- parameters and services --------------------------------------------------------------
     def _set_state_subscription(self, on: bool):
         if on and self._state_sub is None:
             t = topics.DOCKING_STATE
-            self._state_sub = self.create_subscription(t.message_class(), t.name,
-                                                       self._on_state, t.qos_profile())
+            self._state_sub = self.create_subscription(
+                t.message_class(), t.name, guarded(self.warnings, t.name, self._on_state),
+                t.qos_profile())
         elif not on and self._state_sub is not None:
             self.destroy_subscription(self._state_sub)
             self._state_sub = None
@@ -240,10 +255,10 @@ class DockingNode(Node):
 
     def _on_world_info(self, msg):
         try:
-            bridge = json.loads(msg.data).get('bridge', {})
-            resets, start = int(bridge['resets']), int(bridge['trial_start_ns'])
-        except (ValueError, AttributeError, KeyError, TypeError):
+            info = check_record(json_object(msg.data), WORLD_INFO_FIELDS)
+        except ValueError:
             return                     # another world's info, or one without trial starts
+        resets, start = info['bridge.resets'], info['bridge.trial_start_ns']
         self._bridge_resets = resets
         if self._awaiting is not None and resets > self._awaiting:
             self._trial_start_ns = start
@@ -267,16 +282,15 @@ class DockingNode(Node):
         self._episode_over = False
         self._grasp_held = False
         self._last_stamp = None
+        self.stamps.reset()
         self.get_logger().info(f'Trial {self.trials} ({why}): Elman context cleared.')
 
     # --- learning: the reward of a frame's step -----------------------------------------------
     def _on_state(self, msg):
-        try:
-            state = json.loads(msg.data)
-            key = state.get('image_stamp_ns')
-        except (ValueError, AttributeError):
-            self._warn('state', f'Bad JSON on {topics.DOCKING_STATE.name}: ignored.')
-            return
+        """A docking state: its fields checked (a bad one is dropped with a warning by
+        :func:`~sensorimotor_common.inputs.guarded`), then paired with its frame."""
+        state = check_record(json_object(msg.data), STATE_FIELDS)
+        key = state['image_stamp_ns']
         if key is None:
             return                     # a step without a frame (realtime): no decision to pair
         self._states.append((int(key), state))
@@ -344,6 +358,14 @@ class DockingNode(Node):
     def _answer(self, msg, state):
         t0 = time.perf_counter()
         stamp_ns = stamp_to_ns(msg.header.stamp)
+        if not self.stamps.check('frame', stamp_ns, monotonic=False):
+            # answered (a lockstep bridge waits for it), never used, never adopted
+            self._publish(False, 0.0, 0.0, 0.0)
+            self.stops['bad_stamp'] = self.stops.get('bad_stamp', 0) + 1
+            self.frames += 1
+            self._publish_estimate(max(0, stamp_ns), None, False, 0.0, 0.0, 0.0, 'bad_stamp',
+                                   time.perf_counter() - t0)
+            return
         if self._awaiting is not None:
             if self._trial_start_ns is None or stamp_ns < self._trial_start_ns:
                 # a frame of the old trial (or the new one's before its announcement): stand
@@ -455,6 +477,7 @@ class DockingNode(Node):
         return text
 
 
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``docking --ros-args -p model_dir:=M -p mode:=predictive``."""
     def bye(node):

@@ -25,8 +25,9 @@ from __future__ import annotations
 
 import sys
 
-from nav_htm.encoder_node import NavEncoderNode, write_stage_log
-from nav_htm.nav_htm_node import NavHTMNode, STAGES as NAV_STAGES
+from nav_htm.encoder_node import NavEncoderNode, NODE_NAME as ENCODER_NAME, write_stage_log
+from nav_htm.nav_htm_node import NavHTMNode, NODE_NAME as NAV_NAME, STAGES as NAV_STAGES
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.node_runner import events_executor, run_nodes
 
 PROCESS_NAME = 'nav_htm_composed'
@@ -45,6 +46,7 @@ def compose(encoder: NavEncoderNode, nav: NavHTMNode) -> None:
     nav.get_logger().info('Record stream in-process (composed with nav_htm_encoder).')
 
 
+@entry_point(PROCESS_NAME, ros=True)
 def main(args=None):
     """Entry point (see the module docstring)."""
     def link(nodes):
@@ -60,7 +62,8 @@ def main(args=None):
         write_stage_log(nav.params['stage_log'], NAV_STAGES, nav.stage_times)
 
     return run_nodes([NavEncoderNode, lambda: NavHTMNode(record_topic=False)], PROCESS_NAME,
-                     args=args, link=link, on_exit=on_exit, executor=events_executor)
+                     args=args, link=link, on_exit=on_exit, executor=events_executor,
+                     node_names=(ENCODER_NAME, NAV_NAME))
 
 
 if __name__ == '__main__':

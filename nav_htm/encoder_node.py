@@ -19,13 +19,19 @@ Each sample is published twice: the SDR on ``/nav_htm/sdr`` (UInt32MultiArray, h
 flags ``depth_missing``, ``v_clipped``, ``w_clipped``), which the Nav-HTM node reads: it
 carries the stamp the SDR lacks and the exact ROI minimum.
 
-Bad input never stops the node (throttled warnings): an image of the wrong size or encoding is
-dropped; a depth frame that has not arrived ``depth_wait`` wall seconds after its colour frame
-and odometry makes a sample with the depth missing (near bit off, flagged); a duplicate or
-out-of-order stamp is dropped; speeds outside [-50, 50] cm/s or deg/s are clipped and flagged.
+Bad input never stops the node (throttled warnings,
+:mod:`sensorimotor_common.inputs`): an image of the wrong size or encoding is dropped; a
+depth frame that has not arrived ``depth_wait`` wall seconds after its colour frame and
+odometry makes a sample with the depth missing (near bit off, flagged); a duplicate or
+out-of-order stamp is dropped, and so is one more than ``stamp_tolerance`` from the node's
+clock (never adopted, so one bad stamp cannot stall the stream); speeds outside [-50, 50]
+cm/s or deg/s are clipped and flagged.  ``~/reset`` (std_srvs/Trigger) drops every buffered
+frame and forgets the streams' last stamps.  The per-sample stage times keep the last
+:data:`STAGE_LOG_ROWS` samples.
 """
 from __future__ import annotations
 
+from collections import deque
 import json
 import math
 from pathlib import Path
@@ -39,8 +45,11 @@ from rclpy.node import Node
 from nav_htm.encoding import NavEncoder, NavEncodingConfig
 from nav_htm.image_category import ImageCategoryClassifier
 from sensorimotor_common import topics
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import (finite_twist, image_to_array, sdr_to_msg,
                                              stamp_to_ns)
+from sensorimotor_common.inputs import (check_record, Field, guarded, json_object, StampGuard,
+                                        Warnings)
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
@@ -48,6 +57,7 @@ NODE_NAME = 'nav_htm_encoder'
 WARN_PERIOD = 5.0
 CLASSIFIER_FILE = 'image_category.npz'
 _BUFFER = 8  # stamps kept per stream while waiting for the other streams
+STAGE_LOG_ROWS = 100_000   # stage-time rows kept (the last ones): bounded memory for any run
 
 PARAMETERS = register(NODE_NAME, (
     ParamSpec('model_dir', '', 'folder of the trained model (holds the image category '
@@ -124,14 +134,14 @@ class NavEncoderNode(Node):
         h, w = self.classifier.image_shape
         self.image_size = (w, h)
         self.samples = 0
-        self.stage_times = []         # per sample: STAGES (stamp, perf_counter times)
-        self.warnings = {}            # warning key -> count (tests and the final log line)
+        self.stage_times = deque(maxlen=STAGE_LOG_ROWS)   # per sample: STAGES
+        self.warnings = Warnings(self)    # warning kind -> count (tests, the final log line)
+        self.stamps = StampGuard(self, self.warnings)
         # stamp ns -> ((H, W, 3) uint8 frame, its encoding, perf_counter at its callback)
         self._color = {}
         self._t_callback = 0.0        # perf_counter at the entry of the current callback
         self._depth = {}              # stamp ns -> (H, W) depth array
         self._odom = {}               # stamp ns -> (v, w)
-        self._last = {'color': None, 'depth': None, 'odom': None}
         self._pending_since = {}      # colour stamp -> wall time it had colour and odometry
         self._last_sample_ns = None
         self._cmd = (0.0, 0.0)
@@ -151,12 +161,15 @@ class NavEncoderNode(Node):
         self._image_subs = []
         for topic, cb in ((topics.COLOR_IMAGE, self._on_color),
                           (topics.DEPTH_IMAGE, self._on_depth), motion):
-            sub = self.create_subscription(topic.message_class(), topic.name, cb,
+            sub = self.create_subscription(topic.message_class(), topic.name,
+                                           guarded(self.warnings, topic.name, cb),
                                            topic.qos_profile())
             if topic is not motion[0]:
                 self._image_subs.append(sub)
         self.sensors_matched = False
         self.create_timer(0.05, self._check_pending, clock=self._steady)
+        from std_srvs.srv import Trigger
+        self.create_service(Trigger, '~/reset', self._on_reset)
         # compile the feature kernel now, not on the first sample
         self.classifier.predict_index(np.zeros((h, w, 3), np.uint8))
         self.get_logger().info(
@@ -166,19 +179,25 @@ class NavEncoderNode(Node):
 
     # --- helpers ------------------------------------------------------------------------------
     def _warn(self, key: str, text: str):
-        self.warnings[key] = self.warnings.get(key, 0) + 1
-        self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+        self.warnings.warn(key, text)
 
     def _fresh(self, stream: str, ns: int) -> bool:
-        """False (with a warning) for a stamp not newer than the last one of ``stream``."""
-        last = self._last[stream]
-        if last is not None and ns <= last:
-            kind = 'Duplicate' if ns == last else 'Out-of-order'
-            self._warn('stamp', f'{kind} {stream} stamp {ns * 1e-9:.3f} s (last '
-                       f'{last * 1e-9:.3f} s): dropped.')
-            return False
-        self._last[stream] = ns
-        return True
+        """False (with a warning) for a stamp not newer than the last one of ``stream``, or
+        far from the node's clock (:class:`~sensorimotor_common.inputs.StampGuard`)."""
+        return self.stamps.check(stream, ns)
+
+    def _on_reset(self, request, response):
+        """~/reset: drop the buffered frames and forget the last stamps of every stream."""
+        self._color.clear()
+        self._depth.clear()
+        self._odom.clear()
+        self._pending_since.clear()
+        self._last_sample_ns = None
+        self.stamps.reset()
+        response.success = True
+        response.message = 'encoder reset: buffers dropped, stamps forgotten'
+        self.get_logger().info('Reset: buffers dropped, stamps forgotten.')
+        return response
 
     @staticmethod
     def _keep(buffer: dict, ns: int, value):
@@ -324,8 +343,8 @@ class NavEncoderNode(Node):
             # composed (nav_htm_composed): the record goes to the Nav-HTM node in this
             # process first, as the dict decode_record would give (without the bits, which
             # it does not read; a copy, as checking normalizes in place); the topics follow
-            self.sink(checked_record({k: v for k, v in rec.items() if k != 'bits'}),
-                      time.perf_counter())
+            self.sink(checked_record({k: v for k, v in rec.items() if k != 'bits'},
+                                     self.encoder.width), time.perf_counter())
         if publish_record:
             self._rec_pub.publish(self._record_type(data=json.dumps(rec)))
         if self._sdr_pub.get_subscription_count():
@@ -368,40 +387,45 @@ def encoding_of(model_dir: str):
     return load_config(model_dir).encoding
 
 
-def decode_record(text: str, width: int = 1024) -> dict:
-    """Parse and check a /nav_htm/record JSON; ValueError naming what is wrong."""
-    try:
-        rec = json.loads(text)
-    except ValueError as exc:
-        raise ValueError(f'record is not JSON ({exc})') from None
-    if not isinstance(rec, dict):
-        raise ValueError('record must be a JSON object')
-    return checked_record(rec, width)
+def record_fields(categories: int = 64, width: int = 1024) -> tuple:
+    """The fields of a ``/nav_htm/record`` the Nav-HTM node reads, with their limits
+    (:class:`~sensorimotor_common.inputs.Field`): ``categories`` image categories of the
+    model, an SDR ``width`` bits wide.  The same table checks the JSON record and the
+    in-process dict (and a typed message, read by attribute)."""
+    return (
+        Field('stamp_ns', 'stamp'),
+        Field('category', 'int', 0, max(0, int(categories) - 1)),
+        Field('v_mps', 'float', -100.0, 100.0),
+        Field('w_radps', 'float', -100.0, 100.0),
+        Field('min_depth_m', 'float', 0.0, 1e3, required=False, nullable=True,
+              default=float('nan')),
+        Field('seq', 'int', 0, required=False),
+        Field('bits', 'int_array', 0, int(width) - 1, required=False, max_length=int(width)),
+    )
 
 
-def checked_record(rec: dict, width: int = 1024) -> dict:
-    """Check a record dict (parsed /nav_htm/record JSON, or :func:`sample_record` handed
-    over in-process) and normalize it in place: ``min_depth_m`` None -> NaN, floats;
-    ValueError naming what is wrong."""
-    for key in ('stamp_ns', 'category', 'v_mps', 'w_radps'):
-        if key not in rec:
-            raise ValueError(f'record has no {key!r}')
-    for key in ('v_mps', 'w_radps'):
-        if not isinstance(rec[key], (int, float)) or not math.isfinite(rec[key]):
-            raise ValueError(f'record {key} must be a finite number, got {rec[key]!r}')
-    d = rec.get('min_depth_m')
-    rec['min_depth_m'] = float('nan') if d is None else float(d)
-    if 'bits' in rec:
-        bits = np.asarray(rec['bits'], dtype=np.int64)
-        if bits.size and (bits.min() < 0 or bits.max() >= width):
-            raise ValueError(f'record bits outside [0, {width})')
-    return rec
+RECORD_FIELDS = record_fields()
 
 
-__all__ = ['NavEncoderNode', 'PARAMETERS', 'checked_record', 'decode_record', 'load_classifier',
-           'record_json', 'sample_record']
+def decode_record(text: str, width: int = 1024, fields=None) -> dict:
+    """Parse and check a /nav_htm/record JSON; ValueError naming the field that is wrong."""
+    return checked_record(json_object(text), width, fields)
 
 
+def checked_record(rec, width: int = 1024, fields=None) -> dict:
+    """The checked fields of a record (parsed /nav_htm/record JSON, :func:`sample_record`
+    handed over in-process, or anything with these fields): a new dict of
+    :func:`record_fields` (``fields``, default for ``width`` bits) with ``min_depth_m``
+    None -> NaN; :class:`~sensorimotor_common.inputs.BadField` (a ValueError) naming the
+    first bad field."""
+    return check_record(rec, fields if fields is not None else record_fields(width=width))
+
+
+__all__ = ['NavEncoderNode', 'PARAMETERS', 'RECORD_FIELDS', 'checked_record', 'decode_record',
+           'load_classifier', 'record_fields', 'record_json', 'sample_record']
+
+
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``nav_htm_encoder --ros-args -p model_dir:=MODEL -p use_sim_time:=true``."""
     def on_exit(node):

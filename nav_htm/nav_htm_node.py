@@ -27,11 +27,19 @@ Services: ``~/set_learning`` (std_srvs/SetBool, same as the ``learn`` parameter)
 ``~/save_model`` (std_srvs/Trigger: :meth:`NavHTM.save` into ``save_dir`` or ``model_dir``,
 new files first and the manifest replaced last, so a crash leaves a loadable model),
 ``~/reset`` (std_srvs/Trigger: sequence reset; in closed loop the next motion comes from the
-sensors again).  A model that does not load is a one-line refusal to start (exit 1); the model
-folder is never written except through ``~/save_model``.
+sensors again; the last record stamp is forgotten).  A model that does not load is a
+one-line refusal to start (exit 1); the model folder is never written except through
+``~/save_model``.
+
+Bad records never stop the node (:mod:`sensorimotor_common.inputs`): every field is checked
+(:func:`~nav_htm.encoder_node.record_fields`) and a bad record is dropped with a throttled
+warning naming the field; a record stamped not after the last one, or more than
+``stamp_tolerance`` from the node's clock, is dropped (a far one is never adopted).  The
+step and stage times keep the last :data:`~nav_htm.encoder_node.STAGE_LOG_ROWS` steps.
 """
 from __future__ import annotations
 
+from collections import deque
 import dataclasses
 import json
 import math
@@ -44,9 +52,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from nav_htm.encoder_node import decode_record, write_stage_log
+from nav_htm.encoder_node import record_fields, STAGE_LOG_ROWS, write_stage_log
 from sensorimotor_common import topics
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import ns_to_stamp
+from sensorimotor_common.inputs import check_record, guarded, json_object, StampGuard, Warnings
 from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
@@ -116,12 +126,14 @@ class NavHTMNode(Node):
         self.steps = 0
         self.retrievals = 0
         self.max_likelihood = 0.0
-        self.step_times = []          # wall s of each model step (the core, not DDS)
-        self.stage_times = []         # per step: STAGES (stamp, perf_counter times)
-        self.warnings = {}
+        self.step_times = deque(maxlen=STAGE_LOG_ROWS)    # wall s of each model step
+        self.stage_times = deque(maxlen=STAGE_LOG_ROWS)   # per step: STAGES
+        self.warnings = Warnings(self)
+        self.stamps = StampGuard(self, self.warnings)
+        encoding = self.model.config.encoding
+        self.record_fields = record_fields(len(encoding.categories), encoding.total_bits)
         self.last_prediction = None
         self._feedback = None         # closed loop: (v, w) fed back as the next motion input
-        self._last_ns = None
         msg = topics.PREDICTED_CMD.message_class()
         self._pred_pub = self.create_publisher(msg, topics.PREDICTED_CMD.name,
                                                topics.PREDICTED_CMD.qos_profile())
@@ -143,7 +155,8 @@ class NavHTMNode(Node):
         self.records_matched = False
         if record_topic:
             self._record_sub = self.create_subscription(
-                topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name, self._on_record,
+                topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name,
+                guarded(self.warnings, topics.NAV_RECORD.name, self._on_record),
                 topics.NAV_RECORD.qos_profile())
             # steady clock: with use_sim_time there is no /clock before the bridge starts
             self._match_timer = self.create_timer(
@@ -175,8 +188,7 @@ class NavHTMNode(Node):
         copy.reset()
 
     def _warn(self, key: str, text: str):
-        self.warnings[key] = self.warnings.get(key, 0) + 1
-        self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+        self.warnings.warn(key, text)
 
     # --- parameters and services --------------------------------------------------------------
     def _on_parameters(self, params):
@@ -191,6 +203,7 @@ class NavHTMNode(Node):
     def _on_reset(self, request, response):
         self.model.reset()
         self._feedback = None
+        self.stamps.reset()
         response.success = True
         response.message = 'sequence reset'
         self.get_logger().info('Sequence reset.')
@@ -198,24 +211,20 @@ class NavHTMNode(Node):
 
     # --- the step -----------------------------------------------------------------------------
     def _on_record(self, msg):
+        """A ``/nav_htm/record`` message: decoded and every field checked (a bad one raises
+        a BadField, which :func:`~sensorimotor_common.inputs.guarded` turns into a throttled
+        warning), then one step."""
         t_record = time.perf_counter()
-        try:
-            rec = decode_record(msg.data)
-        except ValueError as exc:
-            self._warn('record', f'Bad record on {topics.NAV_RECORD.name}: {exc}; ignored.')
-            return
-        self.take_record(rec, t_record)
+        self.take_record(check_record(json_object(msg.data), self.record_fields), t_record)
 
     def take_record(self, rec: dict, t_record: float):
-        """One step on a checked record (:func:`~nav_htm.encoder_node.decode_record` of a
-        ``/nav_htm/record`` message, or the encoder's dict handed over in the composed
-        process); ``t_record``: ``time.perf_counter()`` when it came in (stage log)."""
+        """One step on a checked record (the fields of
+        :func:`~nav_htm.encoder_node.record_fields` of a ``/nav_htm/record`` message, or the
+        encoder's dict handed over in the composed process); ``t_record``:
+        ``time.perf_counter()`` when it came in (stage log)."""
         ns = int(rec['stamp_ns'])
-        if self._last_ns is not None and ns <= self._last_ns:
-            self._warn('stamp', f'Record stamp {ns * 1e-9:.3f} s not after the last one '
-                       f'({self._last_ns * 1e-9:.3f} s): ignored.')
+        if not self.stamps.check('record', ns):
             return
-        self._last_ns = ns
         if self._feedback is not None:
             v_in, w_in = self._feedback
         else:
@@ -313,6 +322,7 @@ def _jsonable(x):
     return str(x)
 
 
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``nav_htm --ros-args -p model_dir:=MODEL -p closed_loop:=true``."""
     def on_exit(node):

@@ -278,13 +278,13 @@ class StampGuard:
         tol = self.tolerance_ns
         if tol > 0 and now is not None:
             if ns - now > tol:
-                self._warnings.warn('stamp_future', f'{stream}: stamp {ns * 1e-9:.3f} s is '
+                self._warnings.warn('stamp_clock', f'{stream}: stamp {ns * 1e-9:.3f} s is '
                                     f'{(ns - now) * 1e-9:.3g} s ahead of the clock '
                                     f'({now * 1e-9:.3f} s; stamp_tolerance '
                                     f'{tol * 1e-9:g} s): dropped.')
                 return False
             if sim and now - ns > tol:
-                self._warnings.warn('stamp_stale', f'{stream}: stamp {ns * 1e-9:.3f} s is '
+                self._warnings.warn('stamp_clock', f'{stream}: stamp {ns * 1e-9:.3f} s is '
                                     f'{(now - ns) * 1e-9:.3g} s behind the sim clock '
                                     f'({now * 1e-9:.3f} s; stamp_tolerance '
                                     f'{tol * 1e-9:g} s): dropped.')
@@ -298,7 +298,7 @@ class StampGuard:
         last = self._last.get(stream)
         if last is not None and ns <= last:
             kind = 'Duplicate' if ns == last else 'Out-of-order'
-            self._warnings.warn('stamp_order', f'{kind} {stream} stamp {ns * 1e-9:.3f} s (last '
+            self._warnings.warn('stamp', f'{kind} {stream} stamp {ns * 1e-9:.3f} s (last '
                                 f'{last * 1e-9:.3f} s): dropped.')
             return False
         self._last[stream] = ns
@@ -312,8 +312,9 @@ class StampGuard:
 def guarded(warnings: Warnings, topic_name: str, handler, decode=None, fields=None):
     """A subscription callback for ``topic_name``: ``decode(msg)`` (default: the message
     itself), :func:`check_record` against ``fields`` (if given), then ``handler(record)``.
-    A message that fails decoding or checking is dropped with a throttled warning naming the
-    field; an exception from ``handler`` is a throttled error; the node keeps running."""
+    A message that fails decoding or checking (or whose handler raises :class:`BadField`)
+    is dropped with a throttled warning naming the field; any other exception from
+    ``handler`` is a throttled error; the node keeps running."""
     def callback(msg):
         try:
             record = decode(msg) if decode is not None else msg
@@ -325,6 +326,9 @@ def guarded(warnings: Warnings, topic_name: str, handler, decode=None, fields=No
             return
         try:
             handler(record)
+        except BadField as exc:          # a handler that checks fields itself
+            warnings.warn(f'bad {topic_name}', f'Bad message on {topic_name}: {exc}; '
+                          'dropped.')
         except Exception as exc:  # noqa: BLE001 - one message never ends the node
             warnings.warn(f'failed {topic_name}', f'A message on {topic_name} could not be '
                           f'used ({type(exc).__name__}: {str(exc)[:200]}); dropped.', error=True)

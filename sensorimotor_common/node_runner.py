@@ -10,10 +10,29 @@ rclpy's ``ParameterException`` from its constructor) logs one FATAL line and the
 with 1, without a traceback.  :func:`run_nodes` does the same for several nodes in one process
 and one executor (``nav_htm_composed``).  Their loop, :func:`spin_until`, is also the loop of
 ``bag_record`` and ``bag_play``: a signal in the middle of a callback ends it as a shutdown.
+:func:`init_ros` is the ``rclpy.init`` of every executable: the command line's
+``--params-file`` arguments are checked first (missing, unreadable, not YAML: a
+:class:`~sensorimotor_common.cli.UsageError`, one line and exit 2 through
+:func:`~sensorimotor_common.cli.entry_point`), and rcl's own refusal becomes one too.
 """
 from __future__ import annotations
 
+import sys
 from typing import Callable
+
+from sensorimotor_common.cli import check_ros_args, UsageError
+
+
+def init_ros(args=None, context=None) -> None:
+    """``rclpy.init(args=args, context=context)`` after :func:`check_ros_args` on the command
+    line (``sys.argv`` when ``args`` is None); UsageError when either refuses it."""
+    import rclpy
+    check_ros_args(sys.argv if args is None else args)
+    try:
+        rclpy.init(args=args, context=context)
+    except (RuntimeError, ValueError) as exc:   # rclpy's RCLError is a RuntimeError
+        text = str(exc).split(', at ')[0].strip() or type(exc).__name__
+        raise UsageError(f'bad ROS arguments: {text}') from None
 
 
 def run_node(make_node: Callable[[], object], name: str, *, args=None,
@@ -36,22 +55,28 @@ def run_nodes(factories, name: str, *, args=None,
               link: Callable[[list], None] | None = None,
               until: Callable[[list], bool] | None = None,
               on_exit: Callable[[list], None] | None = None,
-              executor: Callable[[], object] | None = None) -> int:
+              executor: Callable[[], object] | None = None,
+              node_names: tuple = ()) -> int:
     """:func:`run_node` for several nodes in one process and one executor (a composed
     process): ``factories`` make the nodes in order, then ``link(nodes)`` wires them
     together; ``until`` and ``on_exit`` get the list.  A node whose constructor refuses to
     start (as in :func:`run_node`) ends the process with 1; the nodes already made are
-    destroyed."""
+    destroyed.  ``node_names``: the registered names of the nodes made (a parameter name
+    known to one of them is not unknown to the others:
+    :func:`sensorimotor_common.parameters.shared_process`)."""
     import rclpy
     from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-    rclpy.init(args=args)
+    from sensorimotor_common.parameters import shared_process
+
+    init_ros(args)
     nodes = []
     try:
         try:
-            for factory in factories:
-                nodes.append(factory())
+            with shared_process(node_names):
+                for factory in factories:
+                    nodes.append(factory())
             if link is not None:
                 link(nodes)
         except (ValueError, OSError, ParameterException) as exc:

@@ -7,7 +7,10 @@
 The recorded CDR bytes are published unchanged (serialized publishing), so a replay is
 byte-identical.  Each publisher offers the QoS recorded in the bag (rosbag2's rule: reliable /
 transient-local only when every recorded offer was), unless the overrides file names the topic.
-``--recover`` plays a bag whose recorder was killed or whose file was cut.
+Every chunk's CRC is checked before anything is published: a bag with a damaged chunk is
+refused (exit 1) and nothing of it is played.  ``--recover`` plays a bag whose recorder was
+killed or whose file was cut, and the sound chunks of a damaged bag (the last line says how
+many messages of damaged chunks it left out).
 """
 from __future__ import annotations
 
@@ -24,8 +27,9 @@ import yaml
 
 from sensorimotor_common import topics as topic_table
 from sensorimotor_common.bags import (BagError, bag_topics, playback_qos, qos_from_dict,
-                                      read_messages, RecoveryStats, split_ros_args)
-from sensorimotor_common.node_runner import spin_until
+                                      read_messages, RecoveryStats, split_ros_args, verify)
+from sensorimotor_common.cli import entry_point, EXIT_FAILED, EXIT_USAGE
+from sensorimotor_common.node_runner import init_ros, spin_until
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
 
@@ -286,11 +290,12 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _error(msg: str) -> int:
+def _error(msg: str, code: int = EXIT_USAGE) -> int:
     print(f'bag_play: error: {msg}', file=sys.stderr)
-    return 2
+    return code
 
 
+@entry_point('bag_play', ros=True)
 def main(args=None):
     own, ros = split_ros_args(sys.argv if args is None else ['bag_play'] + list(args))
     opts = build_parser().parse_args(own[1:])
@@ -306,7 +311,15 @@ def main(args=None):
             next(iter(read_messages(opts.bag)), None)
     except (BagError, ValueError) as exc:
         return _error(str(exc))
-    rclpy.init(args=ros)
+    if not opts.recover:
+        checked = verify(opts.bag)       # every chunk's CRC, before anything is published
+        if checked.damaged or checked.dropped:
+            first = checked.damaged[0] if checked.damaged else None
+            where = (f"; the first: chunk {first['chunk']} of {first['file']}, "
+                     f"{first['reason']}" if first else '')
+            return _error(f'{opts.bag}: {checked.describe_damage()}{where}; nothing played '
+                          '(--recover plays the sound chunks)', EXIT_FAILED)
+    init_ros(ros)
     node = None
     rc = 0
     executor = SingleThreadedExecutor()
@@ -332,7 +345,9 @@ def main(args=None):
                 rc = _error(node.error)
             msg = f'bag_play: published {node.published} messages from {opts.bag}'
             if opts.recover:
+                damage = node.stats.describe_damage()
                 msg += (f' (recovered {node.stats.messages} readable messages'
+                        + (f'; {damage}' if damage else '')
                         + (f'; file cut: {node.stats.errors[0]}' if node.stats.errors else '')
                         + ')')
             print(msg, file=sys.stderr)

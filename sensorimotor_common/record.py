@@ -29,7 +29,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensorimotor_common import topics as topic_table
 from sensorimotor_common.bags import (BagError, BagWriter, message_definition, qos_to_dict,
                                       split_ros_args)
-from sensorimotor_common.node_runner import spin_until
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.inputs import Warnings
+from sensorimotor_common.node_runner import init_ros, spin_until
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
 DEFAULT_EXCLUDE = r'^/(rosout|parameter_events)$'
@@ -135,6 +137,7 @@ class BagRecorder(Node):
         self._skipped: set = set()
         self._waiting_logged: set = set()
         self._errors = 0
+        self._warnings = Warnings(self)
         self._started = time.monotonic()
         self._max_duration = p['max_duration']
         self.done = False
@@ -207,11 +210,21 @@ class BagRecorder(Node):
             self._has_header[name] = _has_header(msg_type)
             sub = self.create_subscription(
                 topic_table.message_class(msg_type), name,
-                lambda data, info, n=name: self._on_message(n, data, info), qos, raw=True)
+                lambda data, info, n=name: self._on_raw(n, data, info), qos, raw=True)
             self._subs[name] = (sub, qos, msg_type)
             self.get_logger().info(
                 f'recording {name} [{msg_type}] '
                 f'({qos.reliability.name.lower()}, {qos.durability.name.lower()})')
+
+    def _on_raw(self, name: str, data: bytes, info=None):
+        """The subscription callback: an error never ends the recorder (a throttled
+        warning; the message is counted as not written)."""
+        try:
+            self._on_message(name, data, info)
+        except Exception as exc:  # noqa: BLE001 - one message never ends the recording
+            self._errors += 1
+            self._warnings.warn(f'record {name}', f'could not record a message of {name} '
+                                f'({type(exc).__name__}: {exc})', error=True)
 
     def _on_message(self, name: str, data: bytes, info=None):
         # Log time: the middleware's reception stamp (system clock, unaffected by how long
@@ -287,6 +300,7 @@ def _error(msg: str) -> int:
     return 2
 
 
+@entry_point('bag_record', ros=True)
 def main(args=None):
     own, ros = split_ros_args(sys.argv if args is None else ['bag_record'] + list(args))
     opts = build_parser().parse_args(own[1:])
@@ -300,7 +314,7 @@ def main(args=None):
         return _error(f'output {os.path.abspath(output)} already exists '
                       '(use --overwrite to replace it)')
     overrides = {spec.name: getattr(opts, spec.name) for spec in RECORDER_PARAMETERS}
-    rclpy.init(args=ros)
+    init_ros(ros)
     node = None
     rc = 0
     try:

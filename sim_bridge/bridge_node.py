@@ -42,9 +42,11 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from sensorimotor_common import topics
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.inputs import guarded, Warnings
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare
-from sim_bridge.node_parameters import BRIDGE_PARAMETERS
+from sim_bridge.node_parameters import BRIDGE_PARAMETERS, parse_start_pose  # noqa: F401
 from sim_bridge.worlds import world_class, WORLDS
 
 NODE_NAME = 'sim_bridge'
@@ -105,11 +107,15 @@ class BridgeNode(Node):
         # creation order, so a Bool and a Twist that arrive together are taken Bool first.
         grasp = getattr(self._io, 'GRASP_TOPIC', None)
         self._grasp = False
+        self.warnings = Warnings(self, WARN_PERIOD)
         self._grasp_sub = None if grasp is None else self.create_subscription(
-            grasp.message_class(), grasp.name, self._on_grasp, grasp.qos_profile())
+            grasp.message_class(), grasp.name,
+            guarded(self.warnings, grasp.name, self._on_grasp), grasp.qos_profile())
         cmd = self._io.COMMAND_TOPIC
         self._cmd_sub = self.create_subscription(cmd.message_class(), cmd.name,
-                                                 self._on_command, cmd.qos_profile())
+                                                 guarded(self.warnings, cmd.name,
+                                                         self._on_command),
+                                                 cmd.qos_profile())
         self._command = self._io.zero_command()
         self._command_time = None     # wall time of the last finite command (realtime timeout)
         self.steps = 0
@@ -357,23 +363,6 @@ class BridgeNode(Node):
         return super().destroy_node()
 
 
-def parse_start_pose(text: str):
-    """'x, y, yaw' (m, m, rad; brackets and spaces allowed) -> (x, y, yaw); '' -> None.
-
-    ValueError unless it is three finite numbers.
-    """
-    body = str(text).strip().strip('[]()').replace(',', ' ').split()
-    if not body:
-        return None
-    try:
-        values = tuple(float(v) for v in body)
-    except ValueError:
-        raise ValueError(f"start_pose must be 'x, y, yaw', got {text!r}") from None
-    if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise ValueError(f"start_pose must be three finite numbers 'x, y, yaw', got {text!r}")
-    return values
-
-
 def _world_io(name: str):
     """The message module of a world; ValueError naming the known worlds otherwise."""
     if name not in WORLDS or name not in WORLD_IO:
@@ -382,6 +371,7 @@ def _world_io(name: str):
     return importlib.import_module(WORLD_IO[name])
 
 
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``sim_bridge --ros-args -p world:=corridor -p mode:=lockstep ...``."""
     def summary(node):

@@ -6,18 +6,22 @@ It reads the world description (/sim/world_info, latched) and the true pose
 sim time (1 Hz as in the Nav-HTM paper).  Sampling is driven by the pose stamps, so in lockstep
 it answers each new observation exactly once and in realtime it answers once a second.  When
 the route is finished it publishes a zero command, then exits (``exit_when_finished``) or keeps
-answering with zeros.
+answering with zeros.  A pose with a non-finite field or a stamp more than
+``stamp_tolerance`` from the node's clock is dropped with a throttled warning (never
+adopted as the last sample's stamp); world info that is not a JSON object is ignored.
 """
 from __future__ import annotations
 
-import json
 import sys
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from sensorimotor_common import topics
-from sensorimotor_common.conversions import quaternion_to_yaw, stamp_to_ns
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.conversions import quaternion_to_yaw
+from sensorimotor_common.inputs import check_record, Field, guarded, json_object, StampGuard, \
+    Warnings
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare
 from sim_bridge.node_parameters import DEMONSTRATOR_PARAMETERS
@@ -26,6 +30,11 @@ NODE_NAME = 'corridor_demonstrator'
 WARN_PERIOD = 5.0
 
 PARAMETERS = DEMONSTRATOR_PARAMETERS
+
+# the fields of a geometry_msgs/PoseStamped the demonstrator reads
+POSE_FIELDS = (Field('header.stamp', 'stamp'),) + tuple(
+    Field(f'pose.{part}.{axis}', 'float', -1e6, 1e6)
+    for part, axes in (('position', 'xyz'), ('orientation', 'xyzw')) for axis in axes)
 
 
 def behaviour_of(linear: float, angular: float) -> str:
@@ -57,12 +66,17 @@ class CorridorDemonstratorNode(Node):
         self._stop_sent = False
         self._behaviour = None
         self._held = None             # first pose, held until /cmd_vel has its subscribers
+        self.warnings = Warnings(self, WARN_PERIOD)
+        self.stamps = StampGuard(self, self.warnings)
         self._pub = self.create_publisher(topics.CMD_VEL.message_class(), topics.CMD_VEL.name,
                                           topics.CMD_VEL.qos_profile())
         self.create_subscription(topics.WORLD_INFO.message_class(), topics.WORLD_INFO.name,
-                                 self._on_world_info, topics.WORLD_INFO.qos_profile())
+                                 guarded(self.warnings, topics.WORLD_INFO.name,
+                                         self._on_world_info), topics.WORLD_INFO.qos_profile())
         self.create_subscription(topics.GROUND_TRUTH_POSE.message_class(),
-                                 topics.GROUND_TRUTH_POSE.name, self._on_pose,
+                                 topics.GROUND_TRUTH_POSE.name,
+                                 guarded(self.warnings, topics.GROUND_TRUTH_POSE.name,
+                                         self._on_pose),
                                  topics.GROUND_TRUTH_POSE.qos_profile())
         # Wall-clock retry of a held first pose: in lockstep sim time stands still until the
         # first command arrives, so a sim-time timer would never fire.
@@ -77,10 +91,9 @@ class CorridorDemonstratorNode(Node):
         if self._demo is not None:
             return
         try:
-            description = json.loads(msg.data)
+            description = json_object(msg.data)
         except ValueError:
-            self.get_logger().warning('World info is not JSON; still waiting.',
-                                      throttle_duration_sec=WARN_PERIOD)
+            self.warnings.warn('world_info', 'World info is not a JSON object; still waiting.')
             return
         from sim_bridge.corridor_demonstrator import CorridorDemonstrator
         try:
@@ -118,7 +131,10 @@ class CorridorDemonstratorNode(Node):
         if self.commands == 0 and self._command_subscribers_missing():
             self._held = msg      # a reliable command sent now would miss the late subscriber
             return
-        ns = stamp_to_ns(msg.header.stamp)
+        pose_fields = check_record(msg, POSE_FIELDS)     # BadField: dropped with a warning
+        ns = pose_fields['header.stamp']
+        if not self.stamps.check('pose', ns, monotonic=False):
+            return
         period_ns = int(round(self.params['sample_period'] * 1e9))
         if self._last_ns is not None and ns - self._last_ns < period_ns - 1000:
             return  # a repeat, or not yet time to sample
@@ -156,6 +172,7 @@ class CorridorDemonstratorNode(Node):
             self._behaviour = behaviour
 
 
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``corridor_demonstrator --ros-args -p use_sim_time:=true -p seed:=0``."""
     def farewell(node):

@@ -6,8 +6,27 @@ drive the YAML check in ``test/unit/test_params_yaml.py``.
 """
 from __future__ import annotations
 
+import math
+
 from sensorimotor_common.parameters import ParamSpec, register
 from sim_bridge.worlds import WORLDS
+
+
+def parse_start_pose(text: str):
+    """'x, y, yaw' (m, m, rad; brackets and spaces allowed) -> (x, y, yaw); '' -> None.
+
+    ValueError unless it is three finite numbers.
+    """
+    body = str(text).strip().strip('[]()').replace(',', ' ').split()
+    if not body:
+        return None
+    try:
+        values = tuple(float(v) for v in body)
+    except ValueError:
+        raise ValueError(f"start_pose must be 'x, y, yaw', got {text!r}") from None
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise ValueError(f"start_pose must be three finite numbers 'x, y, yaw', got {text!r}")
+    return values
 
 
 # --- sim_bridge (sim_bridge/bridge_node.py) ------------------------------------------------
@@ -51,7 +70,8 @@ BRIDGE_PARAMETERS = (
     ParamSpec('trial_seed', -1, 'seed of the world at the next /sim/reset; negative = seed + '
               'the number of resets so far', -1, 2**31 - 1, read_only=False),
     ParamSpec('start_pose', '', "start pose 'x, y, yaw' (m, m, rad) at the next /sim/reset, "
-              'for worlds that take one (docking); empty = the random start', read_only=False),
+              'for worlds that take one (docking); empty = the random start', read_only=False,
+              validate=parse_start_pose),
 )
 register('sim_bridge', BRIDGE_PARAMETERS, 'sim_bridge.yaml')
 

@@ -152,10 +152,12 @@ def test_reset_seeds_the_random_start_and_refuses_bad_input(context):
         # a negative trial_seed counts: seed 3 + 3 resets so far + 1
         reply = g.reset(trial_seed=-1)
         assert reply.success and 'seed 7' in reply.message
-        reply = g.reset(start_pose='0.8, oops')
-        assert not reply.success and 'start_pose' in reply.message
+        # a start pose that is not three numbers is refused when set (the value stays)
+        result = g.bridge.set_parameters([Parameter('start_pose', value='0.8, oops')])[0]
+        assert not result.successful and 'start_pose' in result.reason
+        assert g.bridge.get_parameter('start_pose').value == ''
         n = g.count(topics.DOCKING_STATE)
-        s = g.step(0.1)                              # still alive, the refused reset did nothing
+        s = g.step(0.1)                              # still alive
         assert g.count(topics.DOCKING_STATE) == n + 1 and s['time'] == 0.0
     finally:
         g.close()
