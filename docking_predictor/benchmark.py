@@ -20,6 +20,8 @@ from docking_predictor.landmark_render import CameraPose, render
 from docking_predictor.params import CaclaParams, ElmanParams
 from docking_predictor.population_code import PopulationCode
 
+from sensorimotor_common.cli import entry_point
+
 
 def _median_us(fn, items, repeat: int = 1) -> float:
     fn(items[0])                                    # warm-up (numba compile, caches)
@@ -77,6 +79,7 @@ def benchmark(n_hidden: int = 1500, frames: int = 30, seed: int = 0) -> dict:
     return results
 
 
+@entry_point('docking_benchmark')
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--hidden', type=int, default=1500, help='Elman hidden units (N_h)')

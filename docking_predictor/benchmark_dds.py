@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common import topics
 from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
 
@@ -138,6 +139,7 @@ def benchmark(model_dir: str | None, mode: str, n_frames: int, warm_up: int,
     return result
 
 
+@entry_point('docking_benchmark_dds', ros=True)
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--model-dir', default=None, help='DockingAgent model (default: an '

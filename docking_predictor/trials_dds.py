@@ -47,6 +47,7 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common import topics
 from sensorimotor_common.atomic import atomic_open
 from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
@@ -467,6 +468,7 @@ def run_trials(model_dir: str, mode: str, latency: str, seeds, out: str,
     return result
 
 
+@entry_point('docking_trials_dds', ros=True)
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--model-dir', '--model', dest='model_dir', required=True,

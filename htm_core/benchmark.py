@@ -26,6 +26,8 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
+
 REFERENCE = {   # htm.core 2.2.0 C++ on this kind of machine (issue 3): (learn, infer) us/step
     'A': (600.0, 61.0),
     'B': (156.0, 76.0),
@@ -157,6 +159,7 @@ def _print_table(results, paper):
               f'{r["learn"]["anomaly_mean"]:.3f}')
 
 
+@entry_point('htm_benchmark')
 def main(argv=None):
     parser = argparse.ArgumentParser(prog='htm_benchmark', description=__doc__.split('\n')[0])
     parser.add_argument('--config', choices=('A', 'B', 'both'), default='both')

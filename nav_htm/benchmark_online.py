@@ -42,6 +42,8 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
+
 __all__ = ['main']
 
 
@@ -221,6 +223,7 @@ def _report(kind: str, result: dict, frames_text: str) -> str:
     return '\n'.join(out)
 
 
+@entry_point('nav_htm_benchmark', ros=True)
 def main(argv=None) -> int:
     """Entry point (see the module docstring)."""
     ap = argparse.ArgumentParser(prog='nav_htm_benchmark', description=__doc__.split('\n')[0])

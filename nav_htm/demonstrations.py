@@ -31,6 +31,7 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.atomic import atomic_open
 
 COLOR_IN, COLOR_OUT = '/camera/color/image_raw', '/camera/color/image_raw/compressed'
@@ -160,6 +161,7 @@ def write_manifest(out: Path, rows: list) -> None:
         fh.write(text)
 
 
+@entry_point('nav_demonstrations', ros=True)
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='nav_demonstrations', description=__doc__.split('\n')[0])
     p.add_argument('--seeds', type=int, nargs='+', default=[1, 2, 3, 4, 5])

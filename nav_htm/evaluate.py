@@ -23,6 +23,7 @@ import sys
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.atomic import atomic_open
 
 __all__ = ['MODEL_FILE', 'CLASSIFIER_FILE', 'load_models', 'offline_predictions',
@@ -116,6 +117,7 @@ def write_json(path, data) -> None:
         fh.write(json.dumps(_clean(data), indent=1, sort_keys=True) + '\n')
 
 
+@entry_point('nav_htm_evaluate')
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='nav_htm_evaluate', description=__doc__.split('\n')[0])
     p.add_argument('model_dir')

@@ -34,6 +34,8 @@ import numpy as np
 
 from .evaluate import command_errors, switch_mask, write_json
 
+from sensorimotor_common.cli import entry_point
+
 __all__ = ['closed_loop_replay', 'odd_even_indices', 'main', 'PAPER']
 
 PAPER = {
@@ -439,6 +441,7 @@ def _fmt(x, digits=3):
     return str(x)
 
 
+@entry_point('nav_htm_experiments')
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='nav_htm_experiments', description=__doc__.split('\n')[0])
     p.add_argument('--bags', default='bags', help='folder with corridor_demo_1 .. _5')

@@ -41,6 +41,7 @@ from pathlib import Path
 import sys
 import time
 
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.atomic import atomic_open
 
 __all__ = ['behaviours', 'stop_distance', 'route_from_bag', 'run_end', 'main']
@@ -414,6 +415,7 @@ def run(args) -> dict:
     }
 
 
+@entry_point('nav_htm_online', ros=True)
 def main(argv=None) -> int:
     """Entry point (see the module docstring)."""
     args = _parser().parse_args(argv)

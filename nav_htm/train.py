@@ -20,6 +20,8 @@ from pathlib import Path
 import sys
 import time
 
+from sensorimotor_common.cli import entry_point
+
 __all__ = ['train_bag', 'main']
 
 
@@ -31,7 +33,11 @@ def train_bag(bag, out, passes: int = 6, seed: int = 0, overwrite: bool = False,
     from .evaluate import CLASSIFIER_FILE, write_json
     from .image_category import ImageCategoryClassifier
     from .model import MANIFEST, NavHTM
+    from sensorimotor_common.atomic import same_place
     out = Path(out)
+    if demo is None and same_place(bag, out):
+        raise ValueError(f'refusing to write the model into {out}: it is the bag {bag} or '
+                         'overlaps it (reading and writing the same place)')
     if (out / MANIFEST).exists() and not overwrite:
         raise ValueError(f'{out} already holds a model; pass --overwrite')
     if demo is None:
@@ -54,6 +60,7 @@ def train_bag(bag, out, passes: int = 6, seed: int = 0, overwrite: bool = False,
     return info
 
 
+@entry_point('nav_htm_train')
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='nav_htm_train', description=__doc__.split('\n')[0])
     p.add_argument('bag')

@@ -23,6 +23,7 @@ import subprocess
 import sys
 import time
 
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.atomic import atomic_open
 from sensorimotor_common.process_graph import executable_path, ProcessGraphError
 
@@ -65,6 +66,7 @@ def run_part(name: str, out: Path) -> dict:
     return result
 
 
+@entry_point('main_job')
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='main_job', description=__doc__.split('\n\n')[0])
     parser.add_argument('--out', default='reports', help='report folder (default reports/)')

@@ -28,7 +28,7 @@ import yaml
 from sensorimotor_common import topics as topic_table
 from sensorimotor_common.bags import (BagError, bag_topics, playback_qos, qos_from_dict,
                                       read_messages, RecoveryStats, split_ros_args, verify)
-from sensorimotor_common.cli import entry_point, EXIT_FAILED, EXIT_USAGE
+from sensorimotor_common.cli import check_ros_args, entry_point, EXIT_FAILED, EXIT_USAGE
 from sensorimotor_common.node_runner import init_ros, spin_until
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
@@ -299,6 +299,7 @@ def _error(msg: str, code: int = EXIT_USAGE) -> int:
 def main(args=None):
     own, ros = split_ros_args(sys.argv if args is None else ['bag_play'] + list(args))
     opts = build_parser().parse_args(own[1:])
+    check_ros_args(ros)              # a bad --params-file first (UsageError: exit 2)
     try:
         remaps = parse_remaps(opts.remap)
         overrides = load_qos_overrides(opts.qos_profile_overrides_path)

@@ -29,7 +29,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from sensorimotor_common import topics as topic_table
 from sensorimotor_common.bags import (BagError, BagWriter, message_definition, qos_to_dict,
                                       split_ros_args)
-from sensorimotor_common.cli import entry_point
+from sensorimotor_common.cli import check_ros_args, entry_point
 from sensorimotor_common.inputs import Warnings
 from sensorimotor_common.node_runner import init_ros, spin_until
 from sensorimotor_common.parameters import declare, ParamSpec, register
@@ -304,6 +304,7 @@ def _error(msg: str) -> int:
 def main(args=None):
     own, ros = split_ros_args(sys.argv if args is None else ['bag_record'] + list(args))
     opts = build_parser().parse_args(own[1:])
+    check_ros_args(ros)              # a bad --params-file first (UsageError: exit 2)
     if not opts.all and not opts.topics:
         return _error('give topics to record, or -a for all')
     bad = [t for t in opts.topics if not t.startswith('/')]

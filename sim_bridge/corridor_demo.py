@@ -24,6 +24,7 @@ import signal
 import sys
 import time
 
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common import topics
 from sensorimotor_common.atomic import atomic_open
 from sensorimotor_common.conversions import quaternion_to_yaw
@@ -301,6 +302,7 @@ def write_summary(path: Path, summary: dict, bridge_summary: str, bag: Path, opt
         fh.write(json.dumps(data, indent=2, sort_keys=True) + '\n')
 
 
+@entry_point('corridor_demo')
 def main(argv=None) -> int:
     opts = parse_args(sys.argv[1:] if argv is None else argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')

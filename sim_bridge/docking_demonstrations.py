@@ -47,6 +47,7 @@ import time
 import cv2
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common import topics
 from sensorimotor_common.bags import BagWriter
 from sim_bridge.docking_trials import demonstration_starts
@@ -208,6 +209,7 @@ def record_all(out_dir: str, seed: int = 100, image_format: str = 'png',
     return rows
 
 
+@entry_point('docking_demonstrations', ros=True)
 def main(argv=None) -> int:
     """``docking_demonstrations``: regenerate the 16 demonstration bags."""
     ap = argparse.ArgumentParser(description='Record the 16 step-wise docking demonstrations '

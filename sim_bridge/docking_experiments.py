@@ -34,6 +34,7 @@ import numpy as np
 from docking_predictor.agent import DockingAgent
 from threadpoolctl import threadpool_limits
 from docking_predictor import training as T
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.atomic import atomic_open
 from sim_bridge.docking_trials import DockingTrial
 from sim_bridge.worlds.docking import DockingWorld, WalkCommand, quiet_stdout
@@ -345,6 +346,7 @@ def _train(bags, out, config, trial_trials, compare_table2, log, ElmanParams) ->
     return report
 
 
+@entry_point('docking_train')
 def train_main(argv=None) -> int:
     """``docking_train``: demonstration bags -> agent model directories."""
     ap = argparse.ArgumentParser(description='Train the docking agents (seed 001) from the '
@@ -758,6 +760,7 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
     return path
 
 
+@entry_point('docking_experiments')
 def main(argv=None) -> int:
     """``docking_experiments``: train if needed, run Tables 3/4 and Fig. 5, write the report."""
     ap = argparse.ArgumentParser(description="The paper's docking trials (seed 001 Tables 3, 4 "
