@@ -151,11 +151,14 @@ class BridgeNode(Node):
     # --- commands -----------------------------------------------------------------------------
     def _on_command(self, msg):
         """Store the command (stop on NaN/inf); in lockstep it releases the waiting step."""
-        if self._grasp_sub is not None:
-            command = self._io.command_from_message(msg, grasp=self._grasp)
-            self._grasp = False
-        else:
-            command = self._io.command_from_message(msg)
+        try:
+            if self._grasp_sub is not None:
+                command = self._io.command_from_message(msg, grasp=self._grasp)
+                self._grasp = False
+            else:
+                command = self._io.command_from_message(msg)
+        except (ValueError, OverflowError):
+            command = None      # a command the world cannot take: stop (and step on)
         if command is None:
             self.get_logger().warning('Non-finite command on /cmd_vel: stopping the robot.',
                                       throttle_duration_sec=WARN_PERIOD)

@@ -81,7 +81,8 @@ def message_arguments(description: dict) -> tuple:
 
 
 def twist_to_command(msg, grasp: bool = False):
-    """geometry_msgs/Twist (+ grasp) -> WalkCommand, unclamped; None if any field is not finite.
+    """geometry_msgs/Twist (+ grasp) -> WalkCommand, unclamped; None if any field is not finite
+    or the step mapping overflows (a velocity near the float maximum).
 
     See the module docstring for the mapping; clamping is the world's (reported as ``adjusted``).
     """
@@ -90,7 +91,12 @@ def twist_to_command(msg, grasp: bool = False):
               msg.angular.x, msg.angular.y, msg.angular.z)
     if not all(math.isfinite(v) for v in values):
         return None
-    return WalkCommand.from_velocity(msg.linear.x, msg.linear.y, msg.angular.z, bool(grasp))
+    command = WalkCommand.from_velocity(msg.linear.x, msg.linear.y, msg.angular.z, bool(grasp))
+    try:    # finite but huge velocities overflow the step mapping (hypot, turn): no command
+        command.checked()
+    except ValueError:
+        return None
+    return command
 
 
 command_from_message = twist_to_command

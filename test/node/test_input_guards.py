@@ -159,3 +159,22 @@ def test_a_bad_start_pose_set_while_running_is_refused(context):
             .successful
     finally:
         bridge.destroy_node()
+
+
+def test_a_huge_finite_command_never_stalls_the_lockstep_bridge(context):
+    """1e308 m/s is finite, but the walk mapping overflows: the bridge stops the robot and
+    steps on, instead of failing inside the step (and waiting lockstep_timeout)."""
+    pytest.importorskip('pybullet')
+    from geometry_msgs.msg import Twist
+    import test_bridge_reset
+    g = test_bridge_reset._docking(context)
+    try:
+        msg = Twist()
+        msg.linear.x = msg.linear.y = 1e308
+        n = g.count(topics.DOCKING_STATE)
+        g.cmd.publish(msg)
+        g.spin_until(lambda: g.count(topics.DOCKING_STATE) > n, timeout=10.0)
+        assert g.states[-1]['applied']['speed'] == 0.0        # stopped, not walking at 1e308
+        assert g.step(0.05)['time'] > 0
+    finally:
+        g.close()

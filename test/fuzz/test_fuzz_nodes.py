@@ -1,0 +1,263 @@
+"""Every node in-process under generated malformed messages: after each one the node is
+still running and answers a good message as it should (one running node per module)."""
+import json
+import math
+import time
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from builtin_interfaces.msg import Time  # noqa: E402
+from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from sensor_msgs.msg import Image  # noqa: E402
+from std_msgs.msg import Bool, String  # noqa: E402
+
+from sensorimotor_common import topics  # noqa: E402
+from sensorimotor_common.conversions import ns_to_stamp  # noqa: E402
+from spinning import Spinning  # noqa: E402
+from strategies import BAD_FLOATS, far_stamps, JSON_VALUES, mangled_records  # noqa: E402
+import test_docking_node  # noqa: E402
+import test_nav_nodes  # noqa: E402
+
+model_dir = test_nav_nodes.model_dir
+nav_model_dir = test_nav_nodes.nav_model_dir
+docking_model_dir = test_docking_node.model_dir
+
+INT32 = st.integers(-2 ** 31, 2 ** 31 - 1)
+UINT32 = st.integers(0, 2 ** 32 - 1)
+ENCODINGS = st.sampled_from(['rgb8', 'bgr8', 'mono8', '32FC1', '16UC1', '8UC3', '', 'rgba8',
+                             'yuv422', 'x' * 300])
+
+
+@st.composite
+def images(draw, width, height):
+    """sensor_msgs/Image that is wrong in some way: size, step, data length, encoding,
+    endianness, stamp (rclpy keeps every field within its type)."""
+    msg = Image()
+    msg.header.stamp = Time(sec=draw(INT32), nanosec=draw(UINT32))
+    msg.encoding = draw(ENCODINGS)
+    msg.width = draw(st.sampled_from([0, 1, width, width + 1, 2 ** 16]) | UINT32)
+    msg.height = draw(st.sampled_from([0, 1, height, height - 1]) | UINT32)
+    msg.step = draw(st.sampled_from([0, msg.width * 3, msg.width * 4, msg.width]) |
+                    st.integers(0, 2 ** 32 - 1))
+    msg.is_bigendian = draw(st.integers(0, 255))
+    size = draw(st.sampled_from([0, 1, width * height * 3, width * height * 3 - 1,
+                                 width * height * 4, width * height * 3 + 7]))
+    msg.data = draw(st.binary(min_size=min(size, 64), max_size=min(size, 64))) * \
+        (size // 64 + 1) if size else b''
+    msg.data = bytes(msg.data[:size])
+    return msg
+
+
+def _now_stamp():
+    return ns_to_stamp(time.time_ns())
+
+
+# --- nav_htm ----------------------------------------------------------------------------------
+@pytest.fixture(scope='module')
+def nav(context, nav_model_dir):
+    h = test_nav_nodes.NavHarness(context, nav_model_dir)
+    yield h
+    h.close()
+
+
+GOOD_RECORD = {'stamp_ns': 1, 'seq': 1, 'category': 0, 'min_depth_m': 3.0, 'v_mps': 0.2,
+               'w_radps': 0.1, 'bits': [1, 5, 9], 'near': False}
+
+
+@settings(max_examples=150)
+@given(text=mangled_records(GOOD_RECORD))
+def test_nav_htm_survives_any_record(nav, text):
+    n = len(nav.predictions)
+    nav.pub.publish(String(data=text))
+    nav.spin_for(0.01)
+    assert len(nav.predictions) <= n + 1
+    ns = time.time_ns()
+    good = json.dumps(dict(GOOD_RECORD, stamp_ns=ns))
+    nav.pub.publish(String(data=good))
+    nav.spin_until(lambda: nav.predictions and
+                   nav.predictions[-1].header.stamp == ns_to_stamp(ns))
+
+
+# --- nav_htm_encoder --------------------------------------------------------------------------
+@pytest.fixture(scope='module')
+def encoder(context, model_dir):
+    h = test_nav_nodes.EncoderHarness(context, model_dir, depth_wait=0.05, sample_period=0.001)
+    yield h
+    h.close()
+
+
+@settings(max_examples=120)
+@given(frame=images(test_nav_nodes.W, test_nav_nodes.H), which=st.sampled_from(['colour',
+                                                                                 'depth']),
+       twist=st.tuples(BAD_FLOATS | st.floats(), BAD_FLOATS | st.floats()))
+def test_nav_htm_encoder_survives_any_frame_and_odometry(encoder, frame, which, twist):
+    from nav_msgs.msg import Odometry
+    topic = topics.COLOR_IMAGE if which == 'colour' else topics.DEPTH_IMAGE
+    encoder.pubs[topic.name].publish(frame)
+    odom = Odometry()
+    odom.header.stamp = frame.header.stamp
+    odom.twist.twist.linear.x, odom.twist.twist.angular.z = twist
+    encoder.pubs[topics.ODOM.name].publish(odom)
+    encoder.spin_for(0.01)
+    n = len(encoder.records)
+    t = time.time_ns() * 1e-9
+    encoder.publish(t)
+    encoder.spin_until(lambda: len(encoder.records) > n and
+                       encoder.records[-1]['stamp_ns'] == int(round(t * 1e9)))
+
+
+# --- docking ----------------------------------------------------------------------------------
+@pytest.fixture(scope='module')
+def docking(context, docking_model_dir):
+    rig = test_docking_node.Rig(context, docking_model_dir, mode='predictive', warm_up=False)
+    yield rig
+    rig.close()
+
+
+@settings(max_examples=120)
+@given(frame=images(320, 240))
+def test_docking_answers_every_frame_once_and_stops_on_a_bad_one(docking, frame):
+    n = len(docking.got['estimate'])
+    docking.image_pub.publish(frame)
+    docking.spin_until(lambda: len(docking.got['estimate']) == n + 1)   # answered, once
+    docking.spin_for(0.005)
+    assert len(docking.got['estimate']) == n + 1
+    twist = docking.got['cmd'][-1]
+    assert all(math.isfinite(v) for v in (twist.linear.x, twist.linear.y, twist.angular.z))
+    docking.stamp = time.time_ns()
+    _, est = docking.send(np.zeros((240, 320, 3), np.uint8))       # a good frame: answered
+    assert est['stop_reason'] == 'not_seen'
+
+
+@pytest.fixture(scope='module')
+def docking_learning(context, docking_model_dir):
+    rig = test_docking_node.Rig(context, docking_model_dir, mode='reactive', warm_up=False,
+                                learning=True, reward_timeout=0.05)
+    yield rig
+    rig.close()
+
+
+STATE = {'image_stamp_ns': 1, 'stamp_ns': 1, 'collision': False, 'grasp_executed': False,
+         'in_stopping_area': False, 'grasp_reached': False, 'time': 0.3}
+
+
+@settings(max_examples=80)
+@given(text=mangled_records(STATE, stamp_key='image_stamp_ns'))
+def test_docking_survives_any_state(docking_learning, text):
+    rig = docking_learning
+    rig.state_pub.publish(String(data=text))
+    rig.spin_for(0.01)
+    rig.stamp = time.time_ns()
+    rig.send(test_docking_node.render(test_docking_node.POSES[0], supersample=1),
+             state=dict(STATE))
+
+
+# --- sim_bridge -------------------------------------------------------------------------------
+@pytest.fixture(scope='module')
+def bridge(context):
+    pytest.importorskip('pybullet')
+    import test_bridge_reset
+    g = test_bridge_reset._docking(context)
+    g.grasp_pub = g.node.create_publisher(Bool, topics.GRASP.name, topics.GRASP.qos_profile())
+    yield g
+    g.close()
+
+
+@settings(max_examples=100)
+@given(values=st.lists(BAD_FLOATS | st.floats(), min_size=6, max_size=6), grasp=st.booleans())
+def test_sim_bridge_steps_on_any_command(bridge, values, grasp):
+    msg = Twist()
+    (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y,
+     msg.angular.z) = values
+    n = bridge.count(topics.DOCKING_STATE)
+    bridge.grasp_pub.publish(Bool(data=grasp))
+    bridge.cmd.publish(msg)
+    bridge.spin_until(lambda: bridge.count(topics.DOCKING_STATE) > n)
+    state = bridge.states[-1]
+    assert all(math.isfinite(v) for v in state['pose'])
+    if state.get('grasp_executed') or state.get('collision'):
+        assert bridge.reset().success
+
+
+# --- corridor_demonstrator --------------------------------------------------------------------
+@pytest.fixture(scope='module')
+def demonstrator(context):
+    pytest.importorskip('pybullet')
+    import pybullet
+    from sim_bridge.corridor_demonstrator_node import CorridorDemonstratorNode
+    from sim_bridge.worlds.corridor import CorridorWorld
+    client = pybullet.connect(pybullet.DIRECT)
+    try:
+        world = CorridorWorld(client, seed=0, image_width=16, image_height=12)
+        description = world.describe()
+        start = description['route']['start']
+    finally:
+        pybullet.disconnect(client)
+
+    class Demo(Spinning):
+        def __init__(self):
+            self.demo = CorridorDemonstratorNode(context=context, parameter_overrides=[
+                Parameter('sample_period', value=0.01)])
+            self.peer = rclpy.create_node('demo_fuzz_peer', context=context)
+            self.cmds = []
+            self.peer.create_subscription(Twist, topics.CMD_VEL.name, self.cmds.append,
+                                          topics.CMD_VEL.qos_profile())
+            self.info = self.peer.create_publisher(String, topics.WORLD_INFO.name,
+                                                   topics.WORLD_INFO.qos_profile())
+            self.pose = self.peer.create_publisher(PoseStamped, topics.GROUND_TRUTH_POSE.name,
+                                                   topics.GROUND_TRUTH_POSE.qos_profile())
+            self.executor = SingleThreadedExecutor(context=context)
+            self.executor.add_node(self.demo)
+            self.executor.add_node(self.peer)
+            self.spin_until(lambda: self.pose.get_subscription_count() and
+                            self.info.get_subscription_count())
+
+        def good_pose(self):
+            msg = PoseStamped()
+            msg.header.stamp = _now_stamp()
+            msg.pose.position.x, msg.pose.position.y = float(start[0]), float(start[1])
+            msg.pose.orientation.w = 1.0
+            return msg
+
+    d = Demo()
+    d.info.publish(String(data=json.dumps(description)))
+    d.spin_until(lambda: d.demo._demo is not None)
+    yield d
+    d.executor.shutdown()
+    d.demo.destroy_node()
+    d.peer.destroy_node()
+
+
+@settings(max_examples=100)
+@given(pose=st.lists(BAD_FLOATS | st.floats(), min_size=7, max_size=7),
+       stamp=st.tuples(INT32, UINT32), info=JSON_VALUES)
+def test_corridor_demonstrator_survives_any_pose_and_world_info(demonstrator, pose, stamp,
+                                                                 info):
+    d = demonstrator
+    d.info.publish(String(data=json.dumps(info)))
+    msg = PoseStamped()
+    msg.header.stamp = Time(sec=stamp[0], nanosec=stamp[1])
+    p, q = msg.pose.position, msg.pose.orientation
+    p.x, p.y, p.z, q.x, q.y, q.z, q.w = pose
+    d.pose.publish(msg)
+    d.spin_for(0.01)
+    n = len(d.cmds)
+    d.pose.publish(d.good_pose())
+    d.spin_until(lambda: len(d.cmds) > n)
+    cmd = d.cmds[-1]
+    assert math.isfinite(cmd.linear.x) and math.isfinite(cmd.angular.z)
+
+
+@given(stamp=far_stamps())
+def test_far_stamps_are_never_usable_stamps(stamp):
+    """The stamp strategy only draws stamps a node must refuse (sanity of the tier)."""
+    now = time.time_ns()
+    usable = (isinstance(stamp, int) and not isinstance(stamp, bool) and 0 <= stamp < 2 ** 63
+              and abs(stamp - now) < 10 ** 12)
+    assert not usable

@@ -1,0 +1,170 @@
+"""The node executables as real processes over DDS, under generated malformed messages: the
+process stays alive and answers good input after each one, its model folder never changes,
+and it still ends cleanly (exit 0) on SIGINT."""
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import time
+
+from hypothesis import given, settings
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+
+from sensorimotor_common import topics  # noqa: E402
+from sensorimotor_common.conversions import array_to_image, ns_to_stamp  # noqa: E402
+from spinning import Spinning  # noqa: E402
+from strategies import mangled_records  # noqa: E402
+import test_docking_node  # noqa: E402
+import test_nav_nodes  # noqa: E402
+from test_fuzz_nodes import GOOD_RECORD, images  # noqa: E402
+from test_record_replay import _exe  # noqa: E402
+
+pytestmark = pytest.mark.system
+nav_model_dir = test_nav_nodes.nav_model_dir
+docking_model_dir = test_docking_node.model_dir
+
+
+def _digest(folder):
+    h = hashlib.sha256()
+    for root, _, files in sorted(os.walk(folder)):
+        for name in sorted(files):
+            full = os.path.join(root, name)
+            h.update(full.encode())
+            with open(full, 'rb') as fh:
+                h.update(fh.read())
+    return h.hexdigest()
+
+
+class Peer(Spinning):
+    """The test's own participant: publishers to the process, recorders of its output."""
+
+    spin_timeout = 30.0
+
+    def __init__(self, context, pubs, subs):
+        self.node = rclpy.create_node(f'fuzz_peer_{os.getpid()}', context=context)
+        self.pubs = {t.name: self.node.create_publisher(t.message_class(), t.name,
+                                                        t.qos_profile()) for t in pubs}
+        self.got = {t.name: [] for t in subs}
+        for t in subs:
+            self.node.create_subscription(t.message_class(), t.name, self.got[t.name].append,
+                                          t.qos_profile())
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+class Process:
+    def __init__(self, exe, params, log):
+        argv = [_exe(exe), '--ros-args'] + [a for k, v in params.items()
+                                            for a in ('-p', f'{k}:={v}')]
+        self.log = open(log, 'w')
+        self.proc = subprocess.Popen(argv, stdout=self.log, stderr=subprocess.STDOUT)
+
+    def alive(self):
+        return self.proc.poll() is None
+
+    def stop(self):
+        if self.alive():
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                return self.proc.wait(timeout=30)
+            finally:
+                self.log.close()
+        self.log.close()
+        return self.proc.returncode
+
+
+@pytest.fixture(scope='module')
+def nav_process(context, nav_model_dir, tmp_path_factory):
+    before = _digest(nav_model_dir)
+    log = tmp_path_factory.mktemp('logs') / 'nav_htm.log'
+    # warm_up (the default): the kernels compile before the node subscribes
+    p = Process('nav_htm', {'model_dir': nav_model_dir}, log)
+    peer = Peer(context, [topics.NAV_RECORD], [topics.PREDICTED_CMD])
+    peer.spin_until(lambda: peer.pubs[topics.NAV_RECORD.name].get_subscription_count()
+                    and peer.node.count_publishers(topics.PREDICTED_CMD.name), timeout=300)
+    peer.spin_for(0.5)
+    yield p, peer
+    peer.close()
+    assert p.stop() == 0, log.read_text()[-2000:]
+    assert _digest(nav_model_dir) == before
+
+
+@settings(max_examples=25)
+@given(text=mangled_records(GOOD_RECORD))
+def test_nav_htm_process_survives_any_record(nav_process, text):
+    proc, peer = nav_process
+    peer.pubs[topics.NAV_RECORD.name].publish(String(data=text))
+    ns = time.time_ns()
+    peer.pubs[topics.NAV_RECORD.name].publish(String(data=json.dumps(dict(GOOD_RECORD,
+                                                                          stamp_ns=ns))))
+    got = peer.got[topics.PREDICTED_CMD.name]
+    peer.spin_until(lambda: got and got[-1].header.stamp == ns_to_stamp(ns))
+    assert proc.alive()
+
+
+@pytest.fixture(scope='module')
+def docking_process(context, docking_model_dir, tmp_path_factory):
+    before = _digest(docking_model_dir)
+    log = tmp_path_factory.mktemp('logs') / 'docking.log'
+    p = Process('docking', {'model_dir': docking_model_dir}, log)
+    peer = Peer(context, [topics.HEAD_IMAGE], [topics.DOCKING_ESTIMATE])
+    peer.spin_until(lambda: peer.pubs[topics.HEAD_IMAGE.name].get_subscription_count()
+                    and peer.node.count_publishers(topics.DOCKING_ESTIMATE.name), timeout=300)
+    peer.spin_for(0.5)
+    yield p, peer
+    peer.close()
+    assert p.stop() == 0, log.read_text()[-2000:]
+    assert _digest(docking_model_dir) == before
+
+
+@settings(max_examples=25)
+@given(frame=images(320, 240))
+def test_docking_process_answers_any_frame(docking_process, frame):
+    proc, peer = docking_process
+    got = peer.got[topics.DOCKING_ESTIMATE.name]
+    n = len(got)
+    peer.pubs[topics.HEAD_IMAGE.name].publish(frame)
+    ns = time.time_ns()
+    good = array_to_image(np.zeros((240, 320, 3), np.uint8), 'rgb8', ns_to_stamp(ns))
+    peer.pubs[topics.HEAD_IMAGE.name].publish(good)
+    peer.spin_until(lambda: len(got) >= n + 1 and json.loads(got[-1].data)['stamp_ns'] == ns)
+    assert proc.alive()
+
+
+def test_sim_bridge_process_steps_on_any_command(context, tmp_path):
+    pytest.importorskip('pybullet')
+    from geometry_msgs.msg import Twist
+    rng = np.random.default_rng(0)
+    p = Process('sim_bridge', {'world': 'docking', 'mode': 'lockstep', 'image_width': 80,
+                               'image_height': 60, 'wait_for_command_publishers': 1,
+                               'lockstep_timeout': 60.0}, tmp_path / 'bridge.log')
+    peer = Peer(context, [topics.CMD_VEL], [topics.DOCKING_STATE])
+    try:
+        states = peer.got[topics.DOCKING_STATE.name]
+        peer.spin_until(lambda: states, timeout=120)
+        special = [np.nan, np.inf, -np.inf, 1e308, -1e308, 1e30, 0.0]
+        for k in range(30):
+            msg = Twist()
+            values = rng.choice(special, 6) if k % 2 else rng.normal(0, 1e3, 6)
+            (msg.linear.x, msg.linear.y, msg.linear.z, msg.angular.x, msg.angular.y,
+             msg.angular.z) = (float(v) for v in values)
+            n = len(states)
+            peer.pubs[topics.CMD_VEL.name].publish(msg)
+            peer.spin_until(lambda: len(states) > n)      # a step per command, no stall
+        assert p.alive()
+    finally:
+        peer.close()
+        rc = p.stop()
+    assert rc == 0, (tmp_path / 'bridge.log').read_text()[-2000:]
+
