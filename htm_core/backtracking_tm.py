@@ -108,12 +108,14 @@ class BacktrackingTMConfig:
     max_segments_per_cell: int = 128        # maxSegmentsPerCell
     max_synapses_per_segment: int = 32      # maxSynapsesPerSegment
     # live segments of the whole model at most (not a Cells4 parameter; 0 = only the per-cell
-    # limit, Cells4's own bound: 2048 x 31 x 128 = 8.1 million segments).  When the model holds
-    # this many, a new segment first frees the segment of lowest duty cycle in its column
-    # (Cells4's rule for a full column), so the cost of a step and the memory stay bounded on
-    # a stream of any length.  2**18 is more than twice what any NAB file grows (113,687
-    # segments at most, art_noisy), so NAB's results are unchanged.
-    max_segments: int = 2 ** 18
+    # limit, Cells4's own bound: 2048 x 31 x 128 = 8.1 million segments, several GB, which a
+    # stream of noise fills only after some 300,000 rows, each dearer than the last).  When
+    # the model holds this many, a new segment first frees the segment of lowest duty cycle
+    # in its column (Cells4's rule for a full column), so the cost of a step and the memory
+    # stay bounded on a stream of any length.  2**17 is above what any NAB file grows
+    # (113,687 segments at most, art_noisy), so NAB's results are unchanged; memory at the
+    # limit is about 100 MB, and the cost of a row grows with the limit.
+    max_segments: int = 2 ** 17
     initial_permanence: float = 0.21        # initialPerm
     connected_permanence: float = 0.5       # connectedPerm
     permanence_max: float = 1.0             # permanenceMax

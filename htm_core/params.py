@@ -373,11 +373,12 @@ def nab_backtracking_tm(tm: dict) -> dict:
     pooling"), and Cells4 received that 1.  Synapse freeing: ``'nupic_core_0.4.10'``, the
     rule of the nupic.core release behind NAB's shipped numenta results (it freed by stale
     positions in one case; ``'fixed'`` is the rule as meant, nupic.core from 2017-02).
-    ``max_segments`` 2**18: the package's model-wide segment limit (Cells4 had only the
-    per-cell one, which NAB's files never reach: at most 77 segments on a cell), more than
-    twice the most any NAB file grows (113,687 segments, art_noisy), so it never binds on NAB
-    and the raw scores stay NuPIC's; on a longer stream it holds the model's size and the cost
-    of a row steady (``nab_stream_benchmark``).
+    ``max_segments`` 2**17 (131,072): the package's model-wide segment limit (Cells4 had only
+    the per-cell one, 2048 x 31 x 128 = 8.1 million segments, which no NAB file comes near:
+    at most 77 segments on a cell), above the most any NAB file grows (113,687 segments,
+    art_noisy), so it never binds on NAB and the raw scores stay NuPIC's; on a longer stream
+    it holds the model's size, its memory and the cost of a row steady
+    (``nab_stream_benchmark``).
     """
     return dict(column_count=tm['column_count'], cells_per_column=tm['cells_per_column'],
                 activation_threshold=tm['activation_threshold'],
@@ -390,7 +391,7 @@ def nab_backtracking_tm(tm: dict) -> dict:
                 permanence_decrement=tm['permanence_decrement'],
                 segment_update_valid_duration=1, pam_length=3, max_inf_backtrack=10,
                 max_lrn_backtrack=5, max_seq_length=32,
-                synapse_free_rule='nupic_core_0.4.10', max_segments=2 ** 18)
+                synapse_free_rule='nupic_core_0.4.10', max_segments=2 ** 17)
 
 
 PARAMETER_SETS = {

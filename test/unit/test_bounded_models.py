@@ -50,4 +50,4 @@ def test_backtracking_tm_limit_frees_in_a_column_that_holds_no_segment():
 def test_the_nab_detector_carries_the_limit():
     from htm_core.nab_detector import NabDetector
     det = NabDetector(0.0, 1.0, 4000)
-    assert det.btm.config.max_segments == 2 ** 18
+    assert det.btm.config.max_segments == 2 ** 17
