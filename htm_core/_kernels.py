@@ -1027,6 +1027,47 @@ def _create_segment(cell, max_seg, S, seg_cell, seg_nsyn, seg_last, seg_free, ce
     return s
 
 
+@njit(**NUMBA_FLAGS)
+def tm_free_oldest(n_free, iprm, ctr, segi, seg_last, syni, blk_data, blki, prei, celli):
+    """Destroy the ``n_free`` least recently used segments (smallest last-used iteration,
+    then smallest id) among those the last step's activity did not touch (its active and
+    matching segments among them stay, so the next step reads no freed segment); returns
+    how many were destroyed.  The model-wide segment limit of the Temporal Memory."""
+    S = iprm[P_STRIDE]
+    seg_cell = segi[0]
+    seg_nsyn = segi[1]
+    seg_free = segi[2]
+    touched = segi[7]
+    hw = ctr[C_HW]
+    skip = np.zeros(hw, np.bool_)
+    for j in range(ctr[C_NTOUCH]):
+        if touched[j] < hw:
+            skip[touched[j]] = True
+    keys = np.empty(hw, np.int64)
+    n = 0
+    for s in range(hw):
+        if seg_cell[s] >= 0 and not skip[s]:
+            keys[n] = (seg_last[s] << 31) | s
+            n += 1
+    if n == 0 or n_free <= 0:
+        return 0
+    k = min(n_free, n)
+    keys = keys[:n]
+    if k < n:
+        cut = np.partition(keys, k - 1)[k - 1]
+    else:
+        cut = keys.max()
+    done = 0
+    for j in range(n):
+        if keys[j] <= cut:
+            sid = keys[j] & 0x7FFFFFFF
+            _destroy_segment(sid, S, seg_cell, seg_nsyn, seg_free, celli[0], syni[0], syni[1],
+                             blk_data, blki[0], blki[1], blki[2], prei[0], prei[1], prei[2],
+                             ctr)
+            done += 1
+    return done
+
+
 @njit(inline='always', **NUMBA_FLAGS)
 def _adapt_segment(s, inc, dec, conn_thr, S, pa_mark, seg_cell, seg_nsyn, seg_free, cell_nseg,
                    syn_pre, syn_perm, syn_loc, blk_data, blk_next, blk_prev, blk_free, p_head,

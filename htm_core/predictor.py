@@ -135,12 +135,17 @@ class PredictorConfig:
         Moving-average rate of each bucket's actual value, in [0, 1) (NuPIC 0.3).
     num_inputs : int
         Number of input bits (TM cells: columns x cells per column).
+    max_buckets : int
+        Bucket indices allowed (``0 .. max_buckets - 1``): the weights hold at most
+        ``num_inputs x max_buckets`` entries per step however long the stream (the encoders'
+        bucket counts: the RDSE's 1000 by default).
     """
 
     steps: tuple = (1,)
     alpha: float = 0.001
     act_value_alpha: float = 0.3
     num_inputs: int = 2048 * 32
+    max_buckets: int = 4096
 
     def __post_init__(self):
         steps = tuple(self.steps)
@@ -159,6 +164,9 @@ class PredictorConfig:
         if isinstance(self.num_inputs, bool) or not isinstance(self.num_inputs, int) \
                 or self.num_inputs <= 0:
             raise ValueError(f'num_inputs must be a positive int, got {self.num_inputs}')
+        if isinstance(self.max_buckets, bool) or not isinstance(self.max_buckets, int) \
+                or self.max_buckets <= 0:
+            raise ValueError(f'max_buckets must be a positive int, got {self.max_buckets}')
 
 
 @dataclass
@@ -321,8 +329,10 @@ class MultiStepPredictor:
         pat = as_sparse(pattern, self.config.num_inputs)
         if learn:
             if bucket_index is None or isinstance(bucket_index, bool) or \
-                    not isinstance(bucket_index, (int, np.integer)) or bucket_index < 0:
-                raise ValueError(f'learning needs a bucket index >= 0, got {bucket_index!r}')
+                    not isinstance(bucket_index, (int, np.integer)) or bucket_index < 0 \
+                    or bucket_index >= self.config.max_buckets:
+                raise ValueError(f'learning needs a bucket index in [0, '
+                                 f'{self.config.max_buckets}), got {bucket_index!r}')
             if actual_value is None or isinstance(actual_value, bool) or \
                     not isinstance(actual_value, (int, float, np.number)) or \
                     not math.isfinite(float(actual_value)):

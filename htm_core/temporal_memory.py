@@ -17,7 +17,12 @@ One step, ``compute(active_columns, learn)``, with the segment activity of the p
    A bursting column without a matching segment grows a new segment on its winner cell with
    ``min(max_new_synapse_count, previous winners)`` synapses (only if there were previous
    winners).  A cell already holding ``max_segments_per_cell`` segments first loses its least
-   recently used one (oldest last activation while learning, then smallest id); a segment
+   recently used one (oldest last activation while learning, then smallest id); when the
+   whole model holds more than ``max_segments - column_count`` segments after a learning
+   step, the least recently used ``max_segments // 64`` segments (and more if needed) that
+   the step's activity did not touch are destroyed, so the model never holds more than
+   ``max_segments`` (a limit of this package, not of NuPIC or htm.core: memory and the cost
+   of a step stay bounded on a stream of any length); a segment
    that would exceed ``max_synapses_per_segment`` first loses its weakest synapses not to a
    previous winner (smallest permanence, then oldest).  Matching segments in columns that did
    not become active are punished: synapses to previously active cells
@@ -73,6 +78,10 @@ class TemporalMemoryConfig:
     max_segments_per_cell: int = 128
     max_synapses_per_segment: int = 64
     external_input_size: int = 0
+    # live segments of the whole model at most (0 = only the per-cell limit: 2048 x 32 x 128
+    # = 8.4 million segments, which an online model on surprising input fills only after
+    # hours, each step dearer than the last); must exceed column_count
+    max_segments: int = 2 ** 17
 
     def __post_init__(self):
         def need(ok, what):
@@ -86,6 +95,10 @@ class TemporalMemoryConfig:
         need(int(self.external_input_size) == self.external_input_size
              and self.external_input_size >= 0,
              f'external_input_size >= 0, got {self.external_input_size!r}')
+        need(int(self.max_segments) == self.max_segments and (
+            self.max_segments == 0 or self.max_segments > self.column_count),
+            f'max_segments 0 or more than column_count ({self.column_count}), got '
+            f'{self.max_segments!r}')
         need(self.min_threshold <= self.activation_threshold,
              f'min_threshold ({self.min_threshold}) <= activation_threshold '
              f'({self.activation_threshold})')
@@ -148,7 +161,8 @@ class TemporalMemory:
         self._ctr = np.zeros(_k.C_SIZE, np.int64)
         self._empty = np.zeros(0, np.int32)
         self._anomaly = 0.0
-        self._alloc_segments(self._SEG_INIT)
+        self._alloc_segments(min(self._SEG_INIT, cfg.max_segments) if cfg.max_segments
+                             else self._SEG_INIT)
         self._alloc_blocks(self._BLK_INIT)
         if _state is None:
             self._rng = np.array([np.random.SeedSequence(seed).generate_state(1, np.uint64)[0]],
@@ -199,7 +213,10 @@ class TemporalMemory:
         ctr = self._ctr
         cap = self._segi.shape[1]
         if cap - ctr[_k.C_HW] + ctr[_k.C_NSEGFREE] < n_cols:
-            self._alloc_segments(max(2 * cap, int(ctr[_k.C_HW]) + n_cols))
+            grow = max(2 * cap, int(ctr[_k.C_HW]) + n_cols)
+            limit = self._cfg.max_segments      # live segments never exceed it
+            self._alloc_segments(max(min(grow, limit), int(ctr[_k.C_HW]) + n_cols)
+                                 if limit else grow)
         need_blk = (int(ctr[_k.C_NASEG]) + n_cols) * self._cfg.max_new_synapse_count
         if ctr[_k.C_NBLKFREE] < need_blk:
             nblk = self._blki.shape[1]
@@ -249,6 +266,14 @@ class TemporalMemory:
             index_error(-n_correct, cols, self._cfg.column_count, 'active_columns')
         n = cols.shape[0]
         self._anomaly = 0.0 if n == 0 else 1.0 - n_correct / n
+        limit = self._cfg.max_segments
+        if learn and limit and self._ctr[_k.C_NSEG] > limit - self._cfg.column_count:
+            # the next step grows at most one segment per column: room for it, and a batch
+            # more so that the scan runs once per many steps
+            excess = int(self._ctr[_k.C_NSEG]) - (limit - self._cfg.column_count)
+            _k.tm_free_oldest(excess + limit // 64, self._iprm, self._ctr, self._segi,
+                              self._seg_last, self._syni, self._blk_data, self._blki,
+                              self._prei, self._celli)
 
     def reset(self):
         """Forget the activity (start of a new sequence); learned connections stay."""

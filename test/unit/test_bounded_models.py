@@ -3,6 +3,7 @@ stream of any length (noise: every step a surprise, so every step wants new segm
 import numpy as np
 import pytest
 
+from htm_core import _kernels as _k_tm
 from htm_core.backtracking_tm import BacktrackingTM, BacktrackingTMConfig
 
 
@@ -51,3 +52,39 @@ def test_the_nab_detector_carries_the_limit():
     from htm_core.nab_detector import NabDetector
     det = NabDetector(0.0, 1.0, 4000)
     assert det.btm.config.max_segments == 2 ** 17
+
+
+def test_temporal_memory_holds_its_model_wide_segment_limit():
+    from htm_core.temporal_memory import TemporalMemory, TemporalMemoryConfig
+    cfg = TemporalMemoryConfig(column_count=64, cells_per_column=4, activation_threshold=3,
+                               min_threshold=2, max_new_synapse_count=4,
+                               max_synapses_per_segment=8, max_segments=256)
+    tm = TemporalMemory(cfg, seed=5)
+    rng = np.random.default_rng(2)
+    counts = []
+    for _ in range(3000):
+        tm.compute(_noise_columns(rng, 64, 6), learn=True)
+        counts.append(int(tm._ctr[_k_tm.C_NSEG]))
+    assert max(counts) <= 256 and min(counts[-1000:]) >= 256 - 64 - 256 // 64 - 6
+    assert tm._segi.shape[1] <= 256
+    # the survivors still predict: a repeated sequence is learned on top of the noise
+    seq = [_noise_columns(rng, 64, 6) for _ in range(5)]
+    for _ in range(30):
+        for cols in seq:
+            tm.compute(cols, learn=True)
+        tm.reset()
+    for cols in seq[:-1]:
+        tm.compute(cols, learn=False)
+    tm.compute(seq[-1], learn=False)
+    assert tm.anomaly < 0.5 and max(counts) <= 256
+
+
+def test_predictor_refuses_a_bucket_beyond_its_limit():
+    from htm_core.predictor import MultiStepPredictor, PredictorConfig
+    p = MultiStepPredictor(PredictorConfig(steps=(1,), num_inputs=32, max_buckets=10))
+    p.compute([1, 2], bucket_index=9, actual_value=1.0)
+    with pytest.raises(ValueError, match='bucket index'):
+        p.compute([1, 2], bucket_index=10, actual_value=1.0)
+    with pytest.raises(ValueError, match='bucket index'):
+        p.compute([1, 2], bucket_index=10 ** 9, actual_value=1.0)
+    assert p.num_buckets == 10
