@@ -159,3 +159,12 @@ def test_atomically_written_files_get_the_permissions_of_a_plain_write(tmp_path)
         assert stat.S_IMODE(os.stat(tmp_path / 'model.npz').st_mode) == 0o644
     finally:
         os.umask(old)
+
+
+def test_bag_play_refuses_a_damaged_bag_before_publishing_anything(tmp_path, capsys):
+    from sensorimotor_common.play import main as play_main
+    w = _write(tmp_path / 'bag', _cdr(_messages(10)), flush_messages=7)
+    _flip_in_chunk(w.file_path, 5)
+    assert play_main([str(tmp_path / 'bag')]) == 1      # before rclpy is even started
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'damaged chunk' in err and 'nothing played' in err
