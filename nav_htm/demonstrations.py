@@ -47,7 +47,11 @@ def compress_bag(src, dst, overwrite: bool = True) -> dict:
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import CompressedImage, Image
     from sensorimotor_common.bags import BagWriter, bag_topics, read_messages
+    from sensorimotor_common.atomic import same_place
     from sensorimotor_common.conversions import image_to_array
+    if same_place(src, dst):
+        raise ValueError(f'refusing to convert {src} into {dst}: reading and writing the '
+                         'same place')
     infos = bag_topics(str(src))
     counts: dict = {}
     with BagWriter(str(dst), overwrite=overwrite) as w:
