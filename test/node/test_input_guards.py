@@ -178,3 +178,35 @@ def test_a_huge_finite_command_never_stalls_the_lockstep_bridge(context):
         assert g.step(0.05)['time'] > 0
     finally:
         g.close()
+
+
+def test_on_sim_time_a_far_future_frame_never_stalls_the_encoder(context, model_dir):
+    """As with the bridge running: /clock drives the node; a frame stamped an hour ahead of
+    the sim clock is dropped, the stream goes on."""
+    from rosgraph_msgs.msg import Clock
+    h = EncoderHarness(context, model_dir, use_sim_time=True)
+    try:
+        clock = h.node.create_publisher(Clock, topics.CLOCK.name, topics.CLOCK.qos_profile())
+        h.spin_until(lambda: clock.get_subscription_count() > 0)
+
+        def tick(t):
+            clock.publish(Clock(clock=topics_stamp(t)))
+            h.spin_for(0.05)
+
+        tick(1.0)
+        h.publish(1.0)
+        h.spin_until(lambda: len(h.records) == 1)
+        h.publish(3601.0)                                 # an hour ahead of the sim clock
+        h.spin_for(0.3)
+        assert len(h.records) == 1 and h.enc.warnings.get('stamp_clock', 0) >= 1
+        for t in (2.0, 3.0):
+            tick(t)
+            h.publish(t)
+            h.spin_until(lambda: h.records[-1]['stamp_ns'] == int(t * 1e9))
+    finally:
+        h.close()
+
+
+def topics_stamp(t):
+    from sensorimotor_common.conversions import ns_to_stamp
+    return ns_to_stamp(int(round(t * 1e9)))
