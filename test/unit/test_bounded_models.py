@@ -88,3 +88,17 @@ def test_predictor_refuses_a_bucket_beyond_its_limit():
     with pytest.raises(ValueError, match='bucket index'):
         p.compute([1, 2], bucket_index=10 ** 9, actual_value=1.0)
     assert p.num_buckets == 10
+
+
+def test_stream_benchmark_prints_a_row_per_block_and_loops_a_series(tmp_path):
+    from htm_core.stream_benchmark import run_series
+    csv = tmp_path / 's.csv'
+    csv.write_text('timestamp,value\n' + ''.join(
+        f'2015-01-01 {h:02d}:{m:02d}:00,{(h * 12 + m) % 7}\n'
+        for h in range(2) for m in range(0, 60, 5)))                # 24 rows, looped
+    lines = []
+    for series in ('noise', 'nab'):
+        result = run_series(series, rows=250, block=100, nab_path=str(csv), out=lines.append)
+        assert [b['rows'] for b in result['blocks']] == [100, 200, 250]
+        assert all(b['segments'] <= 2 ** 17 and b['rss_mb'] > 0 for b in result['blocks'])
+    assert sum(line.startswith('nab_stream ') for line in lines) == 2
