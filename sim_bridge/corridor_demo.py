@@ -163,7 +163,7 @@ def read_bag(bag: Path, decode: bool = True) -> dict:
     types: dict = {}
     for path in files:
         with open(path, 'rb') as fh:
-            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            reader = make_reader(fh, validate_crcs=True, decoder_factories=[DecoderFactory()])
             if decode:
                 it = reader.iter_decoded_messages(log_time_order=True)
                 for schema, channel, message, decoded in it:
