@@ -14,8 +14,9 @@ export NUMBA_CACHE_DIR ?= $(CURDIR)/build/numba-cache
 export PYTHONUNBUFFERED := 1
 # Runs an installed executable the way `ros2 run` would, after sourcing the colcon install.
 RUN := source install/setup.bash && ./install/$(PKG)/lib/$(PKG)
-# colcon does not look inside the root package for more packages: name the interface package.
-PACKAGES := --base-paths . sensorimotor_interfaces
+# colcon does not look inside the root package for more packages: name the interface package
+# and the tf2_msgs stand-in (TFMessage; tf2_msgs has no PyPI wheel).
+PACKAGES := --base-paths . sensorimotor_interfaces sensorimotor_interfaces/tf2_msgs
 
 .PHONY: all venv build test lint demo bench nab clean
 
@@ -59,6 +60,7 @@ bench: build
 	$(RUN)/htm_benchmark --config both
 	$(RUN)/docking_benchmark
 	$(RUN)/docking_benchmark_dds
+	$(RUN)/arm_world_benchmark
 	$(RUN)/nav_htm_train bags/corridor_demo_1 --out build/bench/nav_htm --overwrite
 	$(RUN)/nav_htm_benchmark --model build/bench/nav_htm
 	$(VENV)/bin/python -m sensorimotor_common.bags

@@ -28,6 +28,10 @@ CONSOLE_SCRIPTS = [
     'sim_bridge = sim_bridge.bridge_node:main',
     'corridor_demonstrator = sim_bridge.corridor_demonstrator_node:main',
     'corridor_demo = sim_bridge.corridor_demo:main',
+    # the Myorobotics arm (seed 002): the person and experimenter stand-in
+    'arm_guide = sim_bridge.arm_guide_node:main',
+    'arm_demonstrations = sim_bridge.arm_demonstrations:main',
+    'arm_world_benchmark = sim_bridge.arm_benchmark:main',
     # the README's main job: every paper's experiment in one run
     'main_job = sensorimotor_common.main_job:main',
     # MCAP rosbag2 record / replay / inspection
@@ -60,6 +64,11 @@ CONSOLE_SCRIPTS = [
     'nav_htm_train = nav_htm.train:main',
     'nav_htm_evaluate = nav_htm.evaluate:main',
     'nav_htm_experiments = nav_htm.experiments:main',
+    # arm conditioning (seed 002): the arm HTM node, input field search, the experiments
+    'arm_htm = arm_conditioning.arm_htm:main',
+    'arm_field_search = arm_conditioning.field_search:main',
+    'arm_experiments = arm_conditioning.experiments:main',
+    'arm_htm_benchmark = arm_conditioning.benchmark:main',
 ]
 
 setup(

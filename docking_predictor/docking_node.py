@@ -16,9 +16,10 @@ then a halting step; with ``hold_grasp`` every later frame of the trial gets the
 since the grasp ends the approach) and the walk command on ``/cmd_vel`` as a Twist in the
 docking mapping (``linear.x, linear.y = speed * 0.1 m/s * (cos, sin)(direction)``,
 ``angular.z = turn / 0.3 s``).
-Then the estimate for plotting on ``/docking/estimate`` (JSON: capture ``stamp_ns``, ``percept``
-and ``predicted`` identities (I1 px, I2, I3 px; null when none), the command, ``stop_reason``,
-``step_ms`` = wall time of the step inside the node).
+Then the estimate for plotting on ``/docking/estimate`` (sensorimotor_interfaces/DockingEstimate:
+stamped with the frame's capture time, ``percept`` and ``predicted`` identities (I1 px, I2, I3 px;
+NaN when none), the command, ``stop_reason`` (its STOP_* constant), ``step_time`` = wall s of
+the step inside the node; :func:`estimate_from_message` gives it back as a dict).
 
 Bad input never crashes the node and never lets the robot walk blind: a frame of the wrong
 size or encoding, a frame stamped more than ``stamp_tolerance`` from the node's clock, a
@@ -41,26 +42,25 @@ e.g. a restarted bridge) also starts a new trial.  The bridge's ``/sim/reset`` k
 running, and frames of the old trial may still arrive after ``~/reset``: with
 ``await_trial_start`` those are answered with STOP, without the agent, until the first frame
 stamped at or after the trial start the bridge announces next (``/sim/world_info``,
-``bridge.trial_start_ns``), which starts the trial.  A model that does not load is a
+its stamp), which starts the trial.  A model that does not load is a
 one-line refusal to start (exit 1); the model folder is written only by ``~/save_model``.
 """
 from __future__ import annotations
 
 from collections import deque
-import json
 import math
 from pathlib import Path
 import time
 
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from sensorimotor_common import topics
 from sensorimotor_common.cli import entry_point
-from sensorimotor_common.conversions import image_to_array, stamp_to_ns
-from sensorimotor_common.inputs import (check_record, Field, guarded, json_object, StampGuard,
-                                        Warnings)
+from sensorimotor_common.conversions import image_to_array, ns_to_stamp, stamp_to_ns
+from sensorimotor_common.inputs import check_record, Field, guarded, StampGuard, Warnings
 from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
@@ -76,15 +76,12 @@ FULL_SPEED = STEP_LENGTH / STEP_PERIOD   # m/s of speed 1
 
 STEP_TIMES_KEPT = 100_000      # step times kept (the last ones): bounded for any run
 # the fields of a /sim/docking/state the node reads (learning: the reward of a step)
-STATE_FIELDS = (
-    Field('image_stamp_ns', 'stamp', required=False, nullable=True),
-    Field('collision', 'bool', required=False, default=False),
-    Field('grasp_executed', 'bool', required=False, default=False),
-    Field('in_stopping_area', 'bool', required=False, default=False),
-    Field('grasp_reached', 'bool', required=False, default=False),
-)
-# the fields of the bridge's /sim/world_info the node reads (await_trial_start)
-WORLD_INFO_FIELDS = (Field('bridge.resets', 'int', 0), Field('bridge.trial_start_ns', 'stamp'))
+STATE_FLAGS = ('collision', 'grasp_executed', 'in_stopping_area', 'grasp_reached')
+STATE_FIELDS = (Field('has_image', 'bool'), Field('image_stamp', 'stamp')) + tuple(
+    Field(name, 'bool') for name in STATE_FLAGS)
+# the fields of the bridge's /sim/world_info the node reads (await_trial_start): the resets
+# so far and the current trial's start (the header stamp)
+WORLD_INFO_FIELDS = (Field('resets', 'int', 0), Field('header.stamp', 'stamp'))
 
 PARAMETERS = register(NODE_NAME, (
     ParamSpec('model_dir', '', 'folder of the DockingAgent model (agent.json + weights, '
@@ -158,6 +155,32 @@ def _clean(values) -> list | None:
     return None if all(v is None for v in out) else out
 
 
+STOP_REASONS = ('', 'not_seen', 'nan', 'grasp', 'no_prediction', 'bad_frame', 'error',
+                'awaiting_trial')
+"""Stop reasons by DockingEstimate STOP_* number ('' = STOP_NONE, walking)."""
+
+
+def estimate_from_message(msg) -> dict:
+    """sensorimotor_interfaces/DockingEstimate -> dict: ``stamp_ns`` (capture), ``trial``,
+    ``mode``, ``learning``, ``seen``, ``percept`` and ``predicted`` ([I1, I2, I3], None
+    entries for NaN; None when all are NaN), ``command`` {direction, speed, turn, grasp},
+    ``stop_reason`` (a name of :data:`STOP_REASONS`), ``grasp_held``, ``step_ms``, and
+    ``grasp_prob`` when evaluated."""
+    c = msg.command
+    out = {'stamp_ns': stamp_to_ns(msg.header.stamp), 'trial': int(msg.trial),
+           'mode': msg.mode, 'learning': bool(msg.learning), 'seen': bool(msg.seen),
+           'percept': _clean((msg.percept.i1, msg.percept.i2, msg.percept.i3)),
+           'predicted': _clean((msg.predicted.i1, msg.predicted.i2, msg.predicted.i3)),
+           'command': {'direction': c.direction, 'speed': c.speed, 'turn': c.turn,
+                       'grasp': bool(c.grasp)},
+           'stop_reason': STOP_REASONS[msg.stop_reason] if msg.stop_reason < len(
+               STOP_REASONS) else 'unknown',
+           'grasp_held': bool(msg.grasp_held), 'step_ms': msg.step_time * 1e3}
+    if math.isfinite(msg.grasp_probability):
+        out['grasp_prob'] = msg.grasp_probability
+    return out
+
+
 class DockingNode(Node):
     """Head-camera frames in; walk command, grasp and estimate out (see the module docstring)."""
 
@@ -179,6 +202,7 @@ class DockingNode(Node):
         self.step_times = deque(maxlen=STEP_TIMES_KEPT)  # wall s inside the node per frame
         self.trials = 1
         self._last_stamp = None
+        self._frame_id = ''           # frame id of the last answered image (the estimates')
         self._episode_over = False    # learning: terminal reward given, until the next trial
         self._grasp_held = False      # hold_grasp: the grasp fired in this trial
         self._held = None             # learning: (msg, wall time) waiting for its state
@@ -197,23 +221,31 @@ class DockingNode(Node):
                                               topics.DOCKING_ESTIMATE.qos_profile())
         self._twist = topics.CMD_VEL.message_class()
         self._bool = topics.GRASP.message_class()
-        self._string = topics.DOCKING_ESTIMATE.message_class()   # message classes
+        self._estimate = topics.DOCKING_ESTIMATE.message_class()   # message classes
         self.create_subscription(topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name,
                                  guarded(self.warnings, topics.HEAD_IMAGE.name, self._on_image),
-                                 topics.HEAD_IMAGE.qos_profile())
+                                 topics.HEAD_IMAGE.qos_profile(),
+                                 qos_overriding_options=topics.HEAD_IMAGE.qos_overriding())
         self._set_state_subscription(self.learning)
         if p['await_trial_start']:
             t = topics.WORLD_INFO
             self.create_subscription(t.message_class(), t.name,
                                      guarded(self.warnings, t.name, self._on_world_info),
                                      t.qos_profile())
-        self._hold_timer = self.create_timer(0.05, self._release_held)
+        # steady clock: the waits it ends are wall-time ones, and in a lockstep graph on
+        # use_sim_time sim time stands still until this node answers
+        self._hold_timer = self.create_timer(0.05, self._release_held,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
         from std_srvs.srv import SetBool, Trigger
         self.create_service(SetBool, '~/set_learning', learning_service(self, 'learning'))
         self.create_service(Trigger, '~/save_model', save_service(
             self, lambda path: self.agent.save(path), self.params['model_dir']))
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_on_set_parameters_callback(self._on_parameters)
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(self)
+        self.diagnostics.set_model(source=p['model_dir'], learning=self.learning,
+                                   mode=p['mode'])
         self.get_logger().info(
             f'docking ready: model {p["model_dir"]}, mode {p["mode"]}, learning '
             f'{"on" if self.learning else "off"}, {p["image_width"]}x{p["image_height"]} rgb8')
@@ -227,8 +259,9 @@ class DockingNode(Node):
             copy.step(frame, predictive=self.predictive and copy.elman is not None)
 
     def _warn(self, key: str, text: str):
-        """Count and log a warning, throttled per kind (:class:`Warnings`)."""
-        self.warnings.warn(key, text)
+        """Count and log a warning, throttled per kind (:class:`Warnings`), and count it in
+        the diagnostics' rejected inputs."""
+        self.warnings.warn(key, text, rejected=key)
 
     # --- parameters and services --------------------------------------------------------------
     def _set_state_subscription(self, on: bool):
@@ -249,16 +282,14 @@ class DockingNode(Node):
                     return SetParametersResult(successful=False,
                                                reason='learning must be a bool')
                 self.learning = bool(param.value)
+                self.diagnostics.set_model(learning=self.learning)
                 self._set_state_subscription(self.learning)
                 self.get_logger().info(f'Learning {"on" if self.learning else "off"}.')
         return SetParametersResult(successful=True)
 
     def _on_world_info(self, msg):
-        try:
-            info = check_record(json_object(msg.data), WORLD_INFO_FIELDS)
-        except ValueError:
-            return                     # another world's info, or one without trial starts
-        resets, start = info['bridge.resets'], info['bridge.trial_start_ns']
+        info = check_record(msg, WORLD_INFO_FIELDS)     # BadField: dropped with a warning
+        resets, start = info['resets'], info['header.stamp']
         self._bridge_resets = resets
         if self._awaiting is not None and resets > self._awaiting:
             self._trial_start_ns = start
@@ -289,7 +320,9 @@ class DockingNode(Node):
     def _on_state(self, msg):
         """A docking state: its fields checked (a bad one is dropped with a warning by
         :func:`~sensorimotor_common.inputs.guarded`), then paired with its frame."""
-        state = check_record(json_object(msg.data), STATE_FIELDS)
+        checked = check_record(msg, STATE_FIELDS)
+        state = {name: checked[name] for name in STATE_FLAGS}
+        state['image_stamp_ns'] = checked['image_stamp'] if checked['has_image'] else None
         key = state['image_stamp_ns']
         if key is None:
             return                     # a step without a frame (realtime): no decision to pair
@@ -332,6 +365,7 @@ class DockingNode(Node):
         the bridge to announce the new trial's start: it is either a late frame of the old
         trial (answered STOP) or the new trial's first, whose announcement may come after it.
         """
+        self.diagnostics.received('image')
         if self._await_held is not None:     # a newer frame: the held one was an old one
             held, _ = self._await_held
             self._await_held = None
@@ -358,12 +392,13 @@ class DockingNode(Node):
     def _answer(self, msg, state):
         t0 = time.perf_counter()
         stamp_ns = stamp_to_ns(msg.header.stamp)
+        self._frame_id = msg.header.frame_id
         if not self.stamps.check('frame', stamp_ns, monotonic=False):
             # answered (a lockstep bridge waits for it), never used, never adopted
             self._publish(False, 0.0, 0.0, 0.0)
             self.stops['bad_stamp'] = self.stops.get('bad_stamp', 0) + 1
             self.frames += 1
-            self._publish_estimate(max(0, stamp_ns), None, False, 0.0, 0.0, 0.0, 'bad_stamp',
+            self._publish_estimate(max(0, stamp_ns), None, False, 0.0, 0.0, 0.0, 'bad_frame',
                                    time.perf_counter() - t0)
             return
         if self._awaiting is not None:
@@ -426,6 +461,9 @@ class DockingNode(Node):
         elapsed = time.perf_counter() - t0
         self.frames += 1
         self.step_times.append(elapsed)
+        self.diagnostics.add_step(elapsed)
+        self.diagnostics.set_value('frames answered', self.frames)
+        self.diagnostics.set_value('trial', self.trials)
         self._publish_estimate(stamp_ns, decision, grasp, direction, speed, turn, reason,
                                elapsed, held)
 
@@ -453,17 +491,24 @@ class DockingNode(Node):
 
     def _publish_estimate(self, stamp_ns, decision, grasp, direction, speed, turn, reason,
                           elapsed, held=False):
-        body = {'stamp_ns': stamp_ns, 'trial': self.trials,
-                'mode': self.params['mode'], 'learning': self.learning,
-                'seen': bool(decision.seen) if decision is not None else False,
-                'percept': _clean(decision.percept) if decision is not None else None,
-                'predicted': _clean(decision.predicted) if decision is not None else None,
-                'command': {'direction': direction, 'speed': speed, 'turn': turn,
-                            'grasp': grasp},
-                'stop_reason': reason, 'grasp_held': held, 'step_ms': elapsed * 1e3}
-        if decision is not None and math.isfinite(decision.grasp_prob):
-            body['grasp_prob'] = float(decision.grasp_prob)
-        self._est_pub.publish(self._string(data=json.dumps(body, allow_nan=False)))
+        msg = self._estimate()
+        msg.header.stamp = ns_to_stamp(stamp_ns)
+        msg.header.frame_id = self._frame_id
+        msg.trial, msg.mode, msg.learning = self.trials, self.params['mode'], self.learning
+        msg.seen = bool(decision.seen) if decision is not None else False
+        for field, values in (('percept', None if decision is None else decision.percept),
+                              ('predicted', None if decision is None else decision.predicted)):
+            ids = getattr(msg, field)
+            ids.i1, ids.i2, ids.i3 = (math.nan,) * 3 if values is None else (
+                float(v) for v in values)
+        c = msg.command
+        c.direction, c.speed, c.turn, c.grasp = direction, speed, turn, bool(grasp)
+        msg.stop_reason = STOP_REASONS.index(reason if reason in STOP_REASONS else 'error')
+        msg.grasp_held = bool(held)
+        msg.grasp_probability = float(decision.grasp_prob) if (
+            decision is not None and math.isfinite(decision.grasp_prob)) else math.nan
+        msg.step_time = float(elapsed)
+        self._est_pub.publish(msg)
 
     def summary(self) -> str:
         """Frames answered, stops by reason and step times, as a log sentence."""

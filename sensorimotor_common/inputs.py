@@ -7,9 +7,9 @@ Three mechanisms, used by every node for every subscription:
     before anything is used: a missing field, a wrong type (a list or null where a number
     belongs, a stamp as a string, a bool where an integer belongs), NaN or inf, a number
     outside its range (``1e30``, ``10**30``), an oversized array or string all raise
-    :class:`BadField` naming the field.  Records are read by field name from a mapping (a
-    JSON object today) or by attribute from an object (a typed ROS message), so the same
-    table checks both; extra fields are ignored.
+    :class:`BadField` naming the field.  Records are read by attribute from a typed ROS
+    message (dotted names for nested fields) or by key from a mapping (a record handed over
+    in-process), so one table checks both; other fields are not read.
 :class:`StampGuard`
     A received stamp more than the node's ``stamp_tolerance`` (s) ahead of its clock, or on
     sim time also behind it, is rejected with a throttled warning and never adopted as the
@@ -20,7 +20,8 @@ Three mechanisms, used by every node for every subscription:
 :func:`guarded`
     Wraps a subscription callback: decode, check, hand over; a bad message is dropped with a
     throttled warning naming the topic and the field, and an exception raised while using a
-    message is a throttled warning too, never the end of the node.
+    message is a throttled warning too, never the end of the node.  Either is counted as
+    rejected (by topic and field) in the node's ``/diagnostics``.
 
 :class:`Warnings` counts warnings per kind (tests and the nodes' exit lines read the counts)
 and throttles each kind on its own child logger.
@@ -29,7 +30,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-import json
 import math
 from numbers import Integral, Real
 
@@ -204,25 +204,13 @@ def check_record(record, fields) -> dict:
     return out
 
 
-def json_object(text, max_chars: int | None = None) -> dict:
-    """A JSON object from a message's text; ValueError (BadField) when it is not one."""
-    if not isinstance(text, str):
-        raise BadField('data', f'must be JSON text, got {_show(text)}')
-    if max_chars is not None and len(text) > max_chars:
-        raise BadField('data', f'is longer than {max_chars} characters')
-    try:
-        value = json.loads(text)
-    except (ValueError, RecursionError) as exc:
-        raise BadField('data', f'is not JSON ({str(exc)[:60]})') from None
-    if not isinstance(value, dict):
-        raise BadField('data', f'must be a JSON object, got {_show(value)}')
-    return value
-
-
 class Warnings(dict):
     """``{kind: count}`` of a node's warnings; :meth:`warn` logs each kind throttled to one
     line per ``period`` s on its own child logger (rclpy throttles per logger and call
-    site, so kinds do not silence each other)."""
+    site, so kinds do not silence each other).  A warning given with ``rejected=reason``
+    is an input the node dropped: it is also counted under ``reason`` in the node's
+    ``/diagnostics`` (its ``diagnostics`` attribute, a
+    :class:`~sensorimotor_common.diagnostics.NodeDiagnostics`, once it has one)."""
 
     def __init__(self, node, period: float = WARN_PERIOD):
         super().__init__()
@@ -230,8 +218,12 @@ class Warnings(dict):
         self._period = float(period)
         self._loggers = {}
 
-    def warn(self, kind: str, text: str, error: bool = False) -> None:
+    def warn(self, kind: str, text: str, error: bool = False, rejected: str | None = None):
         self[kind] = self.get(kind, 0) + 1
+        if rejected is not None:
+            diagnostics = getattr(self._node, 'diagnostics', None)
+            if diagnostics is not None:
+                diagnostics.rejected(rejected)
         logger = self._loggers.get(kind)
         if logger is None:
             child = ''.join(c if c.isalnum() or c == '_' else '_' for c in kind).strip('_')
@@ -271,7 +263,8 @@ class StampGuard:
         """True when a message of ``stream`` stamped ``ns`` may be used (and, with
         ``monotonic``, its stamp becomes the stream's last); else False with a warning."""
         if not _is_int(ns) or not 0 <= int(ns) <= INT64_MAX:
-            self._warnings.warn('stamp', f'{stream}: stamp {_show(ns)} is not a time: dropped.')
+            self._warnings.warn('stamp', f'{stream}: stamp {_show(ns)} is not a time: dropped.',
+                                rejected=f'{stream}: stamp not a time')
             return False
         ns = int(ns)
         now, sim = self._clock()
@@ -281,13 +274,15 @@ class StampGuard:
                 self._warnings.warn('stamp_clock', f'{stream}: stamp {ns * 1e-9:.3f} s is '
                                     f'{(ns - now) * 1e-9:.3g} s ahead of the clock '
                                     f'({now * 1e-9:.3f} s; stamp_tolerance '
-                                    f'{tol * 1e-9:g} s): dropped.')
+                                    f'{tol * 1e-9:g} s): dropped.',
+                                    rejected=f'{stream}: stamp ahead of the clock')
                 return False
             if sim and now - ns > tol:
                 self._warnings.warn('stamp_clock', f'{stream}: stamp {ns * 1e-9:.3f} s is '
                                     f'{(now - ns) * 1e-9:.3g} s behind the sim clock '
                                     f'({now * 1e-9:.3f} s; stamp_tolerance '
-                                    f'{tol * 1e-9:g} s): dropped.')
+                                    f'{tol * 1e-9:g} s): dropped.',
+                                    rejected=f'{stream}: stamp behind the sim clock')
                 return False
             last = self._last.get(stream)
             if last is not None and last - now > tol:
@@ -299,7 +294,8 @@ class StampGuard:
         if last is not None and ns <= last:
             kind = 'Duplicate' if ns == last else 'Out-of-order'
             self._warnings.warn('stamp', f'{kind} {stream} stamp {ns * 1e-9:.3f} s (last '
-                                f'{last * 1e-9:.3f} s): dropped.')
+                                f'{last * 1e-9:.3f} s): dropped.',
+                                rejected=f'{stream}: {kind.lower()} stamp')
             return False
         self._last[stream] = ns
         return True
@@ -315,21 +311,26 @@ def guarded(warnings: Warnings, topic_name: str, handler, decode=None, fields=No
     A message that fails decoding or checking (or whose handler raises :class:`BadField`)
     is dropped with a throttled warning naming the field; any other exception from
     ``handler`` is a throttled error; the node keeps running."""
+    def reject(exc):
+        field = getattr(exc, 'field', None)
+        warnings.warn(f'bad {topic_name}', f'Bad message on {topic_name}: {exc}; dropped.',
+                      rejected=f'{topic_name}: bad field {field}' if field
+                      else f'{topic_name}: malformed')
+
     def callback(msg):
         try:
             record = decode(msg) if decode is not None else msg
             if fields is not None:
                 record = check_record(record, fields)
         except (ValueError, TypeError, AttributeError, OverflowError) as exc:
-            warnings.warn(f'bad {topic_name}', f'Bad message on {topic_name}: {exc}; '
-                          'dropped.')
+            reject(exc)
             return
         try:
             handler(record)
         except BadField as exc:          # a handler that checks fields itself
-            warnings.warn(f'bad {topic_name}', f'Bad message on {topic_name}: {exc}; '
-                          'dropped.')
+            reject(exc)
         except Exception as exc:  # noqa: BLE001 - one message never ends the node
             warnings.warn(f'failed {topic_name}', f'A message on {topic_name} could not be '
-                          f'used ({type(exc).__name__}: {str(exc)[:200]}); dropped.', error=True)
+                          f'used ({type(exc).__name__}: {str(exc)[:200]}); dropped.', error=True,
+                          rejected=f'{topic_name}: failed')
     return callback

@@ -11,7 +11,7 @@ without a registered table fails there.  Only :func:`descriptor` and :func:`decl
 What :func:`declare` guarantees every node: a parameter name the node does not declare (a
 misspelt ``-p imge_width:=320``, or one in a ``--params-file`` section for the node) is refused
 at start with the list of the names it knows; a value outside its range or choices, or one its
-spec's ``validate`` rejects (``start_pose:='a,b,c'``), is refused at start, and later
+spec's ``validate`` rejects, is refused at start, and later
 ``set_parameters`` calls with such a value are refused too; and every node also declares the
 :data:`COMMON_PARAMETERS` (``stamp_tolerance``, read by
 :class:`sensorimotor_common.inputs.StampGuard`).

@@ -127,7 +127,8 @@ class BagRecorder(Node):
                                  flush_bytes=p['flush_bytes'],
                                  flush_messages=p['flush_messages'],
                                  flush_period=p['flush_period'], fsync=p['fsync'])
-        self._wanted = list(dict.fromkeys(topics))
+        # relative names resolve in the recorder's namespace (as the graph it records)
+        self._wanted = list(dict.fromkeys(self.resolve_topic_name(t) for t in topics))
         self._all = all_topics
         self._exclude = re.compile(p['exclude_regex']) if p['exclude_regex'] else None
         self._include_hidden = p['include_hidden_topics']
@@ -141,6 +142,8 @@ class BagRecorder(Node):
         self._started = time.monotonic()
         self._max_duration = p['max_duration']
         self.done = False
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(self, update=self._update_diagnostics)
         self._discover()
         self.create_timer(p['discovery_period'], self._discover)
         self.create_timer(0.2, self._tick)
@@ -225,6 +228,12 @@ class BagRecorder(Node):
             self._errors += 1
             self._warnings.warn(f'record {name}', f'could not record a message of {name} '
                                 f'({type(exc).__name__}: {exc})', error=True)
+    def _update_diagnostics(self):
+        d = self.diagnostics
+        d.set_value('messages written', self._writer.message_count)
+        d.set_value('messages flushed', self._writer.flushed_count)
+        d.set_value('topics recorded', len(self._subs))
+        d.set_value('write errors', self._errors)
 
     def _on_message(self, name: str, data: bytes, info=None):
         # Log time: the middleware's reception stamp (system clock, unaffected by how long
@@ -249,6 +258,7 @@ class BagRecorder(Node):
                                self.get_clock().ros_time_is_active else t)
         except (ValueError, OSError) as exc:
             self._errors += 1
+            self.diagnostics.rejected('write failed')
             self.get_logger().warning(f'could not write a message of {name}: {exc}',
                                       throttle_duration_sec=5.0)
 
@@ -265,7 +275,8 @@ class BagRecorder(Node):
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog='bag_record', description='Record topics into a rosbag2 MCAP bag directory.')
-    p.add_argument('topics', nargs='*', help='topics to record')
+    p.add_argument('topics', nargs='*',
+                   help='topics to record (relative names resolve in the recorder namespace)')
     p.add_argument('-a', '--all', action='store_true',
                    help='record every topic, including ones that appear later')
     p.add_argument('-o', '--output', default=None,
@@ -307,9 +318,10 @@ def main(args=None):
     check_ros_args(ros)              # a bad --params-file first (UsageError: exit 2)
     if not opts.all and not opts.topics:
         return _error('give topics to record, or -a for all')
-    bad = [t for t in opts.topics if not t.startswith('/')]
+    # relative names resolve in the recorder's namespace, as ros2 bag record does
+    bad = [t for t in opts.topics if not t.strip('/') or any(c.isspace() for c in t)]
     if bad:
-        return _error(f'topic names must be absolute: {bad}')
+        return _error(f'invalid topic names: {bad}')
     output = opts.output or time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S')
     if os.path.lexists(output) and not opts.overwrite:
         return _error(f'output {os.path.abspath(output)} already exists '

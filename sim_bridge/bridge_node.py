@@ -12,19 +12,28 @@ and applies the commands it receives.  Two modes:
     ``lockstep_timeout`` wall seconds pass (then the last command is kept, with a warning).
     Same seed, same commands -> same run, as fast as the machine allows.
 
+Worlds whose commands carry a header stamp (the arm, ``sim_bridge/arm_io.py``: muscle
+commands and the person's guidance on two topics) follow the stamped lockstep rule: the
+observation of step k is answered once by every matched publisher of each command topic
+(messages stamped with the observation's stamp); sim time advances when all have answered, or
+after ``lockstep_timeout``.  Their commands accumulate between steps (a muscle unit keeps its
+setpoint until told otherwise), the realtime tick is the world's control period, and in
+realtime a hand left on the arm without guidance for ``command_timeout`` is let go.
+
 Bad input never stops the node: a non-finite command stops the robot, an over-limit command is
 clamped by the world; both with a throttled warning.  A world with a grasp signal (docking,
 ``sim_bridge/docking_io.py``) also subscribes its Bool: the last one received is latched into the
 next command and never releases a lockstep step by itself.
 
-``/sim/reset`` (std_srvs/Trigger) starts the next trial in the same graph: the world is reset
-with the seed ``trial_seed`` (negative: ``seed`` + the number of resets so far) and, for worlds
-whose ``reset`` takes one (docking), the start pose ``start_pose`` ('x, y, yaw'; empty = the
-world's random start); both are read at the reset.  World info is republished, and the next
+``/sim/reset`` (sensorimotor_interfaces/ResetTrial) starts the next trial in the same graph, in
+one call: the request names the seed (``SEED_NEXT``: ``seed`` + the number of resets so far + 1)
+and, for worlds whose ``reset`` takes one (docking), the start pose (``set_start_pose`` false:
+the world's random start); the response says what was set (seed, start pose, resets, whether
+it waits for the next lockstep step).  World info is republished, and the next
 observation is the new trial's first.  Sim time on ``/clock`` and in every stamp runs on across
 resets (a bag over several trials stays monotonic): the new trial starts one step after the
-old one's last observation, and the world info's ``bridge.trial_start_ns`` names that start
-(trial time = stamp - trial start).  In lockstep the reset takes the place of the next step:
+old one's last observation, and the world info's stamp (``bridge.trial_start_ns``) names that
+start (trial time = stamp - trial start).  In lockstep the reset takes the place of the next step:
 the command answering the old trial's last observation is dropped.
 """
 from __future__ import annotations
@@ -39,19 +48,20 @@ import time
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from std_srvs.srv import Trigger
+from sensorimotor_interfaces.srv import ResetTrial
 
 from sensorimotor_common import topics
 from sensorimotor_common.cli import entry_point
 from sensorimotor_common.inputs import guarded, Warnings
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare
-from sim_bridge.node_parameters import BRIDGE_PARAMETERS, parse_start_pose  # noqa: F401
+from sim_bridge.node_parameters import BRIDGE_PARAMETERS
 from sim_bridge.worlds import world_class, WORLDS
 
 NODE_NAME = 'sim_bridge'
 # name of a world -> module turning its observations into messages and messages into commands
-WORLD_IO = {'corridor': 'sim_bridge.corridor_io', 'docking': 'sim_bridge.docking_io'}
+WORLD_IO = {'corridor': 'sim_bridge.corridor_io', 'docking': 'sim_bridge.docking_io',
+            'arm': 'sim_bridge.arm_io'}
 WARN_PERIOD = 5.0  # s between repeats of a throttled warning
 # lockstep: wall seconds of quiet after discovery before the first observation goes out
 SETTLE_TIME = 0.3
@@ -100,7 +110,8 @@ class BridgeNode(Node):
         self._msg_args = self._io.message_arguments(self.description)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
 
-        self._pubs = {t.name: self.create_publisher(t.message_class(), t.name, t.qos_profile())
+        self._pubs = {t.name: self.create_publisher(t.message_class(), t.name, t.qos_profile(),
+                                                    qos_overriding_options=t.qos_overriding())
                       for t in self._io.PUBLISHED_TOPICS}
         # worlds with a grasp signal (docking): the last Bool is latched into the next command.
         # Created before the command subscription: the executor serves ready subscriptions in
@@ -111,11 +122,25 @@ class BridgeNode(Node):
         self._grasp_sub = None if grasp is None else self.create_subscription(
             grasp.message_class(), grasp.name,
             guarded(self.warnings, grasp.name, self._on_grasp), grasp.qos_profile())
-        cmd = self._io.COMMAND_TOPIC
-        self._cmd_sub = self.create_subscription(cmd.message_class(), cmd.name,
-                                                 guarded(self.warnings, cmd.name,
-                                                         self._on_command),
-                                                 cmd.qos_profile())
+        self._stamped = bool(getattr(self._io, 'STAMPED_COMMANDS', False))
+        if self._stamped:
+            # one subscription per command topic; answers to the current observation counted
+            self._cmd_subs = {t.name: self.create_subscription(
+                t.message_class(), t.name,
+                guarded(self.warnings, t.name,
+                        lambda msg, name=t.name: self._on_stamped_command(name, msg)),
+                t.qos_profile())
+                for t in self._io.COMMAND_TOPICS}
+            self._answers = {name: 0 for name in self._cmd_subs}
+            self._obs_stamp_ns = 0
+            self._guidance_time = None
+            self._cmd_sub = self._cmd_subs[self._io.COMMAND_TOPIC.name]
+        else:
+            cmd = self._io.COMMAND_TOPIC
+            self._cmd_sub = self.create_subscription(cmd.message_class(), cmd.name,
+                                                     guarded(self.warnings, cmd.name,
+                                                             self._on_command),
+                                                     cmd.qos_profile())
         self._command = self._io.zero_command()
         self._command_time = None     # wall time of the last finite command (realtime timeout)
         self.steps = 0
@@ -125,9 +150,13 @@ class BridgeNode(Node):
         self.trial_seed = p['seed']
         self._reset_pending = None    # lockstep: (seed, start pose) to apply instead of a step
         self._trial_start_ns = 0      # sim time of this trial's start: stamps = it + world time
-        self._reset_srv = self.create_service(Trigger, topics.SIM_RESET_SERVICE, self._on_reset)
+        self._reset_srv = self.create_service(ResetTrial, topics.SIM_RESET_SERVICE,
+                                              self._on_reset)
         self._obs = self.world.reset(seed=p['seed'])
         self._publish_world_info()
+        # worlds whose message module has no static frames yet publish none
+        for topic, msg in getattr(self._io, 'static_messages', lambda _: [])(self.description):
+            self._pubs[topic.name].publish(msg)        # latched: /tf_static, /robot_description
 
         self._wall_start = time.monotonic()
         if p['mode'] == 'lockstep':
@@ -137,16 +166,24 @@ class BridgeNode(Node):
             self._matched_since = None
             self._timer = self.create_timer(0.01, self._lockstep_tick, clock=self._steady)
         else:
-            self._substeps = max(1, round(self.world.physics_rate / p['odom_rate']))
+            rate = getattr(self._io, 'realtime_rate', lambda params, world: params['odom_rate'])(
+                p, self.world)
+            self._substeps = max(1, round(self.world.physics_rate / rate))
             self._tick_dt = self._substeps / float(self.world.physics_rate)
             self._next_frame = self._obs.time
             self._publish_observation(self._obs)
             self._timer = self.create_timer(self._tick_dt, self._realtime_tick,
                                             clock=self._steady)
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(self, hardware_id=f'pybullet {p["world"]} world',
+                                           update=self._update_diagnostics)
+        self.diagnostics.set_value('world', p['world'])
+        self.diagnostics.set_value('mode', p['mode'])
         self.get_logger().info(
             f'sim_bridge ready: world {p["world"]}, mode {p["mode"]}, seed {p["seed"]}, '
-            f'{p["image_width"]}x{p["image_height"]} camera, control period '
-            f'{self.control_period:g} s, {"GUI" if p["gui"] else "DIRECT"}')
+            + (f'{p["image_width"]}x{p["image_height"]} camera, '
+               if hasattr(self.world, 'camera') else '')
+            + f'control period {self.control_period:g} s, {"GUI" if p["gui"] else "DIRECT"}')
 
     # --- commands -----------------------------------------------------------------------------
     def _on_command(self, msg):
@@ -159,7 +196,9 @@ class BridgeNode(Node):
                 command = self._io.command_from_message(msg)
         except (ValueError, OverflowError):
             command = None      # a command the world cannot take: stop (and step on)
+        self.diagnostics.received('cmd_vel')
         if command is None:
+            self.diagnostics.rejected('non-finite command')
             self.get_logger().warning('Non-finite command on /cmd_vel: stopping the robot.',
                                       throttle_duration_sec=WARN_PERIOD)
             command = self._io.zero_command()
@@ -172,6 +211,34 @@ class BridgeNode(Node):
     def _on_grasp(self, msg):
         """Latch the grasp signal; the next command carries it (it never releases a step)."""
         self._grasp = bool(msg.data)
+
+    def _on_stamped_command(self, topic_name: str, msg):
+        """Fold a stamped command into the pending one; count it if it answers the current
+        observation, and step once every matched publisher has answered (lockstep)."""
+        try:
+            self._command, problems = self._io.merge(self._command, topic_name, msg)
+        except (TypeError, ValueError, AttributeError) as exc:
+            problems = [f'{topic_name} message not understood ({exc}): ignored']
+        for text in problems:
+            self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+        now = time.monotonic()
+        self._command_time = now
+        if topic_name == self._io.COMMAND_TOPICS[-1].name:
+            self._guidance_time = now
+        if self.params['mode'] != 'lockstep' or not self._awaiting or self.finished:
+            return
+        if self._io.stamp_ns_of(msg) == self._obs_stamp_ns:
+            self._answers[topic_name] += 1
+        if self._all_answered():
+            self.round_trips.append(now - self._wait_start)
+            self._lockstep_step()
+
+    def _all_answered(self) -> bool:
+        """Every matched publisher of every command topic answered this observation (and
+        there is at least one publisher)."""
+        counts = {name: sub.get_publisher_count() for name, sub in self._cmd_subs.items()}
+        return sum(counts.values()) > 0 and all(self._answers[name] >= n
+                                                for name, n in counts.items())
 
     # --- lockstep -----------------------------------------------------------------------------
     def _lockstep_tick(self):
@@ -187,18 +254,24 @@ class BridgeNode(Node):
                 self._started = True
                 self._publish_step()
             return
+        if self._awaiting and self._stamped and self._all_answered():
+            self.round_trips.append(time.monotonic() - self._wait_start)
+            self._lockstep_step()
+            return
         if self._awaiting and (time.monotonic() - self._wait_start
                                > self.get_parameter('lockstep_timeout').value):
             self.get_logger().warning(
                 f'No command within lockstep_timeout for step {self.steps}: keeping the last '
                 'command.', throttle_duration_sec=WARN_PERIOD)
             self.timeouts += 1
+            self.diagnostics.rejected('no command within lockstep_timeout')
             self._lockstep_step()
 
     def _discovered(self) -> bool:
         p = self.params
         pose = self._pubs[self._io.POSE_TOPIC.name]
-        ok = (self._cmd_sub.get_publisher_count() >= p['wait_for_command_publishers']
+        subs = self._cmd_subs.values() if self._stamped else (self._cmd_sub,)
+        ok = (sum(sub.get_publisher_count() for sub in subs) >= p['wait_for_command_publishers']
               and pose.get_subscription_count() >= p['wait_for_subscribers'])
         if not ok:
             self._matched_since = None
@@ -220,6 +293,9 @@ class BridgeNode(Node):
             self._publish_step()
 
     def _publish_step(self):
+        if self._stamped:
+            self._obs_stamp_ns = self._trial_start_ns + int(round(self._obs.time * 1e9))
+            self._answers = {name: 0 for name in self._answers}
         self._publish_observation(self._obs)
         self._awaiting = True
         self._wait_start = time.monotonic()
@@ -229,9 +305,20 @@ class BridgeNode(Node):
         """One physics tick under the current command; stop it once it is too old."""
         if self.finished:
             return
-        if (self._command_time is not None and not self._io.is_zero(self._command)
-                and time.monotonic() - self._command_time
-                > self.get_parameter('command_timeout').value):
+        timeout = self.get_parameter('command_timeout').value
+        if self._stamped:
+            hand = getattr(self._obs, 'hand_active', False)
+            if (hand and self._guidance_time is not None
+                    and time.monotonic() - self._guidance_time > timeout):
+                self.get_logger().warning(
+                    f'No {self._io.COMMAND_TOPICS[-1].name} within command_timeout: the hand '
+                    'lets go of the arm.', throttle_duration_sec=WARN_PERIOD)
+                # muscle setpoints received meanwhile still apply
+                self._command = dataclasses.replace(
+                    self._command, guidance=self._io.zero_command().guidance)
+                self._guidance_time = None
+        elif (self._command_time is not None and not self._io.is_zero(self._command)
+                and time.monotonic() - self._command_time > timeout):
             self.get_logger().warning('No /cmd_vel within command_timeout: stopping the robot.',
                                       throttle_duration_sec=WARN_PERIOD)
             self._command = self._io.zero_command()
@@ -249,26 +336,49 @@ class BridgeNode(Node):
         try:
             if self.finished:
                 raise ValueError('the run has ended (max_steps or duration reached)')
-            seed = self.get_parameter('trial_seed').value
-            seed = self.params['seed'] + self.resets + 1 if seed < 0 else int(seed)
-            start = parse_start_pose(self.get_parameter('start_pose').value)
-            if start is not None and 'start_pose' not in inspect.signature(
-                    self.world.reset).parameters:
-                raise ValueError(f'world {self.params["world"]} takes no start_pose')
+            seed = int(request.seed)
+            if seed == ResetTrial.Request.SEED_NEXT:
+                seed = self.params['seed'] + self.resets + 1
+            elif seed < 0:
+                raise ValueError(f'seed must be >= 0 or SEED_NEXT ({ResetTrial.Request.SEED_NEXT})'
+                                 f', got {seed}')
+            start = None
+            if request.set_start_pose:
+                start = tuple(float(v) for v in (request.start_pose.x, request.start_pose.y,
+                                                 request.start_pose.theta))
+                if not all(math.isfinite(v) for v in start):
+                    raise ValueError(f'start_pose must be finite, got {list(start)}')
+                if 'start_pose' not in inspect.signature(self.world.reset).parameters:
+                    raise ValueError(f'world {self.params["world"]} takes no start_pose')
         except ValueError as exc:
             self.get_logger().warning(f'/sim/reset refused: {exc}')
             response.success, response.message = False, str(exc)
+            response.resets = self.resets
+            response.start_pose.x = response.start_pose.y = response.start_pose.theta = math.nan
             return response
         if self.params['mode'] == 'lockstep' and self._started and self._awaiting:
             self._reset_pending = (seed, start)
+            response.deferred = True
             response.message = f'trial seed {seed}: reset in place of the next step'
+            response.resets = self.resets + 1
         else:
             self._reset_world(seed, start)
             if self.params['mode'] != 'lockstep':
                 self._next_frame = self._obs.time
                 self._publish_observation(self._obs)
             response.message = f'trial seed {seed}: reset'
+            response.resets = self.resets
         response.success = True
+        response.seed = seed
+        response.start_pose_set = start is not None
+        if start is None:
+            start = (self.description.get('robot') or {}).get('start_pose') \
+                if not response.deferred else None
+        if start is not None and len(start) == 3:
+            response.start_pose.x, response.start_pose.y, response.start_pose.theta = (
+                float(v) for v in start)
+        else:
+            response.start_pose.x = response.start_pose.y = response.start_pose.theta = math.nan
         return response
 
     def _reset_world(self, seed: int, start):
@@ -283,6 +393,8 @@ class BridgeNode(Node):
         self._command = self._io.zero_command()
         self._command_time = None
         self._grasp = False
+        if self._stamped:
+            self._guidance_time = None
         self.description = self.world.describe()
         self._publish_world_info()
         self.get_logger().info(f'Trial {self.resets}: reset with seed {seed}'
@@ -291,9 +403,20 @@ class BridgeNode(Node):
     # --- common -------------------------------------------------------------------------------
     def _advance(self, dt: float, render: bool):
         requested = self._command
-        self._obs = self.world.step(requested, dt=dt, render=render)
+        with self.diagnostics.step():
+            self._obs = self.world.step(requested, dt=dt, render=render)
         self.steps += 1
-        if self._io.was_clamped(requested, self._obs.applied):
+        if self._stamped:
+            # the world keeps what was applied; what comes next accumulates from nothing
+            self._command = self._io.consumed(requested)
+            notes = self._io.adjustments(requested, self._obs)
+            if notes:
+                self.diagnostics.rejected('command adjusted by the world')
+                self.get_logger().warning(
+                    f'Command {self._io.describe_command(requested)} adjusted: '
+                    + '; '.join(notes) + '.', throttle_duration_sec=WARN_PERIOD)
+        elif self._io.was_clamped(requested, self._obs.applied):
+            self.diagnostics.rejected('command over the limits (clamped)')
             self.get_logger().warning(
                 f'Command {self._io.describe_command(requested)} is over the limits: clamped '
                 f'to {self._io.describe_command(self._obs.applied)}.',
@@ -307,6 +430,8 @@ class BridgeNode(Node):
                 self._publish_observation(self._obs)
             self.finished = True
             self._awaiting = False
+            self.diagnostics.set_warning('finished: step/duration limit reached')
+            self.diagnostics.publish()
             self.get_logger().info(f'Reached the step/duration limit after {self.steps} steps.')
             return True
         return False
@@ -337,6 +462,27 @@ class BridgeNode(Node):
         topic = self._io.WORLD_INFO_TOPIC
         self._pubs[topic.name].publish(self._io.world_info(self.description, bridge))
 
+    def round_trip_ms(self) -> dict:
+        """Lockstep observation -> command round trip: median, p90, p99, max in ms (empty
+        before the first answered step)."""
+        if not self.round_trips:
+            return {}
+        rt = sorted(self.round_trips)
+        pick = {q: rt[min(len(rt) - 1, int(q * len(rt)))] * 1e3 for q in (0.5, 0.9, 0.99)}
+        return {'median': pick[0.5], 'p90': pick[0.9], 'p99': pick[0.99], 'max': rt[-1] * 1e3}
+
+    def _update_diagnostics(self):
+        d = self.diagnostics
+        wall = time.monotonic() - getattr(self, '_wall_start', time.monotonic())
+        d.set_value('sim time (s)', float(self._obs.time) + self._trial_start_ns * 1e-9)
+        d.set_value('real time factor', self._obs.time / wall if wall > 0 else math.nan)
+        d.set_value('trial seed', self.trial_seed)
+        d.set_value('resets', self.resets)
+        d.set_value('lockstep timeouts', self.timeouts)
+        for key, value in self.round_trip_ms().items():
+            d.set_value(f'round trip {key} (ms)', value)
+        d.set_value('round trips', len(self.round_trips))
+
     def rate_summary(self) -> str:
         """Steps, sim time and wall time so far, as a log sentence."""
         wall = time.monotonic() - self._wall_start
@@ -344,12 +490,11 @@ class BridgeNode(Node):
         text = (f'{self.steps} steps, {self._obs.time:.3f} s sim time in {wall:.2f} s wall '
                 f'({rate:.2f} steps/s, {self._obs.time / wall if wall else math.nan:.2f}x '
                 'real time)')
-        if self.round_trips:
-            rt = sorted(self.round_trips)
-            pick = [rt[min(len(rt) - 1, int(q * len(rt)))] * 1e3 for q in (0.5, 0.9, 0.99)]
-            text += (f'; observation -> command round trip median {pick[0]:.1f} ms, p90 '
-                     f'{pick[1]:.1f} ms, p99 {pick[2]:.1f} ms, max {rt[-1] * 1e3:.1f} ms over '
-                     f'{len(rt)} steps, {self.timeouts} timeouts')
+        rt = self.round_trip_ms()
+        if rt:
+            text += (f'; observation -> command round trip median {rt["median"]:.1f} ms, p90 '
+                     f'{rt["p90"]:.1f} ms, p99 {rt["p99"]:.1f} ms, max {rt["max"]:.1f} ms over '
+                     f'{len(self.round_trips)} steps, {self.timeouts} timeouts')
         return text
 
     def destroy_node(self):

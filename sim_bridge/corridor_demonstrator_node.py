@@ -8,7 +8,7 @@ it answers each new observation exactly once and in realtime it answers once a s
 the route is finished it publishes a zero command, then exits (``exit_when_finished``) or keeps
 answering with zeros.  A pose with a non-finite field or a stamp more than
 ``stamp_tolerance`` from the node's clock is dropped with a throttled warning (never
-adopted as the last sample's stamp); world info that is not a JSON object is ignored.
+adopted as the last sample's stamp); world info that cannot be read is ignored.
 """
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from rclpy.node import Node
 from sensorimotor_common import topics
 from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import quaternion_to_yaw
-from sensorimotor_common.inputs import check_record, Field, guarded, json_object, StampGuard, \
+from sensorimotor_common.inputs import check_record, Field, guarded, StampGuard, \
     Warnings
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare
@@ -70,6 +70,9 @@ class CorridorDemonstratorNode(Node):
         self.stamps = StampGuard(self, self.warnings)
         self._pub = self.create_publisher(topics.CMD_VEL.message_class(), topics.CMD_VEL.name,
                                           topics.CMD_VEL.qos_profile())
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(
+            self, update=lambda: self.diagnostics.set_value('commands', self.commands))
         self.create_subscription(topics.WORLD_INFO.message_class(), topics.WORLD_INFO.name,
                                  guarded(self.warnings, topics.WORLD_INFO.name,
                                          self._on_world_info), topics.WORLD_INFO.qos_profile())
@@ -90,12 +93,14 @@ class CorridorDemonstratorNode(Node):
         """Build the demonstrator for the loaded world (once)."""
         if self._demo is not None:
             return
-        try:
-            description = json_object(msg.data)
-        except ValueError:
-            self.warnings.warn('world_info', 'World info is not a JSON object; still waiting.')
-            return
+        from sensorimotor_common.world_info import to_description
         from sim_bridge.corridor_demonstrator import CorridorDemonstrator
+        try:
+            description = to_description(msg)
+        except (ValueError, TypeError, AttributeError, KeyError, IndexError) as exc:
+            self.warnings.warn('world_info', f'World info cannot be read ({exc}); still '
+                               'waiting.')
+            return
         try:
             self._demo = CorridorDemonstrator(description, seed=self.params['seed'])
         except (ValueError, KeyError, TypeError) as exc:
@@ -125,6 +130,7 @@ class CorridorDemonstratorNode(Node):
 
     def _on_pose(self, msg):
         """Answer a pose whose stamp is at least one sample period after the last answer."""
+        self.diagnostics.received('pose')
         if self._demo is None:
             self._pending = msg
             return

@@ -225,7 +225,7 @@ def _scripts():
 
 
 NODE_EXECUTABLES = {'sim_bridge', 'corridor_demonstrator', 'nav_htm_encoder', 'nav_htm',
-                    'nav_htm_composed', 'docking'}
+                    'nav_htm_composed', 'docking', 'arm_htm', 'arm_guide'}
 BAD_ARGS = st.lists(st.sampled_from(['--no-such-option', '--rows', '-5', '--seed', 'abc',
                                      '--jobs', '0', '--rate', '-1', '--', '%', '--help=x',
                                      '--out', '']), min_size=1, max_size=4)

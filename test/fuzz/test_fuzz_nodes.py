@@ -1,6 +1,5 @@
 """Every node in-process under generated malformed messages: after each one the node is
 still running and answers a good message as it should (one running node per module)."""
-import json
 import math
 import time
 
@@ -15,12 +14,12 @@ from geometry_msgs.msg import PoseStamped, Twist  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import Image  # noqa: E402
-from std_msgs.msg import Bool, String  # noqa: E402
+from std_msgs.msg import Bool  # noqa: E402
 
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import ns_to_stamp  # noqa: E402
 from spinning import Spinning  # noqa: E402
-from strategies import BAD_FLOATS, far_stamps, JSON_VALUES, mangled_records  # noqa: E402
+from strategies import BAD_FLOATS, far_stamp_fields, mangled_messages  # noqa: E402
 import test_docking_node  # noqa: E402
 import test_nav_nodes  # noqa: E402
 
@@ -66,20 +65,31 @@ def nav(context, nav_model_dir):
     h.close()
 
 
-GOOD_RECORD = {'stamp_ns': 1, 'seq': 1, 'category': 0, 'min_depth_m': 3.0, 'v_mps': 0.2,
-               'w_radps': 0.1, 'bits': [1, 5, 9], 'near': False}
+def _good_record(ns):
+    from nav_htm.encoder_node import record_message
+    return record_message({'stamp_ns': ns, 'seq': 1, 'category': 0, 'min_depth_m': 3.0,
+                           'v_mps': 0.2, 'w_radps': 0.1, 'bits': [1, 5, 9]}, 1024)
+
+
+@st.composite
+def nav_records(draw):
+    """A NavRecord with hostile fields, or a good one stamped far from now."""
+    msg = _good_record(time.time_ns())
+    if draw(st.booleans()):
+        msg.header.stamp.sec, msg.header.stamp.nanosec = draw(far_stamp_fields())
+        return msg
+    return draw(mangled_messages(msg))
 
 
 @settings(max_examples=150)
-@given(text=mangled_records(GOOD_RECORD))
-def test_nav_htm_survives_any_record(nav, text):
+@given(msg=nav_records())
+def test_nav_htm_survives_any_record(nav, msg):
     n = len(nav.predictions)
-    nav.pub.publish(String(data=text))
+    nav.pub.publish(msg)
     nav.spin_for(0.01)
     assert len(nav.predictions) <= n + 1
     ns = time.time_ns()
-    good = json.dumps(dict(GOOD_RECORD, stamp_ns=ns))
-    nav.pub.publish(String(data=good))
+    nav.pub.publish(_good_record(ns))
     nav.spin_until(lambda: nav.predictions and
                    nav.predictions[-1].header.stamp == ns_to_stamp(ns))
 
@@ -92,17 +102,21 @@ def encoder(context, model_dir):
     h.close()
 
 
+def _odometry():
+    from nav_msgs.msg import Odometry
+    odom = Odometry()
+    odom.header.stamp = _now_stamp()
+    odom.twist.twist.linear.x = 0.1
+    return odom
+
+
 @settings(max_examples=120)
 @given(frame=images(test_nav_nodes.W, test_nav_nodes.H), which=st.sampled_from(['colour',
                                                                                  'depth']),
-       twist=st.tuples(BAD_FLOATS | st.floats(), BAD_FLOATS | st.floats()))
-def test_nav_htm_encoder_survives_any_frame_and_odometry(encoder, frame, which, twist):
-    from nav_msgs.msg import Odometry
+       odom=mangled_messages(_odometry()))
+def test_nav_htm_encoder_survives_any_frame_and_odometry(encoder, frame, which, odom):
     topic = topics.COLOR_IMAGE if which == 'colour' else topics.DEPTH_IMAGE
     encoder.pubs[topic.name].publish(frame)
-    odom = Odometry()
-    odom.header.stamp = frame.header.stamp
-    odom.twist.twist.linear.x, odom.twist.twist.angular.z = twist
     encoder.pubs[topics.ODOM.name].publish(odom)
     encoder.spin_for(0.01)
     n = len(encoder.records)
@@ -143,15 +157,21 @@ def docking_learning(context, docking_model_dir):
     rig.close()
 
 
-STATE = {'image_stamp_ns': 1, 'stamp_ns': 1, 'collision': False, 'grasp_executed': False,
-         'in_stopping_area': False, 'grasp_reached': False, 'time': 0.3}
+STATE = {'collision': False, 'grasp_executed': False, 'in_stopping_area': False,
+         'grasp_reached': False, 'time': 0.3}
+
+
+def _docking_state():
+    msg = topics.DOCKING_STATE.message_class()(has_image=True, **STATE)
+    msg.header.stamp = msg.image_stamp = _now_stamp()
+    return msg
 
 
 @settings(max_examples=80)
-@given(text=mangled_records(STATE, stamp_key='image_stamp_ns'))
-def test_docking_survives_any_state(docking_learning, text):
+@given(msg=mangled_messages(_docking_state()))
+def test_docking_survives_any_state(docking_learning, msg):
     rig = docking_learning
-    rig.state_pub.publish(String(data=text))
+    rig.state_pub.publish(msg)
     rig.spin_for(0.01)
     rig.stamp = time.time_ns()
     rig.send(test_docking_node.render(test_docking_node.POSES[0], supersample=1),
@@ -208,7 +228,8 @@ def demonstrator(context):
             self.cmds = []
             self.peer.create_subscription(Twist, topics.CMD_VEL.name, self.cmds.append,
                                           topics.CMD_VEL.qos_profile())
-            self.info = self.peer.create_publisher(String, topics.WORLD_INFO.name,
+            self.info = self.peer.create_publisher(topics.WORLD_INFO.message_class(),
+                                                   topics.WORLD_INFO.name,
                                                    topics.WORLD_INFO.qos_profile())
             self.pose = self.peer.create_publisher(PoseStamped, topics.GROUND_TRUTH_POSE.name,
                                                    topics.GROUND_TRUTH_POSE.qos_profile())
@@ -225,8 +246,10 @@ def demonstrator(context):
             msg.pose.orientation.w = 1.0
             return msg
 
+    from sensorimotor_common.world_info import to_message
     d = Demo()
-    d.info.publish(String(data=json.dumps(description)))
+    d.good_info = to_message(description, {})
+    d.info.publish(d.good_info)
     d.spin_until(lambda: d.demo._demo is not None)
     yield d
     d.executor.shutdown()
@@ -236,11 +259,17 @@ def demonstrator(context):
 
 @settings(max_examples=100)
 @given(pose=st.lists(BAD_FLOATS | st.floats(), min_size=7, max_size=7),
-       stamp=st.tuples(INT32, UINT32), info=JSON_VALUES)
+       stamp=st.tuples(INT32, UINT32), data=st.data())
 def test_corridor_demonstrator_survives_any_pose_and_world_info(demonstrator, pose, stamp,
-                                                                 info):
+                                                                 data):
     d = demonstrator
-    d.info.publish(String(data=json.dumps(info)))
+    info = data.draw(mangled_messages(d.good_info, max_changes=2))
+    d.demo._demo = None                    # as at the start: the next world info is read
+    d.info.publish(info)
+    d.spin_for(0.01)
+    d.demo._demo = None
+    d.info.publish(d.good_info)            # then the good one: driving again
+    d.spin_until(lambda: d.demo._demo is not None)
     msg = PoseStamped()
     msg.header.stamp = Time(sec=stamp[0], nanosec=stamp[1])
     p, q = msg.pose.position, msg.pose.orientation
@@ -254,10 +283,9 @@ def test_corridor_demonstrator_survives_any_pose_and_world_info(demonstrator, po
     assert math.isfinite(cmd.linear.x) and math.isfinite(cmd.angular.z)
 
 
-@given(stamp=far_stamps())
+@given(stamp=far_stamp_fields())
 def test_far_stamps_are_never_usable_stamps(stamp):
-    """The stamp strategy only draws stamps a node must refuse (sanity of the tier)."""
-    now = time.time_ns()
-    usable = (isinstance(stamp, int) and not isinstance(stamp, bool) and 0 <= stamp < 2 ** 63
-              and abs(stamp - now) < 10 ** 12)
-    assert not usable
+    """The far stamp strategy only draws stamps a node must refuse (sanity of the tier):
+    negative, or more than a hundred days ahead."""
+    ns = stamp[0] * 10 ** 9 + stamp[1]
+    assert ns < 0 or ns - time.time_ns() > 100 * 86400 * 10 ** 9

@@ -2,7 +2,6 @@
 process stays alive and answers good input after each one, its model folder never changes,
 and it still ends cleanly (exit 0) on SIGINT."""
 import hashlib
-import json
 import os
 import signal
 import subprocess
@@ -15,15 +14,13 @@ import pytest
 rclpy = pytest.importorskip('rclpy')
 
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from std_msgs.msg import String  # noqa: E402
 
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import array_to_image, ns_to_stamp  # noqa: E402
 from spinning import Spinning  # noqa: E402
-from strategies import mangled_records  # noqa: E402
 import test_docking_node  # noqa: E402
 import test_nav_nodes  # noqa: E402
-from test_fuzz_nodes import GOOD_RECORD, images  # noqa: E402
+from test_fuzz_nodes import _good_record, images, nav_records  # noqa: E402
 from test_record_replay import _exe  # noqa: E402
 
 pytestmark = pytest.mark.system
@@ -101,13 +98,12 @@ def nav_process(context, nav_model_dir, tmp_path_factory):
 
 
 @settings(max_examples=25)
-@given(text=mangled_records(GOOD_RECORD))
-def test_nav_htm_process_survives_any_record(nav_process, text):
+@given(msg=nav_records())
+def test_nav_htm_process_survives_any_record(nav_process, msg):
     proc, peer = nav_process
-    peer.pubs[topics.NAV_RECORD.name].publish(String(data=text))
+    peer.pubs[topics.NAV_RECORD.name].publish(msg)
     ns = time.time_ns()
-    peer.pubs[topics.NAV_RECORD.name].publish(String(data=json.dumps(dict(GOOD_RECORD,
-                                                                          stamp_ns=ns))))
+    peer.pubs[topics.NAV_RECORD.name].publish(_good_record(ns))
     got = peer.got[topics.PREDICTED_CMD.name]
     peer.spin_until(lambda: got and got[-1].header.stamp == ns_to_stamp(ns))
     assert proc.alive()
@@ -138,7 +134,7 @@ def test_docking_process_answers_any_frame(docking_process, frame):
     ns = time.time_ns()
     good = array_to_image(np.zeros((240, 320, 3), np.uint8), 'rgb8', ns_to_stamp(ns))
     peer.pubs[topics.HEAD_IMAGE.name].publish(good)
-    peer.spin_until(lambda: len(got) >= n + 1 and json.loads(got[-1].data)['stamp_ns'] == ns)
+    peer.spin_until(lambda: len(got) >= n + 1 and got[-1].header.stamp == ns_to_stamp(ns))
     assert proc.alive()
 
 
@@ -167,4 +163,3 @@ def test_sim_bridge_process_steps_on_any_command(context, tmp_path):
         peer.close()
         rc = p.stop()
     assert rc == 0, (tmp_path / 'bridge.log').read_text()[-2000:]
-

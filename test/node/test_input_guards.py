@@ -5,7 +5,6 @@ stalled by one stamp (stamps far from the node's clock are rejected and never ad
 ``~/reset`` forgets the last stamps), and refuses a misspelt parameter name or a value its
 spec rejects at start, with the names it knows.
 """
-import json
 import time
 
 import pytest
@@ -24,52 +23,42 @@ nav_model_dir = test_nav_nodes.nav_model_dir
 
 WALL_NS = time.time_ns()
 
-# (what it is, the record text) -- every one of them must be dropped with a warning
+
+def _record(k, **changes):
+    """A good NavRecord at (k + 1) s with some fields changed (dotted names for nested ones:
+    'header.stamp.sec', 'sdr.active')."""
+    from nav_htm.encoder_node import record_message
+    msg = record_message({'stamp_ns': (k + 1) * 10 ** 9, 'seq': k, 'category': 0,
+                          'min_depth_m': 3.0, 'v_mps': 0.2, 'w_radps': 0.0}, 1024)
+    for name, value in changes.items():
+        *path, last = name.split('.')
+        target = msg
+        for part in path:
+            target = getattr(target, part)
+        setattr(target, last, value)
+    return msg
+
+
+# (what it is, the changed fields) -- every one of them must be dropped with a warning
 MALFORMED_RECORDS = [
-    ('not JSON', '{"stamp_ns": 1'),
-    ('a JSON list', '[1, 2, 3]'),
-    ('a JSON number', '17'),
-    ('null', 'null'),
-    ('deep nesting', '[' * 100000 + ']' * 100000),
-    ('stamp_ns missing', {'category': 0, 'v_mps': 0.1, 'w_radps': 0.0}),
-    ('stamp_ns a string', {'stamp_ns': '12'}),
-    ('stamp_ns null', {'stamp_ns': None}),
-    ('stamp_ns 1e30', {'stamp_ns': 1e30}),
-    ('stamp_ns 10**30', {'stamp_ns': 10 ** 30}),
-    ('stamp_ns negative', {'stamp_ns': -5}),
-    ('stamp_ns a float', {'stamp_ns': 5.5e9}),
-    ('stamp_ns true', {'stamp_ns': True}),
-    ('category a list', {'category': [1]}),
-    ('category null', {'category': None}),
-    ('category a string', {'category': 'door'}),
-    ('category 1e30', {'category': 1e30}),
-    ('category 10**30', {'category': 10 ** 30}),
-    ('category negative', {'category': -1}),
-    ('category too large', {'category': 999}),
-    ('v_mps Infinity', 'Infinity'),
-    ('v_mps NaN', 'NaN'),
-    ('v_mps a list', {'v_mps': [0.1]}),
-    ('w_radps null', {'w_radps': None}),
-    ('min_depth_m a string', {'min_depth_m': 'far'}),
-    ('min_depth_m a dict', {'min_depth_m': {'m': 1}}),
-    ('bits out of range', {'bits': [5, 99999]}),
-    ('bits not numbers', {'bits': ['a']}),
-    ('bits oversized', {'bits': list(range(5000))}),
+    ('stamp negative', {'header.stamp.sec': -5}),
+    ('stamp at the int32 minimum', {'header.stamp.sec': -2 ** 31}),
+    ('category too large', {'category': 200}),
+    ('category the uint8 maximum', {'category': 255}),
+    ('linear NaN', {'linear': float('nan')}),
+    ('linear inf', {'linear': float('inf')}),
+    ('linear -inf', {'linear': float('-inf')}),
+    ('linear 1e30', {'linear': 1e30}),
+    ('angular NaN', {'angular': float('nan')}),
+    ('angular -1e308', {'angular': -1e308}),
+    ('min_depth inf', {'min_depth': float('inf')}),
+    ('min_depth negative', {'min_depth': -1.0}),
+    ('min_depth 1e30', {'min_depth': 1e30}),
+    ('SDR of another width', {'sdr.width': 7}),
+    ('SDR bits out of range', {'sdr.active': [5, 99999]}),
+    ('SDR bit at the uint32 maximum', {'sdr.active': [2 ** 32 - 1]}),
+    ('SDR oversized', {'sdr.active': list(range(5000))}),
 ]
-
-
-def _bad_record_text(k, what, body):
-    good = {'stamp_ns': (k + 1) * 10 ** 9, 'seq': k, 'category': 0, 'min_depth_m': 3.0,
-            'v_mps': 0.2, 'w_radps': 0.0}
-    if isinstance(body, str) and body in ('Infinity', 'NaN'):
-        return json.dumps(good).replace('"v_mps": 0.2', f'"v_mps": {body}')
-    if isinstance(body, str):
-        return body
-    rec = dict(good)
-    rec.update(body)
-    if what == 'stamp_ns missing':
-        del rec['stamp_ns']
-    return json.dumps(rec)
 
 
 def test_no_malformed_record_kills_nav_htm_and_it_serves_good_ones_after(context,
@@ -78,14 +67,17 @@ def test_no_malformed_record_kills_nav_htm_and_it_serves_good_ones_after(context
     try:
         first = h.send(0.0, route()[0])
         assert first.header.stamp.sec == 0
-        for k, (what, body) in enumerate(MALFORMED_RECORDS):
-            h.pub.publish(topics.NAV_RECORD.message_class()(data=_bad_record_text(k, what,
-                                                                                  body)))
+        for k, (what, changes) in enumerate(MALFORMED_RECORDS):
+            h.pub.publish(_record(k, **changes))
             h.spin_for(0.05)
         h.spin_for(0.5)
         assert len(h.predictions) == 1, 'a malformed record was used'
         bad = sum(v for k, v in h.nav.warnings.items() if k.startswith('bad '))
         assert bad == len(MALFORMED_RECORDS)
+        # each counted as rejected in the node's diagnostics, by the field it failed on
+        rejected = h.nav.diagnostics.core.rejections
+        assert sum(n for r, n in rejected.items() if 'bad field' in r) == len(MALFORMED_RECORDS)
+        assert any('sdr.active' in r for r in rejected) and any('linear' in r for r in rejected)
         later = h.send(100.0, route()[1])            # alive, and serving
         assert later.header.stamp.sec == 100 and h.nav.steps == 2
     finally:
@@ -97,11 +89,11 @@ def test_a_far_future_stamp_never_stalls_nav_htm_and_reset_forgets_the_last(cont
     h = NavHarness(context, nav_model_dir)
     try:
         h.send(1.0, route()[0])
-        text = json.dumps({'stamp_ns': 9 * 10 ** 18, 'category': 0, 'min_depth_m': 3.0,
-                           'v_mps': 0.2, 'w_radps': 0.0})
-        h.pub.publish(topics.NAV_RECORD.message_class()(data=text))
+        # the latest stamp a Time holds (2038): years ahead of the node's clock
+        h.pub.publish(_record(0, **{'header.stamp.sec': 2 ** 31 - 1}))
         h.spin_for(0.3)
         assert len(h.predictions) == 1 and h.nav.warnings.get('stamp_clock') == 1
+        assert any('ahead of the clock' in r for r in h.nav.diagnostics.core.rejections)
         assert h.send(2.0, route()[1]).header.stamp.sec == 2     # not stalled
         assert h.send(10.0, route()[2]).header.stamp.sec == 10
         assert h.call(Trigger, 'reset', Trigger.Request()).success
@@ -137,28 +129,16 @@ def test_a_misspelt_parameter_is_refused_with_the_known_names(context, model_dir
     assert 'sample_perod' in text and 'sample_period' in text and 'motion_source' in text
 
 
-def test_a_start_pose_that_is_not_three_numbers_is_refused_at_start(context):
+def test_a_start_pose_parameter_is_refused_as_unknown(context):
+    """The start pose is a field of the /sim/reset request (checked there), not a
+    parameter: -p start_pose:=... is refused at start with the names the bridge knows."""
     pytest.importorskip('pybullet')
     from sim_bridge.bridge_node import BridgeNode
-    with pytest.raises(ValueError, match='start_pose'):
+    with pytest.raises(ValueError, match='start_pose') as err:
         BridgeNode(context=context, parameter_overrides=[
             Parameter('world', value='docking'), Parameter('start_pose', value='a,b,c'),
             Parameter('image_width', value=80), Parameter('image_height', value=60)])
-
-
-def test_a_bad_start_pose_set_while_running_is_refused(context):
-    pytest.importorskip('pybullet')
-    from sim_bridge.bridge_node import BridgeNode
-    bridge = BridgeNode(context=context, parameter_overrides=[
-        Parameter('world', value='docking'), Parameter('image_width', value=80),
-        Parameter('image_height', value=60)])
-    try:
-        result = bridge.set_parameters([Parameter('start_pose', value='1, 2')])[0]
-        assert not result.successful and 'start_pose' in result.reason
-        assert bridge.set_parameters([Parameter('start_pose', value='0.5, 0, 0.1')])[0] \
-            .successful
-    finally:
-        bridge.destroy_node()
+    assert 'control_period' in str(err.value)
 
 
 def test_a_huge_finite_command_never_stalls_the_lockstep_bridge(context):

@@ -18,7 +18,17 @@ from sensorimotor_common.parameters import NODE_TABLES, ParamSpec, register, yam
 from sim_bridge.node_parameters import BRIDGE_PARAMETERS
 
 ROOT = Path(__file__).resolve().parents[2]
-CONFIG_FILES = sorted(p.name for p in (ROOT / 'config').glob('*.yaml'))
+
+
+def _is_model_config(path: Path) -> bool:
+    """A model config beside the parameter files (``model:`` at the top, e.g. the arm HTM's
+    input fields that arm_field_search writes), not a node's parameters."""
+    data = yaml.safe_load(path.read_text())
+    return isinstance(data, dict) and 'model' in data
+
+
+CONFIG_FILES = sorted(p.name for p in (ROOT / 'config').glob('*.yaml')
+                      if not _is_model_config(p))
 
 
 def _console_script_modules() -> list[str]:
