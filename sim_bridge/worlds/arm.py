@@ -33,8 +33,9 @@ are exact binary fractions and recordings of them compress well (a 50 Hz recordi
 topic takes about 17 kB per second of sim time).
 
 Commands (:class:`ArmCommand`): muscle setpoints (units not named keep theirs) and the hand
-guidance.  Setpoints outside the motor's range are clamped; unknown names, unknown modes and
-non-finite setpoints are ignored (the unit holds); each change is reported in ``adjusted``.
+guidance.  Setpoints outside the motor's range are clamped, and so are hand target coordinates
+beyond +-10 m; unknown names, unknown modes and non-finite setpoints are ignored (the unit
+holds), a non-finite hand target lets go; each change is reported in ``adjusted``.
 """
 from __future__ import annotations
 
@@ -91,6 +92,7 @@ class SensorNoise:
     hand_step: float = 2.0 ** -8                  # N (ground truth hand force)
 
 
+HAND_TARGET_LIMIT = 10.0       # m, a hand target coordinate (the arm reaches < 1 m)
 KNOB_TIME_CONSTANT = 0.03      # s, the knob follows the person's turn
 KNOB_RANGE = (-math.pi, math.pi)
 
@@ -378,6 +380,12 @@ class ArmWorld:
         if active and (len(target) != 3 or not all(math.isfinite(v) for v in target)):
             notes.append(f'hand target {target} is not finite: the hand lets go')
             active = False
+        if active and max(abs(v) for v in target) > HAND_TARGET_LIMIT:
+            # far targets would overflow the impedance force (inf / inf: NaN in the physics)
+            clamped = tuple(min(max(v, -HAND_TARGET_LIMIT), HAND_TARGET_LIMIT) for v in target)
+            notes.append(f'hand target ({", ".join(f"{v:.4g}" for v in target)}) m clamped to '
+                         f'+-{HAND_TARGET_LIMIT:g} m a coordinate')
+            target = clamped
         self._guidance = HandGuidance(active, target if active else RELEASED.target, knob)
         return notes
 

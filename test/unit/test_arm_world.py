@@ -197,6 +197,17 @@ def test_setpoints_are_clamped_and_bad_ones_ignored_and_reported(make_world):
         world.step('up')
 
 
+def test_a_far_hand_target_is_clamped_and_the_physics_stays_finite(make_world):
+    """A finite target 1e308 m away once overflowed the hand's force to NaN (inf / inf)."""
+    world = make_world(seed=6)
+    obs = world.step(ArmCommand(guidance=HandGuidance(True, (1e308, -1e308, 1.0), 0.0)))
+    assert obs.hand_active and any('clamped to +-10 m' in n for n in obs.adjusted)
+    for _ in range(5):
+        obs = world.step()
+    assert np.all(np.isfinite(obs.joint_position)) and np.all(np.isfinite(obs.hand_force))
+    assert np.linalg.norm(obs.hand_force) <= world.hand.max_force + 1e-9
+
+
 def test_sensors_are_seeded_noisy_and_quantised(make_world):
     a, b, c = make_world(seed=7), make_world(seed=7), make_world(seed=8)
     exact = make_world(seed=7, noise=0.0)
