@@ -31,6 +31,8 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
+
 from .model import ArmHTM, ArmModelConfig
 
 __all__ = ['main', 'model_step_times']
@@ -129,6 +131,7 @@ def _messages(bag: str, steps: int) -> list:
     return out[:steps]
 
 
+@entry_point('arm_htm_benchmark')
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='arm_htm_benchmark',
                                      description=__doc__.split('\n\n')[0])

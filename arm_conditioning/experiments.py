@@ -46,6 +46,8 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
+
 from . import analysis as an
 from .filters import MEDIAN_DELAY_STEPS
 from .model import CONTROL_PERIOD, ArmHTM, ArmModelConfig, FieldEncoding
@@ -719,6 +721,7 @@ def _plot_reaction(out, t, elbow, knob, x):
 
 
 # ---- main ------------------------------------------------------------------------------------
+@entry_point('arm_experiments')
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='arm_experiments',
                                      description=__doc__.split('\n\n')[0])

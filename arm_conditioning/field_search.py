@@ -39,6 +39,8 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
+
 from .model import CONTROL_PERIOD, ArmHTM, ArmModelConfig, FieldEncoding
 
 __all__ = ['SearchSpace', 'score_config', 'field_range', 'candidate_fields', 'pso',
@@ -263,6 +265,7 @@ def search_fields(recording, target: str, horizon: int = 10, window: float = 60.
             'evaluations': count[0], 'seconds': seconds}
 
 
+@entry_point('arm_field_search')
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='arm_field_search',
                                      description=__doc__.split('\n\n')[0])

@@ -16,6 +16,8 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
+
 
 def measure(scenario: str, seconds: float, kernel: bool = True, seed: int = 0) -> dict:
     """CPU seconds per step (median and 90th percentile over blocks of 50 steps) and steps."""
@@ -40,6 +42,7 @@ def measure(scenario: str, seconds: float, kernel: bool = True, seed: int = 0) -
             'p90_ms': float(np.percentile(b, 90) * 1e3)}
 
 
+@entry_point('arm_world_benchmark')
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='arm_world_benchmark', description=__doc__.split('\n')[0])
     p.add_argument('--seconds', type=float, default=20.0, help='sim seconds per scenario')

@@ -41,6 +41,7 @@ import time
 import numpy as np
 
 from sensorimotor_common import topics
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
 from sim_bridge import arm_graph
 
@@ -272,6 +273,7 @@ def _dir_size(path: Path) -> int:
     return sum(f.stat().st_size for f in path.rglob('*') if f.is_file())
 
 
+@entry_point('arm_demonstrations')
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='arm_demonstrations', description=__doc__.split('\n')[0])
     p.add_argument('--out', default='bags', help='folder of the bags (default: bags)')
