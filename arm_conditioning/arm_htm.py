@@ -21,8 +21,13 @@ Switching: parameters ``learn`` and ``recall`` (and services ``~/set_learning``,
 and load without touching the running model when the file is bad; ``~/reset`` starts a new
 sequence (TM and filter histories; learned synapses kept).
 
-Bad input never stops the node: a step with a missing or non-finite field is not learned or
-predicted (throttled warning naming the field); in recall the last setpoint is held.  When no
+Bad input never stops the node (:mod:`sensorimotor_common.inputs`): a message whose stamp is
+not a time, is more than ``stamp_tolerance`` from the node's clock (never adopted, so one far
+stamp cannot stall the stream) or not after the last step's, or that names more than
+:data:`MAX_NAMES` joints or units, is dropped; a step with a missing, malformed or non-finite
+field is not learned or predicted; each with a throttled warning naming the field, counted as
+rejected on ``/diagnostics``; in recall the last setpoint is held.  ``~/reset`` also forgets
+the last step's stamp.  When no
 complete step arrives for ``stall_timeout`` wall seconds the node says so (throttled) and, in
 recall, repeats the last setpoint.  A model that does not load is a one-line refusal to start.
 """
@@ -38,7 +43,9 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from sensorimotor_common import topics
-from sensorimotor_common.conversions import ns_to_stamp, stamp_to_ns
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.conversions import ns_to_stamp
+from sensorimotor_common.inputs import check_record, Field, guarded, StampGuard, Warnings
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
@@ -49,6 +56,10 @@ NODE_NAME = 'arm_htm'
 WARN_PERIOD = 5.0            # s between repeats of a throttled warning
 PENDING_STEPS = 64           # stamps waiting for their other messages, at most
 STEP_TIMES_KEPT = 10_000     # model step times kept for the summary (a ring)
+MAX_NAMES = 64               # joints or units one arm message may name (the arm has 4 and 11)
+# the fields of every arm message the node reads before its values (step_fields reads those)
+PART_FIELDS = (Field('header.stamp', 'stamp'),)
+PART_NAMES = ('joint_states', 'muscle_states', 'stimulus')
 
 PARAMETERS = register(NODE_NAME, (
     ParamSpec('model_file', '', 'arm HTM model (.npz) to load at start; empty = a new model '
@@ -117,7 +128,8 @@ class ArmHTMNode(Node):
         self.steps = 0                 # complete steps the model ran
         self.answered = 0              # complete steps answered on the command topic
         self.rejected = {}             # reason -> count of steps not run
-        self.warnings = {}
+        self.warnings = Warnings(self, WARN_PERIOD)      # warning kind -> count
+        self.stamps = StampGuard(self, self.warnings)
         self.step_times = deque(maxlen=STEP_TIMES_KEPT)
         self.last_setpoint = None
         self.last_prediction = None
@@ -129,7 +141,8 @@ class ArmHTMNode(Node):
         for i, topic in enumerate((topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES,
                                    topics.ARM_STIMULUS)):
             self.create_subscription(topic.message_class(), topic.name,
-                                     lambda msg, i=i: self._on_part(i, msg),
+                                     guarded(self.warnings, topic.name,
+                                             lambda msg, i=i: self._on_part(i, msg)),
                                      topic.qos_profile())
         self._pred_msg = topics.ARM_PREDICTION.message_class()
         self._cmd_msg = topics.ARM_MUSCLE_COMMAND.message_class()
@@ -145,6 +158,10 @@ class ArmHTMNode(Node):
         self.create_service(LoadModel, '~/load_model', self._on_load)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.add_on_set_parameters_callback(self._on_parameters)
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(self)
+        self.diagnostics.set_model(source=p['model_file'] or p['fields_file'],
+                                   learning=self.learn, recall=self.recall)
         # on the node's clock: with use_sim_time a lockstep sim that waits is not a stall
         self._stall_timer = self.create_timer(0.05, self._check_stall)
         self.get_logger().info(
@@ -172,9 +189,10 @@ class ArmHTMNode(Node):
         for learn in (True, True, False):
             copy.step(record, learn=learn)
 
-    def _warn(self, key: str, text: str):
-        self.warnings[key] = self.warnings.get(key, 0) + 1
-        self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+    def _warn(self, key: str, text: str, rejected: bool = False):
+        """A throttled warning per kind (:class:`~sensorimotor_common.inputs.Warnings`);
+        ``rejected``: an input dropped, counted on ``/diagnostics`` too."""
+        self.warnings.warn(key, text, rejected=key if rejected else None)
 
     # --- parameters and services --------------------------------------------------------------
     def _on_parameters(self, params):
@@ -191,9 +209,11 @@ class ArmHTMNode(Node):
         for param in params:
             if param.name == 'learn':
                 self.learn = bool(param.value)
+                self.diagnostics.set_model(learning=self.learn)
                 self.get_logger().info(f'Learning {"on" if self.learn else "off"}.')
             elif param.name == 'recall':
                 self.recall = bool(param.value)
+                self.diagnostics.set_model(recall=self.recall)
                 self.get_logger().info(f'Recall {"on" if self.recall else "off"}.')
             elif param.name in self.params:
                 self.params[param.name] = param.value
@@ -254,22 +274,33 @@ class ArmHTMNode(Node):
     def _on_reset(self, request, response):
         self.model.reset()
         self._pending.clear()
+        self._last_ns = None
+        self.stamps.reset()
         response.success = True
-        response.message = 'sequence reset (TM, classifier and filter histories)'
+        response.message = 'sequence reset (TM, classifier and filter histories; last stamp ' \
+                           'forgotten)'
         self.get_logger().info('Sequence reset.')
         return response
 
     # --- the step -----------------------------------------------------------------------------
     def _on_part(self, index: int, msg):
-        """Keep one of a step's three messages; run the step when its three are in."""
-        try:
-            ns = stamp_to_ns(msg.header.stamp)
-        except (AttributeError, ValueError, TypeError):
-            self._warn('stamp', 'An arm message without a valid header stamp: ignored.')
+        """Keep one of a step's three messages; run the step when its three are in.  Its
+        stamp and size are checked first (a bad one raises BadField: dropped with a warning
+        by :func:`~sensorimotor_common.inputs.guarded`)."""
+        self.diagnostics.received(PART_NAMES[index])
+        ns = check_record(msg, PART_FIELDS)['header.stamp']
+        for attr in ('name', 'position', 'velocity', 'effort', 'motor_position',
+                     'motor_velocity', 'spring_elongation', 'force', 'setpoint', 'control_mode'):
+            n = len(getattr(msg, attr, ()))
+            if n > MAX_NAMES:
+                self._warn('oversized', f'{PART_NAMES[index]}.{attr} has {n} entries, more '
+                           f'than {MAX_NAMES}: dropped.', rejected=True)
+                return
+        if not self.stamps.check(PART_NAMES[index], ns, monotonic=False):
             return
         if self._last_ns is not None and ns <= self._last_ns:
             self._warn('stale', f'Arm message stamped {ns * 1e-9:.3f} s, not after the last '
-                       f'step ({self._last_ns * 1e-9:.3f} s): ignored.')
+                       f'step ({self._last_ns * 1e-9:.3f} s): ignored.', rejected=True)
             return
         parts = self._pending.setdefault(ns, [None, None, None])
         parts[index] = msg
@@ -278,7 +309,8 @@ class ArmHTMNode(Node):
             del self._pending[oldest]
             self.rejected['incomplete'] = self.rejected.get('incomplete', 0) + 1
             self._warn('incomplete', f'Step {oldest * 1e-9:.3f} s never got all three arm '
-                       'messages (joint states, muscle states, stimulus): dropped.')
+                       'messages (joint states, muscle states, stimulus): dropped.',
+                       rejected=True)
         if all(part is not None for part in parts):
             for old in [s for s in self._pending if s < ns]:
                 del self._pending[old]
@@ -315,6 +347,8 @@ class ArmHTMNode(Node):
         t0 = time.perf_counter()
         out = self.model.step(values, learn=learn)
         self.step_times.append(time.perf_counter() - t0)
+        self.diagnostics.add_step(self.step_times[-1])
+        self.diagnostics.set_value('steps', self.steps + 1)
         self.steps += 1
         self.last_prediction = out
         setpoint = None
@@ -344,7 +378,7 @@ class ArmHTMNode(Node):
 
     def _reject(self, ns: int, reason: str, text: str):
         self.rejected[reason] = self.rejected.get(reason, 0) + 1
-        self._warn(reason, text)
+        self._warn(reason, text, rejected=True)
         self._answer(ns, self.last_setpoint if self.recall else None)
 
     def _answer(self, ns: int, setpoint):
@@ -405,6 +439,7 @@ class ArmHTMNode(Node):
         return text
 
 
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``arm_htm --ros-args -p fields_file:=FIELDS.yaml [-p recall:=true]``."""
     def on_exit(node):
