@@ -12,6 +12,12 @@ both stamped with the stamp they answer.  In lockstep that is one answer per obs
 realtime the bridge ticks its clock at the control period (50 Hz), so the guide answers at
 that rate.  The plan's time is the stamp minus the trial start the world info names.  After the
 plan's end it lets go (hand off) and, with ``exit_when_finished``, exits after that answer.
+
+Bad input never stops it (:mod:`sensorimotor_common.inputs`): a clock stamp more than
+``stamp_tolerance`` after the last one answered is dropped (never adopted, so one far stamp
+cannot stall the answers); one further back than that is a restarted clock and is answered;
+world info that cannot be read is ignored; each with a throttled warning, counted as rejected
+on ``/diagnostics``.
 """
 from __future__ import annotations
 
@@ -22,7 +28,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from sensorimotor_common import topics
-from sensorimotor_common.conversions import stamp_to_ns
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.inputs import check_record, Field, guarded, Warnings
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare
 from sim_bridge.node_parameters import ARM_GUIDE_PARAMETERS
@@ -31,6 +38,8 @@ NODE_NAME = 'arm_guide'
 WARN_PERIOD = 5.0
 
 PARAMETERS = ARM_GUIDE_PARAMETERS
+CLOCK_FIELDS = (Field('clock', 'stamp'),)
+WORLD_INFO_FIELDS = (Field('header.stamp', 'stamp'),)
 
 
 def world_description(msg) -> dict:
@@ -58,6 +67,8 @@ class ArmGuideNode(Node):
         self._held = None             # first stamp, held until the guidance has its readers
         self._activity = None
         self._ended = False
+        self.warnings = Warnings(self, WARN_PERIOD)
+        self._tolerance_ns = int(round(self.params['stamp_tolerance'] * 1e9))
         from sim_bridge import arm_io
         self._io = arm_io
         self._guidance_pub = self.create_publisher(
@@ -67,9 +78,14 @@ class ArmGuideNode(Node):
             topics.ARM_MUSCLE_COMMAND.message_class(), topics.ARM_MUSCLE_COMMAND.name,
             topics.ARM_MUSCLE_COMMAND.qos_profile())
         self.create_subscription(topics.WORLD_INFO.message_class(), topics.WORLD_INFO.name,
-                                 self._on_world_info, topics.WORLD_INFO.qos_profile())
+                                 guarded(self.warnings, topics.WORLD_INFO.name,
+                                         self._on_world_info), topics.WORLD_INFO.qos_profile())
         self.create_subscription(topics.CLOCK.message_class(), topics.CLOCK.name,
-                                 self._on_clock, topics.CLOCK.qos_profile())
+                                 guarded(self.warnings, topics.CLOCK.name, self._on_clock),
+                                 topics.CLOCK.qos_profile())
+        from sensorimotor_common.diagnostics import NodeDiagnostics
+        self.diagnostics = NodeDiagnostics(
+            self, update=lambda: self.diagnostics.set_value('answers', self.answers))
         # wall-clock retry of a held first stamp (in lockstep sim time waits for the answer)
         self.create_timer(0.05, self._release_held, clock=Clock(clock_type=ClockType.STEADY_TIME))
         p = self.params
@@ -80,10 +96,15 @@ class ArmGuideNode(Node):
     def _on_world_info(self, msg):
         """Build the plan for the arm described (once); follow the trial start at resets."""
         try:
+            if not hasattr(msg, 'data'):
+                check_record(msg, WORLD_INFO_FIELDS)
             description = world_description(msg)
-        except (ValueError, KeyError, TypeError, ImportError) as exc:
-            self.get_logger().warning(f'World info not understood ({exc}); still waiting.',
-                                      throttle_duration_sec=WARN_PERIOD)
+            if not isinstance(description, dict):
+                raise ValueError('not a description')
+        except (ValueError, KeyError, TypeError, AttributeError, IndexError,
+                ImportError) as exc:
+            self.warnings.warn('world_info', f'World info not understood ({exc}); still '
+                               'waiting.', rejected='world info not understood')
             return
         start = int((description.get('bridge') or {}).get('trial_start_ns', 0) or 0)
         if self.guide is not None:
@@ -152,9 +173,9 @@ class ArmGuideNode(Node):
         if self.answers == 0 and self._subscribers_missing():
             self._held = msg      # a reliable answer sent now would miss the late subscriber
             return
-        ns = stamp_to_ns(msg.clock)
-        if self._last_ns is not None and ns <= self._last_ns:
-            return                # a repeat (or the bridge's closing republication)
+        ns = check_record(msg, CLOCK_FIELDS)['clock']
+        if not self._admit(ns):
+            return
         self._last_ns = ns
         t = (ns - self._trial_start_ns) * 1e-9
         sample = self.guide.at(t)
@@ -171,6 +192,25 @@ class ArmGuideNode(Node):
             if self.params['exit_when_finished']:
                 self.done = True
 
+    def _admit(self, ns: int) -> bool:
+        """True for a clock stamp to answer: after the last one answered, and at most
+        ``stamp_tolerance`` after it (a far one is dropped, never adopted); one further back
+        than the tolerance is a restarted clock."""
+        last, tol = self._last_ns, self._tolerance_ns
+        if last is None or tol <= 0:
+            return last is None or ns > last
+        if ns > last + tol:
+            self.warnings.warn('stamp_clock', f'Clock stamp {ns * 1e-9:.3f} s is '
+                               f'{(ns - last) * 1e-9:.3g} s after the last answered '
+                               f'({last * 1e-9:.3f} s; stamp_tolerance {tol * 1e-9:g} s): '
+                               'dropped.', rejected='clock: stamp ahead of the clock')
+            return False
+        if ns < last - tol:
+            self.warnings.warn('clock_back', f'Clock went back from {last * 1e-9:.3f} s to '
+                               f'{ns * 1e-9:.3f} s: a restarted clock, answered.')
+            return True
+        return ns > last      # a repeat (or the bridge's closing republication): no answer
+
     def _log_activity(self, sample, changes):
         label = f'{sample.phase}:{sample.activity}'
         if len(changes) > 3:
@@ -184,6 +224,7 @@ class ArmGuideNode(Node):
         self._activity = label
 
 
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``arm_guide --ros-args -p use_sim_time:=true -p scenario:=lifts``."""
     def farewell(node):
