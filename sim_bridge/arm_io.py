@@ -43,6 +43,7 @@ POSE_TOPIC = topics.ARM_JOINT_STATES          # what wait_for_subscribers counts
 WORLD_INFO_TOPIC = topics.WORLD_INFO
 STAMPED_COMMANDS = True
 KNOB_NAME = 'stimulus_knob'
+MAX_UNITS = 64                  # units a MuscleCommand may name (the arm has 11)
 
 
 @dataclass(frozen=True)
@@ -73,9 +74,12 @@ def realtime_rate(params: dict, world) -> float:
 def muscle_command_from_message(msg) -> tuple[MuscleCommand | None, list[str]]:
     """sensorimotor_interfaces/MuscleCommand -> (MuscleCommand or None, problems).
 
-    None when the three arrays differ in length (the message is dropped).  Values are passed
+    None when the three arrays differ in length or name more than :data:`MAX_UNITS` units
+    (the message is dropped).  Values are passed
     on as given (the world clamps and reports); a mode outside uint8 cannot arrive.
     """
+    if max(len(msg.name), len(msg.control_mode), len(msg.setpoint)) > MAX_UNITS:
+        return None, [f'{topics.ARM_MUSCLE_COMMAND.name} dropped: more than {MAX_UNITS} units']
     names, modes, values = list(msg.name), list(msg.control_mode), list(msg.setpoint)
     if not (len(names) == len(modes) == len(values)):
         return None, [f'{topics.ARM_MUSCLE_COMMAND.name} dropped: {len(names)} names, '

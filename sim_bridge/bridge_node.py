@@ -214,13 +214,26 @@ class BridgeNode(Node):
 
     def _on_stamped_command(self, topic_name: str, msg):
         """Fold a stamped command into the pending one; count it if it answers the current
-        observation, and step once every matched publisher has answered (lockstep)."""
+        observation, and step once every matched publisher has answered (lockstep).  A
+        message stamped more than ``stamp_tolerance`` ahead of the current observation (the
+        bridge's own sim clock) is dropped with a throttled warning."""
+        stamp_ns = self._io.stamp_ns_of(msg)
+        now_ns = self._trial_start_ns + int(round(self._obs.time * 1e9))
+        tol_ns = int(round(self.params['stamp_tolerance'] * 1e9))
+        if tol_ns > 0 and stamp_ns - now_ns > tol_ns:
+            self.warnings.warn('stamp_clock', f'{topic_name}: stamp {stamp_ns * 1e-9:.3f} s is '
+                               f'{(stamp_ns - now_ns) * 1e-9:.3g} s ahead of the sim clock '
+                               f'({now_ns * 1e-9:.3f} s; stamp_tolerance '
+                               f'{tol_ns * 1e-9:g} s): dropped.',
+                               rejected=f'{topic_name}: stamp ahead of the clock')
+            return
         try:
             self._command, problems = self._io.merge(self._command, topic_name, msg)
         except (TypeError, ValueError, AttributeError) as exc:
             problems = [f'{topic_name} message not understood ({exc}): ignored']
         for text in problems:
-            self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+            self.warnings.warn(f'command {topic_name}', text,
+                               rejected=f'{topic_name}: dropped' if 'dropped' in text else None)
         now = time.monotonic()
         self._command_time = now
         if topic_name == self._io.COMMAND_TOPICS[-1].name:
