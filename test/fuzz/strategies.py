@@ -73,7 +73,9 @@ def field_values(type_name: str):
         if inner in ('uint8', 'octet', 'byte'):
             return st.binary(max_size=64) | st.just(b'\x00' * OVERSIZED_LENGTH)
         element = field_values(inner)
-        oversized = st.builds(lambda v: [v] * OVERSIZED_LENGTH, element)
+        # many entries, each small (a 5000-entry array of 10 kB strings is 50 MB on the wire)
+        small = st.sampled_from(['', 'x', 'elbow']) if inner.startswith('string') else element
+        oversized = st.builds(lambda v: [v] * OVERSIZED_LENGTH, small)
         return st.lists(element, max_size=4) | oversized
     if '[' in type_name and type_name.endswith(']'):
         inner, n = type_name[:-1].split('[')

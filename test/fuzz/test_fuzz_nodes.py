@@ -289,3 +289,104 @@ def test_far_stamps_are_never_usable_stamps(stamp):
     negative, or more than a hundred days ahead."""
     ns = stamp[0] * 10 ** 9 + stamp[1]
     assert ns < 0 or ns - time.time_ns() > 100 * 86400 * 10 ** 9
+
+
+ARM_STEP_NS = 20_000_000      # the arm harness's control step
+
+# --- arm_htm ----------------------------------------------------------------------------------
+@pytest.fixture      # gone after its test: the arm nodes share command topics
+def arm(context, tmp_path_factory):
+    import test_arm_htm_node
+    from arm_conditioning.model import ArmModelConfig, FieldEncoding
+    path = tmp_path_factory.mktemp('arm_fuzz') / 'fields.yaml'
+    ArmModelConfig(fields=(FieldEncoding('biceps_longus.setpoint', -0.02, 0.05),
+                           FieldEncoding('elbow.position', -1.0, 2.0)),
+                   predicted_field='biceps_longus.setpoint', tm='plain').write(path)
+    h = test_arm_htm_node.ArmHarness(context, fields_file=str(path), warm_up=False)
+    h.next_step = 0
+    yield h
+    h.executor.shutdown()
+    h.arm.destroy_node()
+    h.node.destroy_node()
+
+
+@settings(max_examples=120)
+@given(which=st.integers(0, 2), far=st.booleans(), data=st.data())
+def test_arm_htm_survives_any_sensor_message(arm, which, far, data):
+    """One of a step's three messages hostile (its siblings good): the node lives, and the
+    next good step is run and answered."""
+    step, arm.next_step = arm.next_step, arm.next_step + 2
+    msgs = list(arm.messages(step, 0.01))
+    if far:
+        msgs[which].header.stamp.sec, msgs[which].header.stamp.nanosec = \
+            data.draw(far_stamp_fields())
+    else:
+        msgs[which] = data.draw(mangled_messages(msgs[which]))
+    for i, msg in enumerate(msgs):
+        arm.pubs[i].publish(msg)
+    arm.spin_for(0.01)
+    stamp = ns_to_stamp((step + 2) * ARM_STEP_NS)
+    for i, msg in enumerate(arm.messages(step + 1, 0.012)):
+        arm.pubs[i].publish(msg)
+    arm.spin_until(lambda: any(c.header.stamp == stamp for c in arm.commands[-3:]))
+    assert arm.arm.last_prediction is not None
+
+
+# --- arm_guide --------------------------------------------------------------------------------
+@pytest.fixture      # gone after its test: the arm nodes share command topics
+def guide(context):
+    pytest.importorskip('pybullet')
+    import test_arm_bridge
+    g = test_arm_bridge.GuideHarness(context)
+    g.tick()
+    yield g
+    g.close()
+
+
+@settings(max_examples=100)
+@given(stamp=far_stamp_fields() | st.tuples(INT32, UINT32), data=st.data())
+def test_arm_guide_survives_any_clock_and_world_info(guide, stamp, data):
+    from rosgraph_msgs.msg import Clock
+    g = guide
+    g.info.publish(data.draw(mangled_messages(g.good_info, max_changes=2)))
+    g.clock.publish(Clock(clock=Time(sec=stamp[0], nanosec=stamp[1])))
+    g.spin_for(0.01)
+    g.info.publish(g.good_info)            # the trial of the good world info again
+    g.spin_for(0.01)
+    if g.guide._last_ns is not None and g.guide._last_ns > g.ns:
+        g.ns = g.guide._last_ns            # a stamp within the tolerance was answered
+    answer = g.tick()
+    assert answer.header.stamp == ns_to_stamp(g.ns)
+    p = answer.hand_target
+    assert all(math.isfinite(v) for v in (p.x, p.y, p.z, answer.knob_command))
+
+
+# --- sim_bridge, arm world --------------------------------------------------------------------
+@pytest.fixture      # gone after its test: the arm nodes share command topics
+def arm_bridge(context):
+    pytest.importorskip('pybullet')
+    import test_arm_bridge
+    h = test_arm_bridge._lockstep(context)
+    yield h
+    h.close()
+
+
+@settings(max_examples=100)
+@given(which=st.sampled_from(['muscle', 'guidance']), far=st.booleans(), data=st.data())
+def test_arm_bridge_steps_on_after_any_command(arm_bridge, which, far, data):
+    from sim_bridge import arm_io
+    from sim_bridge.worlds.arm_model import HandGuidance, MuscleCommand
+    h = arm_bridge
+    good = (arm_io.muscle_command_message(MuscleCommand(('biceps_longus',), (0,), (0.01,)),
+                                          h.stamp()) if which == 'muscle' else
+            arm_io.guidance_message(HandGuidance(True, (0.2, -0.05, 0.9), 0.3), h.stamp()))
+    if far:
+        msg = good
+        msg.header.stamp.sec, msg.header.stamp.nanosec = data.draw(far_stamp_fields())
+    else:
+        msg = data.draw(mangled_messages(good))
+    (h.muscle if which == 'muscle' else h.guidance).publish(msg)
+    h.spin_for(0.01)
+    joints, muscles = h.step()                          # answered: the bridge steps on
+    assert not h.bridge.finished
+    assert all(math.isfinite(v) for v in list(joints.position) + list(muscles.setpoint))

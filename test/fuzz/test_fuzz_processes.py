@@ -7,7 +7,7 @@ import signal
 import subprocess
 import time
 
-from hypothesis import given, settings
+from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
@@ -18,9 +18,10 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import array_to_image, ns_to_stamp  # noqa: E402
 from spinning import Spinning  # noqa: E402
+from strategies import mangled_messages  # noqa: E402
 import test_docking_node  # noqa: E402
 import test_nav_nodes  # noqa: E402
-from test_fuzz_nodes import _good_record, images, nav_records  # noqa: E402
+from test_fuzz_nodes import _good_record, ARM_STEP_NS, images, nav_records  # noqa: E402
 from test_record_replay import _exe  # noqa: E402
 
 pytestmark = pytest.mark.system
@@ -163,3 +164,44 @@ def test_sim_bridge_process_steps_on_any_command(context, tmp_path):
         peer.close()
         rc = p.stop()
     assert rc == 0, (tmp_path / 'bridge.log').read_text()[-2000:]
+
+
+@pytest.fixture(scope='module')
+def arm_process(context, tmp_path_factory):
+    from arm_conditioning.model import ArmModelConfig, FieldEncoding
+    folder = tmp_path_factory.mktemp('arm_process')
+    fields = folder / 'fields.yaml'
+    ArmModelConfig(fields=(FieldEncoding('biceps_longus.setpoint', -0.02, 0.05),),
+                   predicted_field='biceps_longus.setpoint', tm='plain').write(fields)
+    before = _digest(folder)
+    log = tmp_path_factory.mktemp('logs') / 'arm_htm.log'
+    p = Process('arm_htm', {'fields_file': fields}, log)
+    parts = (topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS)
+    peer = Peer(context, parts, [topics.ARM_MUSCLE_COMMAND])
+    peer.spin_until(lambda: all(peer.pubs[t.name].get_subscription_count() for t in parts)
+                    and peer.node.count_publishers(topics.ARM_MUSCLE_COMMAND.name), timeout=300)
+    peer.spin_for(0.5)
+    peer.parts, peer.step = parts, 0
+    yield p, peer
+    peer.close()
+    assert p.stop() == 0, log.read_text()[-2000:]
+    assert _digest(folder) == before
+
+
+@settings(max_examples=25)
+@given(which=st.integers(0, 2), data=st.data())
+def test_arm_htm_process_survives_any_sensor_message(arm_process, which, data):
+    import test_arm_htm_node
+    proc, peer = arm_process
+    step, peer.step = peer.step, peer.step + 2
+    harness = test_arm_htm_node.ArmHarness.messages
+    msgs = list(harness(None, step, 0.01))
+    msgs[which] = data.draw(mangled_messages(msgs[which]))
+    for t, msg in zip(peer.parts, msgs):
+        peer.pubs[t.name].publish(msg)
+    stamp = ns_to_stamp((step + 2) * ARM_STEP_NS)
+    for t, msg in zip(peer.parts, harness(None, step + 1, 0.012)):
+        peer.pubs[t.name].publish(msg)
+    got = peer.got[topics.ARM_MUSCLE_COMMAND.name]
+    peer.spin_until(lambda: any(c.header.stamp == stamp for c in got[-3:]))
+    assert proc.alive()

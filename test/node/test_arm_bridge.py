@@ -258,3 +258,57 @@ def test_guide_answers_each_observation_exactly_once(context):
     finally:
         h.close()
         guide.destroy_node()
+
+
+class GuideHarness(Spinning):
+    """arm_guide on the lifts plan, fed the arm world's info and /clock by a test node that
+    records its guidance (no bridge: the test is the clock)."""
+
+    def __init__(self, context, **params):
+        import pybullet
+        from sim_bridge.arm_guide_node import ArmGuideNode
+        from sim_bridge.worlds.arm import ArmWorld
+        from sensorimotor_common.world_info import to_message
+        client = pybullet.connect(pybullet.DIRECT)
+        try:
+            description = ArmWorld(client, seed=0).describe()
+        finally:
+            pybullet.disconnect(client)
+        params = dict({'scenario': 'lifts', 'seed': 1}, **params)
+        self.guide = ArmGuideNode(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()])
+        self.peer = rclpy.create_node('guide_test_peer', context=context)
+        self.answers = []
+        self.peer.create_subscription(topics.ARM_GUIDANCE.message_class(),
+                                      topics.ARM_GUIDANCE.name, self.answers.append,
+                                      topics.ARM_GUIDANCE.qos_profile())
+        self.info = self.peer.create_publisher(topics.WORLD_INFO.message_class(),
+                                               topics.WORLD_INFO.name,
+                                               topics.WORLD_INFO.qos_profile())
+        self.clock = self.peer.create_publisher(topics.CLOCK.message_class(), topics.CLOCK.name,
+                                                topics.CLOCK.qos_profile())
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.guide)
+        self.executor.add_node(self.peer)
+        self.good_info = to_message(description, {'trial_start_ns': 0})
+        self.ns = 0
+        self.spin_until(lambda: self.info.get_subscription_count()
+                        and self.clock.get_subscription_count()
+                        and self.guide._guidance_pub.get_subscription_count())
+        self.info.publish(self.good_info)
+        self.spin_until(lambda: self.guide.guide is not None)
+
+    def tick(self):
+        """The next good clock stamp (20 ms on): answered, with its stamp."""
+        from rosgraph_msgs.msg import Clock
+        from sensorimotor_common.conversions import ns_to_stamp
+        self.ns += PERIOD_NS
+        n = len(self.answers)
+        self.clock.publish(Clock(clock=ns_to_stamp(self.ns)))
+        self.spin_until(lambda: len(self.answers) > n)
+        return self.answers[-1]
+
+    def close(self):
+        self.executor.shutdown()
+        self.guide.destroy_node()
+        self.peer.destroy_node()

@@ -190,3 +190,85 @@ def test_on_sim_time_a_far_future_frame_never_stalls_the_encoder(context, model_
 def topics_stamp(t):
     from sensorimotor_common.conversions import ns_to_stamp
     return ns_to_stamp(int(round(t * 1e9)))
+
+
+def _arm_fields_file(tmp_path):
+    from arm_conditioning.model import ArmModelConfig, FieldEncoding
+    path = tmp_path / 'fields.yaml'
+    ArmModelConfig(fields=(FieldEncoding('biceps_longus.setpoint', -0.02, 0.05),),
+                   predicted_field='biceps_longus.setpoint', tm='plain').write(path)
+    return path
+
+
+def test_a_far_future_step_never_stalls_arm_htm_and_reset_forgets_the_last(context, tmp_path):
+    import test_arm_htm_node
+    h = test_arm_htm_node.ArmHarness(context, fields_file=str(_arm_fields_file(tmp_path)),
+                                     warm_up=False)
+    try:
+        h.send_step(0, 0.01)
+        far = h.messages(1, 0.01)                   # a whole step stamped in 2038
+        for i, msg in enumerate(far):
+            msg.header.stamp.sec = 2 ** 31 - 1
+            h.pubs[i].publish(msg)
+        h.spin_for(0.3)
+        assert h.arm.steps == 1 and h.arm.warnings.get('stamp_clock', 0) == 3
+        assert any('ahead of the clock' in r for r in h.arm.diagnostics.core.rejections)
+        big = h.messages(1, 0.01)[0]                # a joint state naming 5000 joints
+        big.name = [f'j{k}' for k in range(5000)]
+        h.pubs[0].publish(big)
+        h.spin_for(0.2)
+        assert h.arm.warnings.get('oversized') == 1
+        assert h.send_step(2, 0.01).header.stamp.nanosec == 3 * test_arm_htm_node.STEP_NS
+        h.spin_until(lambda: h.arm.steps == 2)      # not stalled
+        from std_srvs.srv import Trigger
+        client = h.node.create_client(Trigger, '/arm_htm/reset')
+        assert client.wait_for_service(timeout_sec=5.0)
+        future = client.call_async(Trigger.Request())
+        h.spin_until(future.done)
+        h.send_step(1, 0.01)                         # reset: an earlier stamp is a step again
+        assert h.arm.steps == 3
+    finally:
+        h.executor.shutdown()
+        h.arm.destroy_node()
+        h.node.destroy_node()
+
+
+def test_a_far_future_clock_never_silences_arm_guide(context):
+    pytest.importorskip('pybullet')
+    import test_arm_bridge
+    g = test_arm_bridge.GuideHarness(context)
+    try:
+        first = g.tick()
+        assert first.header.stamp == topics_stamp(g.ns * 1e-9)
+        from rosgraph_msgs.msg import Clock
+        from builtin_interfaces.msg import Time
+        n = len(g.answers)
+        g.clock.publish(Clock(clock=Time(sec=2 ** 31 - 1)))
+        g.spin_for(0.3)
+        assert len(g.answers) == n and g.guide.warnings.get('stamp_clock') == 1
+        assert g.tick().header.stamp == topics_stamp(g.ns * 1e-9)     # answered again
+        assert any('ahead of the clock' in r for r in g.guide.diagnostics.core.rejections)
+    finally:
+        g.close()
+
+
+def test_a_far_future_arm_command_is_dropped_by_the_bridge(context):
+    pytest.importorskip('pybullet')
+    import test_arm_bridge
+    from sim_bridge import arm_io
+    from sim_bridge.worlds.arm_model import MuscleCommand
+    h = test_arm_bridge._lockstep(context)
+    try:
+        h.step()
+        msg = arm_io.muscle_command_message(MuscleCommand(('triceps',), (1,), (20.0,)),
+                                            h.stamp())
+        msg.header.stamp.sec = 2 ** 31 - 1
+        h.muscle.publish(msg)
+        h.spin_for(0.3)
+        assert h.bridge.warnings.get('stamp_clock') == 1
+        _, muscles = h.step()
+        triceps = list(muscles.name).index('triceps')
+        assert muscles.control_mode[triceps] == 0    # the far command changed nothing
+        assert any('ahead of the clock' in r for r in h.bridge.diagnostics.core.rejections)
+    finally:
+        h.close()
