@@ -337,7 +337,7 @@ def test_arm_htm_survives_any_sensor_message(arm, which, far, data):
 def guide(context):
     pytest.importorskip('pybullet')
     import test_arm_bridge
-    g = test_arm_bridge.GuideHarness(context)
+    g = test_arm_bridge.GuideHarness(context, namespace='/fuzz_guide')
     g.tick()
     yield g
     g.close()
@@ -366,7 +366,7 @@ def test_arm_guide_survives_any_clock_and_world_info(guide, stamp, data):
 def arm_bridge(context):
     pytest.importorskip('pybullet')
     import test_arm_bridge
-    h = test_arm_bridge._lockstep(context)
+    h = test_arm_bridge._lockstep(context, namespace='/fuzz_arm_bridge')
     yield h
     h.close()
 

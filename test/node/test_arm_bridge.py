@@ -26,11 +26,14 @@ BL = MUSCLE_NAMES.index('biceps_longus')
 class Harness(Spinning):
     """The arm bridge plus a test node that records the arm topics and commands the arm."""
 
-    def __init__(self, context, **params):
+    def __init__(self, context, namespace='', **params):
+        """``namespace``: the graph's (relative topics), apart from other tests' nodes."""
         params.setdefault('world', 'arm')
         overrides = [Parameter(k, value=v) for k, v in params.items()]
-        self.bridge = BridgeNode(context=context, parameter_overrides=overrides)
-        self.node = rclpy.create_node('arm_bridge_test', context=context)
+        self.bridge = BridgeNode(context=context, parameter_overrides=overrides,
+                                 namespace=namespace or None)
+        self.node = rclpy.create_node('arm_bridge_test', context=context,
+                                      namespace=namespace or None)
         self.got = {t.name: [] for t in arm_io.PUBLISHED_TOPICS}
         for t in arm_io.PUBLISHED_TOPICS:
             self.node.create_subscription(t.message_class(), t.name,
@@ -80,11 +83,11 @@ class Harness(Spinning):
         self.node.destroy_node()
 
 
-def _lockstep(context, **extra):
+def _lockstep(context, namespace='', **extra):
     params = dict(mode='lockstep', wait_for_command_publishers=2, wait_for_subscribers=1,
                   lockstep_timeout=60.0)
     params.update(extra)
-    h = Harness(context, **params)
+    h = Harness(context, namespace=namespace, **params)
     h.spin_until(lambda: len(h.joints) == 1 and len(h.muscles) == 1)
     return h
 
@@ -264,7 +267,7 @@ class GuideHarness(Spinning):
     """arm_guide on the lifts plan, fed the arm world's info and /clock by a test node that
     records its guidance (no bridge: the test is the clock)."""
 
-    def __init__(self, context, **params):
+    def __init__(self, context, namespace='', **params):
         import pybullet
         from sim_bridge.arm_guide_node import ArmGuideNode
         from sim_bridge.worlds.arm import ArmWorld
@@ -276,8 +279,9 @@ class GuideHarness(Spinning):
             pybullet.disconnect(client)
         params = dict({'scenario': 'lifts', 'seed': 1}, **params)
         self.guide = ArmGuideNode(context=context, parameter_overrides=[
-            Parameter(k, value=v) for k, v in params.items()])
-        self.peer = rclpy.create_node('guide_test_peer', context=context)
+            Parameter(k, value=v) for k, v in params.items()], namespace=namespace or None)
+        self.peer = rclpy.create_node('guide_test_peer', context=context,
+                                      namespace=namespace or None)
         self.answers = []
         self.peer.create_subscription(topics.ARM_GUIDANCE.message_class(),
                                       topics.ARM_GUIDANCE.name, self.answers.append,

@@ -236,7 +236,7 @@ def test_a_far_future_step_never_stalls_arm_htm_and_reset_forgets_the_last(conte
 def test_a_far_future_clock_never_silences_arm_guide(context):
     pytest.importorskip('pybullet')
     import test_arm_bridge
-    g = test_arm_bridge.GuideHarness(context)
+    g = test_arm_bridge.GuideHarness(context, namespace='/guards_guide')
     try:
         first = g.tick()
         assert first.header.stamp == topics_stamp(g.ns * 1e-9)
@@ -257,7 +257,7 @@ def test_a_far_future_arm_command_is_dropped_by_the_bridge(context):
     import test_arm_bridge
     from sim_bridge import arm_io
     from sim_bridge.worlds.arm_model import MuscleCommand
-    h = test_arm_bridge._lockstep(context)
+    h = test_arm_bridge._lockstep(context, namespace='/guards_bridge')
     try:
         h.step()
         msg = arm_io.muscle_command_message(MuscleCommand(('triceps',), (1,), (20.0,)),
