@@ -21,8 +21,13 @@ Switching: parameters ``learn`` and ``recall`` (and services ``~/set_learning``,
 and load without touching the running model when the file is bad; ``~/reset`` starts a new
 sequence (TM and filter histories; learned synapses kept).
 
-Bad input never stops the node: a step with a missing or non-finite field is not learned or
-predicted (throttled warning naming the field); in recall the last setpoint is held.  When no
+Bad input never stops the node (:mod:`sensorimotor_common.inputs`): a message whose stamp is
+not a time, is more than ``stamp_tolerance`` from the node's clock (never adopted, so one far
+stamp cannot stall the stream) or not after the last step's, or that names more than
+:data:`MAX_NAMES` joints or units, is dropped; a step with a missing, malformed or non-finite
+field is not learned or predicted; each with a throttled warning naming the field, counted as
+rejected on ``/diagnostics``; in recall the last setpoint is held.  ``~/reset`` also forgets
+the last step's stamp.  When no
 complete step arrives for ``stall_timeout`` wall seconds the node says so (throttled) and, in
 recall, repeats the last setpoint.
 
@@ -49,7 +54,9 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.parameter import Parameter
 
 from sensorimotor_common import topics
-from sensorimotor_common.conversions import ns_to_stamp, stamp_to_ns
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.conversions import ns_to_stamp
+from sensorimotor_common.inputs import check_record, Field, guarded, StampGuard, Warnings
 from sensorimotor_common.lifecycle import AUTOSTART, current_parameters, ManagedNode
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
@@ -66,6 +73,10 @@ REJECTION_TEXT = {           # steps not run, by reason: the /diagnostics senten
     'incomplete': 'step without all three messages',
     'malformed': 'malformed arm message',
     'bad_field': 'field missing or not finite'}
+MAX_NAMES = 64               # joints or units one arm message may name (the arm has 4 and 11)
+# the fields of every arm message the node reads before its values (step_fields reads those)
+PART_FIELDS = (Field('header.stamp', 'stamp'),)
+PART_NAMES = INPUT_NAMES
 
 PARAMETERS = register(NODE_NAME, (
     ParamSpec('model_file', '', 'arm HTM model (.npz) to load at configure; empty = a new '
@@ -142,7 +153,8 @@ class ArmHTMNode(ManagedNode):
         self.steps = 0                 # complete steps the model ran
         self.answered = 0              # complete steps answered on the command topic
         self.rejected = {}             # reason -> count of steps not run
-        self.warnings = {}
+        self.warnings = Warnings(self, WARN_PERIOD)      # warning kind -> count
+        self.stamps = StampGuard(self, self.warnings)
         self.step_times = deque(maxlen=STEP_TIMES_KEPT)
         self.last_setpoint = None
         self.last_prediction = None
@@ -178,7 +190,8 @@ class ArmHTMNode(ManagedNode):
         self._last_ns = None
         for i, topic in enumerate(self.SENSOR_TOPICS):
             self.own(self.create_subscription(
-                topic.message_class(), topic.name, lambda msg, i=i: self._on_part(i, msg),
+                topic.message_class(), topic.name,
+                guarded(self.warnings, topic.name, lambda msg, i=i: self._on_part(i, msg)),
                 topic.qos_profile(), qos_overriding_options=topic.qos_overriding()))
         self._pred_pub = self.own_lifecycle_publisher(
             self._pred_msg, topics.ARM_PREDICTION.name, topics.ARM_PREDICTION.qos_profile())
@@ -245,9 +258,10 @@ class ArmHTMNode(ManagedNode):
         for learn in (True, True, False):
             copy.step(record, learn=learn)
 
-    def _warn(self, key: str, text: str):
-        self.warnings[key] = self.warnings.get(key, 0) + 1
-        self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+    def _warn(self, key: str, text: str, rejected: bool = False):
+        """A throttled warning per kind (:class:`~sensorimotor_common.inputs.Warnings`);
+        ``rejected``: an input dropped, counted on ``/diagnostics`` too."""
+        self.warnings.warn(key, text, rejected=key if rejected else None)
 
     def _update_diagnostics(self):
         d = self.diagnostics
@@ -271,9 +285,11 @@ class ArmHTMNode(ManagedNode):
         for param in params:
             if param.name == 'learn':
                 self.learn = bool(param.value)
+                self.diagnostics.set_model(learning=self.learn)
                 self.get_logger().info(f'Learning {"on" if self.learn else "off"}.')
             elif param.name == 'recall':
                 self.recall = bool(param.value)
+                self.diagnostics.set_model(recall=self.recall)
                 self.get_logger().info(f'Recall {"on" if self.recall else "off"}.')
             elif param.name in self.params:
                 self.params[param.name] = param.value
@@ -338,23 +354,31 @@ class ArmHTMNode(ManagedNode):
     def _on_reset(self, request, response):
         self.model.reset()
         self._pending.clear()
+        self._last_ns = None
+        self.stamps.reset()
         response.success = True
-        response.message = 'sequence reset (TM, classifier and filter histories)'
+        response.message = 'sequence reset (TM, classifier and filter histories; last stamp ' \
+                           'forgotten)'
         self.get_logger().info('Sequence reset.')
         return response
 
     # --- the step -----------------------------------------------------------------------------
     def _on_part(self, index: int, msg):
         """Keep one of a step's three messages; run the step when its three are in.  Ignored
-        while the node is not active."""
+        while the node is not active.  Its stamp and size are checked first (a bad one raises
+        BadField: dropped with a warning by :func:`~sensorimotor_common.inputs.guarded`)."""
         if not self.active:
             return
         self.diagnostics.received(INPUT_NAMES[index])
-        try:
-            ns = stamp_to_ns(msg.header.stamp)
-        except (AttributeError, ValueError, TypeError):
-            self.diagnostics.rejected('message without a valid stamp')
-            self._warn('stamp', 'An arm message without a valid header stamp: ignored.')
+        ns = check_record(msg, PART_FIELDS)['header.stamp']
+        for attr in ('name', 'position', 'velocity', 'effort', 'motor_position',
+                     'motor_velocity', 'spring_elongation', 'force', 'setpoint', 'control_mode'):
+            n = len(getattr(msg, attr, ()))
+            if n > MAX_NAMES:
+                self._warn('oversized', f'{PART_NAMES[index]}.{attr} has {n} entries, more '
+                           f'than {MAX_NAMES}: dropped.', rejected=True)
+                return
+        if not self.stamps.check(PART_NAMES[index], ns, monotonic=False):
             return
         if self._last_ns is not None and ns <= self._last_ns:
             self.diagnostics.rejected('message not after the last step')
@@ -508,6 +532,7 @@ class ArmHTMNode(ManagedNode):
         return text
 
 
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``arm_htm --ros-args -p fields_file:=FIELDS.yaml [-p recall:=true]``."""
     def on_exit(node):

@@ -22,8 +22,10 @@ NaN when none), the command, ``stop_reason`` (its STOP_* constant), ``step_time`
 the step inside the node; :func:`estimate_from_message` gives it back as a dict).
 
 Bad input never crashes the node and never lets the robot walk blind: a frame of the wrong
-size or encoding, a frame without the landmark, NaN anywhere in the decision, or an error in
-the core gives a throttled warning and the STOP command (zero Twist).
+size or encoding, a frame stamped more than ``stamp_tolerance`` from the node's clock, a
+frame without the landmark, NaN anywhere in the decision, or an error in the core gives a
+throttled warning and the STOP command (zero Twist); a docking state or world info with a
+bad field is dropped with a throttled warning naming it (:mod:`sensorimotor_common.inputs`).
 
 Learning (``learning`` parameter, or ``~/set_learning``): the agent explores (CACLA's Gaussian)
 and learns (eq. 10-13) from the reward of each step, read from the simulator's
@@ -61,11 +63,12 @@ from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
 
 from sensorimotor_common import topics
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import image_to_array, ns_to_stamp, stamp_to_ns
+from sensorimotor_common.inputs import check_record, Field, guarded, StampGuard, Warnings
 from sensorimotor_common.lifecycle import AUTOSTART, current_parameters, ManagedNode
 from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import run_node
-from sim_bridge.docking_io import state_from_message
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
 NODE_NAME = 'docking'
@@ -76,6 +79,15 @@ AWAIT_TIMEOUT = 0.5             # wall s a frame after ~/reset waits for the tri
 STEP_LENGTH = 0.030             # m, a full step (speed 1)
 STEP_PERIOD = 0.3               # s per step
 FULL_SPEED = STEP_LENGTH / STEP_PERIOD   # m/s of speed 1
+
+STEP_TIMES_KEPT = 100_000      # step times kept (the last ones): bounded for any run
+# the fields of a /sim/docking/state the node reads (learning: the reward of a step)
+STATE_FLAGS = ('collision', 'grasp_executed', 'in_stopping_area', 'grasp_reached')
+STATE_FIELDS = (Field('has_image', 'bool'), Field('image_stamp', 'stamp')) + tuple(
+    Field(name, 'bool') for name in STATE_FLAGS)
+# the fields of the bridge's /sim/world_info the node reads (await_trial_start): the resets
+# so far and the current trial's start (the header stamp)
+WORLD_INFO_FIELDS = (Field('resets', 'int', 0), Field('header.stamp', 'stamp'))
 
 PARAMETERS = register(NODE_NAME, (
     ParamSpec('model_dir', '', 'folder of the DockingAgent model (agent.json + weights, '
@@ -191,9 +203,9 @@ class DockingNode(ManagedNode):
         self.learning = bool(p['learning'])
         self.frames = 0               # frames answered
         self.stops = {}               # stop_reason -> count
-        self.warnings = {}            # warning key -> count
-        self._loggers = {}            # warning key -> child logger
-        self.step_times = []          # wall s inside the node per answered frame
+        self.warnings = Warnings(self, WARN_PERIOD)     # warning kind -> count
+        self.stamps = StampGuard(self, self.warnings)
+        self.step_times = deque(maxlen=STEP_TIMES_KEPT)  # wall s inside the node per frame
         self.trials = 1
         self._reset_trial_state()
         self._states = deque(maxlen=32)
@@ -233,14 +245,16 @@ class DockingNode(ManagedNode):
         self._est_pub = self.own_lifecycle_publisher(
             self._estimate, topics.DOCKING_ESTIMATE.name, topics.DOCKING_ESTIMATE.qos_profile())
         self.own(self.create_subscription(
-            topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name, self._on_image,
+            topics.HEAD_IMAGE.message_class(), topics.HEAD_IMAGE.name,
+            guarded(self.warnings, topics.HEAD_IMAGE.name, self._on_image),
             topics.HEAD_IMAGE.qos_profile(),
             qos_overriding_options=topics.HEAD_IMAGE.qos_overriding()))
         self._set_state_subscription(self.learning)
         if p['await_trial_start']:
             t = topics.WORLD_INFO
-            self.own(self.create_subscription(t.message_class(), t.name, self._on_world_info,
-                                              t.qos_profile()))
+            self.own(self.create_subscription(
+                t.message_class(), t.name, guarded(self.warnings, t.name, self._on_world_info),
+                t.qos_profile()))
         # steady clock: the waits it ends are wall-time ones, and in a lockstep graph on
         # use_sim_time sim time stands still until this node answers
         self.own(self.create_timer(0.05, self._release_held,
@@ -288,14 +302,9 @@ class DockingNode(ManagedNode):
             copy.step(frame, predictive=self.predictive and copy.elman is not None)
 
     def _warn(self, key: str, text: str):
-        """Count and log a warning, throttled per kind (one child logger per kind: rclpy
-        throttles per logger and call site)."""
-        self.warnings[key] = self.warnings.get(key, 0) + 1
-        self.diagnostics.rejected(key)
-        logger = self._loggers.get(key)
-        if logger is None:
-            logger = self._loggers[key] = self.get_logger().get_child(key)
-        logger.warning(text, throttle_duration_sec=WARN_PERIOD)
+        """Count and log a warning, throttled per kind (:class:`Warnings`), and count it in
+        the diagnostics' rejected inputs."""
+        self.warnings.warn(key, text, rejected=key)
 
     # --- parameters and services --------------------------------------------------------------
     def _set_state_subscription(self, on: bool):
@@ -303,7 +312,8 @@ class DockingNode(ManagedNode):
         if on and self._state_sub is None and self.agent is not None:
             t = topics.DOCKING_STATE
             self._state_sub = self.own(self.create_subscription(
-                t.message_class(), t.name, self._on_state, t.qos_profile()))
+                t.message_class(), t.name, guarded(self.warnings, t.name, self._on_state),
+                t.qos_profile()))
         elif not on and self._state_sub is not None:
             self._owned.remove(self._state_sub)
             self.destroy_subscription(self._state_sub)
@@ -323,7 +333,8 @@ class DockingNode(ManagedNode):
         return SetParametersResult(successful=True)
 
     def _on_world_info(self, msg):
-        resets, start = int(msg.resets), stamp_to_ns(msg.header.stamp)
+        info = check_record(msg, WORLD_INFO_FIELDS)     # BadField: dropped with a warning
+        resets, start = info['resets'], info['header.stamp']
         self._bridge_resets = resets
         if self._awaiting is not None and resets > self._awaiting:
             self._trial_start_ns = start
@@ -347,11 +358,16 @@ class DockingNode(ManagedNode):
         self._episode_over = False
         self._grasp_held = False
         self._last_stamp = None
+        self.stamps.reset()
         self.get_logger().info(f'Trial {self.trials} ({why}): Elman context cleared.')
 
     # --- learning: the reward of a frame's step -----------------------------------------------
     def _on_state(self, msg):
-        state = state_from_message(msg)
+        """A docking state: its fields checked (a bad one is dropped with a warning by
+        :func:`~sensorimotor_common.inputs.guarded`), then paired with its frame."""
+        checked = check_record(msg, STATE_FIELDS)
+        state = {name: checked[name] for name in STATE_FLAGS}
+        state['image_stamp_ns'] = checked['image_stamp'] if checked['has_image'] else None
         key = state['image_stamp_ns']
         if key is None:
             return                     # a step without a frame (realtime): no decision to pair
@@ -424,6 +440,14 @@ class DockingNode(ManagedNode):
         t0 = time.perf_counter()
         stamp_ns = stamp_to_ns(msg.header.stamp)
         self._frame_id = msg.header.frame_id
+        if not self.stamps.check('frame', stamp_ns, monotonic=False):
+            # answered (a lockstep bridge waits for it), never used, never adopted
+            self._publish(False, 0.0, 0.0, 0.0)
+            self.stops['bad_stamp'] = self.stops.get('bad_stamp', 0) + 1
+            self.frames += 1
+            self._publish_estimate(max(0, stamp_ns), None, False, 0.0, 0.0, 0.0, 'bad_frame',
+                                   time.perf_counter() - t0)
+            return
         if self._awaiting is not None:
             if self._trial_start_ns is None or stamp_ns < self._trial_start_ns:
                 # a frame of the old trial (or the new one's before its announcement): stand
@@ -545,6 +569,7 @@ class DockingNode(ManagedNode):
         return text
 
 
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``docking --ros-args -p model_dir:=M -p mode:=predictive``."""
     def bye(node):

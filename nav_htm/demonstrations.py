@@ -32,6 +32,8 @@ import time
 
 import numpy as np
 
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.atomic import atomic_open
 from sensorimotor_common.conversions import COMPRESSED_DEPTH_FORMAT
 
 COLOR_IN, COLOR_OUT = '/camera/color/image_raw', '/camera/color/image_raw/compressed'
@@ -46,7 +48,11 @@ def compress_bag(src, dst, overwrite: bool = True) -> dict:
     from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import CompressedImage, Image
     from sensorimotor_common.bags import BagWriter, bag_topics, read_messages
+    from sensorimotor_common.atomic import same_place
     from sensorimotor_common.conversions import encode_compressed_depth, image_to_array
+    if same_place(src, dst):
+        raise ValueError(f'refusing to convert {src} into {dst}: reading and writing the '
+                         'same place')
     infos = bag_topics(str(src))
     counts: dict = {}
     with BagWriter(str(dst), overwrite=overwrite) as w:
@@ -156,11 +162,11 @@ def write_manifest(out: Path, rows: list) -> None:
         text = head + section + rest.split(END, 1)[1]
     else:
         text = text.rstrip('\n') + '\n\n' + section + '\n'
-    tmp = out / 'README.md.tmp'
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    with atomic_open(path, 'w') as fh:
+        fh.write(text)
 
 
+@entry_point('nav_demonstrations', ros=True)
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog='nav_demonstrations', description=__doc__.split('\n')[0])
     p.add_argument('--seeds', type=int, nargs='+', default=[1, 2, 3, 4, 5])

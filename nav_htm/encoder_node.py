@@ -21,13 +21,20 @@ m/s, ``angular`` rad/s and the flags ``depth_missing``, ``linear_clipped``,
 motion as fields.  :func:`record_message` and :func:`decode_record` convert between the message
 and the record dict of :func:`sample_record`.
 
-Bad input never stops the node (throttled warnings): an image of the wrong size or encoding is
-dropped; a depth frame that has not arrived ``depth_wait`` wall seconds after its colour frame
-and odometry makes a sample with the depth missing (near bit off, flagged); a duplicate or
-out-of-order stamp is dropped; speeds outside [-50, 50] cm/s or deg/s are clipped and flagged.
+Bad input never stops the node (throttled warnings,
+:mod:`sensorimotor_common.inputs`): an image of the wrong size or encoding is dropped; a
+depth frame that has not arrived ``depth_wait`` wall seconds after its colour frame and
+odometry makes a sample with the depth missing (near bit off, flagged); a duplicate or
+out-of-order stamp is dropped, and so is one more than ``stamp_tolerance`` from the node's
+clock (never adopted, so one bad stamp cannot stall the stream); speeds outside [-50, 50]
+cm/s or deg/s are clipped and flagged.  ``~/reset`` (std_srvs/Trigger) drops every buffered
+frame and forgets the streams' last stamps.  The per-sample stage times keep the last
+:data:`STAGE_LOG_ROWS` samples.
 """
 from __future__ import annotations
 
+from collections import deque
+from dataclasses import replace
 import json
 import math
 from pathlib import Path
@@ -41,8 +48,10 @@ from rclpy.node import Node
 from nav_htm.encoding import NavEncoder, NavEncodingConfig
 from nav_htm.image_category import ImageCategoryClassifier
 from sensorimotor_common import topics
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import (finite_twist, image_to_array, ns_to_stamp,
                                              sdr_to_msg, stamp_to_ns)
+from sensorimotor_common.inputs import check_record, Field, guarded, StampGuard, Warnings
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
@@ -50,6 +59,7 @@ NODE_NAME = 'nav_htm_encoder'
 WARN_PERIOD = 5.0
 CLASSIFIER_FILE = 'image_category.npz'
 _BUFFER = 8  # stamps kept per stream while waiting for the other streams
+STAGE_LOG_ROWS = 100_000   # stage-time rows kept (the last ones): bounded memory for any run
 
 PARAMETERS = register(NODE_NAME, (
     ParamSpec('model_dir', '', 'folder of the trained model (holds the image category '
@@ -141,14 +151,14 @@ class NavEncoderNode(Node):
         h, w = self.classifier.image_shape
         self.image_size = (w, h)
         self.samples = 0
-        self.stage_times = []         # per sample: STAGES (stamp, perf_counter times)
-        self.warnings = {}            # warning key -> count (tests and the final log line)
+        self.stage_times = deque(maxlen=STAGE_LOG_ROWS)   # per sample: STAGES
+        self.warnings = Warnings(self)    # warning kind -> count (tests, the final log line)
+        self.stamps = StampGuard(self, self.warnings)
         # stamp ns -> ((H, W, 3) uint8 frame, its encoding, perf_counter at its callback)
         self._color = {}
         self._t_callback = 0.0        # perf_counter at the entry of the current callback
         self._depth = {}              # stamp ns -> (H, W) depth array
         self._odom = {}               # stamp ns -> (v, w)
-        self._last = {'color': None, 'depth': None, 'odom': None}
         self._pending_since = {}      # colour stamp -> wall time it had colour and odometry
         self._last_sample_ns = None
         self._cmd = (0.0, 0.0)
@@ -168,13 +178,16 @@ class NavEncoderNode(Node):
         self._image_subs = []
         for topic, cb in ((topics.COLOR_IMAGE, self._on_color),
                           (topics.DEPTH_IMAGE, self._on_depth), motion):
-            sub = self.create_subscription(topic.message_class(), topic.name, cb,
+            sub = self.create_subscription(topic.message_class(), topic.name,
+                                           guarded(self.warnings, topic.name, cb),
                                            topic.qos_profile(),
                                            qos_overriding_options=topic.qos_overriding())
             if topic is not motion[0]:
                 self._image_subs.append(sub)
         self.sensors_matched = False
         self.create_timer(0.05, self._check_pending, clock=self._steady)
+        from std_srvs.srv import Trigger
+        self.create_service(Trigger, '~/reset', self._on_reset)
         # compile the feature kernel now, not on the first sample
         self.classifier.predict_index(np.zeros((h, w, 3), np.uint8))
         from sensorimotor_common.diagnostics import NodeDiagnostics
@@ -188,20 +201,25 @@ class NavEncoderNode(Node):
 
     # --- helpers ------------------------------------------------------------------------------
     def _warn(self, key: str, text: str):
-        self.warnings[key] = self.warnings.get(key, 0) + 1
-        self.diagnostics.rejected(key)
-        self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+        self.warnings.warn(key, text, rejected=key)
 
     def _fresh(self, stream: str, ns: int) -> bool:
-        """False (with a warning) for a stamp not newer than the last one of ``stream``."""
-        last = self._last[stream]
-        if last is not None and ns <= last:
-            kind = 'Duplicate' if ns == last else 'Out-of-order'
-            self._warn('stamp', f'{kind} {stream} stamp {ns * 1e-9:.3f} s (last '
-                       f'{last * 1e-9:.3f} s): dropped.')
-            return False
-        self._last[stream] = ns
-        return True
+        """False (with a warning) for a stamp not newer than the last one of ``stream``, or
+        far from the node's clock (:class:`~sensorimotor_common.inputs.StampGuard`)."""
+        return self.stamps.check(stream, ns)
+
+    def _on_reset(self, request, response):
+        """~/reset: drop the buffered frames and forget the last stamps of every stream."""
+        self._color.clear()
+        self._depth.clear()
+        self._odom.clear()
+        self._pending_since.clear()
+        self._last_sample_ns = None
+        self.stamps.reset()
+        response.success = True
+        response.message = 'encoder reset: buffers dropped, stamps forgotten'
+        self.get_logger().info('Reset: buffers dropped, stamps forgotten.')
+        return response
 
     @staticmethod
     def _keep(buffer: dict, ns: int, value):
@@ -352,8 +370,8 @@ class NavEncoderNode(Node):
             # composed (nav_htm_composed): the record goes to the Nav-HTM node in this
             # process first, as the dict decode_record would give (without the bits, which
             # it does not read; a copy, as checking normalizes in place); the topics follow
-            self.sink(checked_record({k: v for k, v in rec.items() if k != 'bits'}),
-                      time.perf_counter())
+            self.sink(checked_record({k: v for k, v in rec.items() if k != 'bits'},
+                                     self.encoder.width), time.perf_counter())
         if publish_record:
             self._rec_pub.publish(record_message(rec, self.encoder.width, self._frame_id))
         if self._sdr_pub.get_subscription_count():
@@ -399,46 +417,71 @@ def encoding_of(model_dir: str):
     return load_config(model_dir).encoding
 
 
-def decode_record(msg, width: int = 1024) -> dict:
-    """Check a sensorimotor_interfaces/NavRecord and return the record dict of
-    :func:`sample_record` (``min_depth_m`` NaN when missing); ValueError naming what is
-    wrong."""
-    rec = {'stamp_ns': stamp_to_ns(msg.header.stamp), 'seq': int(msg.seq),
-           'category': int(msg.category), 'label': msg.label, 'confidence': msg.confidence,
-           'min_depth_m': msg.min_depth, 'near': bool(msg.near),
-           'depth_missing': bool(msg.depth_missing), 'v_mps': msg.linear,
-           'w_radps': msg.angular, 'v_clipped': bool(msg.linear_clipped),
-           'w_clipped': bool(msg.angular_clipped)}
-    if msg.sdr.active:
-        if msg.sdr.width and msg.sdr.width != width:
-            raise ValueError(f'record SDR width {msg.sdr.width}, expected {width}')
-        rec['bits'] = list(msg.sdr.active)
-    return checked_record(rec, width)
+def record_fields(categories: int = 64, width: int = 1024) -> tuple:
+    """The fields of a record dict (:func:`sample_record`, handed over in-process) the
+    Nav-HTM node reads, with their limits (:class:`~sensorimotor_common.inputs.Field`):
+    ``categories`` image categories of the model, an SDR ``width`` bits wide."""
+    return (
+        Field('stamp_ns', 'stamp'),
+        Field('category', 'int', 0, max(0, int(categories) - 1)),
+        Field('v_mps', 'float', -100.0, 100.0),
+        Field('w_radps', 'float', -100.0, 100.0),
+        Field('min_depth_m', 'float', 0.0, 1e3, required=False, nullable=True,
+              default=float('nan')),
+        Field('seq', 'int', 0, required=False),
+        Field('bits', 'int_array', 0, int(width) - 1, required=False, max_length=int(width)),
+    )
 
 
-def checked_record(rec: dict, width: int = 1024) -> dict:
-    """Check a record dict (of a /nav_htm/record message, or :func:`sample_record` handed
-    over in-process) and normalize it in place: ``min_depth_m`` None -> NaN, floats;
-    ValueError naming what is wrong."""
-    for key in ('stamp_ns', 'category', 'v_mps', 'w_radps'):
-        if key not in rec:
-            raise ValueError(f'record has no {key!r}')
-    for key in ('v_mps', 'w_radps'):
-        if not isinstance(rec[key], (int, float)) or not math.isfinite(rec[key]):
-            raise ValueError(f'record {key} must be a finite number, got {rec[key]!r}')
-    d = rec.get('min_depth_m')
-    rec['min_depth_m'] = float('nan') if d is None else float(d)
-    if 'bits' in rec:
-        bits = np.asarray(rec['bits'], dtype=np.int64)
-        if bits.size and (bits.min() < 0 or bits.max() >= width):
-            raise ValueError(f'record bits outside [0, {width})')
+RECORD_FIELDS = record_fields()
+# sensorimotor_interfaces/NavRecord field -> the record dict key it gives
+MESSAGE_KEYS = (('header.stamp', 'stamp_ns'), ('seq', 'seq'), ('category', 'category'),
+                ('linear', 'v_mps'), ('angular', 'w_radps'), ('min_depth', 'min_depth_m'),
+                ('sdr.active', 'bits'))
+
+
+def message_fields(categories: int = 64, width: int = 1024) -> tuple:
+    """The fields of a NavRecord message the Nav-HTM node reads: the limits of
+    :func:`record_fields` under the message's names (``min_depth`` NaN: no depth frame),
+    and ``sdr.width`` 0 (no SDR) or ``width``."""
+    by_key = {f.name: f for f in record_fields(categories, width)}
+    return tuple(replace(by_key[key], name=name, required=True) for name, key in MESSAGE_KEYS) \
+        + (Field('sdr.width', 'int', choices=(0, int(width))),)
+
+
+def decode_record(msg, width: int = 1024, fields=None) -> dict:
+    """A sensorimotor_interfaces/NavRecord, every field the node reads checked against
+    ``fields`` (default :func:`message_fields` for ``width`` bits), as the record dict of
+    :func:`sample_record` (``min_depth_m`` NaN when missing; ``bits`` only when the SDR is
+    not empty); :class:`~sensorimotor_common.inputs.BadField` (a ValueError) naming the
+    first bad field."""
+    checked = check_record(msg, fields if fields is not None else message_fields(width=width))
+    rec = {key: checked[name] for name, key in MESSAGE_KEYS}
+    if len(rec['bits']):
+        rec['bits'] = rec['bits'].tolist()
+    else:
+        del rec['bits']
+    rec.update(label=msg.label, confidence=msg.confidence, near=bool(msg.near),
+               depth_missing=bool(msg.depth_missing), v_clipped=bool(msg.linear_clipped),
+               w_clipped=bool(msg.angular_clipped))
     return rec
 
 
-__all__ = ['NavEncoderNode', 'PARAMETERS', 'checked_record', 'decode_record', 'load_classifier',
-           'record_message', 'sample_record']
+def checked_record(rec, width: int = 1024, fields=None) -> dict:
+    """The checked fields of a record (:func:`sample_record` handed over in-process, or
+    anything with these fields): a new dict of
+    :func:`record_fields` (``fields``, default for ``width`` bits) with ``min_depth_m``
+    None -> NaN; :class:`~sensorimotor_common.inputs.BadField` (a ValueError) naming the
+    first bad field."""
+    return check_record(rec, fields if fields is not None else record_fields(width=width))
 
 
+__all__ = ['NavEncoderNode', 'PARAMETERS', 'RECORD_FIELDS', 'checked_record', 'decode_record',
+           'load_classifier', 'message_fields', 'record_fields', 'record_message',
+           'sample_record']
+
+
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``nav_htm_encoder --ros-args -p model_dir:=MODEL -p use_sim_time:=true``."""
     def on_exit(node):

@@ -28,7 +28,8 @@ Services: ``~/set_learning`` (std_srvs/SetBool, same as the ``learn`` parameter)
 ``~/save_model`` (std_srvs/Trigger: :meth:`NavHTM.save` into ``save_dir`` or ``model_dir``,
 new files first and the manifest replaced last, so a crash leaves a loadable model),
 ``~/reset`` (std_srvs/Trigger: sequence reset; in closed loop the next motion comes from the
-sensors again).  The model folder is never written except through ``~/save_model``.
+sensors again; the last record stamp is forgotten).  The model folder is never written except
+through ``~/save_model``.
 
 A managed node (:mod:`sensorimotor_common.lifecycle`): ``configure`` loads the model (a model
 that does not load fails the transition, one ERROR line, the node stays unconfigured),
@@ -36,9 +37,16 @@ that does not load fails the transition, one ERROR line, the node stays unconfig
 zero Twist and ignores records until the next ``activate``.  With ``autostart`` (the default)
 the node does both at start, and a model that does not load is a one-line refusal to start
 (exit 1).
+
+Bad records never stop the node (:mod:`sensorimotor_common.inputs`): every field is checked
+(:func:`~nav_htm.encoder_node.message_fields`) and a bad record is dropped with a throttled
+warning naming the field; a record stamped not after the last one, or more than
+``stamp_tolerance`` from the node's clock, is dropped (a far one is never adopted).  The
+step and stage times keep the last :data:`~nav_htm.encoder_node.STAGE_LOG_ROWS` steps.
 """
 from __future__ import annotations
 
+from collections import deque
 import dataclasses
 import math
 from pathlib import Path
@@ -49,9 +57,11 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.parameter import Parameter
 
-from nav_htm.encoder_node import decode_record, write_stage_log
+from nav_htm.encoder_node import decode_record, message_fields, STAGE_LOG_ROWS, write_stage_log
 from sensorimotor_common import topics
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import ns_to_stamp, stamp_to_ns
+from sensorimotor_common.inputs import guarded, StampGuard, Warnings
 from sensorimotor_common.lifecycle import AUTOSTART, current_parameters, ManagedNode
 from sensorimotor_common.model_services import learning_service, save_service
 from sensorimotor_common.node_runner import events_executor, run_node
@@ -124,12 +134,13 @@ class NavHTMNode(ManagedNode):
         self.steps = 0
         self.retrievals = 0
         self.max_likelihood = 0.0
-        self.step_times = []          # wall s of each model step (the core, not DDS)
-        self.stage_times = []         # per step: STAGES (stamp, perf_counter times)
-        self.warnings = {}
+        self.step_times = deque(maxlen=STAGE_LOG_ROWS)    # wall s of each model step
+        self.stage_times = deque(maxlen=STAGE_LOG_ROWS)   # per step: STAGES
+        self.warnings = Warnings(self)
+        self.stamps = StampGuard(self, self.warnings)
+        self.message_fields = None     # the record's field checks (set by configure)
         self.last_prediction = None
         self._feedback = None         # closed loop: (v, w) fed back as the next motion input
-        self._last_ns = None
         self._record_topic = bool(record_topic)
         self._record_sub = None
         self._cmd_pub = None
@@ -150,6 +161,9 @@ class NavHTMNode(ManagedNode):
         if p['warm_up']:
             self._warm_up(p['model_dir'])
         self.model = model
+        encoding = model.config.encoding
+        self.message_fields = message_fields(len(encoding.categories), encoding.total_bits)
+        self.stamps.reset()
         self.learn = bool(p['learn'])
         self._feedback = None
         self._pred_pub = self.own_lifecycle_publisher(
@@ -163,7 +177,8 @@ class NavHTMNode(ManagedNode):
             topics.RETRIEVAL_EVENT.qos_profile())
         if self._record_topic:
             self._record_sub = self.own(self.create_subscription(
-                topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name, self._on_record,
+                topics.NAV_RECORD.message_class(), topics.NAV_RECORD.name,
+                guarded(self.warnings, topics.NAV_RECORD.name, self._on_record),
                 topics.NAV_RECORD.qos_profile()))
             # steady clock: with use_sim_time there is no /clock before the bridge starts
             self._match_timer = self.own(self.create_timer(
@@ -217,9 +232,7 @@ class NavHTMNode(ManagedNode):
         copy.reset()
 
     def _warn(self, key: str, text: str):
-        self.warnings[key] = self.warnings.get(key, 0) + 1
-        self.diagnostics.rejected(key)
-        self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+        self.warnings.warn(key, text, rejected=key)
 
     # --- parameters and services --------------------------------------------------------------
     def _on_parameters(self, params):
@@ -235,6 +248,7 @@ class NavHTMNode(ManagedNode):
     def _on_reset(self, request, response):
         self.model.reset()
         self._feedback = None
+        self.stamps.reset()
         response.success = True
         response.message = 'sequence reset'
         self.get_logger().info('Sequence reset.')
@@ -242,16 +256,14 @@ class NavHTMNode(ManagedNode):
 
     # --- the step -----------------------------------------------------------------------------
     def _on_record(self, msg):
+        """A ``/nav_htm/record`` message: decoded and every field checked (a bad one raises
+        a BadField, which :func:`~sensorimotor_common.inputs.guarded` turns into a throttled
+        warning), then one step."""
         t_record = time.perf_counter()
         if not self.active:
             return                     # inactive: inputs are ignored
         self.diagnostics.received('record')
-        try:
-            rec = decode_record(msg)
-        except ValueError as exc:
-            self._warn('record', f'Bad record on {topics.NAV_RECORD.name}: {exc}; ignored.')
-            return
-        self.take_record(rec, t_record)
+        self.take_record(decode_record(msg, fields=self.message_fields), t_record)
 
     def take_record(self, rec: dict, t_record: float):
         """One step on a checked record (:func:`~nav_htm.encoder_node.decode_record` of a
@@ -261,11 +273,8 @@ class NavHTMNode(ManagedNode):
         if not self.active:
             return
         ns = int(rec['stamp_ns'])
-        if self._last_ns is not None and ns <= self._last_ns:
-            self._warn('stamp', f'Record stamp {ns * 1e-9:.3f} s not after the last one '
-                       f'({self._last_ns * 1e-9:.3f} s): ignored.')
+        if not self.stamps.check('record', ns):
             return
-        self._last_ns = ns
         if self._feedback is not None:
             v_in, w_in = self._feedback
         else:
@@ -375,6 +384,7 @@ def retrieval_from_message(msg) -> dict:
             'retrieved_from': None if msg.retrieved_from < 0 else int(msg.retrieved_from)}
 
 
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``nav_htm --ros-args -p model_dir:=MODEL -p closed_loop:=true``."""
     def on_exit(node):

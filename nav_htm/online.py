@@ -40,11 +40,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 from pathlib import Path
 import sys
-import tempfile
 import time
+
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.atomic import atomic_open
 
 __all__ = ['behaviours', 'stop_distance', 'route_from_bag', 'run_end', 'main']
 
@@ -197,11 +198,9 @@ def _quantiles(values_s) -> dict:
 
 def write_json(path: Path, data: dict):
     """Write JSON atomically (temp file + os.replace)."""
-    fd, tmp = tempfile.mkstemp(prefix=path.name + '.', suffix='.tmp', dir=path.parent)
-    with os.fdopen(fd, 'w') as fh:
+    with atomic_open(path, 'w') as fh:
         json.dump(data, fh, indent=1, sort_keys=True)
         fh.write('\n')
-    os.replace(tmp, path)
 
 
 class _Listener:
@@ -478,6 +477,7 @@ def run(args) -> dict:
     }
 
 
+@entry_point('nav_htm_online', ros=True)
 def main(argv=None) -> int:
     """Entry point (see the module docstring)."""
     args = _parser().parse_args(argv)

@@ -26,6 +26,8 @@ import subprocess
 import sys
 import time
 
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.atomic import atomic_open
 from sensorimotor_common.process_graph import executable_path, ProcessGraphError
 
 # part name -> (executable, arguments given the report folder)
@@ -85,6 +87,7 @@ def headline_figures(results: dict) -> dict:
     return out
 
 
+@entry_point('main_job')
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='main_job', description=__doc__.split('\n\n')[0])
     parser.add_argument('--out', default='reports', help='report folder (default reports/)')
@@ -106,10 +109,8 @@ def main(argv=None) -> int:
         print(f'{name:10} {res["status"]:8} {res.get("wall_s", 0):8.1f}  '
               f'{res.get("output", res.get("error", res.get("last_line", "")))}')
     summary = out / 'results.json'
-    tmp = summary.with_suffix('.json.tmp')
-    tmp.write_text(json.dumps({'parts': results, **headline_figures(results)}, indent=2)
-                   + '\n')
-    os.replace(tmp, summary)
+    with atomic_open(summary, 'w') as fh:
+        fh.write(json.dumps({'parts': results, **headline_figures(results)}, indent=2) + '\n')
     print(summary)
     return 0 if all(r['status'] == 'ok' for r in results.values()) else 1
 

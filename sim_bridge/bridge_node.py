@@ -51,6 +51,8 @@ from rclpy.node import Node
 from sensorimotor_interfaces.srv import ResetTrial
 
 from sensorimotor_common import topics
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.inputs import guarded, Warnings
 from sensorimotor_common.node_runner import run_node
 from sensorimotor_common.parameters import declare
 from sim_bridge.node_parameters import BRIDGE_PARAMETERS
@@ -116,14 +118,18 @@ class BridgeNode(Node):
         # creation order, so a Bool and a Twist that arrive together are taken Bool first.
         grasp = getattr(self._io, 'GRASP_TOPIC', None)
         self._grasp = False
+        self.warnings = Warnings(self, WARN_PERIOD)
         self._grasp_sub = None if grasp is None else self.create_subscription(
-            grasp.message_class(), grasp.name, self._on_grasp, grasp.qos_profile())
+            grasp.message_class(), grasp.name,
+            guarded(self.warnings, grasp.name, self._on_grasp), grasp.qos_profile())
         self._stamped = bool(getattr(self._io, 'STAMPED_COMMANDS', False))
         if self._stamped:
             # one subscription per command topic; answers to the current observation counted
             self._cmd_subs = {t.name: self.create_subscription(
                 t.message_class(), t.name,
-                lambda msg, name=t.name: self._on_stamped_command(name, msg), t.qos_profile())
+                guarded(self.warnings, t.name,
+                        lambda msg, name=t.name: self._on_stamped_command(name, msg)),
+                t.qos_profile())
                 for t in self._io.COMMAND_TOPICS}
             self._answers = {name: 0 for name in self._cmd_subs}
             self._obs_stamp_ns = 0
@@ -132,7 +138,9 @@ class BridgeNode(Node):
         else:
             cmd = self._io.COMMAND_TOPIC
             self._cmd_sub = self.create_subscription(cmd.message_class(), cmd.name,
-                                                     self._on_command, cmd.qos_profile())
+                                                     guarded(self.warnings, cmd.name,
+                                                             self._on_command),
+                                                     cmd.qos_profile())
         self._command = self._io.zero_command()
         self._command_time = None     # wall time of the last finite command (realtime timeout)
         self.steps = 0
@@ -180,11 +188,14 @@ class BridgeNode(Node):
     # --- commands -----------------------------------------------------------------------------
     def _on_command(self, msg):
         """Store the command (stop on NaN/inf); in lockstep it releases the waiting step."""
-        if self._grasp_sub is not None:
-            command = self._io.command_from_message(msg, grasp=self._grasp)
-            self._grasp = False
-        else:
-            command = self._io.command_from_message(msg)
+        try:
+            if self._grasp_sub is not None:
+                command = self._io.command_from_message(msg, grasp=self._grasp)
+                self._grasp = False
+            else:
+                command = self._io.command_from_message(msg)
+        except (ValueError, OverflowError):
+            command = None      # a command the world cannot take: stop (and step on)
         self.diagnostics.received('cmd_vel')
         if command is None:
             self.diagnostics.rejected('non-finite command')
@@ -203,13 +214,26 @@ class BridgeNode(Node):
 
     def _on_stamped_command(self, topic_name: str, msg):
         """Fold a stamped command into the pending one; count it if it answers the current
-        observation, and step once every matched publisher has answered (lockstep)."""
+        observation, and step once every matched publisher has answered (lockstep).  A
+        message stamped more than ``stamp_tolerance`` ahead of the current observation (the
+        bridge's own sim clock) is dropped with a throttled warning."""
+        stamp_ns = self._io.stamp_ns_of(msg)
+        now_ns = self._trial_start_ns + int(round(self._obs.time * 1e9))
+        tol_ns = int(round(self.params['stamp_tolerance'] * 1e9))
+        if tol_ns > 0 and stamp_ns - now_ns > tol_ns:
+            self.warnings.warn('stamp_clock', f'{topic_name}: stamp {stamp_ns * 1e-9:.3f} s is '
+                               f'{(stamp_ns - now_ns) * 1e-9:.3g} s ahead of the sim clock '
+                               f'({now_ns * 1e-9:.3f} s; stamp_tolerance '
+                               f'{tol_ns * 1e-9:g} s): dropped.',
+                               rejected=f'{topic_name}: stamp ahead of the clock')
+            return
         try:
             self._command, problems = self._io.merge(self._command, topic_name, msg)
         except (TypeError, ValueError, AttributeError) as exc:
             problems = [f'{topic_name} message not understood ({exc}): ignored']
         for text in problems:
-            self.get_logger().warning(text, throttle_duration_sec=WARN_PERIOD)
+            self.warnings.warn(f'command {topic_name}', text,
+                               rejected=f'{topic_name}: dropped' if 'dropped' in text else None)
         now = time.monotonic()
         self._command_time = now
         if topic_name == self._io.COMMAND_TOPICS[-1].name:
@@ -514,6 +538,7 @@ def _world_io(name: str):
     return importlib.import_module(WORLD_IO[name])
 
 
+@entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``sim_bridge --ros-args -p world:=corridor -p mode:=lockstep ...``."""
     def summary(node):

@@ -24,7 +24,9 @@ import signal
 import sys
 import time
 
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common import topics
+from sensorimotor_common.atomic import atomic_open
 from sensorimotor_common.conversions import quaternion_to_yaw
 from sensorimotor_common.process_graph import NodeProcess, ProcessGraph, ProcessGraphError
 from sim_bridge import corridor_graph
@@ -148,7 +150,7 @@ def read_bag(bag: Path, decode: bool = True) -> dict:
     types: dict = {}
     for path in files:
         with open(path, 'rb') as fh:
-            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            reader = make_reader(fh, validate_crcs=True, decoder_factories=[DecoderFactory()])
             if decode:
                 it = reader.iter_decoded_messages(log_time_order=True)
                 for schema, channel, message, decoded in it:
@@ -284,11 +286,11 @@ def write_summary(path: Path, summary: dict, bridge_summary: str, bag: Path, opt
                   'world': summary['world'], 'topics': summary['rows'],
                   'route': summary['route'], 'behaviours': summary['behaviours'],
                   'categories': summary['categories'], 'bridge': bridge_summary})
-    tmp = path.with_suffix('.json.tmp')
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True) + '\n')
-    os.replace(tmp, path)
+    with atomic_open(path, 'w') as fh:
+        fh.write(json.dumps(data, indent=2, sort_keys=True) + '\n')
 
 
+@entry_point('corridor_demo')
 def main(argv=None) -> int:
     opts = parse_args(sys.argv[1:] if argv is None else argv)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')

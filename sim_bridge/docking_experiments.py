@@ -34,6 +34,8 @@ import numpy as np
 from docking_predictor.agent import DockingAgent
 from threadpoolctl import threadpool_limits
 from docking_predictor import training as T
+from sensorimotor_common.cli import entry_point
+from sensorimotor_common.atomic import atomic_open
 from sim_bridge.docking_trials import DockingTrial
 from sim_bridge.worlds.docking import DockingWorld, WalkCommand, quiet_stdout
 
@@ -344,6 +346,7 @@ def _train(bags, out, config, trial_trials, compare_table2, log, ElmanParams) ->
     return report
 
 
+@entry_point('docking_train')
 def train_main(argv=None) -> int:
     """``docking_train``: demonstration bags -> agent model directories."""
     ap = argparse.ArgumentParser(description='Train the docking agents (seed 001) from the '
@@ -377,11 +380,9 @@ def _config(hidden, elman_epochs, cacla_epochs, table2, seed):
 
 
 def _atomic_json(path: str, data) -> None:
-    tmp = path + '.tmp'
-    with open(tmp, 'w', encoding='utf-8') as fh:
+    with atomic_open(path, 'w') as fh:
         json.dump(data, fh, indent=1, sort_keys=True, default=_jsonable)
         fh.write('\n')
-    os.replace(tmp, path)
 
 
 def _jsonable(v):
@@ -759,6 +760,7 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
     return path
 
 
+@entry_point('docking_experiments')
 def main(argv=None) -> int:
     """``docking_experiments``: train if needed, run Tables 3/4 and Fig. 5, write the report."""
     ap = argparse.ArgumentParser(description="The paper's docking trials (seed 001 Tables 3, 4 "

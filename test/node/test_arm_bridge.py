@@ -26,11 +26,14 @@ BL = MUSCLE_NAMES.index('biceps_longus')
 class Harness(Spinning):
     """The arm bridge plus a test node that records the arm topics and commands the arm."""
 
-    def __init__(self, context, **params):
+    def __init__(self, context, namespace='', **params):
+        """``namespace``: the graph's (relative topics), apart from other tests' nodes."""
         params.setdefault('world', 'arm')
         overrides = [Parameter(k, value=v) for k, v in params.items()]
-        self.bridge = BridgeNode(context=context, parameter_overrides=overrides)
-        self.node = rclpy.create_node('arm_bridge_test', context=context)
+        self.bridge = BridgeNode(context=context, parameter_overrides=overrides,
+                                 namespace=namespace or None)
+        self.node = rclpy.create_node('arm_bridge_test', context=context,
+                                      namespace=namespace or None)
         self.got = {t.name: [] for t in arm_io.PUBLISHED_TOPICS}
         for t in arm_io.PUBLISHED_TOPICS:
             self.node.create_subscription(t.message_class(), t.name,
@@ -80,11 +83,11 @@ class Harness(Spinning):
         self.node.destroy_node()
 
 
-def _lockstep(context, **extra):
+def _lockstep(context, namespace='', **extra):
     params = dict(mode='lockstep', wait_for_command_publishers=2, wait_for_subscribers=1,
                   lockstep_timeout=60.0)
     params.update(extra)
-    h = Harness(context, **params)
+    h = Harness(context, namespace=namespace, **params)
     h.spin_until(lambda: len(h.joints) == 1 and len(h.muscles) == 1)
     return h
 
@@ -340,3 +343,58 @@ def test_guide_answers_each_observation_exactly_once(context):
     finally:
         h.close()
         guide.destroy_node()
+
+
+class GuideHarness(Spinning):
+    """arm_guide on the lifts plan, fed the arm world's info and /clock by a test node that
+    records its guidance (no bridge: the test is the clock)."""
+
+    def __init__(self, context, namespace='', **params):
+        import pybullet
+        from sim_bridge.arm_guide_node import ArmGuideNode
+        from sim_bridge.worlds.arm import ArmWorld
+        from sensorimotor_common.world_info import to_message
+        client = pybullet.connect(pybullet.DIRECT)
+        try:
+            description = ArmWorld(client, seed=0).describe()
+        finally:
+            pybullet.disconnect(client)
+        params = dict({'scenario': 'lifts', 'seed': 1}, **params)
+        self.guide = ArmGuideNode(context=context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()], namespace=namespace or None)
+        self.peer = rclpy.create_node('guide_test_peer', context=context,
+                                      namespace=namespace or None)
+        self.answers = []
+        self.peer.create_subscription(topics.ARM_GUIDANCE.message_class(),
+                                      topics.ARM_GUIDANCE.name, self.answers.append,
+                                      topics.ARM_GUIDANCE.qos_profile())
+        self.info = self.peer.create_publisher(topics.WORLD_INFO.message_class(),
+                                               topics.WORLD_INFO.name,
+                                               topics.WORLD_INFO.qos_profile())
+        self.clock = self.peer.create_publisher(topics.CLOCK.message_class(), topics.CLOCK.name,
+                                                topics.CLOCK.qos_profile())
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.guide)
+        self.executor.add_node(self.peer)
+        self.good_info = to_message(description, {'trial_start_ns': 0})
+        self.ns = 0
+        self.spin_until(lambda: self.info.get_subscription_count()
+                        and self.clock.get_subscription_count()
+                        and self.guide._guidance_pub.get_subscription_count())
+        self.info.publish(self.good_info)
+        self.spin_until(lambda: self.guide.guide is not None)
+
+    def tick(self):
+        """The next good clock stamp (20 ms on): answered, with its stamp."""
+        from rosgraph_msgs.msg import Clock
+        from sensorimotor_common.conversions import ns_to_stamp
+        self.ns += PERIOD_NS
+        n = len(self.answers)
+        self.clock.publish(Clock(clock=ns_to_stamp(self.ns)))
+        self.spin_until(lambda: len(self.answers) > n)
+        return self.answers[-1]
+
+    def close(self):
+        self.executor.shutdown()
+        self.guide.destroy_node()
+        self.peer.destroy_node()

@@ -154,7 +154,7 @@ def test_reset_seeds_the_random_start_and_refuses_bad_input(context):
         reply = g.reset(seed=-5)
         assert not reply.success and 'seed' in reply.message
         n = g.count(topics.DOCKING_STATE)
-        s = g.step(0.1)                              # still alive, the refused reset did nothing
+        s = g.step(0.1)                              # still alive
         assert g.count(topics.DOCKING_STATE) == n + 1 and s['time'] == 0.0
     finally:
         g.close()

@@ -132,7 +132,7 @@ def test_nav_record_round_trip():
     assert math.isnan(back.pop('min_depth_m'))
     assert back == {k: v for k, v in rec.items() if k != 'min_depth_m'}
     msg.sdr.active = [1, 2000]
-    with pytest.raises(ValueError, match='bits'):
+    with pytest.raises(ValueError, match='sdr.active'):
         decode_record(msg)
 
 
