@@ -40,9 +40,9 @@ CONSOLE_SCRIPTS = [
     'bag_info = sensorimotor_common.bag_info:main',
     # the managed nodes' transitions (a stand-in for `ros2 lifecycle`)
     'lifecycle = sensorimotor_common.lifecycle:main',
-    # HTM core: SP + TM speed benchmark (issue 3)
+    # HTM core: SP + TM speed benchmark
     'htm_benchmark = htm_core.benchmark:main',
-    # HTM anomaly detector on the Numenta Anomaly Benchmark (issue 3 item 9)
+    # HTM anomaly detector on the Numenta Anomaly Benchmark
     'nab_detector = htm_core.nab_detector:main',
     'nab_corpus = htm_core.nab_corpus:main',
     'nab_stream_benchmark = htm_core.stream_benchmark:main',

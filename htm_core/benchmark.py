@@ -1,4 +1,4 @@
-"""``htm_benchmark``: microseconds per Spatial Pooler + Temporal Memory step (issue 3, item 8).
+"""``htm_benchmark``: microseconds per Spatial Pooler + Temporal Memory step.
 
 Stream (the one htm.core's figures were measured on): 50 random input SDRs of 41 active bits in
 1024, presented as a repeating sequence, each presentation with 4 of its active bits moved to
@@ -28,7 +28,7 @@ import numpy as np
 
 from sensorimotor_common.cli import entry_point
 
-REFERENCE = {   # htm.core 2.2.0 C++ on this kind of machine (issue 3): (learn, infer) us/step
+REFERENCE = {   # htm.core 2.2.0 C++ on this kind of machine: (learn, infer) us/step
     'A': (600.0, 61.0),
     'B': (156.0, 76.0),
 }
@@ -56,7 +56,8 @@ def run_config(name, warmup=500, steps=3000, seed=42, paper=False, interleaved=F
     from htm_core.spatial_pooler import SpatialPooler, SpatialPoolerConfig
     from htm_core.temporal_memory import TemporalMemory, TemporalMemoryConfig
     radius = -1 if name == 'A' else 16
-    # knobs the issue leaves open: htm.core's defaults (no stimulus threshold, no boosting),
+    # knobs the benchmark stream leaves open: htm.core's defaults (no stimulus threshold, no
+    # boosting),
     # or with --paper seed 000 Table 1 (minimum overlap 5, linear boosting up to 2)
     extra = (dict(stimulus_threshold=5, boost_mode='linear', max_boost=2.0) if paper else
              dict(stimulus_threshold=0, boost_mode='none'))

@@ -1,5 +1,5 @@
 """Named, frozen HTM parameter sets: seed 000 Table 1, seed 002 Table I, the benchmark
-stream of issue 3 item 8, and Numenta's NAB detector.
+stream (the speed benchmark), and Numenta's NAB detector.
 
 Each function returns a :class:`ModelParams`: keyword dictionaries for
 ``SpatialPoolerConfig`` / ``TemporalMemoryConfig`` (built lazily by :meth:`ModelParams.sp_config`
@@ -24,7 +24,7 @@ cells            32      TM ``cells_per_column``
 Th_act           14      TM ``activation_threshold`` (segment active, temporal pooling)
 Th_seg           15      not mapped: the cell-model description of the same segment
                          threshold as Th_act; one activation threshold exists, Th_act's
-                         14 is used (issue 3 item 8 uses 14 too)
+                         14 is used (the benchmark stream uses 14 too)
 Th_per           0.2     TM ``connected_permanence``: the general "potential synapse ->
                          valid synapse" threshold of the cell model; read as the distal one
                          because the proximal one has its own entry
@@ -290,12 +290,12 @@ def arm_recall(value_range=(0.0, 1.0), n: int = 396, w: int = 21, steps=tuple(ra
                    name='arm_recall')
 
 
-# ---- issue 3 item 8: benchmark stream -----------------------------------------------------
+# ---- the speed benchmark's stream --------------------------------------------------------------
 def benchmark_stream(potential_radius=None) -> ModelParams:
-    """The benchmark of issue 3 item 8: 1024-bit input (41 active), 2048 columns (64 x 32),
+    """The speed benchmark's stream: 1024-bit input (41 active), 2048 columns (64 x 32),
     32 cells, 40 active columns, global inhibition, potential pool over the whole input at
     80 % (``potential_radius=16`` for seed 000's variant), connected 0.2; TM activation 14,
-    minimum 10, 20 new synapses, +-0.1, 128 segments per cell.  Values the issue leaves
+    minimum 10, 20 new synapses, +-0.1, 128 segments per cell.  Values it leaves
     open: NuPIC SP defaults (active inc 0.05, inactive dec 0.008, stimulus 0, no boosting)
     and TM defaults (initial 0.21, connected 0.5)."""
     radius = 1024 if potential_radius is None else int(potential_radius)
@@ -312,7 +312,7 @@ def benchmark_stream(potential_radius=None) -> ModelParams:
               permanence_decrement=0.1, predicted_segment_decrement=0.0,
               max_new_synapse_count=20, max_segments_per_cell=128, max_synapses_per_segment=64)
     return ModelParams(name='benchmark_stream', sp=sp, tm=tm,
-                       source='issue 3 item 8; NuPIC SP/TM defaults for the rest',
+                       source='speed benchmark stream; NuPIC SP/TM defaults for the rest',
                        extras={'num_patterns': 50, 'active_bits': 41, 'moved_bits': 4,
                                'warmup_steps': 500, 'measured_steps': 3000})
 

@@ -61,7 +61,7 @@ the configurations NuPIC ran for NAB (global inhibition, no boosting); boost fac
 local rules keep this package's float64 arithmetic.
 
 Seed 000 Table 1 reading: Th_per = 0.2 ("threshold for the permanence of potential synapse") is
-``syn_perm_connected``, the value the issue's benchmark also uses; Th_syn_per = 0.1 equals
+``syn_perm_connected``, the value the speed benchmark also uses; Th_syn_per = 0.1 equals
 NuPIC's old default ``synPermConnected`` and is the alternative reading (set
 ``syn_perm_connected=0.1`` to follow it).  The "minimum active duty cycle 0.001" is
 ``min_pct_active_duty_cycles`` (and NuPIC's ``min_pct_overlap_duty_cycles`` default).
@@ -80,7 +80,7 @@ _MASK64 = (1 << 64) - 1
 
 @dataclass(frozen=True)
 class SpatialPoolerConfig:
-    """Parameters of the Spatial Pooler (defaults: seed 000 Table 1 / issue 3 benchmark).
+    """Parameters of the Spatial Pooler (defaults: seed 000 Table 1 / the speed benchmark).
 
     Permanences are in [0, 1]; duty cycles are fractions of steps; periods are in steps."""
 

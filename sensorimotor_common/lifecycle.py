@@ -57,6 +57,7 @@ from rclpy.service import Service
 from rclpy.subscription import Subscription
 from rclpy.timer import Timer
 
+from sensorimotor_common.cli import entry_point
 from sensorimotor_common.parameters import ParamSpec
 
 SUCCESS = TransitionCallbackReturn.SUCCESS
@@ -506,6 +507,7 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+@entry_point('lifecycle', ros=True)
 def main(argv=None) -> int:
     """Entry point (see the module docstring); exit 1 when the node or the transition fails."""
     args = _parser().parse_args(argv)

@@ -34,7 +34,7 @@ slow approach starts 0.3 m before the stop (the depth on the optical axis then r
 each pause lasts 2 s, a turn is the fixed joystick sequence for its nominal angle (90 deg: four
 20 deg/s seconds and one 10 deg/s second; the heading error it leaves is corrected while
 driving), no hold after a turn, a final wait of 3 s.  Runs then differ only by the world's seeded
-start jitter, wheel-speed and sensor noise.  With ``vary_timing=True`` (session 1's operator)
+start jitter, wheel-speed and sensor noise.  With ``vary_timing=True``
 the seed also varies the timing: ramp 1 or 2 s, approach 0.3 or 0.4 m, pauses 1 or 2 s, an
 optional 1 s hold after a turn, a final wait of 2 to 4 s, and turns end on the measured heading;
 that timing depends on nothing the camera sees, so a model trained on one run cannot predict

@@ -664,7 +664,7 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
         _row('WiFi', t4w, PAPER['table4']['wifi']), '',
         'Reference (not in the paper): the reactive agent under WiFi on the Table 4 seeds:', '',
         hdr_short, _row('WiFi, w/o prediction', wr), '',
-        '## Goal (issue 5)', '',
+        '## Goal', '',
         f'- prediction beats no prediction, LAN: success {t3p["rate"]:.2f} vs {t3r["rate"]:.2f}'
         f' ({"yes" if goal["lan_rate_better"] else "NO"}), time {_fmt(t3p["mean_time"])} vs '
         f'{_fmt(t3r["mean_time"])} s ({"yes" if goal["lan_time_faster"] else "NO"})',
@@ -703,7 +703,7 @@ def write_report(out: str, results: dict, training: dict, runtime: dict) -> str:
         'seeds (in-process) and took about 160 s for the two predictors instead of 13 s '
         '(`docking_train --hidden 1500` trains the paper\'s size). Every target after a '
         'demonstration\'s end continues its last step (`after_end`: the robot under latency '
-        'walks on until its stop takes effect); with those steps dropped (session 1) the '
+        'walks on until its stop takes effect); with those steps dropped the '
         'WiFi prediction collapsed onto the percept near the goal (WiFi success 0.20).',
         '', f'CACLA supervised start: {len(training["cacla"]["curve"]["epoch"])} epochs; on the '
         f'demonstrations direction MSE {ac["mse_direction"]:.4f} rad^2, torso MSE '

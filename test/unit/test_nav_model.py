@@ -80,7 +80,7 @@ def test_save_load_round_trip_gives_identical_predictions(trained, tmp_path):
 
 @pytest.fixture(scope='module')
 def trained_paper():
-    # Paper-literal layout with session 1's predictors (alpha 0.002, no predictor-only
+    # Paper-literal layout with the first predictors (alpha 0.002, no predictor-only
     # passes): on this toy route its closed loop keeps cruising at 0.2 m/s (it cannot see
     # the perception), so the clean run is self-consistent and the guard mechanism alone is
     # tested.  With the default layout and predictors the toy closed loop follows the
@@ -95,7 +95,7 @@ def trained_paper():
 @pytest.mark.parametrize('fixture', ['trained_paper', 'trained'])
 def test_impulse_is_detected_replaced_and_later_predictions_stay_right(fixture, request,
                                                                        tmp_path):
-    # trained_paper: session 1's configuration, the TM's anomaly alone; trained: the default
+    # trained_paper: the first configuration, the TM's anomaly alone; trained: the default
     # (echoes, predictor passes, guard rule 'tm_and_predictor')
     model, recs, _ = request.getfixturevalue(fixture)
     model.save(tmp_path / 'm')
