@@ -18,6 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
+from sensorimotor_common.statistics import wilson_interval
+
 __all__ = ['VARIANTS', 'ClosedLoopRun', 'drive_route', 'route_completed', 'wilson_interval']
 
 VARIANTS = {
@@ -46,16 +48,6 @@ the open door, stopped 0.40 +- 0.10 m before the closed door, turned left 0.40 +
 the chair, stopped 0.40 +- 0.10 m before the cabinet at the end."""
 
 
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple:
-    """95 % Wilson score interval (low, high) of a rate ``successes / n``; (nan, nan) for
-    n = 0."""
-    if n <= 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    den = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1.0 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 def route_completed(behaviours: dict) -> bool:

@@ -36,6 +36,7 @@ from threadpoolctl import threadpool_limits
 from docking_predictor import training as T
 from sensorimotor_common.cli import entry_point
 from sensorimotor_common.atomic import atomic_open
+from sensorimotor_common.statistics import wilson_interval
 from sim_bridge.docking_trials import DockingTrial
 from sim_bridge.worlds.docking import DockingWorld, WalkCommand, quiet_stdout
 
@@ -54,15 +55,6 @@ LOST_STEPS = 3       # halted and not seen for more than this many steps: the tr
 
 
 # -- statistics ----------------------------------------------------------------------------------
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """95 % Wilson score interval of a success rate."""
-    if n <= 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    den = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 def summarise(results: list[dict]) -> dict:
