@@ -157,17 +157,33 @@ class LiveRun:
         self.log(f'  {self.name}: {self.wall:.0f} s wall; arm_htm: {self.node_summary}')
         return self.bag
 
+    def recording(self, timeout: float = 900.0):
+        """Run the graph (:meth:`run`) and read its bag: an :class:`ArmRecording` of every step, or
+        ValueError when the recording misses a step the bridge published (its figures would
+        then come from another run than the seed's)."""
+        from arm_conditioning.dataset import ArmRecording
+        rec = ArmRecording.from_bag(self.run(timeout))
+        expected = int(math.ceil(self.duration / CONTROL_PERIOD - 1e-6)) + 1
+        stamps = rec.stamps_ns - rec.stamps_ns[0]
+        step_ns = int(round(CONTROL_PERIOD * 1e9))
+        if len(rec.stamps_ns) != expected or rec.stamps_ns[0] != 0 or \
+                np.any(np.diff(stamps) != step_ns):
+            raise ValueError(
+                f'{self.bag} holds {len(rec.stamps_ns)} of the {expected} steps the bridge '
+                f'published (from {rec.stamps_ns[0] * 1e-9:.2f} s, {rec.dropped} incomplete): '
+                'the recorder missed part of the run')
+        return rec
+
 
 # ---- 1. pose prediction ----------------------------------------------------------------------
 def part_pose(opts, out: Path, log) -> tuple:
-    from arm_conditioning.dataset import ArmRecording
     fields_file = Path(opts.fields)
     config = ArmModelConfig.read(fields_file)
     if config.predicted_field != ELBOW:
         raise ValueError(f'{fields_file} predicts {config.predicted_field}, not {ELBOW}')
     run = LiveRun('pose', out, 'handshake', opts.seed, opts.pose_seconds,
                   {'fields_file': str(fields_file.resolve()), 'learn': True}, log=log)
-    rec = ArmRecording.from_bag(run.run())
+    rec = run.recording()
     if rec.predictions is None:
         raise ValueError('the live run recorded no predictions')
     x = rec.column(ELBOW)
@@ -363,7 +379,7 @@ def part_recall(opts, out: Path, log) -> tuple:
                    'recall_unit': 'biceps_longus', 'recall_step': 1,
                    'setpoint_min': field.minval, 'setpoint_max': field.maxval},
                   guide={'teach_until': lead}, log=log)
-    rec = ArmRecording.from_bag(run.run())
+    rec = run.recording()
     yl = rec.column(SETPOINT)
     i0 = int(np.searchsorted(rec.times, lead - 1e-6))
     sine = an.SineDynamics.fit(yl[:i0], period) if i0 > period else \
@@ -629,7 +645,7 @@ def part_reaction(opts, out: Path, log) -> tuple:
                    'recall_unit': 'biceps_longus', 'recall_step': int(opts.reaction_step),
                    'setpoint_min': motor.minval, 'setpoint_max': motor.maxval},
                   guide={'teach_until': 0.0}, log=log)
-    rec = ArmRecording.from_bag(run.run())
+    rec = run.recording()
     elbow, knob, x = rec.column(ELBOW), rec.column(KNOB), rec.column(MOTOR)
     stims = an.stimulus_onsets(knob)
     window = int(3.0 / CONTROL_PERIOD)

@@ -5,8 +5,10 @@ specs, in start order: the recorder (first, so it misses nothing), ``arm_htm`` (
 configured, which loads the model and compiles its kernels, and activated before anything
 moves), the guide (the person and the experimenter) and the lockstep bridge with the
 Myorobotics arm (last: it waits for the three command publishers, the guide's two and the HTM
-node's, and the recorder).  ``arm_experiments`` runs these specs as processes
-(``LiveRun``); ``launch/arm_htm.launch.py`` launches the same specs
+node's, and for two readers of each sensor stream, the HTM node and the recorder, so the
+recording holds every step).  The sensor streams are offered and recorded reliably, as in the
+demonstration graph (:mod:`applications.arm_graph`).  ``arm_experiments`` runs these specs
+as processes (``LiveRun``); ``launch/arm_htm.launch.py`` launches the same specs
 (``sensorimotor_common.graph_launch``); ``test/system/test_executables.py`` checks they agree.
 Pure data: importing this module loads no ROS.
 """
@@ -31,6 +33,7 @@ def htm_graph(bag: str, scenario: str, seed: int, duration: float, htm: dict,
     ``model_file``, ``learn``, ``recall_from``, ...), ``guide`` more guide parameters, the
     run recorded into ``bag``."""
     from sensorimotor_common.process_graph import NodeProcess
+    from applications.arm_graph import RECORD_QOS_FILE, RELIABLE_SENSORS
     from applications.corridor_graph import config_path
     steps = int(math.ceil(float(duration) / CONTROL_PERIOD - 1e-6))
     guide_params = {'use_sim_time': True, 'scenario': scenario, 'seed': int(seed),
@@ -38,7 +41,8 @@ def htm_graph(bag: str, scenario: str, seed: int, duration: float, htm: dict,
                     'wait_for_command_subscribers': 2, **(guide or {})}
     return [
         NodeProcess('bag_recorder', 'bag_record', arguments=[
-            '-o', str(bag), '--use-sim-time', '--header-stamp', *RECORDED_TOPICS],
+            '-o', str(bag), '--use-sim-time', '--header-stamp',
+            '--qos-profile-overrides-path', config_path(RECORD_QOS_FILE), *RECORDED_TOPICS],
             ready=r'recording into', namespace=namespace),
         NodeProcess('arm_htm', 'arm_htm', params_files=[config_path('arm_htm.yaml')],
                     params={'use_sim_time': True, **htm}, ready=r'arm_htm ready',
@@ -48,7 +52,8 @@ def htm_graph(bag: str, scenario: str, seed: int, duration: float, htm: dict,
         NodeProcess('sim_bridge', 'sim_bridge', params_files=[config_path('sim_bridge.yaml')],
                     params={'world': 'arm', 'mode': 'lockstep', 'seed': int(seed),
                             'gui': False, 'duration': steps * CONTROL_PERIOD,
-                            'wait_for_command_publishers': 3, 'wait_for_subscribers': 1,
-                            'lockstep_timeout': 5.0},
+                            'wait_for_command_publishers': 3,   # the guide's two, arm_htm's
+                            'wait_for_subscribers': 2,          # arm_htm and the recorder
+                            'lockstep_timeout': 5.0, **RELIABLE_SENSORS},
                     ready=r'sim_bridge ready', namespace=namespace),
     ]

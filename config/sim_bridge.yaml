@@ -16,7 +16,7 @@ sim_bridge:
     max_steps: 0                 # 0 = unlimited
     duration: 0.0                # sim s, 0 = unlimited
     wait_for_command_publishers: 1  # lockstep: first observation once a commander is there
-    wait_for_subscribers: 0      # lockstep: ... and this many ground-truth pose subscribers
+    wait_for_subscribers: 0      # lockstep: ... and this many readers of each observed stream
     discovery_timeout: 30.0      # wall s
     latency: none                # docking only: none | lan | wifi (paper Table 1)
     camera_share: 0.5            # docking only: share of each cycle latency on the camera

@@ -48,7 +48,9 @@ FRAME_TOPICS = (topics.TF, topics.TF_STATIC, topics.ROBOT_DESCRIPTION)
 PUBLISHED_TOPICS = SENSOR_TOPICS + FRAME_TOPICS
 COMMAND_TOPICS = (topics.ARM_MUSCLE_COMMAND, topics.ARM_GUIDANCE)
 COMMAND_TOPIC = topics.ARM_MUSCLE_COMMAND
-POSE_TOPIC = topics.ARM_JOINT_STATES          # what wait_for_subscribers counts
+# what wait_for_subscribers counts: each stamped sensor stream (a reader of the arm, such as
+# arm_htm or a recorder, reads all three)
+WAITED_TOPICS = (topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS)
 WORLD_INFO_TOPIC = topics.WORLD_INFO
 STAMPED_COMMANDS = True
 KNOB_NAME = 'stimulus_knob'

@@ -39,7 +39,7 @@ PUBLISHED_TOPICS = (topics.CLOCK, topics.HEAD_IMAGE, topics.HEAD_CAMERA_INFO,
                     topics.ROBOT_DESCRIPTION)
 COMMAND_TOPIC = topics.CMD_VEL
 GRASP_TOPIC = topics.GRASP
-POSE_TOPIC = topics.GROUND_TRUTH_POSE
+WAITED_TOPICS = (topics.GROUND_TRUTH_POSE,)      # what wait_for_subscribers counts
 WORLD_INFO_TOPIC = topics.WORLD_INFO
 URDF_FILE = 'nao_standin.urdf'                # sim_bridge/models; the world names it too
 # bridge parameters handed to the DockingWorld constructor (see world_arguments)

@@ -35,8 +35,9 @@ BRIDGE_PARAMETERS = (
     ParamSpec('duration', 0.0, 'stop after this much sim time, s; 0 = unlimited', 0.0, 1e7),
     ParamSpec('wait_for_command_publishers', 1, 'lockstep: publish the first observation only '
               'once this many command publishers are matched', 0, 100),
-    ParamSpec('wait_for_subscribers', 0, 'lockstep: and once the ground-truth pose topic has '
-              'this many matched subscribers', 0, 100),
+    ParamSpec('wait_for_subscribers', 0, 'lockstep: and once each stream the world names has '
+              'this many matched subscribers (the ground-truth pose; the arm\'s joint, muscle '
+              'and stimulus states)', 0, 100),
     ParamSpec('discovery_timeout', 30.0, 'lockstep: wall seconds to wait for those matches '
               'before starting anyway', 0.0, 600.0),
     # docking world only (sim_bridge/docking_io.py WORLD_PARAMETERS; other worlds ignore them)

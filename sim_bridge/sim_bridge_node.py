@@ -288,10 +288,11 @@ class BridgeNode(Node):
 
     def _discovered(self) -> bool:
         p = self.params
-        pose = self._pubs[self._io.POSE_TOPIC.name]
         subs = self._cmd_subs.values() if self._stamped else (self._cmd_sub,)
+        readers = min(self._pubs[t.name].get_subscription_count()
+                      for t in self._io.WAITED_TOPICS)
         ok = (sum(sub.get_publisher_count() for sub in subs) >= p['wait_for_command_publishers']
-              and pose.get_subscription_count() >= p['wait_for_subscribers'])
+              and readers >= p['wait_for_subscribers'])
         if not ok:
             self._matched_since = None
             return False

@@ -71,6 +71,25 @@ def _lockstep(context, namespace='', **extra):
     return h
 
 
+def test_lockstep_starts_only_once_every_sensor_stream_has_its_readers(context):
+    # a second reader (a recorder) of the joint states alone must not start the run: the
+    # muscle and stimulus streams it has not matched yet would lose their first steps
+    with Harness(context, namespace='readers', mode='lockstep', wait_for_command_publishers=2,
+                 wait_for_subscribers=2, lockstep_timeout=60.0) as h:
+        reader = rclpy.create_node('second_reader', context=context, namespace='readers')
+        h.executor.add_node(reader)
+        try:
+            recorded(reader, (topics.ARM_JOINT_STATES,))
+            h.spin_for(1.5)
+            assert len(h.joints) == 0
+            recorded(reader, (topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS))
+            h.spin_until(lambda: len(h.joints) == 1, timeout=10.0)
+            assert h.stamp() == 0
+        finally:
+            h.executor.remove_node(reader)
+            reader.destroy_node()
+
+
 def test_lockstep_waits_for_every_publisher_of_every_command_topic(context):
     with _lockstep(context) as h:
         assert h.stamp() == 0

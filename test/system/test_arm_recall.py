@@ -14,7 +14,6 @@ pytest.importorskip('rclpy')
 pytest.importorskip('sensorimotor_interfaces.msg')
 
 from arm_conditioning import analysis as an  # noqa: E402
-from arm_conditioning.dataset import ArmRecording  # noqa: E402
 from applications.arm_experiments import LiveRun  # noqa: E402
 from arm_conditioning.model import ArmModelConfig, FieldEncoding  # noqa: E402
 from sensorimotor_common.process_graph import executable_path, ProcessGraphError  # noqa: E402
@@ -40,13 +39,14 @@ def recall_run(tmp_path_factory):
                   {'fields_file': str(fields), 'learn': True, 'learn_until': TEACH,
                    'recall_from': TEACH, 'setpoint_min': -0.002, 'setpoint_max': 0.035},
                   guide={'teach_until': TEACH}, log=lambda *_: None)
-    return ArmRecording.from_bag(run.run(timeout=600)), run
+    return run.recording(timeout=600), run
 
 
 def test_every_step_was_run_and_answered(recall_run):
     rec, run = recall_run
     steps = int(round((TEACH + RECALL) / 0.02))
-    assert len(rec) >= steps and rec.dropped == 0
+    # every observation from t = 0 (the bridge waits for both readers of each sensor stream)
+    assert len(rec) == steps + 1 and rec.stamps_ns[0] == 0 and rec.dropped == 0
     P = rec.predictions
     assert P is not None and np.isfinite(P['raw'][-1]).all()
     t = rec.times
