@@ -100,7 +100,7 @@ def drive_route(model, classifier, seed: int, variant: str = 'default', max_step
         for _ in range(int(max_steps)):
             k, _ = classifier.predict_index(obs.color, 'rgb8')
             d = roi_min_depth(obs.depth)
-            b = landmark_bearing(obs.color, obs.depth, model.config.encoding.bearing_params)
+            b = landmark_bearing(obs.color, obs.depth, model.config.encoding.bearing)
             inputs.append((int(k), d, *feedback, b))
             t0 = time.perf_counter()
             p = model.step(int(k), d, *feedback, b)

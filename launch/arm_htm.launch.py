@@ -13,30 +13,28 @@ lockstep bridge with the Myorobotics arm: the very specs ``arm_experiments`` run
 with the scenario; stop the rest with Ctrl-C.
 """
 from applications.arm_htm_graph import htm_graph
-from sensorimotor_common.graph_launch import launch_description, launch_nodes
+from sensorimotor_common.graph_launch import launch_description
 
+# name -> (default, description); the default's type is the argument's (and namespace:=)
 ARGUMENTS = {
     'fields_file': ('', 'model config of a new model (the winner arm_field_search wrote)'),
     'model_file': ('', 'a saved arm model (.npz) instead of fields_file'),
     'scenario': ('handshake', 'handshake | lifts | stimulus_lifts | sine_setpoint'),
-    'seed': ('2', 'seed of the world and the guide'),
-    'duration': ('60.0', 's of sim time'),
-    'learn': ('true', 'learn online'),
-    'recall_from': ('-1.0', 'sim time, s, from which recall drives the muscle; < 0 = never'),
+    'seed': (2, 'seed of the world and the guide'),
+    'duration': (60.0, 's of sim time'),
+    'learn': (True, 'learn online'),
+    'recall_from': (-1.0, 'sim time, s, from which recall drives the muscle; < 0 = never'),
     'output': ('arm_htm_bag', 'bag directory to create'),
-    'namespace': ('', 'namespace of the whole graph, e.g. /arm2'),
 }
 
 
-def _nodes(context):
-    c = context.launch_configurations
-    htm = {'learn': c['learn'].lower() == 'true', 'recall_from': float(c['recall_from'])}
-    for key in ('fields_file', 'model_file'):
-        if c[key]:
-            htm[key] = c[key]
-    return launch_nodes(htm_graph(c['output'], c['scenario'], int(c['seed']),
-                                  float(c['duration']), htm, namespace=c['namespace']))
+def graph(a: dict) -> list:
+    """The graph's NodeProcess specs for the typed launch arguments ``a``."""
+    htm = {'learn': a['learn'], 'recall_from': a['recall_from']}
+    htm.update({k: a[k] for k in ('fields_file', 'model_file') if a[k]})
+    return htm_graph(a['output'], a['scenario'], a['seed'], a['duration'], htm,
+                     namespace=a['namespace'])
 
 
 def generate_launch_description():
-    return launch_description(ARGUMENTS, _nodes)
+    return launch_description(ARGUMENTS, graph)

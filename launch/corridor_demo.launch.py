@@ -8,24 +8,25 @@ runs as processes (``applications.corridor_graph.processes``, turned into launch
 ``namespace:=/robot2`` moves the whole graph (and its /clock).  The demonstrator exits at the
 end of the route; stop the rest with Ctrl-C.
 """
-from sensorimotor_common.graph_launch import launch_description, launch_nodes
 from applications.corridor_graph import processes
+from sensorimotor_common.graph_launch import launch_description
 
+# name -> (default, description); the default's type is the argument's (and namespace:=)
 ARGUMENTS = {
-    'seed': ('0', 'seed of the world and the demonstration'),
+    'seed': (0, 'seed of the world and the demonstration'),
     'mode': ('lockstep', 'lockstep | realtime'),
-    'gui': ('false', 'pybullet GUI'),
+    'gui': (False, 'pybullet GUI'),
     'output': ('corridor_bag', 'bag directory to create'),
-    'namespace': ('', 'namespace of the whole graph, e.g. /robot2'),
 }
 
 
-def _nodes(context):
-    c = context.launch_configurations
-    return launch_nodes(processes(c['output'], seed=int(c['seed']),
-                                  realtime=c['mode'] == 'realtime',
-                                  gui=c['gui'].lower() == 'true', namespace=c['namespace']))
+def graph(a: dict) -> list:
+    """The graph's NodeProcess specs for the typed launch arguments ``a``."""
+    if a['mode'] not in ('lockstep', 'realtime'):
+        raise ValueError(f"mode:={a['mode']!r}: expected lockstep or realtime")
+    return processes(a['output'], seed=a['seed'], realtime=a['mode'] == 'realtime',
+                     gui=a['gui'], namespace=a['namespace'])
 
 
 def generate_launch_description():
-    return launch_description(ARGUMENTS, _nodes)
+    return launch_description(ARGUMENTS, graph)

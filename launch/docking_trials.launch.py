@@ -9,25 +9,23 @@ runs (``applications.docking_trials_dds.trial_graph``, turned into launch Nodes 
 (sensorimotor_interfaces/ResetTrial) and ``/docking/reset``.
 """
 from applications.docking_trials_dds import trial_graph
-from sensorimotor_common.graph_launch import launch_description, launch_nodes
+from sensorimotor_common.graph_launch import launch_description
 
+# name -> (default, description); the default's type is the argument's (and namespace:=)
 ARGUMENTS = {
     'model': ('', 'folder of the DockingAgent model (required)'),
     'mode': ('predictive', 'predictive | reactive'),
     'latency': ('none', 'none | lan | wifi'),
-    'seed': ('1', 'seed of the first trial'),
-    'learning': ('false', 'trial learning (CACLA) on'),
-    'namespace': ('', 'namespace of the whole graph, e.g. /robot2'),
+    'seed': (1, 'seed of the first trial'),
+    'learning': (False, 'trial learning (CACLA) on'),
 }
 
 
-def _nodes(context):
-    c = context.launch_configurations
-    return launch_nodes(trial_graph(c['model'], mode=c['mode'], latency=c['latency'],
-                                    seed=int(c['seed']),
-                                    learning=c['learning'].lower() == 'true',
-                                    namespace=c['namespace']))
+def graph(a: dict) -> list:
+    """The graph's NodeProcess specs for the typed launch arguments ``a``."""
+    return trial_graph(a['model'], mode=a['mode'], latency=a['latency'], seed=a['seed'],
+                       learning=a['learning'], namespace=a['namespace'])
 
 
 def generate_launch_description():
-    return launch_description(ARGUMENTS, _nodes)
+    return launch_description(ARGUMENTS, graph)

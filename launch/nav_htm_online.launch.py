@@ -9,28 +9,27 @@ corridor bridge, and with ``bag:=DIR`` the recorder: the very specs ``nav_htm_on
 ``sensorimotor_common.graph_launch``).  ``namespace:=/robot2`` moves the whole graph.
 """
 from applications.nav_htm_online import online_graph
-from sensorimotor_common.graph_launch import launch_description, launch_nodes
+from sensorimotor_common.graph_launch import launch_description
 
+# name -> (default, description); the default's type is the argument's (and namespace:=)
 ARGUMENTS = {
     'model': ('', 'model folder written by nav_htm_train (required)'),
-    'seed': ('1', 'seed of the corridor world'),
-    'max_steps': ('200', 'bridge steps before it stops'),
-    'impulse_step': ('0', 'prediction that gets the impulse (0 = none)'),
-    'impulse_amplitude': ('15.0', 'impulse, cm/s'),
-    'composed': ('false', 'encoder and Nav-HTM node in one process'),
+    'seed': (1, 'seed of the corridor world'),
+    'max_steps': (200, 'bridge steps before it stops'),
+    'impulse_step': (0, 'prediction that gets the impulse (0 = none)'),
+    'impulse_amplitude': (15.0, 'impulse, cm/s'),
+    'composed': (False, 'encoder and Nav-HTM node in one process'),
     'bag': ('', 'record the run into this bag directory (empty = no recording)'),
-    'namespace': ('', 'namespace of the whole graph, e.g. /robot2'),
 }
 
 
-def _nodes(context):
-    c = context.launch_configurations
-    return launch_nodes(online_graph(
-        c['model'], seed=int(c['seed']), max_steps=int(c['max_steps']),
-        impulse_step=int(c['impulse_step']), impulse_amplitude=float(c['impulse_amplitude']),
-        composed=c['composed'].lower() == 'true', bag=c['bag'] or None,
-        namespace=c['namespace']))
+def graph(a: dict) -> list:
+    """The graph's NodeProcess specs for the typed launch arguments ``a``."""
+    return online_graph(a['model'], seed=a['seed'], max_steps=a['max_steps'],
+                        impulse_step=a['impulse_step'],
+                        impulse_amplitude=a['impulse_amplitude'], composed=a['composed'],
+                        bag=a['bag'] or None, namespace=a['namespace'])
 
 
 def generate_launch_description():
-    return launch_description(ARGUMENTS, _nodes)
+    return launch_description(ARGUMENTS, graph)

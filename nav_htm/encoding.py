@@ -140,27 +140,19 @@ class NavEncodingConfig:
     bearing_thresholds : (float, float)
         deg; the bearing states' edges: within the first the landmark is straight ahead,
         between the two slightly off, beyond the second well off ((3, 8)).
-    bearing_limit : float
-        deg; a landmark farther off the optical axis counts as none in view (20).
-    bearing_band : float
-        Half height of the image band searched, as a share of the image height around the
-        middle row (0.05).
-    bearing_saturation : float
-        HSV saturation from which a pixel is a coloured landmark pixel (0.35; walls, floor
-        and ceiling are nearly grey).
-    bearing_cool : float
-        A grey landmark pixel (the cabinet): blue above red by this share of the value and a
-        value of at least 40 % (0.04; the beige walls and grey floor are warm or neutral, the
-        dim far corridor is darker).
-    bearing_near : float
-        m; landmark pixels nearer than this do not count (what the robot is about to reach or
-        has just reached, such as the landmark it stopped at; 1.0).
-    bearing_min_share : float
-        Share of the band's pixels the landmark must cover (0.002).
+    bearing : BearingParams
+        How the landmark pixels are found (:class:`sensorimotor_common.rgbd.BearingParams`:
+        the band searched, 5 % of the image height each side of the middle row; a coloured
+        pixel from HSV saturation 0.35, as walls, floor and ceiling are nearly grey; a grey
+        landmark pixel, the cabinet, blue above red by 4 % of a value of at least 40 %, as the
+        beige walls and grey floor are warm or neutral; pixels nearer than 1 m ignored, what
+        the robot is about to reach or has just reached; at least 0.2 % of the band's pixels;
+        a landmark more than 20 deg off the optical axis counts as none in view).
     total_bits : int
         Width of the SDR (1024); the bits after the fields are reserved zeros.
     """
 
+    # eq. (13): image category, depth bit (of the central ROI's minimum), the two speeds
     categories: tuple = CATEGORIES
     category_bits: int = 16
     category_active: int = 3
@@ -172,6 +164,7 @@ class NavEncodingConfig:
     speed_bits: int = 256
     speed_active: int = 21
     speed_range: tuple = (-50.0, 50.0)
+    # in the reserved bits: the range, the two echoes, the landmark bearing
     range_bits: int = 150
     range_active: int = 21
     range_limits: tuple = (0.2, 4.0)
@@ -181,12 +174,7 @@ class NavEncodingConfig:
     near_echo_threshold: float = NEAR_DISTANCE_M
     bearing_active: int = 31
     bearing_thresholds: tuple = BEARING_STEPS_DEG
-    bearing_limit: float = 20.0
-    bearing_band: float = 0.05
-    bearing_saturation: float = 0.35
-    bearing_cool: float = 0.04
-    bearing_near: float = 1.0
-    bearing_min_share: float = 0.002
+    bearing: BearingParams = BearingParams()
     total_bits: int = 1024
 
     def __post_init__(self):
@@ -260,14 +248,13 @@ class NavEncodingConfig:
             raise ValueError(f'bearing_thresholds must be increasing positive degrees, got '
                              f'{self.bearing_thresholds!r}')
         object.__setattr__(self, 'bearing_thresholds', th)
-        for name, lo_, hi_ in (('bearing_limit', th[-1], 90.0), ('bearing_band', 0.0, 0.5),
-                               ('bearing_saturation', 0.0, 1.0), ('bearing_cool', 0.0, 1.0),
-                               ('bearing_near', 0.0, 100.0), ('bearing_min_share', 0.0, 1.0)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, numbers.Real) or \
-                    not (math.isfinite(v) and lo_ <= v <= hi_):
-                raise ValueError(f'{name} must be a number in [{lo_}, {hi_}], got {v!r}')
-            object.__setattr__(self, name, float(v))
+        if isinstance(self.bearing, dict):          # from a saved model's JSON
+            object.__setattr__(self, 'bearing', BearingParams(**self.bearing))
+        if not isinstance(self.bearing, BearingParams):
+            raise ValueError(f'bearing must be BearingParams, got {self.bearing!r}')
+        if self.bearing.limit < th[-1]:
+            raise ValueError(f'bearing limit {self.bearing.limit} deg is below the last '
+                             f'bearing threshold {th[-1]} deg')
         if self.fields_width > self.total_bits:
             raise ValueError(f'total_bits {self.total_bits} smaller than the fields '
                              f'({self.fields_width} bits)')
@@ -289,23 +276,15 @@ class NavEncodingConfig:
         return 2 * len(self.bearing_thresholds) + 2
 
     @property
-    def bearing_params(self) -> BearingParams:
-        """The ``bearing_*`` fields as :func:`sensorimotor_common.rgbd.landmark_bearing` takes
-        them."""
-        return BearingParams(band=self.bearing_band, saturation=self.bearing_saturation,
-                             cool=self.bearing_cool, near=self.bearing_near,
-                             min_share=self.bearing_min_share, limit=self.bearing_limit)
-
-    @property
     def bearing_bits(self) -> int:
         """Width of the bearing field (126 by default, 0 without it)."""
         return self.bearing_states * self.bearing_active if self.bearing_active else 0
 
     def bearing_state(self, bearing_deg) -> int:
         """Code of a landmark bearing in deg (left positive): 0 = right beyond the largest
-        threshold (up to ``bearing_limit``) ... ``2 * len(thresholds)`` = left beyond it;
+        threshold (up to ``bearing.limit``) ... ``2 * len(thresholds)`` = left beyond it;
         ``bearing_states - 1`` = none in view (NaN, None or beyond the limit)."""
-        if bearing_deg is None or not abs(float(bearing_deg)) <= self.bearing_limit:
+        if bearing_deg is None or not abs(float(bearing_deg)) <= self.bearing.limit:
             return self.bearing_states - 1
         edges = [-t for t in reversed(self.bearing_thresholds)] + list(self.bearing_thresholds)
         return int(np.searchsorted(np.asarray(edges), float(bearing_deg), side='right'))
@@ -316,8 +295,8 @@ class NavEncodingConfig:
         k = int(state)
         if not 0 <= k < self.bearing_states - 1:
             return math.nan
-        edges = ([-self.bearing_limit] + [-t for t in reversed(self.bearing_thresholds)]
-                 + list(self.bearing_thresholds) + [self.bearing_limit])
+        edges = ([-self.bearing.limit] + [-t for t in reversed(self.bearing_thresholds)]
+                 + list(self.bearing_thresholds) + [self.bearing.limit])
         return 0.5 * (edges[k] + edges[k + 1])
 
     @property

@@ -47,7 +47,7 @@ new one.  No pickle.
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 import json
 import math
 import os
@@ -65,8 +65,11 @@ from htm_core.params import nav_htm as nav_htm_params
 from htm_core.persistence import load_state, save_state
 
 from sensorimotor_common.atomic import atomic_open, read_manifest
+from sensorimotor_common.rgbd import BearingParams
 
 from .encoding import NavEncoder, NavEncodingConfig
+
+_BEARING_FIELDS = {f.name for f in fields(BearingParams)}
 
 __all__ = ['NavHTMConfig', 'NavPrediction', 'NavHTM', 'TrainReport', 'MODEL_KIND',
            'MODEL_VERSION', 'MANIFEST', 'load_config']
@@ -285,6 +288,11 @@ class NavHTMConfig:
             enc = {k: tuple(v) if isinstance(v, list) else v for k, v in d['encoding'].items()}
             # models saved before the near echo had its own threshold read near at the bit's
             enc.setdefault('near_echo_threshold', enc.get('depth_threshold', 0.40))
+            # models saved with the bearing parameters as flat ``bearing_*`` fields
+            flat = {k[len('bearing_'):]: enc.pop(k) for k in list(enc)
+                    if k.startswith('bearing_') and k[len('bearing_'):] in _BEARING_FIELDS}
+            if flat:
+                enc['bearing'] = {**enc.get('bearing', {}), **flat}
             return cls(encoding=NavEncodingConfig(**enc),
                        likelihood=AnomalyLikelihoodConfig(**d['likelihood']),
                        likelihood_threshold=float(d['likelihood_threshold']),

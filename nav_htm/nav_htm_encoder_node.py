@@ -358,7 +358,7 @@ class NavEncoderNode(Node):
         if isinstance(depth, np.ndarray):
             rgb = frame[..., ::-1] if encoding == 'bgr8' else frame
             try:
-                bearing = landmark_bearing(rgb, depth, self.encoder.config.bearing_params)
+                bearing = landmark_bearing(rgb, depth, self.encoder.config.bearing)
             except ValueError as exc:       # e.g. colour and depth frames of other sizes
                 self._warn('bearing', f'No landmark bearing at {ns * 1e-9:.3f} s: {exc}')
         enc = self.encoder.encode_detailed(k, depth, v, w, bearing)

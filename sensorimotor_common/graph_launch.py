@@ -13,7 +13,8 @@ node (``NodeProcess(managed=True)``: ``autostart:=false``) becomes a
 ``launch_ros.actions.LifecycleNode`` with the lifecycle events the runner's
 ``ProcessGraph.start`` stands for: ``configure`` as soon as it runs, ``activate`` when it
 reaches ``inactive``.  :func:`launch_description` is a graph launch file's whole
-``generate_launch_description``: its argument table and the function that builds the nodes.
+``generate_launch_description``: its argument table (typed defaults, :func:`launch_values`)
+and the function that builds the specs from the typed values.
 No ROS import here: launch is imported only by :func:`launch_nodes` and
 :func:`launch_description`.
 """
@@ -46,16 +47,53 @@ def node_arguments(spec) -> dict:
     return out
 
 
-def launch_description(arguments: dict, nodes):
-    """A ``LaunchDescription``: one ``DeclareLaunchArgument`` per entry of ``arguments``
-    (name -> (default, description)), then ``OpaqueFunction(nodes)``, ``nodes(context)``
-    returning the graph's actions (e.g. :func:`launch_nodes` of its specs; needs ROS 2
-    launch)."""
+NAMESPACE_ARGUMENT = ('', 'namespace of the whole graph, e.g. /robot2')
+
+
+def launch_values(arguments: dict, configurations: dict) -> dict:
+    """The launch arguments' values, each of its default's type: ``arguments`` maps a name to
+    (default, description), the default a str, int, float or bool; ``configurations`` the
+    strings ``ros2 launch`` was given (``name:=value``; missing ones take the default).
+    ``namespace`` is always there.  ValueError names an argument that does not parse."""
+    out = {}
+    for name, (default, _) in {**arguments, 'namespace': NAMESPACE_ARGUMENT}.items():
+        text = configurations.get(name)
+        if text is None:
+            out[name] = default
+        elif isinstance(default, bool):
+            if text.lower() not in ('true', 'false'):
+                raise ValueError(f'launch argument {name}:={text!r}: expected true or false')
+            out[name] = text.lower() == 'true'
+        elif isinstance(default, (int, float)):
+            try:
+                out[name] = type(default)(text)
+            except ValueError:
+                raise ValueError(f'launch argument {name}:={text!r}: expected '
+                                 f'{type(default).__name__}') from None
+        else:
+            out[name] = text
+    return out
+
+
+def launch_description(arguments: dict, graph):
+    """A graph launch file's ``LaunchDescription``: one ``DeclareLaunchArgument`` per entry of
+    ``arguments`` (name -> (default, description), see :func:`launch_values`) and
+    ``namespace``, then the nodes of ``graph(values)`` (the NodeProcess specs for the typed
+    values, :func:`launch_nodes`).  Needs ROS 2 launch."""
     from launch import LaunchDescription
     from launch.actions import DeclareLaunchArgument, OpaqueFunction
+
+    def nodes(context):
+        return launch_nodes(graph(launch_values(arguments, context.launch_configurations)))
+    declared = {**arguments, 'namespace': NAMESPACE_ARGUMENT}
     return LaunchDescription(
-        [DeclareLaunchArgument(k, default_value=v, description=d)
-         for k, (v, d) in arguments.items()] + [OpaqueFunction(function=nodes)])
+        [DeclareLaunchArgument(k, default_value=_launch_text(v), description=d)
+         for k, (v, d) in declared.items()] + [OpaqueFunction(function=nodes)])
+
+
+def _launch_text(value) -> str:
+    """A default as ``ros2 launch`` shows and parses it."""
+    return str(value).lower() if isinstance(value, bool) else str(value)
 
 
 def launch_nodes(specs) -> list:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import numbers
 
 import numpy as np
 from numba import njit
@@ -51,6 +52,18 @@ class BearingParams:
     near: float = 1.0
     min_share: float = 0.002
     limit: float = 20.0
+
+    # valid range of each parameter
+    LIMITS = {'band': (0.0, 0.5), 'saturation': (0.0, 1.0), 'cool': (0.0, 1.0),
+              'near': (0.0, 100.0), 'min_share': (0.0, 1.0), 'limit': (0.0, 90.0)}
+
+    def __post_init__(self):
+        for name, (lo, hi) in self.LIMITS.items():
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or \
+                    not (math.isfinite(v) and lo <= v <= hi):
+                raise ValueError(f'bearing {name} must be a number in [{lo}, {hi}], got {v!r}')
+            object.__setattr__(self, name, float(v))
 
 
 def roi_bounds(width: int, height: int, roi_size=(64, 48), roi_reference=(640, 480)) -> tuple:

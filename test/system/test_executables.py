@@ -68,17 +68,36 @@ def test_configs_and_launch_file_are_installed(prefix):
             assert (share / 'config' / entry['config']).is_file()
 
 
+# launch file -> (graph module, graph function, ``ros2 launch`` arguments, the same graph in
+# the function's own terms)
 LAUNCH_GRAPHS = {
     'corridor_demo.launch.py': ('applications.corridor_graph', 'processes',
-                                dict(bag='b', seed=3)),
+                                {'output': 'b', 'seed': '3', 'mode': 'realtime'},
+                                dict(bag='b', seed=3, realtime=True)),
     'nav_htm_online.launch.py': ('applications.nav_htm_online', 'online_graph',
-                                 dict(model='m', seed=2, bag='b', impulse_step=65)),
+                                 {'model': 'm', 'seed': '2', 'bag': 'b', 'impulse_step': '65',
+                                  'composed': 'True'},
+                                 dict(model='m', seed=2, bag='b', impulse_step=65,
+                                      composed=True)),
     'docking_trials.launch.py': ('applications.docking_trials_dds', 'trial_graph',
-                                 dict(model_dir='m', latency='lan')),
+                                 {'model': 'm', 'latency': 'lan', 'learning': 'true'},
+                                 dict(model_dir='m', latency='lan', learning=True)),
     'arm_htm.launch.py': ('applications.arm_htm_graph', 'htm_graph',
+                          {'output': 'b', 'scenario': 'lifts', 'duration': '3.0',
+                           'fields_file': 'f.yaml'},
                           dict(bag='b', scenario='lifts', seed=2, duration=3.0,
-                               htm={'fields_file': 'f.yaml', 'learn': True})),
+                               htm={'fields_file': 'f.yaml', 'learn': True,
+                                    'recall_from': -1.0})),
 }
+
+
+def _launch_module(launch_file):
+    """The launch file as a module (it imports no ROS 2 launch at module level)."""
+    path = ROOT / 'launch' / launch_file
+    spec = importlib.util.spec_from_file_location(path.stem.replace('.', '_'), path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def _launched_argv(kw: dict) -> list:
@@ -115,22 +134,25 @@ def _as_sets(argv):
 @pytest.mark.parametrize('launch_file', sorted(LAUNCH_GRAPHS))
 @pytest.mark.parametrize('namespace', ['', '/robot2'])
 def test_launch_files_launch_the_runners_graphs(launch_file, namespace):
-    """Each launch file builds its nodes from the graph function the runner uses, and a
-    launch Node of each spec names the same executable, node name, namespace, parameter
-    files, parameters, remappings and arguments as the runner's command line."""
+    """Each launch file builds its nodes, from its typed arguments, with the graph function
+    the runner uses: the same specs as the function called in its own terms, and a launch
+    Node of each names the same executable, node name, namespace, parameter files,
+    parameters, remappings and arguments as the runner's command line."""
     import importlib
-    from sensorimotor_common.graph_launch import node_arguments
-    module, function, kwargs = LAUNCH_GRAPHS[launch_file]
+    from sensorimotor_common.graph_launch import launch_values, node_arguments
+    module, function, launch_args, kwargs = LAUNCH_GRAPHS[launch_file]
     tree = ast.parse((ROOT / 'launch' / launch_file).read_text())
     imported = {(n.module, a.name) for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
                 for a in n.names}
-    assert (module, function) in imported
-    assert {('sensorimotor_common.graph_launch', f) for f in ('launch_nodes',
-                                                              'launch_description')} <= imported
-    called = {n.func.id for n in ast.walk(tree) if isinstance(n, ast.Call)
-              and isinstance(n.func, ast.Name)}
-    assert {function, 'launch_nodes', 'launch_description'} <= called
+    assert {(module, function), ('sensorimotor_common.graph_launch', 'launch_description')} \
+        <= imported
+    launch = _launch_module(launch_file)
+    values = launch_values(launch.ARGUMENTS, {**launch_args, 'namespace': namespace})
+    launched = launch.graph(values)
     specs = getattr(importlib.import_module(module), function)(**kwargs, namespace=namespace)
+    def commands(graph):
+        return [_as_sets(_runner_argv(s)) for s in graph]
+    assert commands(launched) == commands(specs)
     assert specs and {s.executable for s in specs} <= set(_console_scripts())
     for spec in specs:
         kw = node_arguments(spec)
@@ -141,6 +163,22 @@ def test_launch_files_launch_the_runners_graphs(launch_file, namespace):
         if namespace:
             assert kw['namespace'] == namespace
             assert ('/clock', f'{namespace}/clock') in kw['remappings']
+
+
+def test_launch_arguments_are_typed_by_their_defaults():
+    from sensorimotor_common.graph_launch import launch_values
+    table = {'seed': (2, ''), 'duration': (60.0, ''), 'learn': (True, ''), 'output': ('b', '')}
+    assert launch_values(table, {}) == {'seed': 2, 'duration': 60.0, 'learn': True,
+                                        'output': 'b', 'namespace': ''}
+    got = launch_values(table, {'seed': '7', 'duration': '1.5', 'learn': 'False',
+                                'output': '3', 'namespace': '/r2'})
+    assert got == {'seed': 7, 'duration': 1.5, 'learn': False, 'output': '3', 'namespace': '/r2'}
+    for bad in ({'seed': '2.5'}, {'learn': 'yes'}, {'duration': 'long'}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            launch_values(table, bad)
+    with pytest.raises(ValueError, match='mode'):
+        _launch_module('corridor_demo.launch.py').graph(launch_values(
+            _launch_module('corridor_demo.launch.py').ARGUMENTS, {'mode': 'fast'}))
 
 
 @pytest.mark.parametrize('module, function', [
@@ -172,9 +210,5 @@ def test_launch_file_loads_with_ros2_launch_when_installed(prefix, launch_file):
         skip_without('ROS 2 launch', str(exc))
     if not hasattr(launch, 'LaunchDescription'):  # only the repo's launch/ folder, no ROS launch
         skip_without('ROS 2 launch', 'launch is not ROS 2 launch')
-    path = ROOT / 'launch' / launch_file
-    spec = importlib.util.spec_from_file_location(path.stem.replace('.', '_'), path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    description = module.generate_launch_description()
+    description = _launch_module(launch_file).generate_launch_description()
     assert description.entities

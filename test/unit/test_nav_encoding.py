@@ -7,8 +7,8 @@ import pytest
 
 from htm_core.params import nav_htm_encoder_config
 from nav_htm.encoding import CATEGORIES, NavEncoder, NavEncodingConfig, PAPER_LAYOUT
-from sensorimotor_common.rgbd import (landmark_bearing, landmark_bearing_reference, roi_bounds,
-                                      roi_min_depth, roi_min_depth_reference)
+from sensorimotor_common.rgbd import (BearingParams, landmark_bearing, landmark_bearing_reference,
+                                      roi_bounds, roi_min_depth, roi_min_depth_reference)
 
 FAR = 3.0        # m, beyond the 0.40 m threshold
 
@@ -419,8 +419,19 @@ def test_default_layout_with_the_landmark_bearing_bit_by_bit():
                           NavEncoder(PAPER_LAYOUT).encode(1, 2.0, 0.2, 0.0))
     with pytest.raises(ValueError, match='bearing_thresholds'):
         NavEncodingConfig(bearing_thresholds=(8.0, 3.0))
-    with pytest.raises(ValueError, match='bearing_limit'):
-        NavEncodingConfig(bearing_limit=5.0)
+    with pytest.raises(ValueError, match='bearing limit'):
+        NavEncodingConfig(bearing=BearingParams(limit=5.0))
+    with pytest.raises(ValueError, match='bearing band'):
+        BearingParams(band=0.7)
+    # a saved config's JSON form round-trips, the bearing parameters nested
+    cfg = NavEncodingConfig(bearing=BearingParams(band=0.1))
+    assert NavEncodingConfig(**cfg.to_dict()) == cfg
+    # a model saved with flat bearing_* fields loads with the same parameters
+    from nav_htm.model import NavHTMConfig
+    saved = NavHTMConfig(encoding=cfg).to_json()
+    flat = dict(saved['encoding'])
+    flat.update({f'bearing_{k}': v for k, v in flat.pop('bearing').items()})
+    assert NavHTMConfig.from_json({**saved, 'encoding': flat}).encoding == cfg
     with pytest.raises(ValueError, match='bearing must be'):
         enc.encode('chair', 2.0, 0.2, 0.0, 'left')
 
@@ -471,7 +482,7 @@ def test_landmark_bearing_kernel_matches_the_reference():
         rgb = rng.integers(0, 256, size=(48, 64, 3), dtype=np.uint8)
         depth = rng.uniform(0.2, 5.0, size=(48, 64)).astype(np.float32)
         depth[rng.random((48, 64)) < 0.1] = np.nan
-        cfg = NavEncodingConfig(bearing_band=0.2, bearing_limit=40.0)
-        a, b = (landmark_bearing(rgb, depth, cfg.bearing_params),
-                landmark_bearing_reference(rgb, depth, cfg.bearing_params))
+        params = BearingParams(band=0.2, limit=40.0)
+        a, b = (landmark_bearing(rgb, depth, params),
+                landmark_bearing_reference(rgb, depth, params))
         assert (math.isnan(a) and math.isnan(b)) or a == pytest.approx(b, abs=1e-9)
