@@ -56,6 +56,7 @@ from rclpy.parameter import Parameter
 from sensorimotor_common import topics
 from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import ns_to_stamp
+from sensorimotor_common.model_services import succeeded
 from sensorimotor_common.inputs import check_record, Field, guarded, StampGuard, Warnings
 from sensorimotor_common.lifecycle import AUTOSTART, current_parameters, ManagedNode
 from sensorimotor_common.node_runner import events_executor, print_summary, run_node
@@ -347,21 +348,16 @@ class ArmHTMNode(ManagedNode):
         self.source = request.path
         self._set_model_diagnostics()
         self._pending.clear()
-        response.success = True
-        response.message = f'loaded {request.path}: {self._describe_model()}'
-        self.get_logger().info(f'Model loaded: {response.message}.')
-        return response
+        return succeeded(self, response, f'loaded {request.path}: {self._describe_model()}',
+                         'Model loaded')
 
     def _on_reset(self, request, response):
         self.model.reset()
         self._pending.clear()
         self._last_ns = None
         self.stamps.reset()
-        response.success = True
-        response.message = 'sequence reset (TM, classifier and filter histories; last stamp ' \
-                           'forgotten)'
-        self.get_logger().info('Sequence reset.')
-        return response
+        return succeeded(self, response, 'sequence reset (TM, classifier and filter '
+                         'histories; last stamp forgotten)')
 
     # --- the step -----------------------------------------------------------------------------
     def _on_part(self, index: int, msg):

@@ -67,7 +67,7 @@ from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import image_to_array, ns_to_stamp, stamp_to_ns
 from sensorimotor_common.inputs import check_record, Field, guarded, StampGuard, Warnings
 from sensorimotor_common.lifecycle import AUTOSTART, current_parameters, ManagedNode
-from sensorimotor_common.model_services import learning_service, save_service
+from sensorimotor_common.model_services import model_services
 from sensorimotor_common.node_runner import print_summary, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 from sensorimotor_common.statistics import step_times_text
@@ -261,12 +261,9 @@ class DockingNode(ManagedNode):
         # use_sim_time sim time stands still until this node answers
         self.own(self.create_timer(0.05, self._release_held,
                                    clock=Clock(clock_type=ClockType.STEADY_TIME)))
-        from std_srvs.srv import SetBool, Trigger
-        self.own(self.create_service(SetBool, '~/set_learning',
-                                     learning_service(self, 'learning')))
-        self.own(self.create_service(Trigger, '~/save_model', save_service(
-            self, lambda path: self.agent.save(path), p['model_dir'])))
-        self.own(self.create_service(Trigger, '~/reset', self._on_reset))
+        for service in model_services(self, 'learning', lambda path: self.agent.save(path),
+                                      p['model_dir'], self._on_reset):
+            self.own(service)
         self.diagnostics.set_model(source=p['model_dir'], learning=self.learning,
                                    mode=p['mode'])
 

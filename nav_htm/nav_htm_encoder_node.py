@@ -54,6 +54,7 @@ from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import (finite_twist, image_to_array, ns_to_stamp,
                                              sdr_to_msg, stamp_to_ns)
 from sensorimotor_common.inputs import check_record, Field, guarded, StampGuard, Warnings
+from sensorimotor_common.model_services import succeeded
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
@@ -219,10 +220,7 @@ class NavEncoderNode(Node):
         self._pending_since.clear()
         self._last_sample_ns = None
         self.stamps.reset()
-        response.success = True
-        response.message = 'encoder reset: buffers dropped, stamps forgotten'
-        self.get_logger().info('Reset: buffers dropped, stamps forgotten.')
-        return response
+        return succeeded(self, response, 'encoder reset: buffers dropped, stamps forgotten')
 
     @staticmethod
     def _keep(buffer: dict, ns: int, value):
@@ -241,48 +239,42 @@ class NavEncoderNode(Node):
         return best if abs(best - ns) <= tol else None
 
     # --- subscriptions ------------------------------------------------------------------------
-    def _on_color(self, msg):
+    def _checked_frame(self, msg, stream: str, encodings: tuple, name: str):
+        """The stamp and pixels of an image of ``stream`` ('color' or 'depth'), or None (a
+        throttled warning) when its encoding is not one of ``encodings``, it is malformed,
+        not of the classifier's size, or its stamp is not fresh."""
         self._t_callback = time.perf_counter()
-        self.diagnostics.received('color')
+        self.diagnostics.received(stream)
         ns = stamp_to_ns(msg.header.stamp)
-        if msg.encoding not in ('rgb8', 'bgr8'):
-            self._warn('encoding', f'Colour image encoding {msg.encoding!r} is not rgb8/bgr8: '
-                       'dropped.')
-            return
+        if msg.encoding not in encodings:
+            self._warn('encoding', f'{name} image encoding {msg.encoding!r} is not '
+                       f'{"/".join(encodings)}: dropped.')
+            return None
         try:
             frame = image_to_array(msg)
         except ValueError as exc:
-            self._warn('image', f'Malformed colour image: {exc}; dropped.')
-            return
+            self._warn('image', f'Malformed {name.lower()} image: {exc}; dropped.')
+            return None
         if (frame.shape[1], frame.shape[0]) != self.image_size:
-            self._warn('size', f'Colour image is {frame.shape[1]}x{frame.shape[0]}, the '
+            self._warn('size', f'{name} image is {frame.shape[1]}x{frame.shape[0]}, the '
                        f'classifier needs {self.image_size[0]}x{self.image_size[1]}: dropped.')
+            return None
+        return (ns, frame) if self._fresh(stream, ns) else None
+
+    def _on_color(self, msg):
+        checked = self._checked_frame(msg, 'color', ('rgb8', 'bgr8'), 'Colour')
+        if checked is None:
             return
-        if not self._fresh('color', ns):
-            return
+        ns, frame = checked
         self._frame_id = msg.header.frame_id
         self._keep(self._color, ns, (frame, msg.encoding, self._t_callback))
         self._try_sample(ns)
 
     def _on_depth(self, msg):
-        self._t_callback = time.perf_counter()
-        self.diagnostics.received('depth')
-        ns = stamp_to_ns(msg.header.stamp)
-        if msg.encoding not in ('32FC1', '16UC1'):
-            self._warn('encoding', f'Depth image encoding {msg.encoding!r} is not 32FC1/16UC1: '
-                       'dropped.')
+        checked = self._checked_frame(msg, 'depth', ('32FC1', '16UC1'), 'Depth')
+        if checked is None:
             return
-        try:
-            depth = image_to_array(msg)
-        except ValueError as exc:
-            self._warn('image', f'Malformed depth image: {exc}; dropped.')
-            return
-        if (depth.shape[1], depth.shape[0]) != self.image_size:
-            self._warn('size', f'Depth image is {depth.shape[1]}x{depth.shape[0]}, expected '
-                       f'{self.image_size[0]}x{self.image_size[1]}: dropped.')
-            return
-        if not self._fresh('depth', ns):
-            return
+        ns, depth = checked
         self._keep(self._depth, ns, depth)
         match = self._match(self._color, ns)
         if match is not None:

@@ -67,7 +67,7 @@ from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import ns_to_stamp, stamp_to_ns
 from sensorimotor_common.inputs import guarded, StampGuard, Warnings
 from sensorimotor_common.lifecycle import AUTOSTART, current_parameters, ManagedNode
-from sensorimotor_common.model_services import learning_service, save_service
+from sensorimotor_common.model_services import model_services, succeeded
 from sensorimotor_common.node_runner import events_executor, run_node
 from sensorimotor_common.parameters import declare, ParamSpec, register
 
@@ -187,12 +187,9 @@ class NavHTMNode(ManagedNode):
             # steady clock: with use_sim_time there is no /clock before the bridge starts
             self._match_timer = self.own(self.create_timer(
                 0.05, self._check_matched, clock=Clock(clock_type=ClockType.STEADY_TIME)))
-        from std_srvs.srv import SetBool, Trigger
-        self.own(self.create_service(SetBool, '~/set_learning',
-                                     learning_service(self, 'learn')))
-        self.own(self.create_service(Trigger, '~/save_model', save_service(
-            self, lambda path: self.model.save(path), p['model_dir'])))
-        self.own(self.create_service(Trigger, '~/reset', self._on_reset))
+        for service in model_services(self, 'learn', lambda path: self.model.save(path),
+                                      p['model_dir'], self._on_reset):
+            self.own(service)
         self.diagnostics.set_model(source=p['model_dir'], learning=self.learn,
                                    closed_loop=bool(p['closed_loop']))
 
@@ -253,10 +250,7 @@ class NavHTMNode(ManagedNode):
         self.model.reset()
         self._feedback = None
         self.stamps.reset()
-        response.success = True
-        response.message = 'sequence reset'
-        self.get_logger().info('Sequence reset.')
-        return response
+        return succeeded(self, response, 'sequence reset')
 
     # --- the step -----------------------------------------------------------------------------
     def _on_record(self, msg):
