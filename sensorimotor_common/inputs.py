@@ -23,6 +23,10 @@ Three mechanisms, used by every node for every subscription:
     message is a throttled warning too, never the end of the node.  Either is counted as
     rejected (by topic and field) in the node's ``/diagnostics``.
 
+:class:`FirstInputHold` holds a node's first input until its reliable answer's publisher has
+its expected subscribers (a reliable message sent before a subscriber matched never reaches
+it), retried on a wall-clock timer.
+
 :class:`Warnings` counts warnings per kind (tests and the nodes' exit lines read the counts)
 and throttles each kind on its own child logger.
 """
@@ -328,3 +332,42 @@ def guarded(warnings: Warnings, topic_name: str, handler, decode=None, fields=No
                           f'used ({type(exc).__name__}: {str(exc)[:200]}); dropped.', error=True,
                           rejected=f'{topic_name}: failed')
     return callback
+
+
+class FirstInputHold:
+    """The first input of a node, held until ``publisher`` has ``wanted`` subscribers.
+
+    ``hold(msg)`` keeps the message (True) while subscribers are missing; ``release()``, on a
+    wall-clock timer (in lockstep, sim time stands still until the first answer), hands it
+    to ``handler`` once they matched, or logs a throttled line of how many are missing.
+    ``what``: the answer's name in that line (e.g. 'command').
+    """
+
+    def __init__(self, node, publisher, wanted: int, handler, what: str,
+                 period: float = 5.0):
+        self._node, self._pub, self.wanted = node, publisher, int(wanted)
+        self._handler, self._what, self._period = handler, what, period
+        self.held = None
+
+    def missing(self) -> int:
+        """Subscribers the publisher still lacks."""
+        return max(0, self.wanted - self._pub.get_subscription_count())
+
+    def hold(self, msg) -> bool:
+        """Keep ``msg`` (True) when subscribers are missing."""
+        if self.missing():
+            self.held = msg
+            return True
+        return False
+
+    def release(self):
+        """Hand the held message over once every subscriber matched."""
+        if self.held is None:
+            return
+        if self.missing():
+            self._node.get_logger().info(
+                f'Waiting for {self.missing()} more {self._pub.topic_name} subscriber(s) '
+                f'before the first {self._what}.', throttle_duration_sec=self._period)
+            return
+        held, self.held = self.held, None
+        self._handler(held)

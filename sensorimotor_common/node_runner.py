@@ -53,6 +53,16 @@ def run_node(make_node: Callable[[], object], name: str, *, args=None,
                      executor=executor)
 
 
+def run_until_done(make_node: Callable[[], object], name: str, done_message, *,
+                   args=None) -> int:
+    """:func:`run_node` for a node that ends itself: it runs until ``node.done``, and then
+    ``done_message(node)`` is printed to stderr (not when it was stopped before)."""
+    def on_exit(node):
+        if node.done:
+            print(done_message(node), file=sys.stderr, flush=True)
+    return run_node(make_node, name, args=args, until=lambda node: node.done, on_exit=on_exit)
+
+
 def print_summary(name: str) -> Callable[[object], None]:
     """An ``on_exit`` for :func:`run_node`: prints ``'<name> stopped: <node.summary()>.'`` to
     stderr (print, not the logger: the context may be shut down by then)."""

@@ -34,8 +34,8 @@ from rclpy.node import Node
 
 from sensorimotor_common import topics
 from sensorimotor_common.cli import entry_point
-from sensorimotor_common.inputs import check_record, Field, guarded, Warnings
-from sensorimotor_common.node_runner import run_node
+from sensorimotor_common.inputs import check_record, Field, FirstInputHold, guarded, Warnings
+from sensorimotor_common.node_runner import run_until_done
 from sensorimotor_common.parameters import declare
 from sim_bridge.node_parameters import ARM_GUIDE_PARAMETERS
 
@@ -71,7 +71,6 @@ class ArmGuideNode(Node):
         self._trial_start_ns = 0
         self._last_ns = None
         self._pending = None          # clock stamp that arrived before the world description
-        self._held = None             # first stamp, held until the guidance has its readers
         self._activity = None
         self._ended = False
         self.warnings = Warnings(self, WARN_PERIOD)
@@ -94,7 +93,10 @@ class ArmGuideNode(Node):
         self.diagnostics = NodeDiagnostics(
             self, update=lambda: self.diagnostics.set_value('answers', self.answers))
         # wall-clock retry of a held first stamp (in lockstep sim time waits for the answer)
-        self.create_timer(0.05, self._release_held, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._first = FirstInputHold(self, self._guidance_pub,
+                                     self.params['wait_for_command_subscribers'], self._on_clock,
+                                     'answer', WARN_PERIOD)
+        self.create_timer(0.05, self._first.release, clock=Clock(clock_type=ClockType.STEADY_TIME))
         p = self.params
         from sensorimotor_common.diagnostics import NodeDiagnostics
         self.diagnostics = NodeDiagnostics(self, update=self._update_diagnostics)
@@ -164,21 +166,6 @@ class ArmGuideNode(Node):
         from sim_bridge.arm_guidance import CommandSender
         return CommandSender()
 
-    def _subscribers_missing(self) -> int:
-        return max(0, self.params['wait_for_command_subscribers']
-                   - self._guidance_pub.get_subscription_count())
-
-    def _release_held(self):
-        if self._held is None:
-            return
-        if not self._subscribers_missing():
-            held, self._held = self._held, None
-            self._on_clock(held)
-        else:
-            self.get_logger().info(
-                f'Waiting for {self._subscribers_missing()} more {topics.ARM_GUIDANCE.name} '
-                'subscriber(s) before the first answer.', throttle_duration_sec=WARN_PERIOD)
-
     def _on_clock(self, msg):
         """Answer a new stamp (each once)."""
         self.diagnostics.received('clock')
@@ -187,9 +174,8 @@ class ArmGuideNode(Node):
         if self.guide is None:
             self._pending = msg
             return
-        if self.answers == 0 and self._subscribers_missing():
-            self._held = msg      # a reliable answer sent now would miss the late subscriber
-            return
+        if self.answers == 0 and self._first.hold(msg):
+            return                # a reliable answer sent now would miss the late subscriber
         ns = check_record(msg, CLOCK_FIELDS)['clock']
         if not self._admit(ns):
             return
@@ -216,8 +202,8 @@ class ArmGuideNode(Node):
         d.set_value('answers', self.answers)
         d.set_value('repeated stamps', self.repeats)
         d.set_value('phase', self._phase or 'not started')
-        if self.guide is not None and self.answers == 0 and self._subscribers_missing():
-            d.set_warning(f'waiting for {self._subscribers_missing()} more '
+        if self.guide is not None and self.answers == 0 and self._first.missing():
+            d.set_warning(f'waiting for {self._first.missing()} more '
                           f'{topics.ARM_GUIDANCE.name} subscriber(s)')
         elif self.guide is not None:
             d.set_warning('finished the plan' if self._ended else '')
@@ -266,11 +252,8 @@ class ArmGuideNode(Node):
 @entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``arm_guide --ros-args -p use_sim_time:=true -p scenario:=lifts``."""
-    def farewell(node):
-        if node.done:
-            print(f'arm_guide done after {node.answers} answers.', file=sys.stderr, flush=True)
-    return run_node(ArmGuideNode, NODE_NAME, args=args, until=lambda node: node.done,
-                    on_exit=farewell)
+    return run_until_done(ArmGuideNode, NODE_NAME,
+                          lambda node: f'arm_guide done after {node.answers} answers.', args=args)
 
 
 if __name__ == '__main__':

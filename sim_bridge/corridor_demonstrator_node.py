@@ -26,9 +26,9 @@ from rclpy.node import Node
 from sensorimotor_common import topics
 from sensorimotor_common.cli import entry_point
 from sensorimotor_common.conversions import quaternion_to_yaw
-from sensorimotor_common.inputs import check_record, Field, guarded, StampGuard, \
+from sensorimotor_common.inputs import check_record, Field, FirstInputHold, guarded, StampGuard, \
     Warnings
-from sensorimotor_common.node_runner import run_node
+from sensorimotor_common.node_runner import run_until_done
 from sensorimotor_common.parameters import declare
 from sim_bridge.node_parameters import DEMONSTRATOR_PARAMETERS
 
@@ -72,7 +72,6 @@ class CorridorDemonstratorNode(Node):
         self._last_ns = None          # stamp of the last answered pose
         self._stop_sent = False
         self._behaviour = None
-        self._held = None             # first pose, held until /cmd_vel has its subscribers
         self.warnings = Warnings(self, WARN_PERIOD)
         self.stamps = StampGuard(self, self.warnings)
         self._pub = self.create_publisher(topics.CMD_VEL.message_class(), topics.CMD_VEL.name,
@@ -99,7 +98,9 @@ class CorridorDemonstratorNode(Node):
                                  topics.GROUND_TRUTH_POSE.qos_profile())
         # Wall-clock retry of a held first pose: in lockstep sim time stands still until the
         # first command arrives, so a sim-time timer would never fire.
-        self._hold_timer = self.create_timer(0.05, self._release_held,
+        self._first = FirstInputHold(self, self._pub, self.params['wait_for_command_subscribers'],
+                                     self._on_pose, 'command', WARN_PERIOD)
+        self._hold_timer = self.create_timer(0.05, self._first.release,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f'corridor_demonstrator ready: seed {self.params["seed"]}, sample period '
@@ -132,30 +133,14 @@ class CorridorDemonstratorNode(Node):
             pending, self._pending = self._pending, None
             self._on_pose(pending)
 
-    def _command_subscribers_missing(self) -> int:
-        """How many of ``wait_for_command_subscribers`` /cmd_vel has not matched yet."""
-        return max(0, self.params['wait_for_command_subscribers']
-                   - self._pub.get_subscription_count())
-
-    def _release_held(self):
-        """Answer the held first pose once every expected /cmd_vel subscriber matched."""
-        if self._held is not None and not self._command_subscribers_missing():
-            held, self._held = self._held, None
-            self._on_pose(held)
-        elif self._held is not None:
-            self.get_logger().info(
-                f'Waiting for {self._command_subscribers_missing()} more {topics.CMD_VEL.name} '
-                'subscriber(s) before the first command.', throttle_duration_sec=WARN_PERIOD)
-
     def _on_pose(self, msg):
         """Answer a pose whose stamp is at least one sample period after the last answer."""
         self.diagnostics.received('pose')
         if self._demo is None:
             self._pending = msg
             return
-        if self.commands == 0 and self._command_subscribers_missing():
-            self._held = msg      # a reliable command sent now would miss the late subscriber
-            return
+        if self.commands == 0 and self._first.hold(msg):
+            return                # a reliable command sent now would miss the late subscriber
         pose_fields = check_record(msg, POSE_FIELDS)     # BadField: dropped with a warning
         ns = pose_fields['header.stamp']
         if not self.stamps.check('pose', ns, monotonic=False):
@@ -250,12 +235,9 @@ class CorridorDemonstratorNode(Node):
 @entry_point(NODE_NAME, ros=True)
 def main(args=None):
     """Entry point: ``corridor_demonstrator --ros-args -p use_sim_time:=true -p seed:=0``."""
-    def farewell(node):
-        if node.done:
-            print(f'corridor_demonstrator done after {node.commands} commands.',
-                  file=sys.stderr, flush=True)
-    return run_node(CorridorDemonstratorNode, NODE_NAME, args=args,
-                    until=lambda node: node.done, on_exit=farewell)
+    return run_until_done(
+        CorridorDemonstratorNode, NODE_NAME,
+        lambda node: f'corridor_demonstrator done after {node.commands} commands.', args=args)
 
 
 if __name__ == '__main__':
