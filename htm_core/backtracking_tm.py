@@ -90,6 +90,7 @@ import numpy as np
 
 from htm_core import _bt_kernels as _k
 from htm_core import _kernels as _kk
+from htm_core._views import Counter
 
 __all__ = ['BacktrackingTMConfig', 'BacktrackingTM', 'FREE_RULES']
 
@@ -438,26 +439,11 @@ class BacktrackingTM:
         row = self._lrn[_k.L_PRED]
         return np.sort(row[row >= 0])
 
-    @property
-    def pam_counter(self) -> int:
-        return int(self._ctr[_k.C_PAM])
-
-    @property
-    def learned_sequence_length(self) -> int:
-        return int(self._ctr[_k.C_SEQLEN])
-
-    @property
-    def iteration(self) -> int:
-        """Learning iterations so far."""
-        return int(self._ctr[_k.C_IT])
-
-    @property
-    def inference_backtracks(self) -> int:
-        return int(self._ctr[_k.C_NBT])
-
-    @property
-    def learning_backtracks(self) -> int:
-        return int(self._ctr[_k.C_NLBT])
+    pam_counter = Counter(_k.C_PAM, 'Steps left in pay-attention mode (NuPIC\'s pamCounter).')
+    learned_sequence_length = Counter(_k.C_SEQLEN, 'Learned sequence length, steps.')
+    iteration = Counter(_k.C_IT, 'Learning iterations so far.')
+    inference_backtracks = Counter(_k.C_NBT, 'Backtracks of inference so far.')
+    learning_backtracks = Counter(_k.C_NLBT, 'Backtracks of learning so far.')
 
     def _live_segments(self):
         hw = int(self._ctr[_k.C_HW])

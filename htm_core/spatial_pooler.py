@@ -74,6 +74,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from htm_core._views import ArrayView, read_only
 from htm_core import _kernels as _k
 from htm_core.nupic_random import NupicRandom, real64, sample_into
 
@@ -225,12 +226,6 @@ def neighborhood_offsets(dims, radius, wrap):
             per_dim.append(np.arange(-r, r + 1))
     grid = np.stack(np.meshgrid(*per_dim, indexing='ij'), -1).reshape(-1, len(dims))
     return np.ascontiguousarray(grid[np.any(grid != 0, axis=1)], dtype=np.int64)
-
-
-def _read_only(a):
-    v = a.view()
-    v.flags.writeable = False
-    return v
 
 
 class SpatialPooler:
@@ -637,7 +632,7 @@ class SpatialPooler:
     @property
     def active_columns(self):
         """Sorted int32 indices of the last step's active columns (read-only)."""
-        return _read_only(self._active)
+        return read_only(self._active)
 
     @property
     def overlaps(self):
@@ -645,7 +640,7 @@ class SpatialPooler:
         if not self._overlaps_valid:
             _k.sp_unpack_overlaps(self._bits, self._n_in, self._planes_used, self._overlaps)
             self._overlaps_valid = True
-        return _read_only(self._overlaps)
+        return read_only(self._overlaps)
 
     @property
     def boosted_overlaps(self):
@@ -654,27 +649,13 @@ class SpatialPooler:
             o = self.overlaps
             self._boosted[:] = np.where((o > 0) & (o >= self._stim), o, 0)
             self._boosted_valid = True
-        return _read_only(self._boosted)
+        return read_only(self._boosted)
 
-    @property
-    def boost_factors(self):
-        return _read_only(self._bf)
-
-    @property
-    def active_duty_cycles(self):
-        return _read_only(self._adc)
-
-    @property
-    def overlap_duty_cycles(self):
-        return _read_only(self._odc)
-
-    @property
-    def min_active_duty_cycles(self):
-        return _read_only(self._min_adc)
-
-    @property
-    def min_overlap_duty_cycles(self):
-        return _read_only(self._min_odc)
+    boost_factors = ArrayView('_bf', 'Boost factor per column (float, read-only).')
+    active_duty_cycles = ArrayView('_adc', 'Active duty cycle per column (a share of steps).')
+    overlap_duty_cycles = ArrayView('_odc', 'Overlap duty cycle per column (a share of steps).')
+    min_active_duty_cycles = ArrayView('_min_adc', 'Minimum active duty cycle per column.')
+    min_overlap_duty_cycles = ArrayView('_min_odc', 'Minimum overlap duty cycle per column.')
 
     @property
     def inhibition_radius(self):

@@ -56,7 +56,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from htm_core import _kernels as _k
-from htm_core.spatial_pooler import _read_only, as_index_array, index_error
+from htm_core._views import ArrayView, Counter
+from htm_core.spatial_pooler import as_index_array, index_error
 
 _CONNECTED_EPSILON = 1e-5
 
@@ -351,18 +352,10 @@ class TemporalMemory:
     def config(self):
         return self._cfg
 
-    @property
-    def active_cells(self):
-        return _read_only(self._act[:self._ctr[_k.C_NACT]])
-
-    @property
-    def winner_cells(self):
-        return _read_only(self._win[:self._ctr[_k.C_NWIN]])
-
-    @property
-    def predictive_cells(self):
-        """Cells predicted for the next step (owners of active segments), sorted."""
-        return _read_only(self._pred[:self._ctr[_k.C_NPRED]])
+    active_cells = ArrayView('_act', 'Active cells of the last step, sorted.', _k.C_NACT)
+    winner_cells = ArrayView('_win', 'Winner cells of the last step, sorted.', _k.C_NWIN)
+    predictive_cells = ArrayView('_pred', 'Cells predicted for the next step (owners of '
+                                 'active segments), sorted.', _k.C_NPRED)
 
     @property
     def predicted_columns(self):
@@ -375,23 +368,17 @@ class TemporalMemory:
             cols = cols[keep]
         return cols
 
-    @property
-    def active_segments(self):
-        """Ids of the active segments, sorted by (cell, id)."""
-        return _read_only(self._aseg[:self._ctr[_k.C_NASEG]])
-
-    @property
-    def matching_segments(self):
-        return _read_only(self._mseg[:self._ctr[_k.C_NMSEG]])
+    active_segments = ArrayView('_aseg', 'Ids of the active segments, sorted by (cell, id).',
+                                _k.C_NASEG)
+    matching_segments = ArrayView('_mseg', 'Ids of the matching segments, sorted by (cell, '
+                                  'id).', _k.C_NMSEG)
 
     @property
     def anomaly(self):
         """Raw anomaly score of the last step, in [0, 1]."""
         return self._anomaly
 
-    @property
-    def iteration(self):
-        return int(self._ctr[_k.C_ITER])
+    iteration = Counter(_k.C_ITER, 'Learning steps so far (inference steps do not count).')
 
     def num_segments(self, cell=None):
         if cell is None:

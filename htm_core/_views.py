@@ -1,0 +1,44 @@
+"""Read-only accessors of the HTM classes' flat state arrays, written once.
+
+``ArrayView('_bf')`` is a property that returns a read-only view of the instance's ``_bf``
+array (with ``count=``: its first ``_ctr[count]`` entries, the live part of a pool);
+``Counter(C_PAM)`` one that returns the instance's counter ``_ctr[C_PAM]`` as an int.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ['ArrayView', 'Counter', 'read_only']
+
+
+def read_only(a: np.ndarray) -> np.ndarray:
+    """A view of ``a`` that cannot be written through."""
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+class ArrayView:
+    """A property: a read-only view of the array attribute ``name`` (or of its first
+    ``_ctr[count]`` entries)."""
+
+    def __init__(self, name: str, doc: str = '', count: int | None = None):
+        self.name, self.count, self.__doc__ = name, count, doc
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        a = getattr(obj, self.name)
+        return read_only(a if self.count is None else a[:obj._ctr[self.count]])
+
+
+class Counter:
+    """A property: the state counter ``_ctr[index]`` as an int."""
+
+    def __init__(self, index: int, doc: str = ''):
+        self.index, self.__doc__ = index, doc
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return self
+        return int(obj._ctr[self.index])
