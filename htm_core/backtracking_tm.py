@@ -90,7 +90,7 @@ import numpy as np
 
 from htm_core import _bt_kernels as _k
 from htm_core import _kernels as _kk
-from htm_core._views import Counter
+from htm_core._views import ColumnCells, Counter
 
 __all__ = ['BacktrackingTMConfig', 'BacktrackingTM', 'FREE_RULES']
 
@@ -98,7 +98,7 @@ FREE_RULES = ('fixed', 'nupic_core_0.4.10')
 
 
 @dataclass(frozen=True)
-class BacktrackingTMConfig:
+class BacktrackingTMConfig(ColumnCells):
     """Parameters (NuPIC's names in brackets; defaults are NuPIC's where NAB left them)."""
 
     column_count: int = 2048                # numberOfCols
@@ -164,10 +164,6 @@ class BacktrackingTMConfig:
              'segment_update_valid_duration must be >= 0')
         need(self.synapse_free_rule in FREE_RULES,
              f'synapse_free_rule must be one of {FREE_RULES}')
-
-    @property
-    def cell_count(self):
-        return self.column_count * self.cells_per_column
 
 
 class BacktrackingTM:

@@ -74,7 +74,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from htm_core._views import ArrayView, read_only
+from htm_core._views import ArrayView, Attribute, read_only
 from htm_core import _kernels as _k
 from htm_core.nupic_random import NupicRandom, real64, sample_into
 
@@ -621,13 +621,8 @@ class SpatialPooler:
         return active
 
     # --------------------------------------------------------------------------- inspection
-    @property
-    def config(self):
-        return self._cfg
-
-    @property
-    def num_columns(self):
-        return self._n_cols
+    config = Attribute('_cfg', 'The SpatialPoolerConfig.')
+    num_columns = Attribute('_n_cols', 'Number of columns.')
 
     @property
     def active_columns(self):
@@ -657,14 +652,9 @@ class SpatialPooler:
     min_active_duty_cycles = ArrayView('_min_adc', 'Minimum active duty cycle per column.')
     min_overlap_duty_cycles = ArrayView('_min_odc', 'Minimum overlap duty cycle per column.')
 
-    @property
-    def inhibition_radius(self):
-        return self._inh_radius
-
-    @property
-    def iteration(self):
-        """Number of learning steps so far (inference steps do not count)."""
-        return self._iteration
+    inhibition_radius = Attribute('_inh_radius', 'Inhibition radius, columns.')
+    iteration = Attribute('_iteration', 'Number of learning steps so far (inference steps do '
+                          'not count).')
 
     def permanences(self, column):
         """(potential input indices int32, permanences float32) of one column (copies)."""

@@ -56,14 +56,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from htm_core import _kernels as _k
-from htm_core._views import ArrayView, Counter
+from htm_core._views import ArrayView, ColumnCells, Counter
 from htm_core.spatial_pooler import as_index_array, index_error
 
 _CONNECTED_EPSILON = 1e-5
 
 
 @dataclass(frozen=True)
-class TemporalMemoryConfig:
+class TemporalMemoryConfig(ColumnCells):
     """Parameters of the Temporal Memory (defaults: the Nav-HTM paper's Table 1, the
     arm-conditioning paper's Table I, NuPIC).
 
@@ -114,10 +114,6 @@ class TemporalMemoryConfig:
                      'permanence_decrement', 'predicted_segment_decrement'):
             v = getattr(self, name)
             need(0.0 <= v <= 1.0, f'{name} in [0, 1], got {v!r}')
-
-    @property
-    def cell_count(self):
-        return self.column_count * self.cells_per_column
 
 
 class TemporalMemory:

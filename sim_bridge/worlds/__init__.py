@@ -26,3 +26,16 @@ def world_class(name: str):
         raise ValueError(f'unknown world {name!r}; known worlds: {", ".join(sorted(WORLDS))}')
     module, cls = WORLDS[name].split(':')
     return getattr(importlib.import_module(module), cls)
+
+
+def world_description(name: str, seed: int = 0, **params) -> dict:
+    """What the world ``name`` of ``seed`` publishes on /sim/world_info (its ``describe()``),
+    made in a pybullet DIRECT client of its own (disconnected again)."""
+    from sim_bridge.worlds._pybullet import import_pybullet
+    cls = world_class(name)
+    pb = import_pybullet()
+    client = pb.connect(pb.DIRECT)
+    try:
+        return cls(client, seed=seed, **params).describe()
+    finally:
+        pb.disconnect(client)

@@ -11,6 +11,12 @@ def recorded(node, watched) -> dict:
     return got
 
 
+def publisher(node, topic):
+    """``node``'s publisher on ``topic`` (:class:`sensorimotor_common.topics.Topic`), with
+    the topic's declared type and QoS."""
+    return node.create_publisher(topic.message_class(), topic.name, topic.qos_profile())
+
+
 class Spinning:
     """Mixin: ``spin_until`` fails the test after ``spin_timeout`` s; ``spin_for`` just spins."""
 
@@ -84,4 +90,4 @@ class BridgeHarness(Spinning):
 
     def publisher(self, topic):
         """The test node's publisher on ``topic`` (:class:`sensorimotor_common.topics.Topic`)."""
-        return self.node.create_publisher(topic.message_class(), topic.name, topic.qos_profile())
+        return publisher(self.node, topic)

@@ -23,7 +23,7 @@ from docking_predictor.docking_node import (DockingNode, decision_velocity,  # n
                                             main, reward_from_state)
 from docking_predictor.synthetic_landmark import CameraPose, render  # noqa: E402
 from docking_predictor.params import ElmanParams  # noqa: E402
-from spinning import Spinning  # noqa: E402  (test/node helper)
+from spinning import publisher, recorded, Spinning  # noqa: E402  (test/node helper)
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.conversions import array_to_image, ns_to_stamp  # noqa: E402
 
@@ -73,17 +73,11 @@ class Rig(Spinning):
             Parameter(k, value=v) for k, v in params.items()])
         self.peer = rclpy.create_node('docking_test_peer', context=context,
                                       namespace=namespace)
-        self.got = {'cmd': [], 'grasp': [], 'estimate': []}
-        for key, t in (('cmd', topics.CMD_VEL), ('grasp', topics.GRASP),
-                       ('estimate', topics.DOCKING_ESTIMATE)):
-            self.peer.create_subscription(t.message_class(), t.name, self.got[key].append,
-                                          t.qos_profile())
-        self.image_pub = self.peer.create_publisher(topics.HEAD_IMAGE.message_class(),
-                                                    topics.HEAD_IMAGE.name,
-                                                    topics.HEAD_IMAGE.qos_profile())
-        self.state_pub = self.peer.create_publisher(topics.DOCKING_STATE.message_class(),
-                                                    topics.DOCKING_STATE.name,
-                                                    topics.DOCKING_STATE.qos_profile())
+        got = recorded(self.peer, (topics.CMD_VEL, topics.GRASP, topics.DOCKING_ESTIMATE))
+        self.got = {'cmd': got[topics.CMD_VEL.name], 'grasp': got[topics.GRASP.name],
+                    'estimate': got[topics.DOCKING_ESTIMATE.name]}
+        self.image_pub = publisher(self.peer, topics.HEAD_IMAGE)
+        self.state_pub = publisher(self.peer, topics.DOCKING_STATE)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.executor.add_node(self.peer)

@@ -21,7 +21,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from nav_htm.nav_htm_encoder_node import NavEncoderNode  # noqa: E402
 from nav_htm.encoding import NavEncoder  # noqa: E402
 from nav_htm.image_category import ImageCategoryClassifier, ImageCategoryConfig  # noqa: E402
-from spinning import Spinning  # noqa: E402  (test/node helper)
+from spinning import publisher, recorded, Spinning  # noqa: E402  (test/node helper)
 from sensorimotor_common import topics  # noqa: E402
 from sensorimotor_common.rgbd import landmark_bearing  # noqa: E402
 from sensorimotor_common.conversions import (array_to_image, msg_to_sdr,  # noqa: E402
@@ -74,8 +74,7 @@ class EncoderHarness(Spinning):
                                       topics.NAV_RECORD.name,
                                       lambda m: self.records.append(_record_dict(m)),
                                       topics.NAV_RECORD.qos_profile())
-        self.pubs = {t.name: self.node.create_publisher(t.message_class(), t.name,
-                                                        t.qos_profile())
+        self.pubs = {t.name: publisher(self.node, t)
                      for t in (topics.COLOR_IMAGE, topics.DEPTH_IMAGE, topics.ODOM)}
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.enc)
@@ -262,15 +261,9 @@ class NavHarness(Spinning):
         self.nav = NavHTMNode(context=context, namespace=namespace, parameter_overrides=[
             Parameter(k, value=v) for k, v in params.items()])
         self.node = rclpy.create_node('nav_test', context=context, namespace=namespace)
-        self.got = {t.name: [] for t in (topics.PREDICTED_CMD, topics.ANOMALY_LIKELIHOOD,
-                                         topics.RETRIEVAL_EVENT, topics.CMD_VEL)}
-        for t in (topics.PREDICTED_CMD, topics.ANOMALY_LIKELIHOOD, topics.RETRIEVAL_EVENT,
-                  topics.CMD_VEL):
-            self.node.create_subscription(t.message_class(), t.name, self.got[t.name].append,
-                                          t.qos_profile())
-        self.pub = self.node.create_publisher(topics.NAV_RECORD.message_class(),
-                                              topics.NAV_RECORD.name,
-                                              topics.NAV_RECORD.qos_profile())
+        self.got = recorded(self.node, (topics.PREDICTED_CMD, topics.ANOMALY_LIKELIHOOD,
+                                         topics.RETRIEVAL_EVENT, topics.CMD_VEL))
+        self.pub = publisher(self.node, topics.NAV_RECORD)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.nav)
         self.executor.add_node(self.node)
@@ -465,14 +458,9 @@ class PairHarness(Spinning):
         self.node = rclpy.create_node('pair_test', context=context)
         watched = (topics.PREDICTED_CMD, topics.NAV_RECORD, topics.NAV_SDR,
                    topics.ANOMALY_LIKELIHOOD, topics.CMD_VEL)
-        self.got = {t.name: [] for t in watched}
-        for t in watched:
-            self.node.create_subscription(t.message_class(), t.name, self.got[t.name].append,
-                                          t.qos_profile())
-        self.pubs = {t.name: self.node.create_publisher(t.message_class(), t.name,
-                                                        t.qos_profile())
-                     for t in (topics.COLOR_IMAGE, topics.DEPTH_IMAGE, topics.ODOM,
-                               topics.NAV_RECORD)}
+        self.got = recorded(self.node, watched)
+        self.pubs = {t.name: publisher(self.node, t) for t in (
+            topics.COLOR_IMAGE, topics.DEPTH_IMAGE, topics.ODOM, topics.NAV_RECORD)}
         self.executor = SingleThreadedExecutor(context=context)
         for n in (self.enc, self.nav, self.node):
             self.executor.add_node(n)

@@ -3,22 +3,17 @@ the four scenarios."""
 import math
 
 import numpy as np
-import pybullet as pb
 import pytest
 
 from sim_bridge import arm_guidance as G
 from sim_bridge.arm_guidance import ArmGuide, CommandSender, run_scenario
-from sim_bridge.worlds.arm import ArmWorld
+from sim_bridge.worlds import world_description
 from sim_bridge.worlds.arm_model import FORCE, POSITION, MuscleCommand
 
 
 @pytest.fixture(scope='module')
 def description():
-    cid = pb.connect(pb.DIRECT)
-    try:
-        return ArmWorld(cid, seed=0).describe()
-    finally:
-        pb.disconnect(cid)
+    return world_description('arm', seed=0)
 
 
 def _samples(guide, step=0.02):

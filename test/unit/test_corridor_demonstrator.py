@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from sim_bridge.corridor_demonstrator import CorridorDemonstrator, turn_sequence
+from sim_bridge.worlds import world_description
 from sim_bridge.worlds.corridor import (
     BASE_RADIUS, CABINET_FRONT, CHAIR_FRONT, CLOSED_DOOR_FACE, CROSS_WALL_X, DOOR_WIDTH,
     ROUTE_Y, BaseCommand, CorridorWorld, pb)
@@ -16,11 +17,7 @@ ANGULAR_SET_DEG = {0.0, 5.0, -5.0, 10.0, -10.0, 20.0, -20.0}
 
 @pytest.fixture(scope='module')
 def description():
-    cid = pb.connect(pb.DIRECT)
-    try:
-        return CorridorWorld(cid, seed=0).describe()
-    finally:
-        pb.disconnect(cid)
+    return world_description('corridor', seed=0)
 
 
 def _unicycle_run(description, seed, start=(0.0, 0.0, 0.0), vary_timing=False):
