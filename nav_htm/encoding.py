@@ -158,22 +158,22 @@ class NavEncodingConfig:
     category_active: int = 3
     depth_bits: int = 8
     depth_bit: int = 7
-    depth_threshold: float = 0.40
-    roi_size: tuple = (64, 48)
-    roi_reference: tuple = (640, 480)
+    depth_threshold: float = 0.40             # m: ROI minimum below it sets the depth bit
+    roi_size: tuple = (64, 48)                # px at roi_reference
+    roi_reference: tuple = (640, 480)         # px
     speed_bits: int = 256
     speed_active: int = 21
-    speed_range: tuple = (-50.0, 50.0)
+    speed_range: tuple = (-50.0, 50.0)        # cm/s and deg/s
     # in the reserved bits: the range, the two echoes, the landmark bearing
     range_bits: int = 150
     range_active: int = 21
-    range_limits: tuple = (0.2, 4.0)
+    range_limits: tuple = (0.2, 4.0)          # m
     range_log: bool = True
     category_echo_active: int = 21
     near_echo_active: int = 21
-    near_echo_threshold: float = NEAR_DISTANCE_M
+    near_echo_threshold: float = NEAR_DISTANCE_M   # m
     bearing_active: int = 31
-    bearing_thresholds: tuple = BEARING_STEPS_DEG
+    bearing_thresholds: tuple = BEARING_STEPS_DEG  # deg
     bearing: BearingParams = BearingParams()
     total_bits: int = 1024
 

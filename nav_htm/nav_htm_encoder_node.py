@@ -275,10 +275,7 @@ class NavEncoderNode(Node):
         if checked is None:
             return
         ns, depth = checked
-        self._keep(self._depth, ns, depth)
-        match = self._match(self._color, ns)
-        if match is not None:
-            self._try_sample(match)
+        self._keep_and_sample(self._depth, ns, depth)
 
     def _on_odom(self, msg):
         self.diagnostics.received('odom')
@@ -288,9 +285,13 @@ class NavEncoderNode(Node):
         if twist is None:
             self._warn('motion', 'Non-finite odometry twist: dropped.')
             return
-        if not self._fresh('odom', ns):
-            return
-        self._keep(self._odom, ns, twist)
+        if self._fresh('odom', ns):
+            self._keep_and_sample(self._odom, ns, twist)
+
+    def _keep_and_sample(self, buffer: dict, ns: int, value):
+        """Keep a depth image or a twist of stamp ``ns``; try the sample of the colour frame
+        it matches."""
+        self._keep(buffer, ns, value)
         match = self._match(self._color, ns)
         if match is not None:
             self._try_sample(match)

@@ -145,25 +145,26 @@ START_CUT = 3.0                                       # start jitter draws are c
 VARIED_START = (0.10, math.radians(5.0))              # m, rad: std of the varied starts
 VARIED_LAYOUT = 0.20                                  # m: objects up to this far off nominal
 
+# RGB of every surface (pybullet's rgbaColor: opaque, alpha 1 added where used)
 COLORS = {
-    'wall': (0.86, 0.82, 0.72, 1.0),
-    'floor': (0.80, 0.80, 0.78, 1.0),
-    'floor_tile': (0.73, 0.73, 0.71, 1.0),
-    'ceiling': (0.94, 0.94, 0.92, 1.0),
-    'open_frame': (0.15, 0.32, 0.70, 1.0),
-    'open_leaf': (0.30, 0.48, 0.80, 1.0),
-    'wall_dim': (0.30, 0.31, 0.36, 1.0),
-    'floor_dim': (0.34, 0.34, 0.36, 1.0),
-    'floor_tile_dim': (0.30, 0.30, 0.32, 1.0),
-    'ceiling_dim': (0.28, 0.28, 0.30, 1.0),
-    'door_panel': (0.52, 0.30, 0.14, 1.0),
-    'door_casing': (0.32, 0.18, 0.08, 1.0),
-    'door_handle': (0.92, 0.78, 0.22, 1.0),
-    'chair_red': (0.85, 0.10, 0.10, 1.0),
-    'chair_legs': (0.05, 0.05, 0.05, 1.0),
-    'cabinet': (0.40, 0.42, 0.46, 1.0),
-    'drawer': (0.56, 0.59, 0.64, 1.0),
-    'drawer_handle': (0.12, 0.12, 0.14, 1.0),
+    'wall': (0.86, 0.82, 0.72),
+    'floor': (0.80, 0.80, 0.78),
+    'floor_tile': (0.73, 0.73, 0.71),
+    'ceiling': (0.94, 0.94, 0.92),
+    'open_frame': (0.15, 0.32, 0.70),
+    'open_leaf': (0.30, 0.48, 0.80),
+    'wall_dim': (0.30, 0.31, 0.36),
+    'floor_dim': (0.34, 0.34, 0.36),
+    'floor_tile_dim': (0.30, 0.30, 0.32),
+    'ceiling_dim': (0.28, 0.28, 0.30),
+    'door_panel': (0.52, 0.30, 0.14),
+    'door_casing': (0.32, 0.18, 0.08),
+    'door_handle': (0.92, 0.78, 0.22),
+    'chair_red': (0.85, 0.10, 0.10),
+    'chair_legs': (0.05, 0.05, 0.05),
+    'cabinet': (0.40, 0.42, 0.46),
+    'drawer': (0.56, 0.59, 0.64),
+    'drawer_handle': (0.12, 0.12, 0.14),
 }
 
 
@@ -633,7 +634,7 @@ class CorridorWorld:
     def _box(lo, hi, color):
         """A box part from its min and max corners."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-        return (((lo + hi) / 2).tolist(), ((hi - lo) / 2).tolist(), COLORS[color])
+        return (((lo + hi) / 2).tolist(), ((hi - lo) / 2).tolist(), (*COLORS[color], 1.0))
 
     def _build_scene(self, layout: 'CorridorLayout'):
         """Build floor, walls, doors and objects where ``layout`` puts them."""

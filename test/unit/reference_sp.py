@@ -159,15 +159,12 @@ class ReferenceSP:
 
     def update_min_duty_cycles(self):
         cfg = self.cfg
-        if self.use_global() and self.exact:
-            f32 = np.float32
-            self.min_odc[:] = f32(f32(cfg.min_pct_overlap_duty_cycles) * f32(self.odc.max()))
-            self.min_adc[:] = f32(f32(cfg.min_pct_active_duty_cycles) * f32(self.adc.max()))
-        elif self.use_global():
-            self.min_odc[:] = cfg.min_pct_overlap_duty_cycles * self.odc.max()
-            self.min_adc[:] = cfg.min_pct_active_duty_cycles * self.adc.max()
-        else:
-            for c in range(self.C):
-                hood = [c] + self.neighbours(c)
-                self.min_odc[c] = self.odc[hood].max() * cfg.min_pct_overlap_duty_cycles
-                self.min_adc[c] = self.adc[hood].max() * cfg.min_pct_active_duty_cycles
+        for minimum, duty, pct in ((self.min_odc, self.odc, cfg.min_pct_overlap_duty_cycles),
+                                   (self.min_adc, self.adc, cfg.min_pct_active_duty_cycles)):
+            if not self.use_global():    # the largest duty cycle in each neighbourhood
+                for c in range(self.C):
+                    minimum[c] = duty[[c] + self.neighbours(c)].max() * pct
+            elif self.exact:             # float32 arithmetic, as nupic.core
+                minimum[:] = np.float32(np.float32(pct) * np.float32(duty.max()))
+            else:
+                minimum[:] = pct * duty.max()

@@ -84,6 +84,14 @@ class ReferenceTM:
         del self.segments[sid]
         self.free_ids.append(sid)
 
+    def reinforce(self, sid, prev_active, prev_winners, n_potential):
+        """Learning on a segment that predicted its column: adapt it, then grow it towards
+        max_new_synapse_count synapses to the previous winners."""
+        self.adapt(sid, prev_active, self.inc, self.dec)
+        n_grow = self.cfg.max_new_synapse_count - n_potential
+        if n_grow > 0:
+            self.grow(sid, n_grow, prev_winners)
+
     def adapt(self, sid, prev_active, inc, dec):
         seg = self.segments[sid]
         kept = []
@@ -151,10 +159,7 @@ class ReferenceTM:
                             active_cells.append(cell)
                             winner_cells.append(cell)
                         if learn:
-                            self.adapt(s, prev_active, self.inc, self.dec)
-                            n_grow = self.cfg.max_new_synapse_count - npot[s]
-                            if n_grow > 0:
-                                self.grow(s, n_grow, prev_winners)
+                            self.reinforce(s, prev_active, prev_winners, npot[s])
                 else:
                     active_cells += list(range(col * self.cpc, (col + 1) * self.cpc))
                     matching = matching_by_col.get(col, [])
@@ -162,10 +167,7 @@ class ReferenceTM:
                         best = max(matching, key=lambda s: npot[s])   # first of the maxima
                         winner = self.segments[best].cell
                         if learn:
-                            self.adapt(best, prev_active, self.inc, self.dec)
-                            n_grow = self.cfg.max_new_synapse_count - npot[best]
-                            if n_grow > 0:
-                                self.grow(best, n_grow, prev_winners)
+                            self.reinforce(best, prev_active, prev_winners, npot[best])
                     else:
                         winner = self.least_used_cell(col, rng)
                         if learn and prev_winners:
