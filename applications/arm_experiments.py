@@ -164,10 +164,9 @@ class LiveRun:
         from arm_conditioning.dataset import ArmRecording
         rec = ArmRecording.from_bag(self.run(timeout))
         expected = int(math.ceil(self.duration / CONTROL_PERIOD - 1e-6)) + 1
-        stamps = rec.stamps_ns - rec.stamps_ns[0]
         step_ns = int(round(CONTROL_PERIOD * 1e9))
         if len(rec.stamps_ns) != expected or rec.stamps_ns[0] != 0 or \
-                np.any(np.diff(stamps) != step_ns):
+                np.any(np.diff(rec.stamps_ns) != step_ns):
             raise ValueError(
                 f'{self.bag} holds {len(rec.stamps_ns)} of the {expected} steps the bridge '
                 f'published (from {rec.stamps_ns[0] * 1e-9:.2f} s, {rec.dropped} incomplete): '

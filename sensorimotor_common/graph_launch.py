@@ -56,7 +56,7 @@ def launch_values(arguments: dict, configurations: dict) -> dict:
     strings ``ros2 launch`` was given (``name:=value``; missing ones take the default).
     ``namespace`` is always there.  ValueError names an argument that does not parse."""
     out = {}
-    for name, (default, _) in {**arguments, 'namespace': NAMESPACE_ARGUMENT}.items():
+    for name, (default, _) in _declared(arguments).items():
         text = configurations.get(name)
         if text is None:
             out[name] = default
@@ -85,10 +85,14 @@ def launch_description(arguments: dict, graph):
 
     def nodes(context):
         return launch_nodes(graph(launch_values(arguments, context.launch_configurations)))
-    declared = {**arguments, 'namespace': NAMESPACE_ARGUMENT}
     return LaunchDescription(
         [DeclareLaunchArgument(k, default_value=_launch_text(v), description=d)
-         for k, (v, d) in declared.items()] + [OpaqueFunction(function=nodes)])
+         for k, (v, d) in _declared(arguments).items()] + [OpaqueFunction(function=nodes)])
+
+
+def _declared(arguments: dict) -> dict:
+    """A launch file's arguments and ``namespace``, which every graph launch file takes."""
+    return {**arguments, 'namespace': NAMESPACE_ARGUMENT}
 
 
 def _launch_text(value) -> str:

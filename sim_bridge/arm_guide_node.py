@@ -89,9 +89,6 @@ class ArmGuideNode(Node):
         self.create_subscription(topics.CLOCK.message_class(), topics.CLOCK.name,
                                  guarded(self.warnings, topics.CLOCK.name, self._on_clock),
                                  topics.CLOCK.qos_profile())
-        from sensorimotor_common.diagnostics import NodeDiagnostics
-        self.diagnostics = NodeDiagnostics(
-            self, update=lambda: self.diagnostics.set_value('answers', self.answers))
         # wall-clock retry of a held first stamp (in lockstep sim time waits for the answer)
         self._first = FirstInputHold(self, self._guidance_pub,
                                      self.params['wait_for_command_subscribers'], self._on_clock,

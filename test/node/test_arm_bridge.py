@@ -293,6 +293,9 @@ def test_guide_answers_each_observation_exactly_once(context):
     h.node.destroy_publisher(h.muscle)          # only the guide commands here
     h.node.destroy_publisher(h.guidance)
     try:
+        # one /diagnostics status of the guide (a second NodeDiagnostics once published a stale
+        # one beside it)
+        assert [pub.topic_name for pub in guide.publishers].count('/diagnostics') == 1
         h.spin_until(lambda: guide.done, timeout=30.0)
         h.spin_for(0.5)
         n = len(h.joints)
