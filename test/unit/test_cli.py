@@ -23,20 +23,26 @@ class _InterruptedWhileFreed:
         raise KeyboardInterrupt
 
 
-def test_an_interrupt_swallowed_by_a_finalizer_stops_the_loop_with_one_line(capsys):
-    steps = []
-
+def _looper(at_step: int, interrupt, steps: list):
+    """An entry point whose row loop polls for interrupts, calling ``interrupt()`` at step
+    ``at_step``; the steps it ran go into ``steps``."""
     @cli.entry_point('looper')
     def main():
         for step in range(1000):
             cli.raise_if_interrupted()
             steps.append(step)
-            if step == 3:
-                _InterruptedWhileFreed()          # freed at once: its KeyboardInterrupt is lost
-                gc.collect()
+            if step == at_step:
+                interrupt()
         return 0
+    return main
 
-    assert main() == cli.EXIT_INTERRUPTED
+
+def test_an_interrupt_swallowed_by_a_finalizer_stops_the_loop_with_one_line(capsys):
+    def freed():
+        _InterruptedWhileFreed()                  # freed at once: its KeyboardInterrupt is lost
+        gc.collect()
+    steps = []
+    assert _looper(3, freed, steps)() == cli.EXIT_INTERRUPTED
     assert steps == [0, 1, 2, 3]
     err = capsys.readouterr().err
     assert err == 'looper: interrupted\n'         # no "Exception ignored in ..." traceback
@@ -89,20 +95,12 @@ def test_an_error_that_follows_ctrl_c_is_reported_as_the_interrupt(capsys):
 
 def test_an_interrupt_a_library_caught_stops_the_loop_at_the_next_step(capsys):
     import os
-    import signal
+
+    def caught():
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+        except KeyboardInterrupt:
+            pass                                  # caught and dropped inside a library
     steps = []
-
-    @cli.entry_point('looper')
-    def main():
-        for step in range(100):
-            cli.raise_if_interrupted()
-            steps.append(step)
-            if step == 1:
-                try:
-                    os.kill(os.getpid(), signal.SIGINT)
-                except KeyboardInterrupt:
-                    pass                         # caught and dropped inside a library
-        return 0
-
-    assert main() == cli.EXIT_INTERRUPTED and steps == [0, 1]
+    assert _looper(1, caught, steps)() == cli.EXIT_INTERRUPTED and steps == [0, 1]
     assert capsys.readouterr().err == 'looper: interrupted\n'
