@@ -159,8 +159,8 @@ class LiveRun:
 
     def recording(self, timeout: float = 900.0):
         """Run the graph (:meth:`run`) and read its bag: an :class:`ArmRecording` of every step, or
-        ValueError when the recording misses a step the bridge published (its figures would
-        then come from another run than the seed's)."""
+        ValueError when the recording misses a step the bridge published, or arm_htm did not
+        predict every step (its figures would then come from another run than the seed's)."""
         from arm_conditioning.dataset import ArmRecording
         rec = ArmRecording.from_bag(self.run(timeout))
         expected = int(math.ceil(self.duration / CONTROL_PERIOD - 1e-6)) + 1
@@ -171,6 +171,11 @@ class LiveRun:
                 f'{self.bag} holds {len(rec.stamps_ns)} of the {expected} steps the bridge '
                 f'published (from {rec.stamps_ns[0] * 1e-9:.2f} s, {rec.dropped} incomplete): '
                 'the recorder missed part of the run')
+        missed = 0 if rec.predictions is None else int((~rec.predictions['answered']).sum())
+        if missed:
+            raise ValueError(f'{self.bag}: arm_htm predicted {len(rec) - missed} of the '
+                             f'{len(rec)} steps (it missed an observation): the run is not the '
+                             "seed's")
         return rec
 
 

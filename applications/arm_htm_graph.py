@@ -6,8 +6,8 @@ configured, which loads the model and compiles its kernels, and activated before
 moves), the guide (the person and the experimenter) and the lockstep bridge with the
 Myorobotics arm (last: it waits for the three command publishers, the guide's two and the HTM
 node's, and for two readers of each sensor stream, the HTM node and the recorder, so the
-recording holds every step).  The sensor streams are offered and recorded reliably, as in the
-demonstration graph (:mod:`applications.arm_graph`).  ``arm_experiments`` runs these specs
+recording holds every step).  The sensor streams are offered, read and recorded reliably, as in
+the demonstration graph (:mod:`applications.arm_graph`).  ``arm_experiments`` runs these specs
 as processes (``LiveRun``); ``launch/arm_htm.launch.py`` launches the same specs
 (``sensorimotor_common.graph_launch``); ``test/system/test_executables.py`` checks they agree.
 Pure data: importing this module loads no ROS.
@@ -24,6 +24,14 @@ from arm_conditioning.model import CONTROL_PERIOD
 RECORDED_TOPICS = tuple(t.name for t in (
     topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS,
     topics.ARM_MUSCLE_COMMAND, topics.ARM_GUIDANCE, topics.ARM_PREDICTION))
+
+
+# arm_htm learns from every step: it reads the sensor streams reliably too (a best-effort
+# reader can lose the first observation while it is still matching the bridge's writers)
+RELIABLE_READER = {
+    f'qos_overrides.{t.path}.subscription.{policy}': value
+    for t in (topics.ARM_JOINT_STATES, topics.ARM_MUSCLE_STATES, topics.ARM_STIMULUS)
+    for policy, value in (('reliability', 'reliable'), ('depth', 100))}
 
 
 def htm_graph(bag: str, scenario: str, seed: int, duration: float, htm: dict,
@@ -45,7 +53,8 @@ def htm_graph(bag: str, scenario: str, seed: int, duration: float, htm: dict,
             '--qos-profile-overrides-path', config_path(RECORD_QOS_FILE), *RECORDED_TOPICS],
             ready=r'recording into', namespace=namespace),
         NodeProcess('arm_htm', 'arm_htm', params_files=[config_path('arm_htm.yaml')],
-                    params={'use_sim_time': True, **htm}, ready=r'arm_htm ready',
+                    params={'use_sim_time': True, **RELIABLE_READER, **htm},
+                    ready=r'arm_htm ready',
                     namespace=namespace, managed=True),
         NodeProcess('arm_guide', 'arm_guide', params_files=[config_path('arm_guide.yaml')],
                     params=guide_params, ready=r'arm_guide ready', namespace=namespace),

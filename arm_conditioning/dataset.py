@@ -128,7 +128,8 @@ class ArmRecording:
 
 
 def _prediction_table(stamps: list, msgs: dict):
-    """The ArmPrediction messages lined up with the steps (NaN / False where missing)."""
+    """The ArmPrediction messages lined up with the steps (NaN / False where missing;
+    ``answered``: the steps that have one)."""
     if not msgs:
         return None
     first = next(iter(msgs.values()))
@@ -137,11 +138,13 @@ def _prediction_table(stamps: list, msgs: dict):
     table = {'steps': tuple(int(k) for k in first.steps), 'field': str(first.field),
              'raw': np.full((T, H), np.nan), 'mean3': np.full((T, H), np.nan),
              'median5': np.full((T, H), np.nan), 'anomaly': np.full(T, np.nan),
-             'learning': np.zeros(T, bool), 'recall': np.zeros(T, bool)}
+             'learning': np.zeros(T, bool), 'recall': np.zeros(T, bool),
+             'answered': np.zeros(T, bool)}
     for i, s in enumerate(stamps):
         m = msgs.get(s)
         if m is None or len(m.value) != H:
             continue
+        table['answered'][i] = True
         table['raw'][i], table['mean3'][i], table['median5'][i] = m.value, m.mean3, m.median5
         table['anomaly'][i] = m.anomaly
         table['learning'][i], table['recall'][i] = bool(m.learning), bool(m.recall)

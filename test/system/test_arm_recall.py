@@ -49,6 +49,7 @@ def test_every_step_was_run_and_answered(recall_run):
     assert len(rec) == steps + 1 and rec.stamps_ns[0] == 0 and rec.dropped == 0
     P = rec.predictions
     assert P is not None and np.isfinite(P['raw'][-1]).all()
+    assert P['answered'].all()                 # arm_htm predicted every step, the first too
     t = rec.times
     assert P['learning'][t < TEACH - 0.05].all() and not P['learning'][t > TEACH + 0.05].any()
     assert P['recall'][t > TEACH + 0.05].all() and not P['recall'][t < TEACH - 0.05].any()
